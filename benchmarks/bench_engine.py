@@ -19,6 +19,11 @@ Usage::
     python benchmarks/bench_engine.py --window 300     # quick look
     python benchmarks/bench_engine.py --only 2000 --window 300 --seeds 2
     python benchmarks/bench_engine.py --profile 2000 --window 200   # where the time goes
+    python benchmarks/bench_engine.py --against HEAD~1 --ref-seeds 10  # vs a git revision
+
+``--against REV`` times density-60 runs of this tree and of git revision REV alternately
+in one invocation (each run in a fresh process, the same seeds for both) and prints the
+ratio of their mean CPU seconds; a shared machine's drift then affects both alike.
 
 This is a script, not a test: timings depend on the machine.
 """
@@ -27,12 +32,19 @@ from __future__ import annotations
 
 import argparse
 import cProfile
+import io
+import json
 import math
+import os
 import pstats
+import subprocess
 import sys
+import tarfile
+import tempfile
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from pathlib import Path
 from typing import NamedTuple
 
 from ripna_events.engine import EventEngine, RunResult
@@ -192,6 +204,51 @@ class _Capture:
         return "".join(self.parts)
 
 
+_CHILD = """
+import json, sys, time
+from dataclasses import replace
+from ripna_events.engine import simulate
+from ripna_events.params import Params
+p = replace(Params(), density=60, window=float(sys.argv[2]))
+cpu0 = time.process_time()
+r = simulate(p, seed=int(sys.argv[1]), law=sys.argv[3])
+print(json.dumps({"cpu": time.process_time() - cpu0, "near_misses": r.metrics.near_misses}))
+"""
+
+
+def _timed_child(tree: Path, seed: int, window: float, law: str) -> float:
+    """CPU seconds of one density-60 run of the package found in ``tree``."""
+    env = {**os.environ, "PYTHONPATH": str(tree)}
+    out = subprocess.run([sys.executable, "-c", _CHILD, str(seed), str(window), law],
+                         cwd=tree, env=env, capture_output=True, text=True, check=True)
+    return float(json.loads(out.stdout)["cpu"])
+
+
+def against(rev: str, seeds: Sequence[int], window: float, law: str) -> str:
+    """Density-60 CPU seconds of this tree and of git revision ``rev``, alternated."""
+    root = Path(__file__).resolve().parents[1]
+    archive = subprocess.run(["git", "-C", str(root), "archive", rev, "ripna_events"],
+                             capture_output=True, check=False)
+    if archive.returncode != 0:
+        raise ValueError(f"git archive {rev!r} failed: {archive.stderr.decode().strip()}")
+    lines = [f"density 60, law {law}, window {window:g} s: CPU s per run, this tree vs {rev}",
+             f"{'seed':>4} {'this':>8} {rev:>10}"]
+    mine: list[float] = []
+    theirs: list[float] = []
+    with tempfile.TemporaryDirectory() as tmp:
+        with tarfile.open(fileobj=io.BytesIO(archive.stdout)) as tar:
+            tar.extractall(tmp, filter="data")
+        for k, seed in enumerate(seeds):
+            pair = [(root, mine), (Path(tmp), theirs)]
+            for tree, into in pair if k % 2 == 0 else pair[::-1]:
+                into.append(_timed_child(tree, seed, window, law))
+            lines.append(f"{seed:4d} {mine[-1]:8.2f} {theirs[-1]:10.2f}")
+            print(lines[-1], file=sys.stderr, flush=True)
+    a, b = sum(mine) / len(mine), sum(theirs) / len(theirs)
+    lines.append(f"mean {a:8.2f} {b:10.2f}   ratio this/{rev} = {a / b:.3f}")
+    return "\n".join(lines)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Parse the arguments, run the benchmark, print the table."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -207,12 +264,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--profile", type=int, default=None, metavar="N",
                     help="instead of timing, print a cProfile of one run with N aircraft")
     ap.add_argument("--top", type=int, default=25, help="profile lines to print")
+    ap.add_argument("--against", default=None, metavar="REV",
+                    help="compare density-60 runs (--ref-seeds of them) with git revision REV")
     ns = ap.parse_args(argv)
     if ns.seeds < 1 or ns.ref_seeds < 1 or not ns.window > 0:
         print("--seeds and --ref-seeds must be >= 1 and --window > 0", file=sys.stderr)
         return 2
     if ns.profile is not None:
         print(profile(ns.profile, 0, ns.window, ns.law, ns.top))
+        return 0
+    if ns.against is not None:
+        try:
+            print(against(ns.against, range(ns.ref_seeds), ns.window, ns.law))
+        except (ValueError, subprocess.CalledProcessError) as exc:
+            print(f"--against: {exc}", file=sys.stderr)
+            return 2
         return 0
     sizes = sorted(set(ns.only) | {REFERENCE_N}) if ns.only else [*PAPER_N, *LARGE_N]
     rows = []

@@ -21,8 +21,9 @@ import math
 from collections.abc import Callable
 from typing import NamedTuple
 
-from .geometry import Arc, Segment
+from .geometry import Arc, Segment, wrap_angle
 
+PHASE_SLACK = 1e-12  # rad: allowance for rounding in a phase difference
 ENTRY = -1  # separation falls below the radius
 EXIT = 1  # separation rises above the radius
 TOUCH = 0  # separation reaches the radius without crossing it (within tolerance)
@@ -54,34 +55,57 @@ class Relative:
     For two arcs, :meth:`wave_bound` bounds the derivatives of |r|^2 directly.
     """
 
-    __slots__ = ("a", "b", "lipschitz", "accel", "jerk", "snap", "straight", "_k", "_waves")
+    __slots__ = ("a", "b", "lipschitz", "accel", "jerk", "snap", "straight", "_k")
 
-    def __init__(self, a: Segment, b: Segment) -> None:
+    def __init__(self, a: Segment, b: Segment, ma: Motion | None = None,
+                 mb: Motion | None = None) -> None:
+        # ma, mb: motion(a), motion(b) when the caller keeps them (the engine does)
+        ma = ma or motion(a)
+        mb = mb or motion(b)
         self.a = a
         self.b = b
-        self.lipschitz = a.v + b.v
-        self.accel = a.accel + b.accel
-        self.jerk = a.jerk + b.jerk
-        self.snap = a.snap + b.snap
-        self.straight = self.accel == 0.0
-        self._k = (*_form(a), *_form(b))
+        self.lipschitz = ma[0] + mb[0]
+        self.accel = ma[1] + mb[1]
+        self.jerk = ma[2] + mb[2]
+        self.snap = ma[3] + mb[3]
+        self.straight = self.accel == 0.0  # neither turns
+        self._k = ma[4:] + mb[4:]
+        if ma[9] and mb[9] and ma[11] == mb[11]:
+            self._in_step(ma, mb, ma[11])
+
+    def _in_step(self, ma: Motion, mb: Motion, om: float) -> None:
+        """Tighten the bounds of two arcs turning at one rate ``om`` (rad/s).
+
+        Then r(t) = C + Rot(theta_a(t)) D with D = R_b e(delta) - R_a e(0) fixed (delta
+        the constant phase difference), so |r^(k)| = |om|^k |D| exactly for k >= 1. Two
+        aircraft flying the same turn side by side (a formation) have |D| near zero,
+        where the sums of the two accelerations, jerks and snaps overestimate the
+        relative ones by orders of magnitude and the searches halve intervals deeply.
+        """
+        ra, rb = ma[9], mb[9]
+        delta = abs(wrap_angle((mb[10] - ma[10]) - om * (mb[8] - ma[8])))
+        half = min(0.5 * delta + PHASE_SLACK, 0.5 * math.pi)
+        d = math.sqrt((rb - ra) ** 2 + 4.0 * ra * rb * math.sin(half) ** 2) * (1.0 + 1e-9)
+        w = abs(om)
+        self.lipschitz = min(self.lipschitz, w * d)
+        self.accel = min(self.accel, w * w * d)
+        self.jerk = min(self.jerk, w * w * w * d)
+        self.snap = min(self.snap, w * w * w * w * d)
+
+    def wave_bound(self, k: int) -> float:
+        """Bound on the k-th time derivative (k >= 1) of |r|^2 for two arcs, else inf."""
         # two arcs: |r|^2 is a constant plus three sinusoids, of frequencies |omega_b|,
         # |omega_a| and |omega_b - omega_a| and amplitudes 2|C| r_b, 2|C| r_a, 2 r_a r_b
         # (C the offset of the centres). Their sum bounds every derivative and vanishes
         # when both turn at one rate about one centre, where the bounds from |w|, |a|
         # and |j| cannot see that the terms cancel.
-        self._waves: tuple[tuple[float, float], ...] = ()
-        if isinstance(a, Arc) and isinstance(b, Arc):
-            cc = math.hypot(b.cx - a.cx, b.cy - a.cy)
-            oa, ob = a.turn_rate, b.turn_rate
-            self._waves = ((2.0 * cc * b.r, abs(ob)), (2.0 * cc * a.r, abs(oa)),
-                           (2.0 * a.r * b.r, abs(ob - oa)))
-
-    def wave_bound(self, k: int) -> float:
-        """Bound on the k-th time derivative (k >= 1) of |r|^2 for two arcs, else inf."""
-        if not self._waves:
+        kk = self._k
+        ra, oa, rb, ob = kk[5], kk[7], kk[13], kk[15]
+        if not (ra and rb):
             return math.inf
-        return sum(amp * om ** k for amp, om in self._waves)
+        cc = math.hypot(kk[8] - kk[0], kk[9] - kk[1])
+        return (2.0 * cc * rb * abs(ob) ** k + 2.0 * cc * ra * abs(oa) ** k
+                + 2.0 * ra * rb * abs(ob - oa) ** k)
 
     def at(self, t: float) -> tuple[float, float, float, float, float, float, float, float]:
         """(rx, ry, wx, wy, ax, ay, jx, jy): relative position, velocity, accel and jerk."""
@@ -133,18 +157,39 @@ class Relative:
 
     def distance(self, t: float) -> float:
         """Separation |r(t)| in miles."""
-        pa = self.a.position(t)
-        pb = self.b.position(t)
-        return math.hypot(pb.x - pa.x, pb.y - pa.y)
+        pxa, pya, vxa, vya, t0a, ra, tha, oma, pxb, pyb, vxb, vyb, t0b, rb, thb, omb = self._k
+        da, db = t - t0a, t - t0b
+        rx = pxb + vxb * db - pxa - vxa * da
+        ry = pyb + vyb * db - pya - vya * da
+        if ra:
+            th = tha + oma * da
+            rx -= ra * math.cos(th)
+            ry -= ra * math.sin(th)
+        if rb:
+            th = thb + omb * db
+            rx += rb * math.cos(th)
+            ry += rb * math.sin(th)
+        return math.hypot(rx, ry)
 
 
-def _form(seg: Segment) -> tuple[float, float, float, float, float, float, float, float]:
-    """(Px, Py, Vx, Vy, t0, R, th0, omega) with p(t) = P + V (t-t0) + R (cos th, sin th)."""
+Motion = tuple[float, float, float, float, float, float, float, float, float, float, float,
+               float]
+
+
+def motion(seg: Segment) -> Motion:
+    """What :class:`Relative` needs of one segment, computed once per segment.
+
+    (v, |a|, |j|, |s|, Px, Py, Vx, Vy, t0, R, th0, omega): the speed and the magnitudes
+    of acceleration, jerk and snap (v^2/R, v^3/R^2, v^4/R^3 on an arc, 0 on a line),
+    then the form p(t) = P + V (t - t0) + R (cos th, sin th), th = th0 + omega (t - t0).
+    """
     if isinstance(seg, Arc):
-        om = seg.sense * seg.v / seg.r
-        return (seg.cx, seg.cy, 0.0, 0.0, seg.t0, seg.r, seg.phase0, om)
-    return (seg.x0, seg.y0, seg.v * math.cos(seg.psi), seg.v * math.sin(seg.psi), seg.t0,
-            0.0, 0.0, 0.0)
+        v, r = seg.v, seg.r
+        return (v, v * v / r, v * v * v / (r * r), v ** 4 / r ** 3,
+                seg.cx, seg.cy, 0.0, 0.0, seg.t0, r, seg.phase0, seg.sense * v / r)
+    v = seg.v
+    return (v, 0.0, 0.0, 0.0, seg.x0, seg.y0, v * math.cos(seg.psi), v * math.sin(seg.psi),
+            seg.t0, 0.0, 0.0, 0.0)
 
 
 # ---------------------------------------------------------------------------------------
@@ -155,11 +200,19 @@ Fn = Callable[[float], tuple[float, float]]
 Bound = Callable[[float, float], float]
 
 
-def _newton_bracketed(fn: Fn, lo: float, hi: float, flo: float, tol: float) -> float:
-    """Root of fn in [lo, hi] where fn(lo) and fn(hi) differ in sign (fn(lo) = flo)."""
-    # keep the invariant: sign(f(lo)) == sign(flo) and the root lies in (lo, hi]
-    t = 0.5 * (lo + hi)
-    for _ in range(100):
+def _newton_bracketed(fn: Fn, lo: float, hi: float, flo: float, fhi: float,
+                      tol: float) -> float:
+    """Root of fn in [lo, hi] where fn(lo) = flo and fn(hi) = fhi differ in sign."""
+    # keep the invariant: sign(f(lo)) == sign(flo) and the root lies in (lo, hi]. Start
+    # from the secant point. A Newton step that leaves the bracket means the root lies
+    # within rounding or curvature of the end it overshot (typical: a root at an end,
+    # f there zero to 1e-17): probe just inside that end, which either closes the
+    # bracket to tol at once or moves the end; two such steps in a row bisect instead.
+    t = lo + flo / (flo - fhi) * (hi - lo) if flo != fhi else hi
+    probed = False
+    if not lo < t < hi:
+        t, probed = _near_end(t, lo, hi, tol), True
+    for _ in range(200):
         f, df = fn(t)
         if f == 0.0:
             return t
@@ -169,14 +222,22 @@ def _newton_bracketed(fn: Fn, lo: float, hi: float, flo: float, tol: float) -> f
             hi = t
         if hi - lo <= tol * 0.5 + 4e-16 * abs(hi):
             break
-        nxt = t - f / df if df != 0.0 else lo - 1.0
+        nxt = t - f / df if df != 0.0 else math.nan
+        if abs(nxt - t) < 0.125 * tol and lo <= nxt <= hi:
+            return nxt  # Newton has converged (to within an ulp, nxt may equal t)
         if lo < nxt < hi:
-            if abs(nxt - t) < 0.125 * tol:
-                return nxt  # Newton has converged; the bracket's far side need not move
-            t = nxt
+            t, probed = nxt, False
+        elif probed or nxt != nxt:
+            t, probed = 0.5 * (lo + hi), False
         else:
-            t = 0.5 * (lo + hi)
-    return 0.5 * (lo + hi) if hi - lo > 0 else hi
+            t, probed = _near_end(nxt, lo, hi, tol), True
+    return 0.5 * (lo + hi)
+
+
+def _near_end(t: float, lo: float, hi: float, tol: float) -> float:
+    """A point a quarter tol inside the end of [lo, hi] that t lies beyond (or at)."""
+    mid = 0.5 * (lo + hi)
+    return min(lo + 0.25 * tol, mid) if t <= lo else max(hi - 0.25 * tol, mid)
 
 
 MAX_NODES = 200_000
@@ -187,7 +248,8 @@ class IsolationError(RuntimeError):
 
 
 def isolate_roots(fn: Fn, bound2: Bound, a: float, b: float, tol: float,
-                  ftol: float) -> list[Crossing]:
+                  ftol: float, flats: list[tuple[float, float]] | None = None
+                  ) -> list[Crossing]:
     """All sign changes and touches of a smooth f on [a, b], in time order.
 
     ``fn(t)`` returns (f(t), f'(t)); ``bound2(m, w)`` bounds |f''| on [m - w, m + w].
@@ -200,7 +262,8 @@ def isolate_roots(fn: Fn, bound2: Bound, a: float, b: float, tol: float,
     it, else a TOUCH; likewise two opposite sign changes between which |f| <= ``ftol``
     provably (a dip within rounding) are one TOUCH. Every other sign change between
     evaluated points is reported, so the crossings alternate in kind even where rounding
-    makes f noisy near zero.
+    makes f noisy near zero. When ``flats`` is a list, each flat run's (start, end) is
+    appended to it.
     """
     out: list[Crossing] = []
     if not b > a:
@@ -231,12 +294,12 @@ def isolate_roots(fn: Fn, bound2: Bound, a: float, b: float, tol: float,
                 flat = (flat[0], hi, flat[2], fhi)
             else:
                 if flat is not None:
-                    out.append(_flat_report(*flat))
+                    out.append(_flat_report(*flat, flats))
                 flat = (lo, hi, flo, fhi)
             continue
         if abs(dfm) > big * w:  # monotone on [lo, hi]
             if changes:
-                t = _newton_bracketed(fn, lo, hi, flo, tol)
+                t = _newton_bracketed(fn, lo, hi, flo, fhi, tol)
                 out.append(Crossing(t, 1 if fhi > 0.0 else -1))
             continue
         if w < 0.5 * tol:
@@ -254,7 +317,7 @@ def isolate_roots(fn: Fn, bound2: Bound, a: float, b: float, tol: float,
     if pending_touch is not None:
         out.append(Crossing(pending_touch[0], TOUCH))
     if flat is not None:
-        out.append(_flat_report(*flat))
+        out.append(_flat_report(*flat, flats))
     out.sort()
     return _merge_shallow(fn, bound2, out, ftol)
 
@@ -275,8 +338,11 @@ def _merge_shallow(fn: Fn, bound2: Bound, out: list[Crossing], ftol: float) -> l
     return merged
 
 
-def _flat_report(lo: float, hi: float, flo: float, fhi: float) -> Crossing:
-    """The one report of a run [lo, hi] on which f is flat at zero."""
+def _flat_report(lo: float, hi: float, flo: float, fhi: float,
+                 flats: list[tuple[float, float]] | None) -> Crossing:
+    """The one report of a run [lo, hi] on which f is flat at zero (noted in flats)."""
+    if flats is not None:
+        flats.append((lo, hi))
     m = 0.5 * (lo + hi)
     if (flo > 0.0) != (fhi > 0.0):
         return Crossing(m, 1 if fhi > 0.0 else -1)
@@ -408,19 +474,45 @@ def min_separation(sa: Segment, sb: Segment, t_lo: float, t_hi: float,
         return min(6.0 * wmax * amax + 2.0 * rmax * jmax, waves3)
 
     scale = lip * (best.distance + lip * (t_hi - t_lo))
-    for c in isolate_roots(fn, bound2, t_lo, t_hi, tol, 1e-13 * scale):
+    flats: list[tuple[float, float]] = []
+    for c in isolate_roots(fn, bound2, t_lo, t_hi, tol, 1e-13 * scale, flats):
         if c.kind >= 0:  # h' rising through zero (or touching it): a local minimum
             d = rel.distance(c.t)
             if d < best.distance:
                 best = Approach(c.t, d)
+    # where h' is flat at zero (an osculating contact, a formation) its one report, the
+    # run's middle, can miss the minimum by more than the rounding of h': search the run
+    for lo, hi in flats:
+        ap = _golden_min(rel.distance, lo, hi, tol)
+        if ap.distance < best.distance:
+            best = ap
     return best
+
+
+def _golden_min(fn: Callable[[float], float], lo: float, hi: float, tol: float) -> Approach:
+    """A local minimum of fn on [lo, hi] by golden-section search, to ``tol`` s."""
+    g = 0.5 * (math.sqrt(5.0) - 1.0)
+    x1, x2 = hi - g * (hi - lo), lo + g * (hi - lo)
+    f1, f2 = fn(x1), fn(x2)
+    for _ in range(200):  # (1/g)^200 far exceeds any interval over tol
+        if hi - lo <= tol:
+            break
+        if f1 <= f2:
+            hi, x2, f2 = x2, x1, f1
+            x1 = hi - g * (hi - lo)
+            f1 = fn(x1)
+        else:
+            lo, x1, f1 = x1, x2, f2
+            x2 = lo + g * (hi - lo)
+            f2 = fn(x2)
+    return Approach(x1, f1) if f1 <= f2 else Approach(x2, f2)
 
 
 # ---------------------------------------------------------------------------------------
 # conflict (ZEM < R_des with t_go > 0) entry while at least one aircraft turns
 # ---------------------------------------------------------------------------------------
 
-W_FLOOR = 1e-9  # mi/s: a relative speed below this is never a conflict (t_go > 1e10 s)
+W_FLOOR = 1e-6  # mi/s: a relative speed below this is never a conflict (see in_conflict)
 ZEM_MARGIN = 1e-6  # relative: a ZEM this close to r_des counts as r_des (no conflict)
 FLAT_ZEM = 2e-7  # relative width of ZEM^2 around the threshold treated as the boundary
 
@@ -429,8 +521,10 @@ def in_conflict(rx: float, ry: float, wx: float, wy: float, r_des: float) -> boo
     """True when straight-line extrapolation predicts ZEM < r_des with t_go > 0.
 
     With c = r x w this is ``c^2 < r_des^2 |w|^2 and r.w < 0``. A relative speed below
-    W_FLOOR (in particular w = 0) is never a conflict: its closest approach lies more
-    than 1e10 s ahead, and its t_go is all rounding error. A ZEM within ZEM_MARGIN
+    W_FLOOR (1e-6 mi/s, in particular w = 0) is never a conflict: such a pair moves less
+    than 0.003 mi relative to each other in a 3000 s run, and for two aircraft flying
+    the same turn side by side t_go and ZEM turn with the last digits of the headings
+    (docs/model.md). A ZEM within ZEM_MARGIN
     (relative) of r_des counts as equal to it: mirror-image encounters can hold ZEM at
     exactly r_des for a long time, where the sign of the test would be rounding noise.
     """
@@ -452,8 +546,11 @@ def first_conflict(sa: Segment, sb: Segment, r_des: float, t_lo: float, t_hi: fl
     Conflict is the RIPNA predicate of SPEC §4 on the true states (:func:`in_conflict`):
     f1 = (r x w)^2 - r_des^2 |w|^2 < 0, f2 = r.w < 0 and |w| >= W_FLOOR. The interval is
     searched in time order; a sub-interval is discarded when f1 > 0 or f2 > 0 on all of it
-    (from bounds on their second derivatives) or |w| < W_FLOOR on all of it, and halved
-    otherwise down to ``tol`` seconds. The time returned is one at which the predicate
+    (from Taylor bounds, see :func:`_range_f1`) or |w| < W_FLOOR on all of it. Where
+    |w| >= W_FLOOR throughout, one of f1, f2 is negative throughout and the other falls
+    monotonically through zero, the onset is that root, found by safeguarded Newton;
+    otherwise the interval is
+    halved, down to ``tol`` seconds. The time returned is one at which the predicate
     holds, at most ``tol`` after the onset; a conflict lasting less than ``tol`` may be
     missed.
     """
@@ -470,7 +567,28 @@ def first_conflict(sa: Segment, sb: Segment, r_des: float, t_lo: float, t_hi: fl
         return None  # ZEM is constant and t_go only decreases: no onset
     rd = r_des * (1.0 - ZEM_MARGIN)
     rd2 = rd * rd
-    waves3 = 0.5 * rel.wave_bound(3)  # f2 = (|r|^2)' / 2
+    snap = rel.snap
+    # f2 = (|r|^2)' / 2: for two arcs its derivatives are bounded by the waves of |r|^2
+    waves3, waves4 = 0.5 * rel.wave_bound(3), 0.5 * rel.wave_bound(4)
+
+    def onset(fn: Fn, lo: float, hi: float) -> float | None:
+        """The first conflict at or just after the root of a falling fn in [lo, hi]."""
+        f_lo, f_hi = fn(lo)[0], fn(hi)[0]
+        if f_hi >= 0.0:
+            return None
+        root = _newton_bracketed(fn, lo, hi, f_lo, f_hi, tol) if f_lo > 0.0 else lo
+        for probe in (root, root + 0.25 * tol, root + tol):
+            if probe <= hi and conflict_at(probe):
+                return probe
+        return None  # rounding at the root: halving the interval settles it
+
+    def f1_at(t: float) -> tuple[float, float]:
+        return _f1(rel, t, rd2)
+
+    def f2_at(t: float) -> tuple[float, float]:
+        rx, ry, wx, wy, ax, ay = rel.at(t)[:6]
+        return rx * wx + ry * wy, wx * wx + wy * wy + rx * ax + ry * ay
+
     stack = [(t_lo, t_hi)]
     nodes = 0
     while stack:
@@ -481,41 +599,27 @@ def first_conflict(sa: Segment, sb: Segment, r_des: float, t_lo: float, t_hi: fl
         m = 0.5 * (lo + hi)
         hw = 0.5 * (hi - lo)
         k = rel.at(m)
-        rx, ry, wx, wy, ax, ay = k[:6]
         rmax, wmax, amax, jmax = rel.local(k, hw)
         if wmax < W_FLOOR:
             continue
-        # f2 = r.w; f2' = |w|^2 + r.a; |f2''| <= 3 |w| |a| + |r| |j|
-        f2 = rx * wx + ry * wy
-        df2 = wx * wx + wy * wy + rx * ax + ry * ay
-        m2 = min(3.0 * wmax * amax + rmax * jmax, waves3)
-        if f2 - abs(df2) * hw - 0.5 * m2 * hw * hw > 0.0:
+        f2, s2, falling2 = _range_f2(k, rmax, wmax, amax, jmax, snap, waves3, waves4, hw)
+        if f2 - s2 > 0.0:
             continue
-        # f1 = c^2 - rd2 |w|^2 with c = r x w, c' = r x a, |c''| <= |w| |a| + |r| |j|
-        c = rx * wy - ry * wx
-        dc = rx * ay - ry * ax
-        f1 = c * c - rd2 * (wx * wx + wy * wy)
-        df1 = 2.0 * c * dc - 2.0 * rd2 * (wx * ax + wy * ay)
-        c_max, dc_max = rmax * wmax, rmax * amax
-        m1 = (2.0 * dc_max * dc_max + 2.0 * c_max * (wmax * amax + rmax * jmax)
-              + 2.0 * rd2 * (amax * amax + wmax * jmax))
-        spread1 = abs(df1) * hw + 0.5 * m1 * hw * hw
-        if f1 - spread1 > 0.0:
+        f1, s1, falling1 = _range_f1(k, rmax, wmax, amax, jmax, snap, rd2, hw)
+        if f1 - s1 > 0.0:
             continue
-        if abs(f1) + spread1 <= FLAT_ZEM * rd2 * wmax * wmax:
+        if abs(f1) + s1 <= FLAT_ZEM * rd2 * wmax * wmax:
             # ZEM equals the threshold to 1e-7 on the whole interval (mirror-image turns
             # keep it constant): the boundary itself, where ZEM < r_des does not hold
             continue
-        # shortcut: f2 < 0 throughout and f1 strictly decreasing: one onset, by Newton
-        if (f2 + abs(df2) * hw + 0.5 * m2 * hw * hw < 0.0
-                and df1 < -m1 * hw and wmax > 2.0 * W_FLOOR):
-            f1_hi = _f1(rel, hi, rd2)[0]
-            if f1_hi >= 0.0:
-                continue  # f1 > 0 until hi: no onset here
-            root = _newton_bracketed(lambda t: _f1(rel, t, rd2), lo, hi, 1.0, tol)
-            for probe in (root, root + 0.25 * tol, root + tol, hi):
-                if probe <= hi and conflict_at(probe):
-                    return probe
+        if math.hypot(k[2], k[3]) - amax * hw > W_FLOOR:  # |w| >= W_FLOOR throughout
+            tc = None
+            if f2 + s2 < 0.0 and falling1:
+                tc = onset(f1_at, lo, hi)  # closing throughout, ZEM falls through r_des
+            elif f1 + s1 < 0.0 and falling2:
+                tc = onset(f2_at, lo, hi)  # ZEM below r_des throughout, starts closing
+            if tc is not None:
+                return tc
         if hw < 0.5 * tol:
             if conflict_at(hi):
                 return hi
@@ -523,6 +627,63 @@ def first_conflict(sa: Segment, sb: Segment, r_des: float, t_lo: float, t_hi: fl
         stack.append((m, hi))
         stack.append((lo, m))
     return None
+
+
+def _range_f1(k: tuple[float, ...], rmax: float, wmax: float, amax: float, jmax: float,
+              snap: float, rd2: float, hw: float) -> tuple[float, float, bool]:
+    """Bounds of f1 = (r x w)^2 - rd2 |w|^2 on [m - hw, m + hw]: (f1(m), spread, falling).
+
+    ``k`` is Relative.at(m); (rmax, wmax, amax, jmax) bound |r|, |w|, |a|, |j| on the
+    interval and ``snap`` the fourth derivative. |f1(t) - f1(m)| <= spread on the
+    interval, and ``falling`` means f1' < 0 on all of it. The spread is the better of a
+    second-order bound (f(m), f'(m), sup |f''|) and a third-order one (f''(m) exact,
+    sup |f'''|). Magnitude bounds on f'' overestimate it by orders of magnitude where ZEM
+    stays near r_des (the sliding mode), where f1 is tiny and flat; the third-order term
+    shrinks as hw^3 and clears such intervals near the top of the search tree. When the
+    second-order bound already proves f1 > 0 the rest is skipped (``falling`` False).
+    """
+    rx, ry, wx, wy, ax, ay, jx, jy = k
+    # c = r x w: c' = r x a, c'' = w x a + r x j, c''' = 2 w x j + r x s;
+    # (|w|^2)' = 2 w.a, (|w|^2)'' = 2 (|a|^2 + w.j), (|w|^2)''' = 2 (3 a.j + w.s)
+    c = rx * wy - ry * wx
+    dc = rx * ay - ry * ax
+    f1 = c * c - rd2 * (wx * wx + wy * wy)
+    df1 = 2.0 * c * dc - 2.0 * rd2 * (wx * ax + wy * ay)
+    c_max, dc_max, d2c_max = rmax * wmax, rmax * amax, wmax * amax + rmax * jmax
+    m2 = 2.0 * dc_max * dc_max + 2.0 * c_max * d2c_max + 2.0 * rd2 * (amax * amax + wmax * jmax)
+    hw2 = hw * hw
+    spread = abs(df1) * hw + 0.5 * m2 * hw2
+    if f1 - spread > 0.0:
+        return f1, spread, False
+    d2c = wx * ay - wy * ax + rx * jy - ry * jx
+    d2f1 = 2.0 * dc * dc + 2.0 * c * d2c - 2.0 * rd2 * (ax * ax + ay * ay + wx * jx + wy * jy)
+    m3 = (6.0 * dc_max * d2c_max + 2.0 * c_max * (2.0 * wmax * jmax + rmax * snap)
+          + 2.0 * rd2 * (3.0 * amax * jmax + wmax * snap))
+    spread = min(spread, abs(df1) * hw + 0.5 * abs(d2f1) * hw2 + m3 * hw2 * hw / 6.0)
+    falling = df1 + min(m2 * hw, abs(d2f1) * hw + 0.5 * m3 * hw2) < 0.0
+    return f1, spread, falling
+
+
+def _range_f2(k: tuple[float, ...], rmax: float, wmax: float, amax: float, jmax: float,
+              snap: float, waves3: float, waves4: float, hw: float) -> tuple[float, float, bool]:
+    """Bounds of f2 = r.w on [m - hw, m + hw], as :func:`_range_f1` does for f1.
+
+    ``waves3``/``waves4`` bound f2'' and f2''' (infinite unless both segments are arcs).
+    """
+    rx, ry, wx, wy, ax, ay, jx, jy = k
+    # f2' = |w|^2 + r.a, f2'' = 3 w.a + r.j, f2''' = 3 |a|^2 + 4 w.j + r.s
+    f2 = rx * wx + ry * wy
+    df2 = wx * wx + wy * wy + rx * ax + ry * ay
+    n2 = min(3.0 * wmax * amax + rmax * jmax, waves3)
+    hw2 = hw * hw
+    spread = abs(df2) * hw + 0.5 * n2 * hw2
+    if f2 - spread > 0.0:
+        return f2, spread, False
+    d2f2 = 3.0 * (wx * ax + wy * ay) + rx * jx + ry * jy
+    n3 = min(3.0 * amax * amax + 4.0 * wmax * jmax + rmax * snap, waves4)
+    spread = min(spread, abs(df2) * hw + 0.5 * abs(d2f2) * hw2 + n3 * hw2 * hw / 6.0)
+    falling = df2 + min(n2 * hw, abs(d2f2) * hw + 0.5 * n3 * hw2) < 0.0
+    return f2, spread, falling
 
 
 def _f1(rel: Relative, t: float, rd2: float) -> tuple[float, float]:

@@ -21,7 +21,7 @@ from collections.abc import Sequence
 from dataclasses import replace
 
 from . import events as ev
-from .crossings import TOUCH, Relative, crossings, first_conflict, min_separation
+from .crossings import TOUCH, Relative, crossings, first_conflict, min_separation, motion
 from .engine_common import (
     Craft,
     RunResult,
@@ -45,7 +45,7 @@ ZENO_WINDOW = 1e-6  # s: events this close to the first of a run count as one in
 
 
 class _Aircraft(Craft):
-    __slots__ = ("end", "version", "mode", "nbrs", "last_decision", "pairs", "chain")
+    __slots__ = ("end", "version", "mode", "nbrs", "last_decision", "pairs", "chain", "motion")
 
     def __init__(self, ident: int, flight: Flight, t: float, params: Params, seed: int):
         super().__init__(ident, flight, t, params, seed)
@@ -56,6 +56,7 @@ class _Aircraft(Craft):
         self.last_decision = -NEVER
         self.pairs: dict[int, _Pair] = {}
         self.chain: list[tuple[Segment, float, float]] | None = None
+        self.motion = motion(self.seg)  # of self.seg, kept with it for Relative
 
 
 class _Pair:
@@ -201,6 +202,7 @@ class EventEngine:
             self._chain_append(ac, t)
             self.modes.setdefault(ac.ident, []).append((t, mode))
         ac.seg, ac.seg_t0, ac.end, ac.mode = seg, t, end, mode
+        ac.motion = motion(seg)
         ac.version += 1
         if end < NEVER:
             self.q.push(end, ev.DECISION, ac.ident, -1, ac.version)
@@ -239,7 +241,7 @@ class EventEngine:
         lo = t - self.delta
         if hi <= t:
             return
-        rel = Relative(a.seg, b.seg)
+        rel = Relative(a.seg, b.seg, a.motion, b.motion)
         d = rel.distance(t)
         # a pair that cannot reach any watched radius within the horizon needs no solve
         reach = (a.v + b.v) * (hi - lo)

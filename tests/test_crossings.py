@@ -421,6 +421,79 @@ def test_wave_bound_bounds_the_derivatives_of_the_squared_separation(sa, sb, t):
         assert abs(dk) <= rel.wave_bound(k) * (1 + 1e-9) + noise
 
 
+@st.composite
+def in_step_arcs(draw):
+    """Two arcs turning at one rate: the same turn flown side by side, or nearly so."""
+    t0 = draw(st.floats(-30.0, 30.0))
+    v = draw(st.floats(300.0, 700.0)) * MPH
+    u = draw(st.floats(0.05, 1.0)) * OMEGA_MAX * draw(st.sampled_from([1, -1]))
+    psi = draw(st.floats(-math.pi, math.pi))
+    dpsi = draw(st.sampled_from([0.0, 1e-9, 1e-6, 1e-3, 0.5, 3.0]))
+    a = segment_from_state(t0, 0.0, 0.0, psi, v, u)
+    b = segment_from_state(t0 + draw(st.floats(-5.0, 5.0)), draw(st.floats(-10.0, 10.0)),
+                           draw(st.floats(-10.0, 10.0)), psi + dpsi, v, u)
+    return a, b
+
+
+@settings(max_examples=200)
+@given(in_step_arcs(), st.floats(-10.0, 60.0))
+def test_in_step_arcs_bound_the_relative_derivatives(pair, t):
+    """For two arcs turning at one rate, the tightened bounds still bound |r'| to |r''''|.
+
+    The oracle is each arc's own kinematics (geometry.Arc.kinematics) and, for the fourth
+    derivative, omega^4 times the offset of the two aircraft from their centres.
+    """
+    sa, sb = pair
+    rel = Relative(sa, sb)
+    ka, kb = sa.kinematics(t), sb.kinematics(t)
+    om = sa.turn_rate
+    assert om == sb.turn_rate
+    w = math.hypot(kb.vx - ka.vx, kb.vy - ka.vy)
+    a = math.hypot(kb.ax - ka.ax, kb.ay - ka.ay)
+    j = math.hypot(kb.jx - ka.jx, kb.jy - ka.jy)
+    s = om ** 4 * math.hypot(kb.x - sb.cx - ka.x + sa.cx, kb.y - sb.cy - ka.y + sa.cy)
+    noise = 1e-14 * (1.0 + abs(sb.cx) + abs(sb.cy) + sa.r + sb.r)
+    for value, bound, order in ((w, rel.lipschitz, 1), (a, rel.accel, 2), (j, rel.jerk, 3),
+                                (s, rel.snap, 4)):
+        assert value <= bound + noise * abs(om) ** order
+
+
+@settings(max_examples=300)
+@given(encounters(("line", "arc", "arc", "wide")), st.floats(0.0, 1.0),
+       st.sampled_from([R_DES, 3.0]))
+def test_conflict_taylor_bounds_contain_the_sampled_functions(enc, where, r_des):
+    """The Taylor ranges of first_conflict hold f1 = (r x w)^2 - rd^2 |w|^2 and f2 = r.w.
+
+    On an interval of the encounter, f1 and f2 are sampled densely from the segments'
+    own kinematics; every sample lies within f(m) +- spread, and where a function is
+    reported falling its samples decrease.
+    """
+    sa, sb, _, lo, hi = enc
+    hw = 0.5 * (hi - lo) * max(where, 1e-6)
+    m = lo + hw
+    rel = Relative(sa, sb)
+    rd2 = (r_des * (1.0 - ZEM_MARGIN)) ** 2
+    k = rel.at(m)
+    rmax, wmax, amax, jmax = rel.local(k, hw)
+    f1, s1, falling1 = crossings_module._range_f1(k, rmax, wmax, amax, jmax, rel.snap, rd2, hw)
+    f2, s2, falling2 = crossings_module._range_f2(k, rmax, wmax, amax, jmax, rel.snap,
+                                                  0.5 * rel.wave_bound(3),
+                                                  0.5 * rel.wave_bound(4), hw)
+    g1, g2 = [], []
+    for t in np.linspace(m - hw, m + hw, 401):
+        ka, kb = sa.kinematics(float(t)), sb.kinematics(float(t))
+        rx, ry, wx, wy = kb.x - ka.x, kb.y - ka.y, kb.vx - ka.vx, kb.vy - ka.vy
+        g1.append((rx * wy - ry * wx) ** 2 - rd2 * (wx * wx + wy * wy))
+        g2.append(rx * wx + ry * wy)
+    noise = _rounding(sa, sb) * 1e3 * (1.0 + math.hypot(k[0], k[1]))
+    assert np.all(np.abs(np.array(g1) - f1) <= s1 + noise)
+    assert np.all(np.abs(np.array(g2) - f2) <= s2 + noise)
+    if falling1:
+        assert np.all(np.diff(g1) <= noise)
+    if falling2:
+        assert np.all(np.diff(g2) <= noise)
+
+
 def test_empty_interval_has_no_crossings():
     """An interval with t_hi <= t_lo has no crossings."""
     a, b = straight_segments(head_on())
@@ -499,11 +572,20 @@ OSCULATING_ARCS = (
     Arc(t0=5.3206056302614115, cx=0.0, cy=-38.85042343082887, r=38.97542343082887,
         sense=-1, phase0=1.5707963267948966, v=0.17006236655672705),
     5.0, 3.0644952419764078, 51.4826947739609)
+# two arcs tangent at t0 inside the window: |r|^2 ~ (t - t0)^4, whose derivative is flat at
+# zero over tens of ms (the middle of that run missed the minimum by 2e-10 mi)
+TANGENT_ARCS = (
+    Arc(t0=15.0, cx=0.0, cy=1.909859317102744, r=1.909859317102744, sense=1,
+        phase0=-1.5707963267948966, v=0.08333333333333333),
+    Arc(t0=15.0, cx=0.0, cy=3.3953054526271003, r=3.3953054526271003, sense=1,
+        phase0=-1.5707963267948966, v=0.08333333333333333),
+    5.0, 0.0, 23.5)
 
 
 @settings(max_examples=200)
 @given(encounters())
 @example(OSCULATING_ARCS)
+@example(TANGENT_ARCS)
 def test_min_separation_matches_dense_sampling_and_shapely(enc):
     """The closest approach is the global minimum of the time-synchronous separation.
 
@@ -598,8 +680,19 @@ def _conflict_samples(sa: Segment, sb: Segment, r_des: float,
     return out, clear
 
 
+# two turning aircraft whose relative speed passes through zero: the conflict begins where
+# |w| rises through W_FLOOR, not at a root of f1 or f2 (a direct solve once jumped past it)
+W_FLOOR_ONSET = (
+    Arc(t0=352.0979642423072, cx=-7.0642219612890385, cy=5.449099098649031,
+        r=1.5915494309189535, sense=1, phase0=0.9409377604881319, v=0.1388888888888889),
+    Arc(t0=352.3867323378303, cx=-4.646565502008289, cy=-0.8527305279067301,
+        r=2.520311726671272, sense=1, phase0=0.9679399817505381, v=0.1388888888888889),
+    NEAR_MISS, 352.3867323378303, 352.48673233783035)
+
+
 @settings(max_examples=150)
 @given(encounters(kinds=("line", "arc", "arc", "point")), st.sampled_from([R_DES, 3.0]))
+@example(W_FLOOR_ONSET, R_DES)
 def test_first_conflict_matches_dense_sampling(enc, r_des):
     """The first conflict time is the first sampled conflict (or a genuine earlier one)."""
     check_first_conflict(*enc, r_des)
