@@ -50,12 +50,14 @@ class Relative:
     """Relative motion r(t) = p_b(t) - p_a(t) of two segments, with derivative bounds.
 
     Global bounds: lipschitz >= |r'|, accel >= |r''|, jerk >= the third derivative,
-    snap >= the fourth. :meth:`local` tightens them on an interval from the values at
-    its midpoint, which keeps isolation cheap when two aircraft fly nearly in formation.
+    snap >= the fourth, speed_floor <= |r'|. :meth:`local` tightens them on an interval
+    from the values at its midpoint, which keeps isolation cheap when two aircraft fly
+    nearly in formation.
     For two arcs, :meth:`wave_bound` bounds the derivatives of |r|^2 directly.
     """
 
-    __slots__ = ("a", "b", "lipschitz", "accel", "jerk", "snap", "straight", "_k")
+    __slots__ = ("a", "b", "lipschitz", "accel", "jerk", "snap", "straight", "speed_floor",
+                 "_k")
 
     def __init__(self, a: Segment, b: Segment, ma: Motion | None = None,
                  mb: Motion | None = None) -> None:
@@ -70,6 +72,7 @@ class Relative:
         self.snap = ma[3] + mb[3]
         self.straight = self.accel == 0.0  # neither turns
         self._k = ma[4:] + mb[4:]
+        self.speed_floor = 0.0  # <= |r'| everywhere
         if ma[9] and mb[9] and ma[11] == mb[11]:
             self._in_step(ma, mb, ma[11])
 
@@ -77,7 +80,8 @@ class Relative:
         """Tighten the bounds of two arcs turning at one rate ``om`` (rad/s).
 
         Then r(t) = C + Rot(theta_a(t)) D with D = R_b e(delta) - R_a e(0) fixed (delta
-        the constant phase difference), so |r^(k)| = |om|^k |D| exactly for k >= 1. Two
+        the constant phase difference), so |r^(k)| = |om|^k |D| exactly for k >= 1 (and
+        |r'| has a floor as well as a ceiling). Two
         aircraft flying the same turn side by side (a formation) have |D| near zero,
         where the sums of the two accelerations, jerks and snaps overestimate the
         relative ones by orders of magnitude and the searches halve intervals deeply.
@@ -86,7 +90,10 @@ class Relative:
         delta = abs(wrap_angle((mb[10] - ma[10]) - om * (mb[8] - ma[8])))
         half = min(0.5 * delta + PHASE_SLACK, 0.5 * math.pi)
         d = math.sqrt((rb - ra) ** 2 + 4.0 * ra * rb * math.sin(half) ** 2) * (1.0 + 1e-9)
+        half = min(max(0.5 * delta - PHASE_SLACK, 0.0), 0.5 * math.pi)
+        d_lo = math.sqrt((rb - ra) ** 2 + 4.0 * ra * rb * math.sin(half) ** 2) * (1.0 - 1e-9)
         w = abs(om)
+        self.speed_floor = w * d_lo
         self.lipschitz = min(self.lipschitz, w * d)
         self.accel = min(self.accel, w * w * d)
         self.jerk = min(self.jerk, w * w * w * d)
@@ -515,6 +522,7 @@ def _golden_min(fn: Callable[[float], float], lo: float, hi: float, tol: float) 
 W_FLOOR = 1e-6  # mi/s: a relative speed below this is never a conflict (see in_conflict)
 ZEM_MARGIN = 1e-6  # relative: a ZEM this close to r_des counts as r_des (no conflict)
 FLAT_ZEM = 2e-7  # relative width of ZEM^2 around the threshold treated as the boundary
+FLAT_W = 1e-6  # relative width of |w| around W_FLOOR treated as the boundary
 
 
 def in_conflict(rx: float, ry: float, wx: float, wy: float, r_des: float) -> bool:
@@ -602,6 +610,12 @@ def first_conflict(sa: Segment, sb: Segment, r_des: float, t_lo: float, t_hi: fl
         rmax, wmax, amax, jmax = rel.local(k, hw)
         if wmax < W_FLOOR:
             continue
+        wmin = max(math.hypot(k[2], k[3]) - amax * hw, rel.speed_floor)
+        if wmax <= W_FLOOR * (1.0 + FLAT_W) and wmin >= W_FLOOR * (1.0 - FLAT_W):
+            # |w| equals the floor to 1e-6 on the whole interval: two aircraft flying the
+            # same turn side by side settle there (RIPNA turns until |w| drops below it),
+            # the boundary itself, whose sign is rounding
+            continue
         f2, s2, falling2 = _range_f2(k, rmax, wmax, amax, jmax, snap, waves3, waves4, hw)
         if f2 - s2 > 0.0:
             continue
@@ -612,7 +626,7 @@ def first_conflict(sa: Segment, sb: Segment, r_des: float, t_lo: float, t_hi: fl
             # ZEM equals the threshold to 1e-7 on the whole interval (mirror-image turns
             # keep it constant): the boundary itself, where ZEM < r_des does not hold
             continue
-        if math.hypot(k[2], k[3]) - amax * hw > W_FLOOR:  # |w| >= W_FLOOR throughout
+        if wmin > W_FLOOR:  # |w| >= W_FLOOR throughout
             tc = None
             if f2 + s2 < 0.0 and falling1:
                 tc = onset(f1_at, lo, hi)  # closing throughout, ZEM falls through r_des

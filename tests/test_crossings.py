@@ -456,6 +456,22 @@ def test_in_step_arcs_bound_the_relative_derivatives(pair, t):
     for value, bound, order in ((w, rel.lipschitz, 1), (a, rel.accel, 2), (j, rel.jerk, 3),
                                 (s, rel.snap, 4)):
         assert value <= bound + noise * abs(om) ** order
+    assert w >= rel.speed_floor - noise * abs(om)
+
+
+def test_formation_at_the_speed_floor_is_solved_within_the_work_budget():
+    """Two aircraft flying one turn side by side with |w| at W_FLOOR: no conflict, quickly.
+
+    RIPNA turns such a pair until |w| drops below the floor, so formations settle there;
+    the search once halved the whole interval down to 1e-9 s (IsolationError).
+    """
+    a = Arc(t0=650.1921350939506, cx=89.9651173261455, cy=-56.26903623833719,
+            r=1.5915494309189535, sense=-1, phase0=-0.3785376946911496, v=0.1388888888888889)
+    b = Arc(t0=650.1921351039506, cx=92.1634979857265, cy=-63.73960379945906,
+            r=1.5915494309189535, sense=-1, phase0=-0.3785448955629316, v=0.1388888888888889)
+    rel = Relative(a, b)
+    assert abs(rel.lipschitz / W_FLOOR - 1.0) < 1e-6
+    assert first_conflict(a, b, R_DES, 650.1921351039506, 659.8791980793062) is None
 
 
 @settings(max_examples=300)

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from ripna_events.crossings import in_conflict
+from ripna_events.crossings import W_FLOOR, in_conflict
 from ripna_events.engine import EventEngine
 from ripna_events.params import Params
 
@@ -43,9 +43,12 @@ def _unanswered_conflicts(seed: int, tau: float, step: float = 0.05) -> list[str
                     rx, ry = st[0] - own[0], st[1] - own[1]
                     if math.hypot(rx, ry) >= params.r_sen:
                         continue
-                    # a ZEM within 1e-5 of R_des is the sliding boundary, not a clear conflict
-                    if in_conflict(rx, ry, st[2] - own[2], st[3] - own[3],
-                                   params.r_des * (1.0 - 1e-5)):
+                    # a ZEM within 1e-5 of R_des, or |w| within 1e-5 of W_FLOOR, is a
+                    # sliding boundary, not a clear conflict
+                    wx, wy = st[2] - own[2], st[3] - own[3]
+                    if abs(math.hypot(wx, wy) / W_FLOOR - 1.0) < 1e-5:
+                        continue
+                    if in_conflict(rx, ry, wx, wy, params.r_des * (1.0 - 1e-5)):
                         found.append(f"seed {seed}: aircraft {i} not avoiding {j} at t={t}")
                 t += step
     return found
