@@ -519,17 +519,19 @@ def _golden_min(fn: Callable[[float], float], lo: float, hi: float, tol: float) 
 # conflict (ZEM < R_des with t_go > 0) entry while at least one aircraft turns
 # ---------------------------------------------------------------------------------------
 
-W_FLOOR = 1e-6  # mi/s: a relative speed below this is never a conflict (see in_conflict)
+W_FLOOR = 1e-6  # mi/s: default floor of the relative speed of a conflict (Params.w_floor)
 ZEM_MARGIN = 1e-6  # relative: a ZEM this close to r_des counts as r_des (no conflict)
 FLAT_ZEM = 2e-7  # relative width of ZEM^2 around the threshold treated as the boundary
-FLAT_W = 1e-6  # relative width of |w| around W_FLOOR treated as the boundary
+FLAT_W = 1e-6  # relative width of |w| around w_floor treated as the boundary
 
 
-def in_conflict(rx: float, ry: float, wx: float, wy: float, r_des: float) -> bool:
+def in_conflict(rx: float, ry: float, wx: float, wy: float, r_des: float,
+                w_floor: float = W_FLOOR) -> bool:
     """True when straight-line extrapolation predicts ZEM < r_des with t_go > 0.
 
     With c = r x w this is ``c^2 < r_des^2 |w|^2 and r.w < 0``. A relative speed below
-    W_FLOOR (1e-6 mi/s, in particular w = 0) is never a conflict: such a pair moves less
+    ``w_floor`` (mi/s; Params.w_floor, by default W_FLOOR = 1e-6; w = 0 always) is never a
+    conflict: such a pair moves less
     than 0.003 mi relative to each other in a 3000 s run, and for two aircraft flying
     the same turn side by side t_go and ZEM turn with the last digits of the headings
     (docs/model.md). A ZEM within ZEM_MARGIN
@@ -540,7 +542,7 @@ def in_conflict(rx: float, ry: float, wx: float, wy: float, r_des: float) -> boo
     if dot >= 0.0:
         return False
     ww = wx * wx + wy * wy
-    if ww < W_FLOOR * W_FLOOR:
+    if ww < w_floor * w_floor:
         return False
     c = rx * wy - ry * wx
     rd = r_des * (1.0 - ZEM_MARGIN)
@@ -548,14 +550,15 @@ def in_conflict(rx: float, ry: float, wx: float, wy: float, r_des: float) -> boo
 
 
 def first_conflict(sa: Segment, sb: Segment, r_des: float, t_lo: float, t_hi: float,
-                   tol: float = 1e-9, *, rel: Relative | None = None) -> float | None:
+                   tol: float = 1e-9, *, rel: Relative | None = None,
+                   w_floor: float = W_FLOOR) -> float | None:
     """The first time in [t_lo, t_hi] at which the pair is in conflict, or None.
 
     Conflict is the RIPNA predicate of SPEC §4 on the true states (:func:`in_conflict`):
-    f1 = (r x w)^2 - r_des^2 |w|^2 < 0, f2 = r.w < 0 and |w| >= W_FLOOR. The interval is
+    f1 = (r x w)^2 - r_des^2 |w|^2 < 0, f2 = r.w < 0 and |w| >= w_floor. The interval is
     searched in time order; a sub-interval is discarded when f1 > 0 or f2 > 0 on all of it
-    (from Taylor bounds, see :func:`_range_f1`) or |w| < W_FLOOR on all of it. Where
-    |w| >= W_FLOOR throughout, one of f1, f2 is negative throughout and the other falls
+    (from Taylor bounds, see :func:`_range_f1`) or |w| < w_floor on all of it. Where
+    |w| >= w_floor throughout, one of f1, f2 is negative throughout and the other falls
     monotonically through zero, the onset is that root, found by safeguarded Newton;
     otherwise the interval is
     halved, down to ``tol`` seconds. The time returned is one at which the predicate
@@ -567,7 +570,7 @@ def first_conflict(sa: Segment, sb: Segment, r_des: float, t_lo: float, t_hi: fl
 
     def conflict_at(t: float) -> bool:
         rx, ry, wx, wy = rel.at(t)[:4]
-        return in_conflict(rx, ry, wx, wy, r_des)
+        return in_conflict(rx, ry, wx, wy, r_des, w_floor)
 
     if conflict_at(t_lo):
         return t_lo
@@ -608,10 +611,10 @@ def first_conflict(sa: Segment, sb: Segment, r_des: float, t_lo: float, t_hi: fl
         hw = 0.5 * (hi - lo)
         k = rel.at(m)
         rmax, wmax, amax, jmax = rel.local(k, hw)
-        if wmax < W_FLOOR:
+        if wmax < w_floor:
             continue
         wmin = max(math.hypot(k[2], k[3]) - amax * hw, rel.speed_floor)
-        if wmax <= W_FLOOR * (1.0 + FLAT_W) and wmin >= W_FLOOR * (1.0 - FLAT_W):
+        if wmax <= w_floor * (1.0 + FLAT_W) and wmin >= w_floor * (1.0 - FLAT_W):
             # |w| equals the floor to 1e-6 on the whole interval: two aircraft flying the
             # same turn side by side settle there (RIPNA turns until |w| drops below it),
             # the boundary itself, whose sign is rounding
@@ -626,7 +629,7 @@ def first_conflict(sa: Segment, sb: Segment, r_des: float, t_lo: float, t_hi: fl
             # ZEM equals the threshold to 1e-7 on the whole interval (mirror-image turns
             # keep it constant): the boundary itself, where ZEM < r_des does not hold
             continue
-        if wmin > W_FLOOR:  # |w| >= W_FLOOR throughout
+        if wmin > w_floor:  # |w| >= w_floor throughout
             tc = None
             if f2 + s2 < 0.0 and falling1:
                 tc = onset(f1_at, lo, hi)  # closing throughout, ZEM falls through r_des

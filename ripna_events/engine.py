@@ -263,7 +263,7 @@ class EventEngine:
         if self.trigger != "conflict" or (pair.a.mode == "avoid" and pair.b.mode == "avoid"):
             return
         tc = first_conflict(pair.a.seg, pair.b.seg, self.p.r_des, t, hi, self.p.root_tol,
-                            rel=rel)
+                            rel=rel, w_floor=self.p.w_floor)
         if tc is None:
             return
         if tc <= t + 20.0 * self.p.root_tol and all(

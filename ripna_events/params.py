@@ -38,6 +38,7 @@ class Params:
     r_sen: float = 10.0  # mi, sensor range
     r_des: float = 6.0  # mi, desired separation (ZEM threshold)
     lam: float = 0.5  # -, lambda of eq. (5)
+    w_floor: float = 1e-6  # mi/s, relative speed below which a pair is never in conflict
     rule: str = "paper"  # turn-direction rule: "paper" or "gradient"
     # --- Dubins to destination, epsilon handover, proportional tail ---
     epsilon: float = 0.05  # rad; 0 disables the handover (exact Dubins CS path)
@@ -101,8 +102,8 @@ class Params:
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
                 raise ParameterError(f"{name} must be a positive finite number, got {value!r}")
-        nonneg = ("lam", "epsilon", "straight_tol", "pos_noise", "heading_noise_deg", "sgta_q",
-                  "sgta_floor", "sgta_right_margin")
+        nonneg = ("lam", "w_floor", "epsilon", "straight_tol", "pos_noise", "heading_noise_deg",
+                  "sgta_q", "sgta_floor", "sgta_right_margin")
         for name in nonneg:
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):

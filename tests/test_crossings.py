@@ -781,3 +781,14 @@ def test_in_conflict_agrees_with_the_zem_prediction(rx, ry, wx, wy):
 def test_docstring_examples_run():
     """The module's doctests pass."""
     assert doctest.testmod(crossings_module, raise_on_error=False).failed == 0
+
+
+def test_w_floor_parameter_sets_the_slowest_conflict():
+    """A pair closing at 5e-7 mi/s straight at each other is a conflict only below w_floor."""
+    rx, ry, wx, wy = 8.0, 0.0, -5e-7, 0.0
+    assert not in_conflict(rx, ry, wx, wy, R_DES)  # the default floor, 1e-6 mi/s
+    assert in_conflict(rx, ry, wx, wy, R_DES, w_floor=1e-9)
+    a = Line(0.0, 0.0, 0.0, 0.0, V)
+    b = Line(0.0, 8.0, 0.0, 0.0, V - 5e-7)
+    assert first_conflict(a, b, R_DES, 0.0, 10.0) is None
+    assert first_conflict(a, b, R_DES, 0.0, 10.0, w_floor=1e-9) == 0.0

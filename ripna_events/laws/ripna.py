@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from ..crossings import in_conflict
+from ..crossings import W_FLOOR, in_conflict
 from ..geometry import Point
 from ..params import Params
 from ..zem import Prediction, predict
@@ -25,8 +25,8 @@ from .base import Command, LawSpec, Observation, Own
 from .navigation import navigate
 
 
-def threat(own: Own, observations: Sequence[Observation],
-           r_des: float) -> tuple[Observation, Prediction] | None:
+def threat(own: Own, observations: Sequence[Observation], r_des: float,
+           w_floor: float = W_FLOOR) -> tuple[Observation, Prediction] | None:
     """The neighbour in conflict with least t_go (ties: lowest id), with its prediction."""
     vix = own.v * math.cos(own.psi)
     viy = own.v * math.sin(own.psi)
@@ -35,7 +35,7 @@ def threat(own: Own, observations: Sequence[Observation],
     for o in observations:
         rx, ry = o.x - own.x, o.y - own.y
         wx, wy = o.v * math.cos(o.psi) - vix, o.v * math.sin(o.psi) - viy
-        if not in_conflict(rx, ry, wx, wy, r_des):
+        if not in_conflict(rx, ry, wx, wy, r_des, w_floor):
             continue
         pred = predict(rx, ry, wx, wy)
         key = (pred.t_go, o.ident)
@@ -65,7 +65,7 @@ def decide(own: Own, dest: Point, observations: Sequence[Observation],
     >>> round(c.u, 6), c.mode
     (-0.066667, 'avoid')
     """
-    found = threat(own, observations, params.r_des)
+    found = threat(own, observations, params.r_des, params.w_floor)
     if found is None:
         return navigate(own, dest, params)
     obs, pred = found

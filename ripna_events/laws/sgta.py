@@ -92,7 +92,7 @@ def threats(own: Own, observations: Sequence[Observation],
     viy = own.v * math.sin(own.psi)
     return [o for o in observations
             if in_conflict(o.x - own.x, o.y - own.y, o.v * math.cos(o.psi) - vix,
-                           o.v * math.sin(o.psi) - viy, params.r_des)]
+                           o.v * math.sin(o.psi) - viy, params.r_des, params.w_floor)]
 
 
 def predicted_path(x: float, y: float, psi: float, v: float, u: float, turn: float,
