@@ -101,6 +101,10 @@ class Relative:
 
     def wave_bound(self, k: int) -> float:
         """Bound on the k-th time derivative (k >= 1) of |r|^2 for two arcs, else inf."""
+        return self.wave_bounds(k, k)[0]
+
+    def wave_bounds(self, k: int, k2: int) -> tuple[float, float]:
+        """wave_bound(k) and wave_bound(k2) in one call."""
         # two arcs: |r|^2 is a constant plus three sinusoids, of frequencies |omega_b|,
         # |omega_a| and |omega_b - omega_a| and amplitudes 2|C| r_b, 2|C| r_a, 2 r_a r_b
         # (C the offset of the centres). Their sum bounds every derivative and vanishes
@@ -109,10 +113,12 @@ class Relative:
         kk = self._k
         ra, oa, rb, ob = kk[5], kk[7], kk[13], kk[15]
         if not (ra and rb):
-            return math.inf
+            return math.inf, math.inf
         cc = math.hypot(kk[8] - kk[0], kk[9] - kk[1])
-        return (2.0 * cc * rb * abs(ob) ** k + 2.0 * cc * ra * abs(oa) ** k
-                + 2.0 * ra * rb * abs(ob - oa) ** k)
+        fa, fb, fd = abs(oa), abs(ob), abs(ob - oa)
+        amp_a, amp_b, amp_d = 2.0 * cc * ra, 2.0 * cc * rb, 2.0 * ra * rb
+        return (amp_b * fb ** k + amp_a * fa ** k + amp_d * fd ** k,
+                amp_b * fb ** k2 + amp_a * fa ** k2 + amp_d * fd ** k2)
 
     def at(self, t: float) -> tuple[float, float, float, float, float, float, float, float]:
         """(rx, ry, wx, wy, ax, ay, jx, jy): relative position, velocity, accel and jerk."""
@@ -164,19 +170,24 @@ class Relative:
 
     def distance(self, t: float) -> float:
         """Separation |r(t)| in miles."""
-        pxa, pya, vxa, vya, t0a, ra, tha, oma, pxb, pyb, vxb, vyb, t0b, rb, thb, omb = self._k
-        da, db = t - t0a, t - t0b
-        rx = pxb + vxb * db - pxa - vxa * da
-        ry = pyb + vyb * db - pya - vya * da
-        if ra:
-            th = tha + oma * da
-            rx -= ra * math.cos(th)
-            ry -= ra * math.sin(th)
-        if rb:
-            th = thb + omb * db
-            rx += rb * math.cos(th)
-            ry += rb * math.sin(th)
-        return math.hypot(rx, ry)
+        return _distance(self._k, t)
+
+
+def _distance(k: tuple[float, ...], t: float) -> float:
+    """|r(t)| from the 16 numbers of Relative._k (the forms of both segments)."""
+    pxa, pya, vxa, vya, t0a, ra, tha, oma, pxb, pyb, vxb, vyb, t0b, rb, thb, omb = k
+    da, db = t - t0a, t - t0b
+    rx = pxb + vxb * db - pxa - vxa * da
+    ry = pyb + vyb * db - pya - vya * da
+    if ra:
+        th = tha + oma * da
+        rx -= ra * math.cos(th)
+        ry -= ra * math.sin(th)
+    if rb:
+        th = thb + omb * db
+        rx += rb * math.cos(th)
+        ry += rb * math.sin(th)
+    return math.hypot(rx, ry)
 
 
 Motion = tuple[float, float, float, float, float, float, float, float, float, float, float,
@@ -197,6 +208,12 @@ def motion(seg: Segment) -> Motion:
     v = seg.v
     return (v, 0.0, 0.0, 0.0, seg.x0, seg.y0, v * math.cos(seg.psi), v * math.sin(seg.psi),
             seg.t0, 0.0, 0.0, 0.0)
+
+
+def separation(ma: Motion, mb: Motion, t: float) -> float:
+    """|r(t)| in miles from motion(a), motion(b): Relative(a, b).distance(t) bit for bit,
+    without building the Relative."""
+    return _distance(ma[4:] + mb[4:], t)
 
 
 # ---------------------------------------------------------------------------------------
@@ -567,20 +584,22 @@ def first_conflict(sa: Segment, sb: Segment, r_des: float, t_lo: float, t_hi: fl
     """
     if rel is None:  # callers that query one pair several times pass it in
         rel = Relative(sa, sb)
+    k = rel.at(t_lo)
+    if in_conflict(k[0], k[1], k[2], k[3], r_des, w_floor):
+        return t_lo
 
     def conflict_at(t: float) -> bool:
         rx, ry, wx, wy = rel.at(t)[:4]
         return in_conflict(rx, ry, wx, wy, r_des, w_floor)
 
-    if conflict_at(t_lo):
-        return t_lo
     if rel.straight or not t_hi > t_lo:
         return None  # ZEM is constant and t_go only decreases: no onset
     rd = r_des * (1.0 - ZEM_MARGIN)
     rd2 = rd * rd
     snap = rel.snap
     # f2 = (|r|^2)' / 2: for two arcs its derivatives are bounded by the waves of |r|^2
-    waves3, waves4 = 0.5 * rel.wave_bound(3), 0.5 * rel.wave_bound(4)
+    waves3, waves4 = rel.wave_bounds(3, 4)
+    waves3, waves4 = 0.5 * waves3, 0.5 * waves4
 
     def onset(fn: Fn, lo: float, hi: float) -> float | None:
         """The first conflict at or just after the root of a falling fn in [lo, hi]."""

@@ -21,7 +21,15 @@ from collections.abc import Sequence
 from dataclasses import replace
 
 from . import events as ev
-from .crossings import TOUCH, Relative, crossings, first_conflict, min_separation, motion
+from .crossings import (
+    TOUCH,
+    Relative,
+    crossings,
+    first_conflict,
+    min_separation,
+    motion,
+    separation,
+)
 from .engine_common import (
     Craft,
     RunResult,
@@ -175,15 +183,13 @@ class EventEngine:
         truth = []
         for j in ac.nbrs:
             other = self.air[j]
-            s = other.seg
-            pos = s.position(t)
-            truth.append(Observation(j, pos.x, pos.y, s.heading(t), other.v, s.turn_rate))
+            x, y, psi = other.seg.pose(t)
+            truth.append(Observation(j, x, y, psi, other.v, other.seg.turn_rate))
         return observe(truth, self.p, ac.rng)
 
     def _decide(self, ac: _Aircraft, t: float) -> None:
-        pos = ac.seg.position(t)
-        psi = ac.seg.heading(t)
-        own = Own(ac.ident, t, pos.x, pos.y, psi, ac.v, ac.r_min)
+        x, y, psi = ac.seg.pose(t)
+        own = Own(ac.ident, t, x, y, psi, ac.v, ac.r_min)
         obs = self._observations(ac, t) if self.law.uses_neighbours else ()
         cmd = ask_law(self.law, own, ac.dest, obs, self.p)
         hold = cmd.hold
@@ -191,7 +197,7 @@ class EventEngine:
             hold = min(hold, self.p.tau)
         ac.last_decision = t
         ac.committed_until = t + hold if cmd.commit else -NEVER
-        self._set_segment(ac, t, segment_from_state(t, pos.x, pos.y, psi, ac.v, cmd.u),
+        self._set_segment(ac, t, segment_from_state(t, x, y, psi, ac.v, cmd.u),
                           t + hold, cmd.mode)
 
     def _set_segment(self, ac: _Aircraft, t: float, seg: Segment, end: float,
@@ -241,16 +247,17 @@ class EventEngine:
         lo = t - self.delta
         if hi <= t:
             return
-        rel = Relative(a.seg, b.seg, a.motion, b.motion)
-        d = rel.distance(t)
+        d = separation(a.motion, b.motion, t)
         # a pair that cannot reach any watched radius within the horizon needs no solve
         reach = (a.v + b.v) * (hi - lo)
         p = self.p
         self._repair(pair, d, t)
+        rel = None  # built only for a pair that needs a search
         for radius, in_kind, out_kind in ((p.near_miss, ev.NEAR_IN, ev.NEAR_OUT),
                                           (p.r_sen, ev.SENSOR_IN, ev.SENSOR_OUT)):
             if abs(d - radius) > reach:
                 continue
+            rel = rel or Relative(a.seg, b.seg, a.motion, b.motion)
             for c in crossings(a.seg, b.seg, radius, lo, hi, p.root_tol, rel=rel):
                 if c.kind != TOUCH:
                     kind = in_kind if c.kind < 0 else out_kind
@@ -260,9 +267,11 @@ class EventEngine:
 
     def _predict_conflict(self, pair: _Pair, t: float, hi: float,
                           rel: Relative | None = None) -> None:
-        if self.trigger != "conflict" or (pair.a.mode == "avoid" and pair.b.mode == "avoid"):
+        a, b = pair.a, pair.b
+        if self.trigger != "conflict" or (a.mode == "avoid" and b.mode == "avoid"):
             return
-        tc = first_conflict(pair.a.seg, pair.b.seg, self.p.r_des, t, hi, self.p.root_tol,
+        rel = rel or Relative(a.seg, b.seg, a.motion, b.motion)
+        tc = first_conflict(a.seg, b.seg, self.p.r_des, t, hi, self.p.root_tol,
                             rel=rel, w_floor=self.p.w_floor)
         if tc is None:
             return
@@ -317,8 +326,8 @@ class EventEngine:
             return
         # cheap lower bound first: the separation moves at most V_a + V_b
         mid = 0.5 * (wlo + whi)
-        pa, pb = pair.a.seg.position(mid), pair.b.seg.position(mid)
-        bound = math.hypot(pb.x - pa.x, pb.y - pa.y) - (pair.a.v + pair.b.v) * (whi - mid)
+        bound = (separation(pair.a.motion, pair.b.motion, mid)
+                 - (pair.a.v + pair.b.v) * (whi - mid))
         if bound < self.min_sep:
             ap = min_separation(pair.a.seg, pair.b.seg, wlo, whi, self.p.root_tol)
             self.min_sep = min(self.min_sep, ap.distance)

@@ -61,7 +61,7 @@ class EventQueue:
     def push(self, t: float, kind: int, a: int, b: int = -1, version: int = 0) -> Event:
         """Schedule an event and return it."""
         self._seq += 1
-        ev = Event(t, kind, a, b, self._seq, version)
+        ev = tuple.__new__(Event, (t, kind, a, b, self._seq, version))  # Event(...), faster
         self._items.add(ev)
         return ev
 

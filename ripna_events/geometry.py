@@ -92,6 +92,11 @@ class Line(NamedTuple):
         """Heading in radians at time t (constant)."""
         return self.psi
 
+    def pose(self, t: float) -> tuple[float, float, float]:
+        """(x, y, heading) at time t: position(t) and heading(t) in one call."""
+        d = self.v * (t - self.t0)
+        return self.x0 + d * math.cos(self.psi), self.y0 + d * math.sin(self.psi), self.psi
+
     def velocity(self, t: float) -> Point:
         """Velocity vector in mi/s at time t (constant)."""
         return Point(self.v * math.cos(self.psi), self.v * math.sin(self.psi))
@@ -157,6 +162,12 @@ class Arc(NamedTuple):
     def heading(self, t: float) -> float:
         """Heading in radians at time t, wrapped to (-pi, pi]."""
         return wrap_angle(self.phase(t) + self.sense * (math.pi / 2))
+
+    def pose(self, t: float) -> tuple[float, float, float]:
+        """(x, y, heading) at time t: position(t) and heading(t) in one call."""
+        th = self.phase0 + self.sense * self.v / self.r * (t - self.t0)
+        return (self.cx + self.r * math.cos(th), self.cy + self.r * math.sin(th),
+                wrap_angle(th + self.sense * (math.pi / 2)))
 
     def velocity(self, t: float) -> Point:
         """Velocity vector in mi/s at time t."""

@@ -215,8 +215,7 @@ class SteppedEngine:
         crafts = [self.air[i] for i in sorted(self.air)]
         states = []
         for ac in crafts:
-            pos = ac.seg.position(t)
-            states.append((pos.x, pos.y, ac.seg.heading(t)))
+            states.append(ac.seg.pose(t))
         nbrs: dict[int, list[int]] = {}
         if len(crafts) < 2:
             self._sample(t, [])
@@ -360,9 +359,9 @@ class SteppedEngine:
         states = []
         sample = []
         for other in others:
-            pos = other.seg.position(t)
-            d = math.hypot(pos.x - flight.x, pos.y - flight.y)
-            states.append((pos.x, pos.y, other.seg.heading(t), d))
+            x, y, psi = other.seg.pose(t)
+            d = math.hypot(x - flight.x, y - flight.y)
+            states.append((x, y, psi, d))
             if d < self.watch:
                 sample.append((other.ident, d))
         self.air[ac.ident] = ac
