@@ -556,28 +556,22 @@ def test_isolate_roots_reports_a_double_root_as_touch():
 # closest approach
 # ---------------------------------------------------------------------------------------
 
-def _exact_distance(sa: Segment, sb: Segment, t: float) -> float:
-    pa, pb = sa.position(t), sb.position(t)
-    return math.hypot(pb.x - pa.x, pb.y - pa.y)
-
-
-def _golden_min(f, lo: float, hi: float) -> tuple[float, float]:
-    """Minimum of a unimodal f on [lo, hi] by golden-section search."""
-    g = (math.sqrt(5.0) - 1.0) / 2.0
+def _zoom_min(sa: Segment, sb: Segment, lo: float, hi: float) -> float:
+    """Least separation on [lo, hi] by repeated sampling: 41 points, then the two steps
+    around the least of them, until the bracket is below 1e-12 s (a different method
+    from the solver's)."""
     a, b = lo, hi
-    c, d = b - g * (b - a), a + g * (b - a)
-    fc, fd = f(c), f(d)
-    for _ in range(120):
-        if fc < fd:
-            b, d, fd = d, c, fc
-            c = b - g * (b - a)
-            fc = f(c)
-        else:
-            a, c, fc = c, d, fd
-            d = a + g * (b - a)
-            fd = f(d)
-    t = 0.5 * (a + b)
-    return t, f(t)
+    best = math.inf
+    for _ in range(60):
+        ts = np.linspace(a, b, 41)
+        d = sample_separation(sa, sb, ts)
+        k = int(np.argmin(d))
+        best = min(best, float(d[k]))
+        if b - a < 1e-12:
+            break
+        step = ts[1] - ts[0]
+        a, b = max(lo, ts[k] - step), min(hi, ts[k] + step)
+    return best
 
 
 # two arcs tangent internally, at one point with one velocity at t0: a quartic minimum
@@ -605,8 +599,8 @@ TANGENT_ARCS = (
 def test_min_separation_matches_dense_sampling_and_shapely(enc):
     """The closest approach is the global minimum of the time-synchronous separation.
 
-    Dense time-synchronous sampling, refined by golden section around the deepest
-    sampled local minima, is the oracle; the distance may exceed it by the motion over
+    Dense time-synchronous sampling, refined by repeated finer sampling around the
+    deepest sampled local minima, is the oracle; the distance may exceed it by the motion over
     the solver's time tolerance (|w| tol) plus rounding. Shapely's distance between the
     two sampled paths ignores timing (points of the two paths at different times), so
     it is only a lower bound on the synchronous minimum and is checked as such.
@@ -615,7 +609,7 @@ def test_min_separation_matches_dense_sampling_and_shapely(enc):
 
 
 def check_min_separation(sa, sb, radius, lo, hi, n: int = 20001) -> None:
-    """min_separation against dense sampling, golden-section refinement and shapely."""
+    """min_separation against dense sampling, its refinement and shapely."""
     noise = _rounding(sa, sb) + (sa.v + sb.v) * 1e-9
     app = min_separation(sa, sb, lo, hi)
     assert lo <= app.t <= hi
@@ -627,8 +621,7 @@ def check_min_separation(sa, sb, radius, lo, hi, n: int = 20001) -> None:
     step = ts[1] - ts[0]
     loc = np.nonzero((d[1:-1] < d[:-2]) & (d[1:-1] <= d[2:]))[0] + 1
     for k in loc[np.argsort(d[loc])][:4]:
-        _, dk = _golden_min(lambda t: _exact_distance(sa, sb, t), max(lo, ts[k] - step),
-                            min(hi, ts[k] + step))
+        dk = _zoom_min(sa, sb, max(lo, ts[k] - step), min(hi, ts[k] + step))
         assert app.distance <= dk + 1e-9 + noise
     # shapely: the distance between the paths (ignoring time) is a lower bound
     tp = np.linspace(lo, hi, 1001)
