@@ -165,7 +165,7 @@ class Arc(NamedTuple):
 
     def pose(self, t: float) -> tuple[float, float, float]:
         """(x, y, heading) at time t: position(t) and heading(t) in one call."""
-        th = self.phase0 + self.sense * self.v / self.r * (t - self.t0)
+        th = self.phase(t)
         return (self.cx + self.r * math.cos(th), self.cy + self.r * math.sin(th),
                 wrap_angle(th + self.sense * (math.pi / 2)))
 

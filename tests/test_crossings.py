@@ -600,8 +600,8 @@ def test_min_separation_matches_dense_sampling_and_shapely(enc):
     """The closest approach is the global minimum of the time-synchronous separation.
 
     Dense time-synchronous sampling, refined by repeated finer sampling around the
-    deepest sampled local minima, is the oracle; the distance may exceed it by the motion over
-    the solver's time tolerance (|w| tol) plus rounding. Shapely's distance between the
+    deepest sampled local minima, is the oracle; the distance may exceed it by the motion
+    over the solver's time tolerance (|w| tol) plus rounding. Shapely's distance between the
     two sampled paths ignores timing (points of the two paths at different times), so
     it is only a lower bound on the synchronous minimum and is checked as such.
     """

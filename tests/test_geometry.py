@@ -86,6 +86,13 @@ def test_heading_is_tangent_to_motion(seg, t):
 
 @settings(max_examples=200)
 @given(segments(), times)
+def test_pose_is_position_and_heading(seg, t):
+    """pose(t), the engines' one-call state, equals position(t) and heading(t) exactly."""
+    pos = seg.position(t)
+    assert seg.pose(t) == (pos.x, pos.y, seg.heading(t))
+
+
+@given(segments(), times)
 def test_velocity_is_the_derivative_of_position(seg, t):
     """velocity(t) matches the finite difference of position(t)."""
     vx, vy = _diff(seg.position, t)
