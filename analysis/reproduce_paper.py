@@ -334,9 +334,9 @@ def _times(a: float, b: float, step: float = 5.0) -> list[float]:
     return [a + (b - a) * k / n for k in range(n + 1)]
 
 
-def _mode_at(log: Sequence[tuple[float, str]], t: float) -> str:
+def _mode_at(log: Sequence[tuple[float, str, int]], t: float) -> str:
     mode = "?"
-    for t0, m in log:
+    for t0, m, _ in log:
         if t0 <= t:
             mode = m
         else:

@@ -31,7 +31,9 @@ from .crossings import (
     separation,
 )
 from .engine_common import (
+    PROGRESS_EVENTS,
     Craft,
+    Progress,
     RunResult,
     SimulationError,
     ask_law,
@@ -40,7 +42,7 @@ from .engine_common import (
 )
 from .geometry import Segment, fixed_point, segment_from_state
 from .laws import get_law
-from .laws.base import LawSpec, Observation, Own
+from .laws.base import Command, LawSpec, Observation, Own
 from .metrics import FlightRecord, Incident
 from .params import Params
 from .scenario import Flight, Traffic
@@ -53,13 +55,16 @@ ZENO_WINDOW = 1e-6  # s: events this close to the first of a run count as one in
 
 
 class _Aircraft(Craft):
-    __slots__ = ("end", "version", "mode", "nbrs", "last_decision", "pairs", "chain", "motion")
+    __slots__ = ("end", "version", "mode", "avoiding", "threat", "nbrs", "last_decision",
+                 "pairs", "chain", "motion")
 
     def __init__(self, ident: int, flight: Flight, t: float, params: Params, seed: int):
         super().__init__(ident, flight, t, params, seed)
         self.end = NEVER
         self.version = 0
         self.mode = "spawn"
+        self.avoiding = False  # Command.avoiding of the command being flown
+        self.threat = -1  # Command.threat of the command being flown
         self.nbrs: set[int] = set()
         self.last_decision = -NEVER
         self.pairs: dict[int, _Pair] = {}
@@ -90,8 +95,10 @@ class EventEngine:
     name = "event"
 
     def __init__(self, params: Params, seed: int, flights: Sequence[Flight] | None = None,
-                 law: str | LawSpec = "ripna", record: bool = False):
+                 law: str | LawSpec = "ripna", record: bool = False,
+                 progress: Progress | None = None):
         self.p = params.validate()
+        self.progress = progress
         self.seed = seed
         self.law = law if isinstance(law, LawSpec) else get_law(law)
         self.record = record
@@ -111,7 +118,7 @@ class EventEngine:
         self.incidents: list[Incident] = []
         self.flights: dict[int, FlightRecord] = {}
         self.chains: dict[int, tuple[tuple[Segment, float, float], ...]] = {}
-        self.modes: dict[int, list[tuple[float, str]]] = {}
+        self.modes: dict[int, list[tuple[float, str, int]]] = {}
         self.min_sep = math.inf
         self.counts = [0] * len(ev.KIND_NAMES)
         self.stale = 0
@@ -132,6 +139,7 @@ class EventEngine:
                     self._arrival, self._spawn, self._conflict, self._decision,
                     self._broadphase, None)
         end = NEVER
+        popped = 0
         while self.q:
             e = self.q.pop()
             if e.t > self.window_end:
@@ -154,6 +162,10 @@ class EventEngine:
                 self.counts[e.kind] += 1
             else:
                 self.stale += 1
+            popped += 1
+            if self.progress is not None and popped % PROGRESS_EVENTS == 0:
+                self.progress(e.t, self.window_end if self.window_end < NEVER else None,
+                              popped - self.stale)
             if not self.air and self.traffic.finished():
                 end = e.t
                 break
@@ -198,16 +210,17 @@ class EventEngine:
         ac.last_decision = t
         ac.committed_until = t + hold if cmd.commit else -NEVER
         self._set_segment(ac, t, segment_from_state(t, x, y, psi, ac.v, cmd.u),
-                          t + hold, cmd.mode)
+                          t + hold, cmd)
 
     def _set_segment(self, ac: _Aircraft, t: float, seg: Segment, end: float,
-                     mode: str) -> None:
+                     cmd: Command) -> None:
         for pair in ac.pairs.values():
             self._account(pair, t)
         if self.record:
             self._chain_append(ac, t)
-            self.modes.setdefault(ac.ident, []).append((t, mode))
-        ac.seg, ac.seg_t0, ac.end, ac.mode = seg, t, end, mode
+            self.modes.setdefault(ac.ident, []).append((t, cmd.mode, cmd.threat))
+        ac.seg, ac.seg_t0, ac.end, ac.mode = seg, t, end, cmd.mode
+        ac.avoiding, ac.threat = cmd.avoiding, cmd.threat
         ac.motion = motion(seg)
         ac.version += 1
         if end < NEVER:
@@ -268,7 +281,7 @@ class EventEngine:
     def _predict_conflict(self, pair: _Pair, t: float, hi: float,
                           rel: Relative | None = None) -> None:
         a, b = pair.a, pair.b
-        if self.trigger != "conflict" or (a.mode == "avoid" and b.mode == "avoid"):
+        if self.trigger != "conflict" or (a.avoiding and b.avoiding):
             return
         rel = rel or Relative(a.seg, b.seg, a.motion, b.motion)
         tc = first_conflict(a.seg, b.seg, self.p.r_des, t, hi, self.p.root_tol,
@@ -276,7 +289,7 @@ class EventEngine:
         if tc is None:
             return
         if tc <= t + 20.0 * self.p.root_tol and all(
-                ac.last_decision >= t for ac in (pair.a, pair.b) if ac.mode != "avoid"):
+                ac.last_decision >= t for ac in (pair.a, pair.b) if not ac.avoiding):
             # both already decided now and saw no conflict: the onset is within rounding
             # of t (the law and the engine round r and w differently; the onset found can
             # even lie an ulp after t), so ask again
@@ -418,7 +431,7 @@ class EventEngine:
         """
         for ac in (pair.a, pair.b):
             if (ac.last_decision < t and ac.committed_until <= t
-                    and not (skip_avoiding and ac.mode == "avoid")):
+                    and not (skip_avoiding and ac.avoiding)):
                 self._decide(ac, t)
 
     # ------------------------------------------------------------------ aircraft handlers
@@ -524,12 +537,13 @@ class EventEngine:
 
 def simulate(params: Params | None = None, seed: int = 0,
              flights: Sequence[Flight] | None = None, law: str | LawSpec | None = None,
-             record: bool = False) -> RunResult:
+             record: bool = False, progress: Progress | None = None) -> RunResult:
     """Run one simulation with the event-driven engine.
 
     ``flights=None`` flies the random-flights case at ``params.density``; otherwise the
     given flights. ``law`` defaults to RIPNA. ``record`` keeps every aircraft's segment
-    chain (segment, t_start, t_end) in the result.
+    chain (segment, t_start, t_end) and its command log (t, mode, threat) in the result.
+    ``progress(t, t_end, events)`` is called now and then (engine_common.Progress).
 
     >>> from ripna_events.scenario import toward
     >>> r = simulate(Params(), flights=[toward(0.0, 0.0, 50.0, 0.0)])
@@ -537,4 +551,4 @@ def simulate(params: Params | None = None, seed: int = 0,
     1.0
     """
     p = params or Params()
-    return EventEngine(p, seed, flights, law or "ripna", record).run()
+    return EventEngine(p, seed, flights, law or "ripna", record, progress).run()

@@ -8,7 +8,7 @@ the two cannot drift apart. Units: miles, seconds, radians; headings CCW from +x
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -20,6 +20,13 @@ from .scenario import Flight
 from .sensing import noise_stream
 
 Chain = tuple[tuple[Segment, float, float], ...]
+
+Progress = Callable[[float, float | None, int], None]
+"""``progress(t, t_end, count)``: a run has reached simulated time t (s); t_end is the
+window end once the window has opened (None before, or for traffic that ends by itself);
+count is the events processed (event engine) or decisions taken (stepped engine) so far."""
+PROGRESS_EVENTS = 4096  # the event engine reports progress once per this many events
+PROGRESS_STEPS = 200  # the stepped engine reports once per this many steps
 
 
 class SimulationError(RuntimeError):
@@ -43,8 +50,8 @@ class RunResult:
     wall_s: float
     cpu_s: float
     chains: dict[int, tuple[tuple[Segment, float, float], ...]] | None = field(default=None)
-    # with record=True (event engine): per aircraft the (start time, mode) of each decision
-    modes: dict[int, tuple[tuple[float, str], ...]] | None = field(default=None)
+    # with record=True: per aircraft the (start time, mode, threat id or -1) of each command
+    modes: dict[int, tuple[tuple[float, str, int], ...]] | None = field(default=None)
 
     def to_dict(self, detail: bool = False) -> dict[str, Any]:
         """Plain JSON-ready dict; ``detail`` adds incidents and flights."""
@@ -128,7 +135,7 @@ def make_result(seed: int, engine: str, law: str, params: Params,
                 window_start: float | None, end: float, min_sep: float,
                 counts: dict[str, int], wall: float, cpu: float,
                 chains: Mapping[int, Chain] | None,
-                modes: Mapping[int, Sequence[tuple[float, str]]] | None = None) -> RunResult:
+                modes: Mapping[int, Sequence[tuple[float, str, int]]] | None = None) -> RunResult:
     """Assemble a RunResult: incidents in (start, a, b) order, flights by id, the metrics
     over [window_start, end] (a run that never opened its window measures [end, end]),
     min_sep as None when no pair came near (infinite)."""

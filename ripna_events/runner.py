@@ -14,6 +14,7 @@ from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
 from .engine import EventEngine, RunResult
+from .engine_common import Progress
 from .metrics import estimate
 from .params import ParameterError, Params
 from .scenario import Flight
@@ -27,14 +28,16 @@ SUMMARY_FIELDS = ("near_misses", "near_misses_spawn_born", "distinct_pairs", "pa
 
 
 def run_one(params: Params, seed: int, law: str = "ripna", engine: str = "event",
-            flights: Sequence[Flight] | None = None, record: bool = False) -> RunResult:
-    """One run of ``engine`` ("event" or "stepped", the latter with ``params.dt``)."""
+            flights: Sequence[Flight] | None = None, record: bool = False,
+            progress: Progress | None = None) -> RunResult:
+    """One run of ``engine`` ("event" or "stepped", the latter with ``params.dt``);
+    ``progress`` as in :data:`ripna_events.engine_common.Progress`."""
     if engine == "event":
-        return EventEngine(params, seed, flights, law, record).run()
+        return EventEngine(params, seed, flights, law, record, progress).run()
     if engine == "stepped":
         from .stepped import SteppedEngine
 
-        return SteppedEngine(params, seed, flights, law, record).run()
+        return SteppedEngine(params, seed, flights, law, record, progress).run()
     raise ValueError(f"unknown engine {engine!r}; known engines: {', '.join(ENGINES)}")
 
 

@@ -4,8 +4,9 @@ Steps of ``params.dt`` seconds on the grid t_k = t_0 + k dt (t_0 the first spawn
 every boundary all airborne aircraft decide from one snapshot: each observes (through
 :func:`ripna_events.sensing.observe`, with its own noise stream) the neighbours whose true
 distance is below ``r_sen`` and the turn rate they flew in the step just ended, and asks
-the same law code as the event engine. Every command is then held for the whole step —
-``Command.hold`` is ignored — and flown exactly, as a line or an arc. Nothing in between
+the same law code as the event engine. Every command is then held for the whole step
+(``Command.hold`` only matters for a committed command, ``Command.commit``, which is
+honoured to its end) and flown exactly, as a line or an arc. Nothing in between
 is integrated; the trajectories are chains of exact segments like the event engine's.
 
 Separations are *sampled*: at every boundary, and for a new aircraft at its spawn. A
@@ -38,8 +39,10 @@ import numpy as np
 
 from .crossings import ENTRY, crossings, min_separation
 from .engine_common import (
+    PROGRESS_STEPS,
     Chain,
     Craft,
+    Progress,
     RunResult,
     ask_law,
     flight_record,
@@ -47,7 +50,7 @@ from .engine_common import (
 )
 from .geometry import Segment, fixed_point, segment_from_state
 from .laws import get_law
-from .laws.base import LawSpec, Observation, Own
+from .laws.base import Command, LawSpec, Observation, Own
 from .metrics import FlightRecord, Incident
 from .params import ParameterError, Params
 from .scenario import Flight, Traffic
@@ -115,12 +118,13 @@ def _triu(n: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 class _Craft(Craft):
-    __slots__ = ("u", "chain")
+    __slots__ = ("u", "chain", "shown")
 
     def __init__(self, ident: int, flight: Flight, t: float, params: Params, seed: int):
         super().__init__(ident, flight, t, params, seed)
         self.u = 0.0  # the turn rate being flown (the command, exactly as the law gave it)
         self.chain: list[tuple[Segment, float, float]] = []
+        self.shown: tuple[str, int] | None = None  # the (mode, threat) last logged
 
 
 class _Snapshot(NamedTuple):
@@ -145,8 +149,10 @@ class SteppedEngine:
     name = "stepped"
 
     def __init__(self, params: Params, seed: int, flights: Sequence[Flight] | None = None,
-                 law: str | LawSpec = "ripna", record: bool = False):
+                 law: str | LawSpec = "ripna", record: bool = False,
+                 progress: Progress | None = None):
         self.p = params.validate()
+        self.progress = progress
         if params.k_gain * params.dt >= 2.0:
             raise ParameterError(
                 f"k_gain * dt = {params.k_gain * params.dt:g} >= 2: the stepped "
@@ -166,6 +172,7 @@ class SteppedEngine:
         self.incidents: list[Incident] = []
         self.flights: dict[int, FlightRecord] = {}
         self.chains: dict[int, Chain] = {}
+        self.modes: dict[int, list[tuple[float, str, int]]] = {}
         self.min_sep = math.inf
         self.counts = {"steps": 0, "decisions": 0, "spawn": 0, "arrival": 0}
         self.stop: float | None = None  # set when explicit traffic has all arrived
@@ -190,6 +197,9 @@ class SteppedEngine:
             t_next = min(self.t0 + (k + 1) * p.dt, self.window_end)
             self._decide_all(t, snap)
             self.counts["steps"] += 1
+            if self.progress is not None and self.counts["steps"] % PROGRESS_STEPS == 0:
+                self.progress(t, self.window_end if self.window_end < NEVER else None,
+                              self.counts["decisions"])
             self._advance(t, t_next, snap.crafts, snap.states)
             if self.stop is not None:
                 end = self.stop
@@ -207,7 +217,8 @@ class SteppedEngine:
         return make_result(self.seed, self.name, self.law.name, self.p, self.incidents,
                            self.flights, self.window_start, end, self.min_sep,
                            dict(self.counts), wall, cpu,
-                           self.chains if self.record else None)
+                           self.chains if self.record else None,
+                           self.modes if self.record else None)
 
     # ------------------------------------------------------------------ a boundary
     def _snapshot(self, t: float) -> _Snapshot:
@@ -257,10 +268,10 @@ class SteppedEngine:
         """Every aircraft's command from the one snapshot, then all of them flown."""
         crafts, states, nbrs = snap
         uses = self.law.uses_neighbours
-        commands = []
+        commands: list[Command | None] = []
         for i, ac in enumerate(crafts):
             if ac.committed_until > t + SNAP:
-                commands.append(ac.u)  # the law committed to it for its whole hold
+                commands.append(None)  # the law committed to its command for its whole hold
                 continue
             x, y, psi = states[i]
             obs: tuple[Observation, ...] = ()
@@ -271,19 +282,26 @@ class SteppedEngine:
             own = Own(ac.ident, t, x, y, psi, ac.v, ac.r_min)
             cmd = ask_law(self.law, own, ac.dest, obs, self.p)
             ac.committed_until = t + cmd.hold if cmd.commit else -math.inf
-            commands.append(cmd.u)
+            commands.append(cmd)
             self.counts["decisions"] += 1
         for i, ac in enumerate(crafts):
-            self._fly(ac, t, states[i], commands[i])
+            chosen = commands[i]
+            if chosen is not None:
+                self._fly(ac, t, states[i], chosen)
 
-    def _fly(self, ac: _Craft, t: float, state: tuple[float, float, float], u: float) -> None:
-        """Fly turn rate u from t on; the same rate keeps the same exact segment."""
-        if u == ac.u:
+    def _fly(self, ac: _Craft, t: float, state: tuple[float, float, float],
+             cmd: Command) -> None:
+        """Fly cmd.u from t on; the same rate keeps the same exact segment. With ``record``
+        the (t, mode, threat) of every change of command is logged."""
+        if self.record and (cmd.mode, cmd.threat) != ac.shown:
+            ac.shown = (cmd.mode, cmd.threat)
+            self.modes.setdefault(ac.ident, []).append((t, cmd.mode, cmd.threat))
+        if cmd.u == ac.u:
             return
         if self.record and t > ac.seg_t0:
             ac.chain.append((ac.seg, ac.seg_t0, t))
         x, y, psi = state
-        ac.seg, ac.seg_t0, ac.u = segment_from_state(t, x, y, psi, ac.v, u), t, u
+        ac.seg, ac.seg_t0, ac.u = segment_from_state(t, x, y, psi, ac.v, cmd.u), t, cmd.u
 
     # ------------------------------------------------------------------ inside a step
     def _advance(self, t: float, t_next: float, crafts: list[_Craft],
@@ -386,9 +404,8 @@ class SteppedEngine:
             own = Own(ac.ident, t, flight.x, flight.y, flight.psi, ac.v, ac.r_min)
             cmd = ask_law(self.law, own, ac.dest, obs, self.p)
             ac.committed_until = t + cmd.hold if cmd.commit else -math.inf
-            u = cmd.u
             self.counts["decisions"] += 1
-            self._fly(ac, t, (flight.x, flight.y, flight.psi), u)
+            self._fly(ac, t, (flight.x, flight.y, flight.psi), cmd)
         return ac
 
     # ------------------------------------------------------------------ bookkeeping

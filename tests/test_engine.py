@@ -421,9 +421,9 @@ def unanswered_conflicts(res: RunResult, p: Params) -> list[str]:
     state = {i: _sample_states(c, ts) for i, c in res.chains.items()}
     problems = []
     for i, log in res.modes.items():
-        times = np.array([t for t, _ in log])
+        times = np.array([t for t, _, _ in log])
         k = np.searchsorted(times, ts, "right") - 1
-        modes = np.array([m for _, m in log] + ["none"])[k]  # k = -1: not spawned yet
+        modes = np.array([m for _, m, _ in log] + ["none"])[k]  # k = -1: not spawned yet
         idle = (modes != "avoid") & (ts - times[np.maximum(k, 0)] > 1e-6) & (k >= 0)
         xi, yi, ui, vi = state[i]
         for j, (xj, yj, uj, vj) in state.items():

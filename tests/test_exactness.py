@@ -25,7 +25,7 @@ def _unanswered_conflicts(seed: int, tau: float, step: float = 0.05) -> list[str
     params = Params(density=8, tau=tau, **SMALL)
     res = EventEngine(params, seed, None, "ripna", record=True).run()
     chains = res.chains or {}
-    modes = {(i, t0): m for i, log in (res.modes or {}).items() for t0, m in log}
+    modes = {(i, t0): m for i, log in (res.modes or {}).items() for t0, m, _ in log}
     found = []
     for i, chain in chains.items():
         for _seg, t0, t1 in chain:

@@ -50,12 +50,16 @@ class Command(NamedTuple):
     state for logs and metrics ("straight", "dubins", "tail", "avoid", ...). ``commit``
     says the law commits to the command for all of ``hold`` (SGTA's decision period):
     neither engine asks the law again before the hold ends, whatever else happens.
+    ``avoiding`` declares that the command avoids a neighbour (rather than navigating),
+    and ``threat`` names the neighbour it avoids (-1: none, or several at once).
     """
 
     u: float
     hold: float
     mode: str
     commit: bool = False
+    avoiding: bool = False
+    threat: int = -1
 
 
 Decide = Callable[[Own, Point, Sequence[Observation], Params], Command]

@@ -71,7 +71,8 @@ def decide(own: Own, dest: Point, observations: Sequence[Observation],
     obs, pred = found
     radius = own.r_min * math.exp(params.lam * pred.zem / params.r_des)
     sense = turn_sense(own, obs, pred.los_rate, params.rule)
-    return Command(sense * own.v / radius, params.tau, "avoid")
+    return Command(sense * own.v / radius, params.tau, "avoid", avoiding=True,
+                   threat=obs.ident)
 
 
 SPEC = LawSpec("ripna", decide, "conflict", True)

@@ -272,7 +272,8 @@ def decide(own: Own, dest: Point, observations: Sequence[Observation],
         return Command(nav.u, min(nav.hold, params.tau), nav.mode)
     ev = _deliberate(own, dest, found, params, nav)
     if ev.rejectable and ev.choice != 0:
-        return Command(ev.rates[ev.choice], params.sgta_period, "avoid", commit=True)
+        return Command(ev.rates[ev.choice], params.sgta_period, "avoid", commit=True,
+                       avoiding=True)
     return Command(nav.u, min(nav.hold, params.sgta_period), nav.mode)
 
 
