@@ -10,6 +10,8 @@ Units throughout: miles, seconds, radians; headings counter-clockwise from +x.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from .engine import EventEngine, RunResult, SimulationError, simulate
 from .laws import LAWS, Command, LawSpec, Observation, Own, get_law
 from .metrics import Estimate, FlightRecord, Incident, Metrics, estimate
@@ -19,9 +21,23 @@ from .scenario import Flight, ScenarioError, load_flights, toward
 
 __version__ = "0.1.0"
 
+
+def write_replay(result: RunResult, path: str | Path, title: str | None = None) -> Path:
+    """Write a recorded run (``record=True``) as one self-contained HTML replay page.
+
+    The page holds the exact segment chains and evaluates positions in closed form;
+    see :func:`ripna_events.viewer.write_replay` and docs/replay.md. The viewer module is
+    imported only here, when a replay is asked for.
+    """
+    from .viewer import write_replay as write
+
+    return write(result, path, title)
+
+
 __all__ = [
     "LAWS", "Command", "Estimate", "EventEngine", "Flight", "FlightRecord", "Incident",
     "LawSpec", "Metrics", "Observation", "Own", "ParameterError", "Params", "RunResult",
     "ScenarioError", "SimulationError", "estimate", "get_law", "load_flights", "run_many",
     "run_one", "simulate", "summarize_runs", "toward",
+    "write_replay",
 ]

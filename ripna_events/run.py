@@ -2,7 +2,9 @@
 
 Runs the random-flights test case (or a scenario file) and prints near misses and
 efficiency. ``--json`` prints exactly one JSON document on stdout; ``--out FILE.jsonl``
-writes one line per run. Bad input gets one line on stderr and exit code 2.
+writes one line per run; ``--replay FILE.html`` writes an exact replay page of each run
+(one file per seed when there are several). Bad input gets one line on stderr and exit
+code 2.
 """
 
 from __future__ import annotations
@@ -80,6 +82,10 @@ def _parser() -> argparse.ArgumentParser:
                    help="fly the flights of a .json or .csv file instead of random flights")
     p.add_argument("--out", default=None, metavar="FILE.jsonl",
                    help="write one JSON line per run (with incidents and flights)")
+    p.add_argument("--replay", default=None, metavar="FILE.html",
+                   help="write a self-contained HTML replay of the run (exact segments, "
+                        "opens offline); with several runs one file per seed, "
+                        "FILE-seedN.html")
     p.add_argument("--json", action="store_true",
                    help="print one JSON document (params, runs, summary) on stdout")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
@@ -160,6 +166,27 @@ def _table(params: Params, law: str, engine: str, seeds: Sequence[int],
     return "\n".join(lines)
 
 
+def replay_paths(path: str, seeds: Sequence[int]) -> dict[int, Path]:
+    """Where ``--replay path`` writes each seed's page: ``path`` itself for one run, else
+    ``stem-seedN`` plus the suffix beside it. Raises UsageError for a folder or a missing
+    parent folder.
+
+    >>> {k: str(v) for k, v in replay_paths("run.html", [3, 4]).items()}
+    {3: 'run-seed3.html', 4: 'run-seed4.html'}
+    """
+    base = Path(path)
+    if len(seeds) == 1:
+        paths = {seeds[0]: base}
+    else:
+        paths = {s: base.with_name(f"{base.stem}-seed{s}{base.suffix}") for s in seeds}
+    for target in paths.values():
+        if target.is_dir() or not base.name:
+            raise UsageError(f"--replay: {target} is a folder; give a file name such as run.html")
+        if not target.parent.is_dir():
+            raise UsageError(f"--replay: folder {target.parent} does not exist")
+    return paths
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit code (0 ok, 2 bad input, 1 simulation failure)."""
     try:
@@ -184,19 +211,32 @@ def main(argv: Sequence[str] | None = None) -> int:
         out_file = Path(ns.out) if ns.out else None
         if out_file is not None and not out_file.parent.exists():
             raise UsageError(f"--out: folder {out_file.parent} does not exist")
+        replays = replay_paths(ns.replay, seeds) if ns.replay else {}
     except (UsageError, ParameterError, ScenarioError) as exc:
         print(f"ripna_events: error: {exc}", file=sys.stderr)
         return 2
 
     def progress(done: int, total: int, res: RunResult) -> None:
+        if res.seed in replays:
+            from .viewer import write_replay
+
+            title = f"ripna_events replay: {ns.scenario or f'density {params.density}'}, " \
+                    f"law {ns.law}, {ns.engine} engine, seed {res.seed}"
+            try:
+                write_replay(res, replays[res.seed], title)
+            except OSError as exc:
+                raise UsageError(f"--replay: cannot write {replays[res.seed]}: "
+                                 f"{exc.strerror or exc}") from None
+            if not ns.quiet:
+                print(f"replay written to {replays[res.seed]}", file=sys.stderr, flush=True)
         if total > 1 and not ns.quiet:
             print(f"run {done}/{total} done (seed {res.seed}, {res.wall_s:.1f} s)",
                   file=sys.stderr, flush=True)
 
     try:
         results = run_many(params, seeds, ns.law, ns.engine, flights, ns.workers,
-                           ns.scheduler, progress)
-    except ScenarioError as exc:
+                           ns.scheduler, progress, record=bool(replays))
+    except (ScenarioError, UsageError) as exc:
         print(f"ripna_events: error: {exc}", file=sys.stderr)
         return 2
     except (SimulationError, RuntimeError) as exc:

@@ -41,9 +41,9 @@ def run_one(params: Params, seed: int, law: str = "ripna", engine: str = "event"
     raise ValueError(f"unknown engine {engine!r}; known engines: {', '.join(ENGINES)}")
 
 
-def _job(args: tuple[Params, int, str, str, Sequence[Flight] | None]) -> RunResult:
-    params, seed, law, engine, flights = args
-    return run_one(params, seed, law, engine, flights)
+def _job(args: tuple[Params, int, str, str, Sequence[Flight] | None, bool]) -> RunResult:
+    params, seed, law, engine, flights, record = args
+    return run_one(params, seed, law, engine, flights, record)
 
 
 def default_workers() -> int:
@@ -58,17 +58,18 @@ def run_many(params: Params, seeds: Sequence[int], law: str = "ripna",
              engine: str = "event", flights: Sequence[Flight] | None = None,
              workers: int | None = None, scheduler: str | None = None,
              progress: Callable[[int, int, RunResult], None] | None = None,
-             ) -> list[RunResult]:
+             record: bool = False) -> list[RunResult]:
     """Run every seed and return the results in seed order.
 
     ``workers`` processes on this machine (default: its cores; 1 runs in this process),
     or, with ``scheduler`` (a Dask scheduler address such as "tcp://host:8786"), on a
-    Dask cluster. ``progress(done, total, result)`` is called as runs finish.
+    Dask cluster. ``progress(done, total, result)`` is called as runs finish. ``record``
+    keeps every run's segment chains and mode log (for replays); it changes no result.
     """
     params.validate()
     if any(int(s) < 0 for s in seeds):
         raise ParameterError("seeds must be whole numbers >= 0")
-    jobs = [(params, int(s), law, engine, flights) for s in seeds]
+    jobs = [(params, int(s), law, engine, flights, record) for s in seeds]
     total = len(jobs)
     results: dict[int, RunResult] = {}
 

@@ -179,3 +179,16 @@ def sample_chain(chain: Sequence[tuple[Segment, float, float]],
         if i1 > i0:
             xs[i0:i1], ys[i0:i1] = sample_positions(seg, ts[i0:i1])
     return xs, ys
+
+
+def chain_poses(chains: dict[int, Sequence[tuple[Segment, float, float]]],
+                t: float) -> dict[int, tuple[float, float, float]]:
+    """The engine's (x, y, heading) of every aircraft airborne at time t (s), from its
+    recorded chain: the segment whose [t_start, t_end] holds t (at a joint, the later)."""
+    out = {}
+    for ident, chain in chains.items():
+        if not chain or not chain[0][1] <= t <= chain[-1][2]:
+            continue
+        seg = next(s for s, t0, _ in reversed(chain) if t0 <= t)
+        out[ident] = seg.pose(t)
+    return out
