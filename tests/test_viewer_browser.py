@@ -1,0 +1,166 @@
+"""The replay page in a real browser: headless Chromium driven through selenium.
+
+The page is asked, through its documented hook ``window.replay``, for the positions it
+computes, and they are compared with the engine's. Without Chromium, chromedriver or
+selenium the tests are skipped with the reason; under CI (the CI variable set) they fail
+instead, so CI can never skip them silently.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+import ripna_events as rp
+
+from .common import chain_poses
+from .test_viewer import angle_gap, check_times, recorded
+
+BROWSERS = ("chromium", "chromium-browser", "google-chrome")
+FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+         "--disable-background-networking", "--disable-component-update", "--disable-sync",
+         "--window-size=1280,800")
+
+
+def missing(reason: str) -> None:
+    """No browser here: skip with the reason, or fail when running under CI."""
+    if os.environ.get("CI"):
+        pytest.fail(f"CI must run the browser tests, but: {reason}")
+    pytest.skip(reason)
+
+
+def _why_not() -> str | None:
+    try:
+        import selenium  # noqa: F401
+    except ImportError:
+        return "selenium is not installed (pip install '.[test]')"
+    if not any(shutil.which(b) for b in BROWSERS) or not shutil.which("chromedriver"):
+        return ("no Chromium with chromedriver on PATH "
+                "(Debian: apt-get install chromium chromium-driver)")
+    return None
+
+
+@pytest.fixture(scope="module")
+def browser() -> Iterator[Any]:
+    """One headless Chromium for the module, with a fresh profile; None if unavailable."""
+    if _why_not() is not None:
+        yield None
+        return
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+
+    options = webdriver.ChromeOptions()
+    options.binary_location = next(str(shutil.which(b)) for b in BROWSERS if shutil.which(b))
+    profile = tempfile.mkdtemp(prefix="replay-test-profile-")
+    for flag in (*FLAGS, f"--user-data-dir={profile}"):
+        options.add_argument(flag)
+    options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    driver = webdriver.Chrome(options=options, service=Service(shutil.which("chromedriver")))
+    try:
+        yield driver
+    finally:
+        driver.quit()
+        shutil.rmtree(profile, ignore_errors=True)
+
+
+def need(browser: Any) -> Any:
+    """The driver, or skip / fail (under CI) saying why there is none."""
+    if browser is None:
+        missing(_why_not() or "the browser did not start")
+    return browser
+
+
+def open_page(driver: Any, path: Path) -> None:
+    """Load a replay page and wait until its data is decoded."""
+    driver.get(path.resolve().as_uri())
+    err = driver.execute_async_script(
+        "const done = arguments[arguments.length - 1];"
+        "window.replay.ready.then(() => done(null), (e) => done(String(e)));")
+    assert err is None, err
+
+
+def console_errors(driver: Any) -> list[dict[str, Any]]:
+    """Console entries at level SEVERE since the last call."""
+    return [e for e in driver.get_log("browser") if e.get("level") == "SEVERE"]
+
+
+@pytest.mark.parametrize("kind", ["event-scenario", "event-random", "stepped-random"])
+def test_browser_positions_match_the_engine(browser: Any, tmp_path: Path, kind: str) -> None:
+    """window.replay.positionsAt(t) gives the engine's poses to 1e-6 mi, loading nothing."""
+    driver = need(browser)
+    res = recorded(kind)
+    assert res.chains is not None
+    path = rp.write_replay(res, tmp_path / "run.html")
+    open_page(driver, path)
+    times = check_times(res, 25)
+    pages = driver.execute_script(
+        "return arguments[0].map((t) => window.replay.positionsAt(t));", times)
+    for t, page in zip(times, pages, strict=True):
+        want = chain_poses(res.chains, t)
+        got = {int(k): v for k, v in page.items()}
+        assert set(got) == set(want), t
+        for ident, (x, y, psi) in want.items():
+            gx, gy, gpsi = got[ident]
+            assert math.hypot(gx - x, gy - y) <= 1e-6, (t, ident)
+            assert angle_gap(gpsi, psi) <= 1e-6, (t, ident)
+    assert driver.execute_script("return performance.getEntriesByType('resource').length") == 0
+    assert console_errors(driver) == []
+
+
+def test_clicking_an_incident_jumps_to_its_start(browser: Any, tmp_path: Path) -> None:
+    """A click on an incident's row sets the time to its start and highlights its pair."""
+    driver = need(browser)
+    from selenium.webdriver.common.by import By
+
+    res = recorded("event-random")
+    assert len(res.incidents) >= 2
+    open_page(driver, rp.write_replay(res, tmp_path / "run.html"))
+    rows = driver.find_elements(By.CSS_SELECTOR, "#incidents tbody tr")
+    assert len(rows) == len(res.incidents)
+    for k in (1, 0):
+        inc = res.incidents[k]
+        rows[k].click()
+        t = driver.execute_script("return window.replay.time();")
+        assert abs(t - inc.start) <= 1e-9
+        assert driver.execute_script("return window.replay.highlighted();") == [inc.a, inc.b]
+        assert driver.execute_script("return window.replay.selected();") == inc.a
+        assert "selected" in (rows[k].get_attribute("class") or "")
+        both = driver.execute_script("return window.replay.positionsAt(arguments[0]);", t)
+        (xa, ya, _), (xb, yb, _) = both[str(inc.a)], both[str(inc.b)]
+        assert math.hypot(xb - xa, yb - ya) <= res.params["near_miss"] + 1e-6
+    assert console_errors(driver) == []
+
+
+def test_keyboard_plays_pauses_and_steps(browser: Any, tmp_path: Path) -> None:
+    """Space toggles play; the right arrow steps the paused time by 1 s."""
+    driver = need(browser)
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.common.keys import Keys
+
+    open_page(driver, rp.write_replay(recorded("event-scenario"), tmp_path / "run.html"))
+    body = driver.find_element(By.TAG_NAME, "body")
+    body.send_keys(Keys.SPACE)
+    assert driver.execute_script("return window.replay.playing();") is True
+    body.send_keys(Keys.SPACE)
+    assert driver.execute_script("return window.replay.playing();") is False
+    driver.execute_script("window.replay.setTime(100);")
+    body.send_keys(Keys.ARROW_RIGHT)
+    assert driver.execute_script("return window.replay.time();") == 101
+    assert console_errors(driver) == []
+
+
+def test_missing_browser_skips_here_and_fails_under_ci(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Without a browser the tests skip, except under CI, where they fail."""
+    monkeypatch.delenv("CI", raising=False)
+    with pytest.raises(pytest.skip.Exception, match="no browser"):
+        missing("no browser")
+    monkeypatch.setenv("CI", "true")
+    with pytest.raises(pytest.fail.Exception, match="no browser"):
+        missing("no browser")
