@@ -6,6 +6,7 @@
 //   line (kind 0):   d = v * (t - t0);  x = a + d cos c;  y = b + d sin c;  heading = c
 //   arc (kind +-1):  th = c + kind * v / r * (t - t0);
 //                    x = a + r cos th;  y = b + r sin th;  heading = th + kind * pi / 2
+// with headings wrapped to (-pi, pi] (wrap below).
 // (a, b, c are x0, y0, psi on a line and the centre cx, cy and phase0 on an arc.)
 // Aircraft i flies segments seg_offset[i] .. seg_offset[i+1]-1, each from its t0 to the
 // next one's t0, the last to end[i]; at a shared instant the later segment is used.
@@ -80,7 +81,7 @@
     const kind = KIND[k];
     if (kind === 0) {
       const d = V[k] * (t - T0[k]);
-      return [A[k] + d * Math.cos(C[k]), B[k] + d * Math.sin(C[k]), C[k]];
+      return [A[k] + d * Math.cos(C[k]), B[k] + d * Math.sin(C[k]), wrap(C[k])];
     }
     const th = C[k] + kind * V[k] / R[k] * (t - T0[k]);
     return [A[k] + R[k] * Math.cos(th), B[k] + R[k] * Math.sin(th), wrap(th + kind * Math.PI / 2)];
@@ -127,7 +128,7 @@
   // ---------------------------------------------------------------- state
   const state = {
     t: doc.t_first, playing: false, speed: 10, trail: 60, sen: false, des: false,
-    snap: doc.engine === "stepped", selected: null, incident: -1,
+    snap: doc.engine === "stepped", selected: null, incident: -1, follow: false,
     view: null, lastFrame: null,
   };
   const tFirst = doc.t_first, tLast = doc.t_last;
@@ -205,6 +206,10 @@
     if (!T0 || !state.view) return;
     const dpr = window.devicePixelRatio || 1;
     const g = ctx, s = state.view.scale, t = shownTime();
+    if (state.follow && state.selected !== null) {
+      const p = poseOf(indexById.get(state.selected), t);
+      if (p) { state.view.cx = p[0]; state.view.cy = p[1]; }
+    }
     g.setTransform(dpr, 0, 0, dpr, 0, 0);
     g.clearRect(0, 0, canvas.clientWidth, canvas.clientHeight);
     // the outer (spawn) and inner (destination) circles, centred on the origin
@@ -322,11 +327,13 @@
       g.fillStyle = "#eef2f6";
       g.fillRect(xOf(doc.window_start), 0, xOf(Math.min(doc.window_end, tLast)) - xOf(doc.window_start), h);
     }
-    doc.incidents.forEach((inc, k) => {
+    const bar = (inc, colour) => {
       const x0 = xOf(inc.start), x1 = Math.max(xOf(inc.end), x0 + 2);
-      g.fillStyle = k === state.incident ? "#c2185b" : inc.spawn_born ? "#f28e2b" : "#e15759";
+      g.fillStyle = colour;
       g.fillRect(x0, 3, x1 - x0, h - 6);
-    });
+    };
+    for (const inc of doc.incidents) bar(inc, inc.spawn_born ? "#f28e2b" : "#e15759");
+    if (state.incident >= 0) bar(doc.incidents[state.incident], "#c2185b");  // on top
     g.fillStyle = "#111";
     g.fillRect(xOf(state.t) - 1, 0, 2, h);
   }
@@ -344,6 +351,17 @@
     el("clock").textContent = text + ", " + airborne + " airborne";
     el("play").textContent = state.playing ? "pause" : "play";
     const info = el("info");
+    const inc = state.incident >= 0 ? doc.incidents[state.incident] : null;
+    if (inc) {
+      const pa = poseOf(indexById.get(inc.a), t), pb = poseOf(indexById.get(inc.b), t);
+      el("incident-info").textContent = "Incident " + inc.a + " \u2013 " + inc.b + ": " +
+        fmt(inc.start, 2) + "\u2013" + fmt(inc.end, 2) + " s, closest " +
+        fmt(inc.min_separation, 3) + " mi at " + fmt(inc.t_min, 2) + " s" +
+        (inc.spawn_born ? ", began at a spawn" : "") + (inc.censored ? ", still open at the end" : "") +
+        (pa && pb ? "; now " + fmt(Math.hypot(pa[0] - pb[0], pa[1] - pb[1]), 3) + " mi" : "");
+    } else {
+      el("incident-info").textContent = "";
+    }
     if (state.selected === null) {
       info.innerHTML = '<span class="muted">Click an aircraft.</span>';
       return;
@@ -408,8 +426,10 @@
       el("snap").checked = state.snap;
       el("snap").addEventListener("change", (e) => { state.snap = e.target.checked; draw(); });
     }
-    el("play").addEventListener("click", () => togglePlay());
-    el("fit").addEventListener("click", () => { fitView(); draw(); });
+    // buttons give the focus back, so that space means play / pause and not "click again"
+    el("play").addEventListener("click", (e) => { togglePlay(); e.currentTarget.blur(); });
+    el("fit").addEventListener("click", (e) => { fitView(); draw(); e.currentTarget.blur(); });
+    el("follow").addEventListener("change", (e) => { state.follow = e.target.checked; draw(); });
     const slider = el("slider");
     slider.min = String(tFirst);
     slider.max = String(tLast);
@@ -507,6 +527,8 @@
 
   function onKey(e) {
     const k = e.key;
+    // a drop-down keeps its own keys (it is navigated with them)
+    if (e.target instanceof HTMLSelectElement || e.altKey || e.ctrlKey || e.metaKey) return;
     if (k === " ") togglePlay();
     else if (k === "ArrowRight") setTime(state.t + (e.shiftKey ? 60 : 1));
     else if (k === "ArrowLeft") setTime(state.t - (e.shiftKey ? 60 : 1));
@@ -558,6 +580,10 @@
     },
     setTime,
     time: () => state.t,
+    zoomTo(x, y, width) {
+      state.view = { scale: canvas.clientWidth / Number(width), cx: Number(x), cy: Number(y) };
+      draw();
+    },
     play() { if (!state.playing) togglePlay(); },
     pause() { if (state.playing) togglePlay(); },
     playing: () => state.playing,

@@ -66,6 +66,15 @@ def column(text: str, dtype: str) -> np.ndarray:
     return shuffled.reshape(size, -1).T.copy().view(dtype).ravel()
 
 
+def wrap(a: float) -> float:
+    """wrap: an angle to (-pi, pi] (JavaScript's % keeps the sign of the dividend, as
+    math.fmod does)."""
+    a = math.fmod(a + math.pi, 2.0 * math.pi)
+    if a <= 0.0:
+        a += 2.0 * math.pi
+    return a - math.pi
+
+
 class Page:
     """A decoded page: its document and its columns, evaluated as the script does."""
 
@@ -89,10 +98,10 @@ class Page:
             float(self.v[k]), self.t0_list[k]
         if kind == 0:
             d = v * (t - t0)
-            return a + d * math.cos(c), b + d * math.sin(c), c
+            return a + d * math.cos(c), b + d * math.sin(c), wrap(c)
         r = float(self.r[k])
         th = c + kind * v / r * (t - t0)
-        return a + r * math.cos(th), b + r * math.sin(th), th + kind * math.pi / 2
+        return a + r * math.cos(th), b + r * math.sin(th), wrap(th + kind * math.pi / 2)
 
     def positions_at(self, t: float) -> dict[int, tuple[float, float, float]]:
         """positionsAt(t): every aircraft airborne at t, by id."""
@@ -137,7 +146,7 @@ def assert_page_matches(res: rp.RunResult, page: Page, tol: float = 1e-9) -> Non
         for ident, (x, y, psi) in want.items():
             gx, gy, gpsi = got[ident]
             assert math.hypot(gx - x, gy - y) <= tol, (t, ident)
-            assert angle_gap(gpsi, psi) <= tol, (t, ident)
+            assert angle_gap(gpsi, psi) <= tol and -math.pi < gpsi <= math.pi, (t, ident)
 
 
 def recorded(kind: str) -> rp.RunResult:
@@ -184,8 +193,7 @@ def test_page_data_holds_incidents_flights_and_the_run(tmp_path: Path) -> None:
 
 
 def test_page_is_self_contained(tmp_path: Path) -> None:
-    """The page references no file or URL: its script and style are inline, its policy
-    forbids loading anything."""
+    """The page references no file or URL and its content policy forbids loading any."""
     html = rp.write_replay(recorded("event-scenario"), tmp_path / "run.html").read_text(
         encoding="utf-8")
     assert "default-src 'none'" in html

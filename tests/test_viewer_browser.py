@@ -109,7 +109,7 @@ def test_browser_positions_match_the_engine(browser: Any, tmp_path: Path, kind: 
         for ident, (x, y, psi) in want.items():
             gx, gy, gpsi = got[ident]
             assert math.hypot(gx - x, gy - y) <= 1e-6, (t, ident)
-            assert angle_gap(gpsi, psi) <= 1e-6, (t, ident)
+            assert angle_gap(gpsi, psi) <= 1e-6 and -math.pi < gpsi <= math.pi, (t, ident)
     assert driver.execute_script("return performance.getEntriesByType('resource').length") == 0
     assert console_errors(driver) == []
 
@@ -139,7 +139,7 @@ def test_clicking_an_incident_jumps_to_its_start(browser: Any, tmp_path: Path) -
 
 
 def test_keyboard_plays_pauses_and_steps(browser: Any, tmp_path: Path) -> None:
-    """Space toggles play; the right arrow steps the paused time by 1 s."""
+    """Space toggles play, also after a click on play; the right arrow steps 1 s."""
     driver = need(browser)
     from selenium.webdriver.common.by import By
     from selenium.webdriver.common.keys import Keys
@@ -147,6 +147,10 @@ def test_keyboard_plays_pauses_and_steps(browser: Any, tmp_path: Path) -> None:
     open_page(driver, rp.write_replay(recorded("event-scenario"), tmp_path / "run.html"))
     body = driver.find_element(By.TAG_NAME, "body")
     body.send_keys(Keys.SPACE)
+    assert driver.execute_script("return window.replay.playing();") is True
+    body.send_keys(Keys.SPACE)
+    assert driver.execute_script("return window.replay.playing();") is False
+    driver.find_element(By.ID, "play").click()
     assert driver.execute_script("return window.replay.playing();") is True
     body.send_keys(Keys.SPACE)
     assert driver.execute_script("return window.replay.playing();") is False
