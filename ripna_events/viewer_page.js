@@ -580,6 +580,7 @@
     },
     setTime,
     time: () => state.t,
+    screenOf: (x, y) => toScreen(x, y),
     zoomTo(x, y, width) {
       state.view = { scale: canvas.clientWidth / Number(width), cx: Number(x), cy: Number(y) };
       draw();

@@ -138,6 +138,40 @@ def test_clicking_an_incident_jumps_to_its_start(browser: Any, tmp_path: Path) -
     assert console_errors(driver) == []
 
 
+def test_clicking_an_aircraft_shows_what_it_is_doing(browser: Any, tmp_path: Path) -> None:
+    """A click on an aircraft selects it; the panel shows its id, mode, threat and times."""
+    driver = need(browser)
+    from selenium.webdriver.common.action_chains import ActionChains
+    from selenium.webdriver.common.by import By
+
+    res = recorded("event-scenario")
+    assert res.modes is not None
+    open_page(driver, rp.write_replay(res, tmp_path / "run.html"))
+    # a moment when someone avoids someone, so that a threat is on show
+    t = 1.0 + min(t0 for log in res.modes.values() for t0, m, _ in log if m == "avoid")
+    driver.execute_script("window.replay.setTime(arguments[0]);", t)
+    threats = []
+    canvas = driver.find_element(By.ID, "view")
+    for ident, (x, y, _) in chain_poses(res.chains or {}, t).items():
+        px, py = driver.execute_script("return window.replay.screenOf(arguments[0], "
+                                       "arguments[1]);", x, y)
+        ActionChains(driver).move_to_element_with_offset(
+            canvas, px - canvas.size["width"] / 2, py - canvas.size["height"] / 2).click().perform()
+        assert driver.execute_script("return window.replay.selected();") == ident
+        mode, threat = next((m, th) for t0, m, th in reversed(res.modes[ident]) if t0 <= t)
+        threats.append(threat)
+        assert driver.execute_script("return window.replay.modeAt(arguments[0], arguments[1]);",
+                                     ident, t) == [mode, threat]
+        panel = driver.find_element(By.ID, "info").text
+        flight = next(f for f in res.flights if f.ident == ident)
+        for words in (f"aircraft {ident}", f"mode {mode}", f"ideal time {flight.t_ideal:.1f} s",
+                      f"flight time {t - flight.spawn_time:.1f} s",
+                      f"threat {f'aircraft {threat}' if threat >= 0 else 'none'}"):
+            assert words in panel.replace("\n", " "), (words, panel)
+    assert len(threats) == 3 and max(threats) >= 0
+    assert console_errors(driver) == []
+
+
 def test_keyboard_plays_pauses_and_steps(browser: Any, tmp_path: Path) -> None:
     """Space toggles play, also after a click on play; the right arrow steps 1 s."""
     driver = need(browser)
