@@ -21,7 +21,7 @@ import math
 from collections.abc import Callable
 from typing import NamedTuple
 
-from .geometry import Arc, Segment, wrap_angle
+from .geometry import Arc, Segment, fixed_point, wrap_angle
 
 PHASE_SLACK = 1e-12  # rad: allowance for rounding in a phase difference
 ENTRY = -1  # separation falls below the radius
@@ -457,6 +457,30 @@ def crossings(sa: Segment, sb: Segment, radius: float, t_lo: float, t_hi: float,
     return isolate_roots(fn, bound2, t_lo, t_hi, tol, FLAT_TOL * r2)
 
 
+def first_arrival(seg: Segment, dest_x: float, dest_y: float, capture: float, t_lo: float,
+                  t_hi: float, tol: float = 1e-9) -> float | None:
+    """The first time in [t_lo, t_hi] at which ``seg`` comes within ``capture`` mi of the
+    destination (dest_x, dest_y), or None. Both engines arrive by this one rule.
+
+    Reaching the capture circle counts: a touch, or a dip into it shorter than ``tol``
+    seconds, arrives at its time just as an entry does.
+
+    >>> from ripna_events.geometry import Line
+    >>> first_arrival(Line(0.0, 0.0, 1.0, 0.0, 1.0), 10.0, 0.0, 1.0, 0.0, 20.0)
+    10.0
+    """
+    pos = seg.position(t_lo)
+    gap = math.hypot(pos.x - dest_x, pos.y - dest_y) - capture
+    if gap <= 0.0:
+        return t_lo
+    if gap > seg.v * (t_hi - t_lo):
+        return None  # too far to arrive in time
+    for c in crossings(seg, fixed_point(dest_x, dest_y), capture, t_lo, t_hi, tol):
+        if c.kind <= 0:  # ENTRY or TOUCH
+            return max(c.t, t_lo)
+    return None
+
+
 def min_separation(sa: Segment, sb: Segment, t_lo: float, t_hi: float,
                    tol: float = 1e-9, *, rel: Relative | None = None) -> Approach:
     """Closest approach of two segments over [t_lo, t_hi]: the time and distance (mi).
@@ -543,17 +567,20 @@ FLAT_W = 1e-6  # relative width of |w| around w_floor treated as the boundary
 
 
 def in_conflict(rx: float, ry: float, wx: float, wy: float, r_des: float,
-                w_floor: float = W_FLOOR) -> bool:
+                w_floor: float = W_FLOOR, zem_margin: float = ZEM_MARGIN) -> bool:
     """True when straight-line extrapolation predicts ZEM < r_des with t_go > 0.
 
     With c = r x w this is ``c^2 < r_des^2 |w|^2 and r.w < 0``. A relative speed below
     ``w_floor`` (mi/s; Params.w_floor, by default W_FLOOR = 1e-6; w = 0 always) is never a
-    conflict: such a pair moves less
-    than 0.003 mi relative to each other in a 3000 s run, and for two aircraft flying
-    the same turn side by side t_go and ZEM turn with the last digits of the headings
-    (docs/model.md). A ZEM within ZEM_MARGIN
-    (relative) of r_des counts as equal to it: mirror-image encounters can hold ZEM at
-    exactly r_des for a long time, where the sign of the test would be rounding noise.
+    conflict: such a pair moves less than 0.003 mi relative to each other in a 3000 s
+    run, and for two aircraft flying the same turn side by side t_go and ZEM turn with
+    the last digits of the headings (docs/model.md). A ZEM within ``zem_margin``
+    (relative; Params.zem_margin, by default ZEM_MARGIN = 1e-6) of r_des counts as equal
+    to it: mirror-image encounters can hold ZEM at exactly r_des for a long time, where
+    the sign of the test would be rounding noise.
+
+    >>> in_conflict(10.0, 3.0, -1.0, 0.0, 6.0), in_conflict(10.0, 7.0, -1.0, 0.0, 6.0)
+    (True, False)
     """
     dot = rx * wx + ry * wy
     if dot >= 0.0:
@@ -562,13 +589,31 @@ def in_conflict(rx: float, ry: float, wx: float, wy: float, r_des: float,
     if ww < w_floor * w_floor:
         return False
     c = rx * wy - ry * wx
-    rd = r_des * (1.0 - ZEM_MARGIN)
+    rd = r_des * (1.0 - zem_margin)
     return c * c < rd * rd * ww
+
+
+def relative_state(xa: float, ya: float, psi_a: float, va: float, xb: float, yb: float,
+                   psi_b: float, vb: float) -> tuple[float, float, float, float]:
+    """(rx, ry, wx, wy): b's position and velocity relative to a's, from their states.
+
+    Positions in mi, headings in rad, speeds in mi/s. This is the arithmetic by which a
+    law sees a neighbour and by which the engine checks that the law will see a
+    conflict, so the two agree to the last bit (and a's view of b is exactly the
+    negative of b's view of a).
+
+    >>> relative_state(0.0, 0.0, 0.0, 1.0, 3.0, 4.0, math.pi, 1.0)
+    (3.0, 4.0, -2.0, 1.2246467991473532e-16)
+    """
+    return (xb - xa, yb - ya, vb * math.cos(psi_b) - va * math.cos(psi_a),
+            vb * math.sin(psi_b) - va * math.sin(psi_a))
 
 
 def first_conflict(sa: Segment, sb: Segment, r_des: float, t_lo: float, t_hi: float,
                    tol: float = 1e-9, *, rel: Relative | None = None,
-                   w_floor: float = W_FLOOR) -> float | None:
+                   w_floor: float = W_FLOOR, zem_margin: float = ZEM_MARGIN,
+                   flat_zem: float = FLAT_ZEM, flat_w: float = FLAT_W,
+                   holds: Callable[[float], bool] | None = None) -> float | None:
     """The first time in [t_lo, t_hi] at which the pair is in conflict, or None.
 
     Conflict is the RIPNA predicate of SPEC §4 on the true states (:func:`in_conflict`):
@@ -580,21 +625,28 @@ def first_conflict(sa: Segment, sb: Segment, r_des: float, t_lo: float, t_hi: fl
     otherwise the interval is
     halved, down to ``tol`` seconds. The time returned is one at which the predicate
     holds, at most ``tol`` after the onset; a conflict lasting less than ``tol`` may be
-    missed.
+    missed. An interval on which ZEM^2 stays within ``flat_zem`` (relative) of the
+    threshold, or |w| within ``flat_w`` (relative) of ``w_floor``, is the boundary itself
+    and holds no onset (docs/model.md).
+
+    ``holds(t)``, when given, is the predicate that decides: the search returns only a
+    time at which it is true. The engine passes the law's own view of the pair (from the
+    segments' poses through :func:`relative_state`), so that the law, asked at that
+    time, sees the conflict whatever the rounding of r and w here.
     """
     if rel is None:  # callers that query one pair several times pass it in
         rel = Relative(sa, sb)
-    k = rel.at(t_lo)
-    if in_conflict(k[0], k[1], k[2], k[3], r_des, w_floor):
-        return t_lo
 
-    def conflict_at(t: float) -> bool:
+    def own_view(t: float) -> bool:
         rx, ry, wx, wy = rel.at(t)[:4]
-        return in_conflict(rx, ry, wx, wy, r_des, w_floor)
+        return in_conflict(rx, ry, wx, wy, r_des, w_floor, zem_margin)
 
+    conflict_at = holds or own_view
+    if conflict_at(t_lo):
+        return t_lo
     if rel.straight or not t_hi > t_lo:
         return None  # ZEM is constant and t_go only decreases: no onset
-    rd = r_des * (1.0 - ZEM_MARGIN)
+    rd = r_des * (1.0 - zem_margin)
     rd2 = rd * rd
     snap = rel.snap
     # f2 = (|r|^2)' / 2: for two arcs its derivatives are bounded by the waves of |r|^2
@@ -633,7 +685,7 @@ def first_conflict(sa: Segment, sb: Segment, r_des: float, t_lo: float, t_hi: fl
         if wmax < w_floor:
             continue
         wmin = max(math.hypot(k[2], k[3]) - amax * hw, rel.speed_floor)
-        if wmax <= w_floor * (1.0 + FLAT_W) and wmin >= w_floor * (1.0 - FLAT_W):
+        if wmax <= w_floor * (1.0 + flat_w) and wmin >= w_floor * (1.0 - flat_w):
             # |w| equals the floor to 1e-6 on the whole interval: two aircraft flying the
             # same turn side by side settle there (RIPNA turns until |w| drops below it),
             # the boundary itself, whose sign is rounding
@@ -644,7 +696,7 @@ def first_conflict(sa: Segment, sb: Segment, r_des: float, t_lo: float, t_hi: fl
         f1, s1, falling1 = _range_f1(k, rmax, wmax, amax, jmax, snap, rd2, hw)
         if f1 - s1 > 0.0:
             continue
-        if abs(f1) + s1 <= FLAT_ZEM * rd2 * wmax * wmax:
+        if abs(f1) + s1 <= flat_zem * rd2 * wmax * wmax:
             # ZEM equals the threshold to 1e-7 on the whole interval (mirror-image turns
             # keep it constant): the boundary itself, where ZEM < r_des does not hold
             continue

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import replace
 
 from . import events as ev
@@ -25,9 +25,12 @@ from .crossings import (
     TOUCH,
     Relative,
     crossings,
+    first_arrival,
     first_conflict,
+    in_conflict,
     min_separation,
     motion,
+    relative_state,
     separation,
 )
 from .engine_common import (
@@ -40,7 +43,7 @@ from .engine_common import (
     flight_record,
     make_result,
 )
-from .geometry import Segment, fixed_point, segment_from_state
+from .geometry import Segment, segment_from_state
 from .laws import get_law
 from .laws.base import Command, LawSpec, Observation, Own
 from .metrics import FlightRecord, Incident
@@ -74,7 +77,7 @@ class _Aircraft(Craft):
 
 class _Pair:
     __slots__ = ("a", "b", "version", "sensor", "near", "last", "inc_start", "inc_min",
-                 "inc_tmin", "inc_spawn", "retried")
+                 "inc_tmin", "inc_spawn", "conflict")
 
     def __init__(self, a: _Aircraft, b: _Aircraft, t: float):
         self.a, self.b = (a, b) if a.ident < b.ident else (b, a)
@@ -86,7 +89,7 @@ class _Pair:
         self.inc_min = math.inf
         self.inc_tmin = 0.0
         self.inc_spawn = False
-        self.retried = -NEVER  # time of the last re-asked conflict onset
+        self.conflict = False  # the law's view of the pair was in conflict at its last look
 
 
 class EventEngine:
@@ -125,12 +128,14 @@ class EventEngine:
         self.repairs = 0
         self.now = 0.0
         self.delta = 10.0 * params.root_tol  # search predictions from a little before now
+        self.grid = params.reaction == "grid"  # conflicts answered on the common tau grid
+        self.t0 = 0.0  # the first spawn: origin of the grid
 
     # ------------------------------------------------------------------ main loop
     def run(self) -> RunResult:
         """Simulate until the window ends (or explicit traffic has all arrived)."""
         wall0, cpu0 = time.perf_counter(), time.process_time()
-        t0 = self.traffic.first_spawn_time()
+        t0 = self.t0 = self.traffic.first_spawn_time()
         self.q.push(t0, ev.SPAWN, -1)
         self.next_refresh = t0 + self.p.broadphase_period
         self.q.push(self.next_refresh, ev.BROADPHASE, -1)
@@ -191,12 +196,13 @@ class EventEngine:
                            self.modes if self.record else None)
 
     # ------------------------------------------------------------------ decisions
+    def _observe(self, other: _Aircraft, t: float) -> Observation:
+        """The true state of ``other`` at t, as a law observes it without noise."""
+        x, y, psi = other.seg.pose(t)
+        return Observation(other.ident, x, y, psi, other.v, other.seg.turn_rate)
+
     def _observations(self, ac: _Aircraft, t: float) -> tuple[Observation, ...]:
-        truth = []
-        for j in ac.nbrs:
-            other = self.air[j]
-            x, y, psi = other.seg.pose(t)
-            truth.append(Observation(j, x, y, psi, other.v, other.seg.turn_rate))
+        truth = [self._observe(self.air[j], t) for j in ac.nbrs]
         return observe(truth, self.p, ac.rng)
 
     def _decide(self, ac: _Aircraft, t: float) -> None:
@@ -207,10 +213,21 @@ class EventEngine:
         hold = cmd.hold
         if obs and self.p.noisy and not cmd.commit:
             hold = min(hold, self.p.tau)
+        end = t + hold
+        if self.grid and hold == self.p.tau and not cmd.commit:
+            end = self._tick_after(t)  # periodic re-evaluation on the common grid
         ac.last_decision = t
-        ac.committed_until = t + hold if cmd.commit else -NEVER
-        self._set_segment(ac, t, segment_from_state(t, x, y, psi, ac.v, cmd.u),
-                          t + hold, cmd)
+        ac.committed_until = end if cmd.commit else -NEVER
+        self._set_segment(ac, t, segment_from_state(t, x, y, psi, ac.v, cmd.u), end, cmd)
+
+    def _tick_after(self, t: float) -> float:
+        """The first tick t0 + k tau of the common re-evaluation grid after t (s)."""
+        k = math.floor((t - self.t0) / self.p.tau) + 1
+        tick = self.t0 + k * self.p.tau
+        while tick <= t:
+            k += 1
+            tick = self.t0 + k * self.p.tau
+        return tick
 
     def _set_segment(self, ac: _Aircraft, t: float, seg: Segment, end: float,
                      cmd: Command) -> None:
@@ -238,20 +255,11 @@ class EventEngine:
 
     # ------------------------------------------------------------------ predictions
     def _predict_arrival(self, ac: _Aircraft, t: float) -> None:
-        d = ac.dest
-        pos = ac.seg.position(t)
-        gap = math.hypot(pos.x - d.x, pos.y - d.y) - self.p.capture
-        if gap <= 0.0:
-            self.q.push(t, ev.ARRIVAL, ac.ident, -1, ac.version)
-            return
         hi = ac.end if ac.end < NEVER else t + LINE_HORIZON
-        if gap > ac.v * (hi - t):
-            return  # too far to arrive before this segment ends
-        for c in crossings(ac.seg, fixed_point(d.x, d.y), self.p.capture, t, hi,
-                           self.p.root_tol):
-            if c.kind != TOUCH and c.kind < 0:
-                self.q.push(max(c.t, t), ev.ARRIVAL, ac.ident, -1, ac.version)
-                return
+        ta = first_arrival(ac.seg, ac.dest.x, ac.dest.y, self.p.capture, t, hi,
+                           self.p.root_tol)
+        if ta is not None:
+            self.q.push(ta, ev.ARRIVAL, ac.ident, -1, ac.version)
 
     def _predict_pair(self, pair: _Pair, t: float) -> None:
         pair.version += 1
@@ -280,28 +288,65 @@ class EventEngine:
 
     def _predict_conflict(self, pair: _Pair, t: float, hi: float,
                           rel: Relative | None = None) -> None:
+        """Schedule the pair's next conflict onset: the instant the law's own view of the
+        pair (:meth:`_law_sees`) turns from no conflict to conflict.
+
+        A conflict under way (``pair.conflict``) is no onset, whatever segment changed:
+        re-deciding there would cut short the holds of the sliding mode. An onset found at
+        t that one of the pair already decided on at t (before the other's segment change
+        at t moved its pose by an ulp) is looked for again half a root_tol later rather
+        than lost to the once-per-instant rule. docs/design.md says why this cannot loop.
+        """
+        if self.trigger != "conflict":
+            return
         a, b = pair.a, pair.b
-        if self.trigger != "conflict" or (a.avoiding and b.avoiding):
-            return
-        rel = rel or Relative(a.seg, b.seg, a.motion, b.motion)
-        tc = first_conflict(a.seg, b.seg, self.p.r_des, t, hi, self.p.root_tol,
-                            rel=rel, w_floor=self.p.w_floor)
-        if tc is None:
-            return
-        if tc <= t + 20.0 * self.p.root_tol and all(
-                ac.last_decision >= t for ac in (pair.a, pair.b) if not ac.avoiding):
-            # both already decided now and saw no conflict: the onset is within rounding
-            # of t (the law and the engine round r and w differently; the onset found can
-            # even lie an ulp after t), so ask again
-            # once it is unambiguous instead of losing it to the once-per-instant rule;
-            # only once: a law that still sees none is not asked again until it changes
-            if t - pair.retried <= 20.0 * self.p.root_tol:
+        p = self.p
+        holds = self._law_sees(a, b)
+        lo = t
+        if holds(t):
+            if pair.conflict:
                 return
-            tc = max(tc, t + 10.0 * self.p.root_tol)
-            if tc > hi:
-                return
-            pair.retried = tc
-        self.q.push(tc, ev.CONFLICT, pair.a.ident, pair.b.ident, pair.version)
+            if a.last_decision >= t or b.last_decision >= t:
+                lo = t + 0.5 * p.root_tol
+        else:
+            pair.conflict = False
+        tc = first_conflict(a.seg, b.seg, p.r_des, lo, hi, p.root_tol,
+                            rel=rel or Relative(a.seg, b.seg, a.motion, b.motion),
+                            w_floor=p.w_floor, zem_margin=p.zem_margin, flat_zem=p.flat_zem,
+                            flat_w=p.flat_w, holds=holds)
+        if tc is not None:
+            if self.grid:
+                tick = self._tick_after(tc)
+                tc = tick - self.p.tau if tick - self.p.tau >= tc else tick
+            self.q.push(tc, ev.CONFLICT, a.ident, b.ident, pair.version)
+
+    def _law_sees(self, a: _Aircraft, b: _Aircraft) -> Callable[[float], bool]:
+        """The conflict predicate of the pair as a law computes it from the two poses."""
+        sa, sb, va, vb, p = a.seg, b.seg, a.v, b.v, self.p
+
+        def holds(t: float) -> bool:
+            xa, ya, pa = sa.pose(t)
+            xb, yb, pb = sb.pose(t)
+            return in_conflict(*relative_state(xa, ya, pa, va, xb, yb, pb, vb), p.r_des,
+                               p.w_floor, p.zem_margin)
+
+        return holds
+
+    def _reacts(self, ac: _Aircraft, other: _Aircraft, t: float) -> bool:
+        """Whether a conflict of ``ac`` with ``other`` beginning at t can change the command
+        of ``ac``: it is not avoiding, or it avoids a threat that ``other`` preempts
+        (LawSpec.preempts; a lost threat always does)."""
+        if not ac.avoiding:
+            return True
+        if ac.threat == other.ident:
+            return False
+        preempts = self.law.preempts
+        if preempts is None or ac.threat not in ac.nbrs:
+            return True
+        x, y, psi = ac.seg.pose(t)
+        own = Own(ac.ident, t, x, y, psi, ac.v, ac.r_min)
+        return preempts(own, self._observe(other, t), self._observe(self.air[ac.threat], t),
+                        self.p)
 
     def _repair(self, pair: _Pair, d: float, t: float) -> None:
         """Make the pair's inside/outside states agree with its separation d at t.
@@ -364,6 +409,7 @@ class EventEngine:
             pair.a.nbrs.add(pair.b.ident)
             pair.b.nbrs.add(pair.a.ident)
         else:
+            pair.conflict = False
             pair.a.nbrs.discard(pair.b.ident)
             pair.b.nbrs.discard(pair.a.ident)
 
@@ -413,26 +459,42 @@ class EventEngine:
         self._set_sensor(pair, False)
         if self.trigger == "sensor":
             self._ask_both(pair, e.t)
+        else:
+            self._lost_threat(pair.a, pair.b.ident, e.t)
+            self._lost_threat(pair.b, pair.a.ident, e.t)
         return True
 
     def _conflict(self, e: ev.Event) -> bool:
         pair = self._pair_of(e)
         if pair is None or not pair.sensor:
             return False
-        self._ask_both(pair, e.t, skip_avoiding=True)
+        t = e.t
+        pair.conflict = True
+        for ac, other in ((pair.a, pair.b), (pair.b, pair.a)):
+            if self._may_decide(ac, t) and self._reacts(ac, other, t):
+                self._decide(ac, t)
         return True
 
-    def _ask_both(self, pair: _Pair, t: float, skip_avoiding: bool = False) -> None:
-        """Re-decide both aircraft of a pair, each at most once per instant.
+    def _may_decide(self, ac: _Aircraft, t: float) -> bool:
+        """At most one decision per aircraft and instant, and none inside a committed hold.
 
         A law's output at t depends only on positions and headings at t, which a
         neighbour's segment change at t leaves unchanged, so a second decision at the
         same instant would repeat the first: skipping it is exact and rules out loops.
         """
+        return ac.last_decision < t and ac.committed_until <= t
+
+    def _ask_both(self, pair: _Pair, t: float) -> None:
+        """Re-decide both aircraft of a pair, each at most once per instant."""
         for ac in (pair.a, pair.b):
-            if (ac.last_decision < t and ac.committed_until <= t
-                    and not (skip_avoiding and ac.avoiding)):
+            if self._may_decide(ac, t):
                 self._decide(ac, t)
+
+    def _lost_threat(self, ac: _Aircraft, gone: int, t: float) -> None:
+        """``gone`` left the neighbours of ``ac``: re-decide if it was the threat avoided."""
+        if (self.trigger == "conflict" and ac.avoiding and ac.threat == gone
+                and self._may_decide(ac, t)):
+            self._decide(ac, t)
 
     # ------------------------------------------------------------------ aircraft handlers
     def _decision(self, e: ev.Event) -> bool:
@@ -447,6 +509,7 @@ class EventEngine:
         if ac is None or ac.version != e.version:
             return False
         t = e.t
+        partners = []
         for other_id, pair in sorted(ac.pairs.items()):
             self._account(pair, t)
             if pair.near:
@@ -454,9 +517,12 @@ class EventEngine:
             other = self.air[other_id]
             del other.pairs[ac.ident]
             other.nbrs.discard(ac.ident)
+            partners.append(other)
         if self.record:
             self._chain_append(ac, t)
         del self.air[ac.ident]
+        for other in partners:
+            self._lost_threat(other, ac.ident, t)
         rec = self.flights[ac.ident]
         self.flights[ac.ident] = replace(rec, arrival=t)
         if self.traffic.replacing:
@@ -486,7 +552,7 @@ class EventEngine:
         if self.trigger == "sensor":
             for j in sorted(ac.nbrs):
                 other = self.air[j]
-                if other.last_decision < t and other.committed_until <= t:
+                if self._may_decide(other, t):
                     self._decide(other, t)
         nxt, starts = self.traffic.after_spawn(t, len(self.air))
         if nxt is not None:

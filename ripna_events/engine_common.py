@@ -25,6 +25,7 @@ Progress = Callable[[float, float | None, int], None]
 """``progress(t, t_end, count)``: a run has reached simulated time t (s); t_end is the
 window end once the window has opened (None before, or for traffic that ends by itself);
 count is the events processed (event engine) or decisions taken (stepped engine) so far."""
+NOT_PROCESSED = ("stale", "repairs")  # event_counts entries that count no processed event
 PROGRESS_EVENTS = 4096  # the event engine reports progress once per this many events
 PROGRESS_STEPS = 200  # the stepped engine reports once per this many steps
 
@@ -59,7 +60,9 @@ class RunResult:
             "seed": self.seed, "engine": self.engine, "law": self.law,
             **self.metrics.to_dict(),
             "window_start": self.window_start, "window_end": self.window_end,
-            "events": sum(self.event_counts.values()), "event_counts": self.event_counts,
+            "events": sum(n for k, n in self.event_counts.items() if k not in NOT_PROCESSED),
+            "stale_events": self.event_counts.get("stale", 0),
+            "event_counts": self.event_counts,
             "wall_s": self.wall_s, "cpu_s": self.cpu_s,
         }
         if detail:

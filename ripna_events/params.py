@@ -15,6 +15,7 @@ MPH = 1.0 / 3600.0  # one mile per hour in miles per second
 
 RULES = ("paper", "gradient")
 IDEAL_TIMES = ("capture", "centre")
+REACTIONS = ("onset", "grid")
 SGTA_ORDERS = ("ident", "all")
 
 
@@ -39,6 +40,9 @@ class Params:
     r_des: float = 6.0  # mi, desired separation (ZEM threshold)
     lam: float = 0.5  # -, lambda of eq. (5)
     w_floor: float = 1e-6  # mi/s, relative speed below which a pair is never in conflict
+    zem_margin: float = 1e-6  # relative: a ZEM within this of r_des counts as r_des
+    flat_zem: float = 2e-7  # relative band of ZEM^2 around the threshold that is the boundary
+    flat_w: float = 1e-6  # relative band of |w| around w_floor that is the boundary
     rule: str = "paper"  # turn-direction rule: "paper" or "gradient"
     # --- Dubins to destination, epsilon handover, proportional tail ---
     epsilon: float = 0.05  # rad; 0 disables the handover (exact Dubins CS path)
@@ -46,6 +50,7 @@ class Params:
     straight_tol: float = 1e-5  # rad; heading error below which the tail flies straight
     capture: float = 1.0  # mi, arrival capture radius
     tau: float = 0.5  # s, re-evaluation period of a law whose command varies continuously
+    reaction: str = "onset"  # conflicts answered at their exact "onset" or on the tau "grid"
     # --- metrics ---
     near_miss: float = 5.0  # mi
     ideal_time: str = "capture"  # t_ideal to the capture circle ("capture") or to D ("centre")
@@ -102,8 +107,9 @@ class Params:
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
                 raise ParameterError(f"{name} must be a positive finite number, got {value!r}")
-        nonneg = ("lam", "w_floor", "epsilon", "straight_tol", "pos_noise", "heading_noise_deg",
-                  "sgta_q", "sgta_floor", "sgta_right_margin")
+        nonneg = ("lam", "w_floor", "zem_margin", "flat_zem", "flat_w", "epsilon",
+                  "straight_tol", "pos_noise", "heading_noise_deg", "sgta_q", "sgta_floor",
+                  "sgta_right_margin")
         for name in nonneg:
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
@@ -112,10 +118,18 @@ class Params:
             raise ParameterError(f"density must be a whole number >= 1, got {self.density!r}")
         if self.rule not in RULES:
             raise ParameterError(f"rule must be one of {', '.join(RULES)}, got {self.rule!r}")
+        if self.reaction not in REACTIONS:
+            raise ParameterError(
+                f"reaction must be one of {', '.join(REACTIONS)}, got {self.reaction!r}")
         if self.ideal_time not in IDEAL_TIMES:
             raise ParameterError(
                 f"ideal_time must be one of {', '.join(IDEAL_TIMES)}, got {self.ideal_time!r}"
             )
+        for name in ("zem_margin", "flat_zem", "flat_w"):
+            if getattr(self, name) >= 0.01:
+                raise ParameterError(
+                    f"{name} is a relative rounding band and must be below 0.01, "
+                    f"got {getattr(self, name)!r}")
         if self.epsilon >= math.pi / 2:
             raise ParameterError(f"epsilon must be below pi/2 rad, got {self.epsilon!r}")
         if self.k_gain * self.tau >= 2.0:

@@ -147,6 +147,7 @@ _LABELS = {
     "airborne_at_end": "still airborne at window end",
     "overdue_at_end": "  of which flying > 2 x ideal time",
     "events": "events processed",
+    "stale_events": "  stale events skipped",
     "wall_s": "wall time per run (s)",
     "cpu_s": "CPU time per run (s)",
 }

@@ -24,7 +24,8 @@ ENGINES = ("event", "stepped")
 # metrics summarised over runs, in the order tables print them
 SUMMARY_FIELDS = ("near_misses", "near_misses_spawn_born", "distinct_pairs", "pair_seconds",
                   "min_separation", "efficiency", "efficiency_median", "flights_counted",
-                  "airborne_at_end", "overdue_at_end", "events", "wall_s", "cpu_s")
+                  "airborne_at_end", "overdue_at_end", "events", "stale_events", "wall_s",
+                  "cpu_s")
 
 
 def run_one(params: Params, seed: int, law: str = "ripna", engine: str = "event",

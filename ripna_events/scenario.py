@@ -64,6 +64,33 @@ def random_flight(rng: np.random.Generator, params: Params, spawn_time: float) -
     return toward(float(sx), float(sy), float(dx), float(dy), spawn_time)
 
 
+def ring_encounter(n: int, seed: int, radius: float = 40.0, jitter: float = 2.0,
+                   dest_jitter: float = 0.15) -> list[Flight]:
+    """n aircraft launched at t = 0 from a circle of ``radius`` mi, toward the far side.
+
+    Aircraft k starts at the angle 2 pi k / n plus a uniform jitter of up to half a slot,
+    at ``radius`` plus up to ``jitter`` mi; its destination lies on the same circle
+    opposite its start, turned by up to ``dest_jitter`` rad. All meet near the centre at
+    about the same time: the multi-aircraft encounter of docs/validation.md. Seeded by
+    ``SeedSequence([seed, 2, n])``.
+
+    >>> [round(f.x, 3) for f in ring_encounter(3, 0)][:1]
+    [39.345]
+    """
+    if n < 1:
+        raise ParameterError(f"an encounter needs at least one aircraft, got {n}")
+    rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence([seed, 2, n])))
+    slot = 2.0 * math.pi / n
+    out = []
+    for k in range(n):
+        a = k * slot + float(rng.uniform(-0.5, 0.5)) * slot
+        r = radius + float(rng.uniform(-jitter, jitter))
+        b = a + math.pi + float(rng.uniform(-dest_jitter, dest_jitter))
+        out.append(toward(r * math.cos(a), r * math.sin(a), radius * math.cos(b),
+                          radius * math.sin(b)))
+    return out
+
+
 def flight_stream(seed: int) -> np.random.Generator:
     """The generator whose k-th pair of draws is the k-th spawned flight of run ``seed``."""
     return np.random.Generator(np.random.PCG64(np.random.SeedSequence([seed, 0])))

@@ -37,7 +37,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .crossings import ENTRY, crossings, min_separation
+from .crossings import first_arrival
 from .engine_common import (
     PROGRESS_STEPS,
     Chain,
@@ -48,7 +48,7 @@ from .engine_common import (
     flight_record,
     make_result,
 )
-from .geometry import Segment, fixed_point, segment_from_state
+from .geometry import Segment, segment_from_state
 from .laws import get_law
 from .laws.base import Command, LawSpec, Observation, Own
 from .metrics import FlightRecord, Incident
@@ -200,7 +200,7 @@ class SteppedEngine:
             if self.progress is not None and self.counts["steps"] % PROGRESS_STEPS == 0:
                 self.progress(t, self.window_end if self.window_end < NEVER else None,
                               self.counts["decisions"])
-            self._advance(t, t_next, snap.crafts, snap.states)
+            self._advance(t, t_next, snap.crafts)
             if self.stop is not None:
                 end = self.stop
                 break
@@ -304,12 +304,11 @@ class SteppedEngine:
         ac.seg, ac.seg_t0, ac.u = segment_from_state(t, x, y, psi, ac.v, cmd.u), t, cmd.u
 
     # ------------------------------------------------------------------ inside a step
-    def _advance(self, t: float, t_next: float, crafts: list[_Craft],
-                 states: list[tuple[float, float, float]]) -> None:
+    def _advance(self, t: float, t_next: float, crafts: list[_Craft]) -> None:
         """Arrivals and spawns inside (t, t_next], in time order (arrivals first)."""
         arrivals: list[tuple[float, int]] = []
-        for ac, (x, y, _) in zip(crafts, states, strict=True):
-            ta = self._arrival_time(ac, t, t_next, x, y)
+        for ac in crafts:
+            ta = self._arrival_time(ac, t, t_next)
             if ta is not None:
                 arrivals.append((ta, ac.ident))
         heapq.heapify(arrivals)
@@ -327,32 +326,15 @@ class SteppedEngine:
             else:
                 heapq.heappop(self.pending)
                 ac = self._spawn(ts, decide=True)
-                tb = self._arrival_time(ac, ts, t_next, None, None)
+                tb = self._arrival_time(ac, ts, t_next)
                 if tb is not None:
                     heapq.heappush(arrivals, (tb, ac.ident))
 
-    def _arrival_time(self, ac: _Craft, lo: float, hi: float, x: float | None,
-                      y: float | None) -> float | None:
-        """The first time in [lo, hi] at which ``ac`` reaches its capture radius, if its
-        closest approach to the destination over [lo, hi] is below it; (x, y) is its
-        position at lo when known."""
-        d, cap = ac.dest, self.p.capture
-        if x is None or y is None:
-            pos = ac.seg.position(lo)
-            x, y = pos.x, pos.y
-        gap = math.hypot(x - d.x, y - d.y) - cap
-        if gap > ac.v * (hi - lo):
-            return None
-        dest = fixed_point(d.x, d.y)
-        ap = min_separation(ac.seg, dest, lo, hi, self.p.root_tol)
-        if not ap.distance < cap:
-            return None
-        if gap < 0.0:
-            return lo
-        for c in crossings(ac.seg, dest, cap, lo, hi, self.p.root_tol):
-            if c.kind == ENTRY:
-                return c.t
-        return ap.t  # a dip shorter than root_tol: arrive at the closest approach
+    def _arrival_time(self, ac: _Craft, lo: float, hi: float) -> float | None:
+        """The first time in [lo, hi] at which ``ac`` reaches its capture radius (the rule
+        of :func:`ripna_events.crossings.first_arrival`, shared with the event engine)."""
+        return first_arrival(ac.seg, ac.dest.x, ac.dest.y, self.p.capture, lo, hi,
+                             self.p.root_tol)
 
     def _arrive(self, ac: _Craft, t: float) -> None:
         for key in sorted(k for k in self.open if ac.ident in k):

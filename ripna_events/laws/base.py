@@ -66,6 +66,8 @@ Decide = Callable[[Own, Point, Sequence[Observation], Params], Command]
 
 Trigger = Literal["none", "conflict", "sensor"]
 
+Preempt = Callable[[Own, Observation, Observation, Params], bool]
+
 
 class LawSpec(NamedTuple):
     """A registered law and what must make the event engine ask it again early.
@@ -73,9 +75,15 @@ class LawSpec(NamedTuple):
     trigger: "none" (only its own hold), "conflict" (a neighbour's predicted ZEM falls
     below ``params.r_des`` with t_go > 0: RIPNA's conflict set) or "sensor" (any change
     of the set of sensed neighbours).
+
+    preempts(own, new, current, params), for a "conflict" law: whether a neighbour
+    ``new`` whose conflict with ``own`` begins can change the command of ``own`` while it
+    avoids ``current`` (Command.threat). Without it the engine asks the law again at
+    every conflict onset of an avoiding aircraft.
     """
 
     name: str
     decide: Decide
     trigger: Trigger
     uses_neighbours: bool
+    preempts: Preempt | None = None

@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from ..crossings import W_FLOOR, in_conflict
+from ..crossings import in_conflict, relative_state
 from ..geometry import Point
 from ..params import Params
 from ..zem import Prediction, predict
@@ -25,23 +25,51 @@ from .base import Command, LawSpec, Observation, Own
 from .navigation import navigate
 
 
-def threat(own: Own, observations: Sequence[Observation], r_des: float,
-           w_floor: float = W_FLOOR) -> tuple[Observation, Prediction] | None:
+def conflict(own: Own, obs: Observation, params: Params) -> Prediction | None:
+    """The straight-line prediction of ``obs`` if it is in conflict with ``own``, else None.
+
+    Conflict: t_go > 0 and ZEM < R_des (with the numerical edges of
+    :func:`ripna_events.crossings.in_conflict`).
+    """
+    rx, ry, wx, wy = relative_state(own.x, own.y, own.psi, own.v, obs.x, obs.y, obs.psi,
+                                    obs.v)
+    if not in_conflict(rx, ry, wx, wy, params.r_des, params.w_floor, params.zem_margin):
+        return None
+    return predict(rx, ry, wx, wy)
+
+
+def threat(own: Own, observations: Sequence[Observation],
+           params: Params) -> tuple[Observation, Prediction] | None:
     """The neighbour in conflict with least t_go (ties: lowest id), with its prediction."""
-    vix = own.v * math.cos(own.psi)
-    viy = own.v * math.sin(own.psi)
     best: tuple[float, int] | None = None
     found: tuple[Observation, Prediction] | None = None
     for o in observations:
-        rx, ry = o.x - own.x, o.y - own.y
-        wx, wy = o.v * math.cos(o.psi) - vix, o.v * math.sin(o.psi) - viy
-        if not in_conflict(rx, ry, wx, wy, r_des, w_floor):
+        pred = conflict(own, o, params)
+        if pred is None:
             continue
-        pred = predict(rx, ry, wx, wy)
         key = (pred.t_go, o.ident)
         if best is None or key < best:
             best, found = key, (o, pred)
     return found
+
+
+def preempts(own: Own, new: Observation, current: Observation, params: Params) -> bool:
+    """Whether ``new``, joining the conflict set of ``own`` while it avoids ``current``,
+    can change RIPNA's command: ``current`` is no longer in conflict, or ``new`` comes
+    first in the threat order (least t_go, ties: lowest id).
+
+    >>> from ripna_events.params import Params
+    >>> own = Own(0, 0.0, 0.0, 0.0, 0.0, 0.1, 1.5)
+    >>> near = Observation(1, 4.0, 1.0, math.pi, 0.1, 0.0)
+    >>> far = Observation(2, 9.0, -1.0, math.pi, 0.1, 0.0)
+    >>> preempts(own, near, far, Params()), preempts(own, far, near, Params())
+    (True, False)
+    """
+    cur = conflict(own, current, params)
+    if cur is None:
+        return True
+    pred = conflict(own, new, params)
+    return pred is not None and (pred.t_go, new.ident) < (cur.t_go, current.ident)
 
 
 def turn_sense(own: Own, obs: Observation, los_rate: float, rule: str) -> int:
@@ -65,7 +93,7 @@ def decide(own: Own, dest: Point, observations: Sequence[Observation],
     >>> round(c.u, 6), c.mode
     (-0.066667, 'avoid')
     """
-    found = threat(own, observations, params.r_des, params.w_floor)
+    found = threat(own, observations, params)
     if found is None:
         return navigate(own, dest, params)
     obs, pred = found
@@ -75,4 +103,4 @@ def decide(own: Own, dest: Point, observations: Sequence[Observation],
                    threat=obs.ident)
 
 
-SPEC = LawSpec("ripna", decide, "conflict", True)
+SPEC = LawSpec("ripna", decide, "conflict", True, preempts)

@@ -37,7 +37,7 @@ from collections.abc import Sequence
 from typing import NamedTuple
 
 from .. import dubins
-from ..crossings import in_conflict
+from ..crossings import in_conflict, relative_state
 from ..geometry import Point
 from ..params import Params
 from .base import Command, LawSpec, Observation, Own
@@ -88,11 +88,9 @@ def threats(own: Own, observations: Sequence[Observation],
     predicate (ZEM < r_des, t_go > 0), or all of them when ``sgta_conflict_gate`` is off."""
     if not params.sgta_conflict_gate:
         return list(observations)
-    vix = own.v * math.cos(own.psi)
-    viy = own.v * math.sin(own.psi)
     return [o for o in observations
-            if in_conflict(o.x - own.x, o.y - own.y, o.v * math.cos(o.psi) - vix,
-                           o.v * math.sin(o.psi) - viy, params.r_des, params.w_floor)]
+            if in_conflict(*relative_state(own.x, own.y, own.psi, own.v, o.x, o.y, o.psi, o.v),
+                           params.r_des, params.w_floor, params.zem_margin)]
 
 
 def predicted_path(x: float, y: float, psi: float, v: float, u: float, turn: float,

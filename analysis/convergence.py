@@ -1,0 +1,210 @@
+"""The event engine's tau -> 0 limit against the stepped engine's dt -> 0 limit.
+
+Multi-aircraft encounters (:func:`ripna_events.scenario.ring_encounter`: 3 to 6 aircraft
+launched together from a circle toward its far side, capture 0.1 mi) are flown with
+both RIPNA rules by the stepped engine at a coarse and a fine step and by the event
+engine at a small tau. An encounter counts as *converged* when the stepped engine's
+answer no longer moves between the two steps (minimum separation within ``SEP_TOL`` mi,
+every flight's efficiency within ``EFF_TOL``); for those, the event engine must agree
+with the fine stepped answer within the same tolerances. Encounters whose stepped answer
+still moves are reported and left out of the comparison.
+
+    python -m analysis.convergence --encounters 50 --workers 2 --out-dir results/convergence
+    python -m analysis.convergence --ladder 4 --out-dir results/convergence
+
+``--ladder K`` also prints, for the first K encounters, the minimum separation over a
+ladder of steps and periods (the convergence table of docs/validation.md). Each case's
+result is written to ``cases.jsonl`` as soon as it is known; ``--resume`` keeps the cases
+already there and runs only the missing ones.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Iterable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+from ripna_events.params import Params
+from ripna_events.runner import run_one
+from ripna_events.scenario import ring_encounter
+
+SEP_TOL = 0.02  # mi: minimum separations this close agree
+EFF_TOL = 0.003  # efficiencies this close agree
+RULES = ("paper", "gradient")
+COARSE_DT = 0.01  # s
+FINE_DT = 0.005  # s
+EVENT_TAU = 0.01  # s
+RADIUS = 20.0  # mi: the launch circle of the encounters
+CAPTURE = 0.1  # mi
+
+
+def encounter_cases(count: int, first: int = 0) -> list[tuple[int, int, str]]:
+    """(aircraft, seed, rule) of ``count`` encounters, each with both rules.
+
+    Encounter k has 3 + k % 4 aircraft and seed k.
+
+    >>> encounter_cases(2)
+    [(3, 0, 'paper'), (3, 0, 'gradient'), (4, 1, 'paper'), (4, 1, 'gradient')]
+    """
+    return [(3 + k % 4, k, rule) for k in range(first, first + count) for rule in RULES]
+
+
+def fly(n: int, seed: int, rule: str, engine: str, step: float,
+        radius: float = RADIUS) -> dict[str, Any]:
+    """One encounter flown by ``engine`` with step (stepped: dt, event: tau) ``step`` s."""
+    params = replace(Params(capture=CAPTURE, rule=rule), dt=step, tau=step)
+    res = run_one(params, 0, "ripna", engine, ring_encounter(n, seed, radius=radius))
+    return {"min_separation": res.metrics.min_separation,
+            "efficiencies": [f.efficiency for f in res.flights],
+            "cpu_s": res.cpu_s}
+
+
+def agree(x: dict[str, Any], y: dict[str, Any]) -> tuple[float, float]:
+    """(|difference of minimum separations| mi, largest |difference of efficiencies|)."""
+    sep = abs(x["min_separation"] - y["min_separation"])
+    eff = max(abs(a - b) for a, b in zip(x["efficiencies"], y["efficiencies"], strict=True))
+    return sep, eff
+
+
+def compare_case(case: tuple[int, int, str], radius: float = RADIUS) -> dict[str, Any]:
+    """The stepped engine at COARSE_DT and FINE_DT and the event engine at EVENT_TAU on one
+    encounter, with whether the stepped answer converged and the event engine agrees."""
+    n, seed, rule = case
+    coarse = fly(n, seed, rule, "stepped", COARSE_DT, radius)
+    fine = fly(n, seed, rule, "stepped", FINE_DT, radius)
+    event = fly(n, seed, rule, "event", EVENT_TAU, radius)
+    moved_sep, moved_eff = agree(coarse, fine)
+    d_sep, d_eff = agree(event, fine)
+    return {"n": n, "seed": seed, "rule": rule, "radius": radius,
+            "coarse": coarse, "fine": fine, "event": event,
+            "stepped_moved_sep": moved_sep, "stepped_moved_eff": moved_eff,
+            "converged": moved_sep <= SEP_TOL and moved_eff <= EFF_TOL,
+            "d_sep": d_sep, "d_eff": d_eff,
+            "agrees": d_sep <= SEP_TOL and d_eff <= EFF_TOL}
+
+
+def _key(row: dict[str, Any]) -> tuple[int, int, str]:
+    return row["n"], row["seed"], row["rule"]
+
+
+def run_cases(cases: Sequence[tuple[int, int, str]], workers: int = 1,
+              radius: float = RADIUS, out: Path | None = None,
+              done: Iterable[dict[str, Any]] = ()) -> list[dict[str, Any]]:
+    """compare_case over ``cases`` (``workers`` processes), in the order of ``cases``.
+
+    Rows in ``done`` are kept and not run again; each new row is appended to ``out``
+    (one JSON line, flushed) as soon as it is known.
+    """
+    rows = {_key(r): r for r in done}
+    todo = [c for c in cases if c not in rows]
+    sink = out.open("a", encoding="utf-8") if out is not None else None
+
+    def keep(row: dict[str, Any]) -> None:
+        rows[_key(row)] = row
+        if sink is not None:
+            sink.write(json.dumps(row, sort_keys=True) + "\n")
+            sink.flush()
+
+    try:
+        if workers <= 1:
+            for c in todo:
+                keep(compare_case(c, radius))
+        else:
+            with ProcessPoolExecutor(max_workers=workers) as pool:
+                for row in pool.map(compare_case, todo, [radius] * len(todo)):
+                    keep(row)
+    finally:
+        if sink is not None:
+            sink.close()
+    return [rows[c] for c in cases]
+
+
+def summary(rows: Sequence[dict[str, Any]]) -> str:
+    """A markdown report: counts, worst differences, and every case that disagrees."""
+    conv = [r for r in rows if r["converged"]]
+    bad = [r for r in conv if not r["agrees"]]
+    lines = [
+        f"{len(rows)} cases ({len(rows) // len(RULES)} encounters x {len(RULES)} rules); "
+        f"stepped answer converged (dt {COARSE_DT} vs {FINE_DT} s within {SEP_TOL} mi and "
+        f"{EFF_TOL}) in {len(conv)}, not in {len(rows) - len(conv)}.",
+        f"Event engine at tau {EVENT_TAU} s against the stepped engine at dt {FINE_DT} s, "
+        f"converged cases: {len(conv) - len(bad)} agree, {len(bad)} differ.",
+    ]
+    if conv:
+        lines.append(f"Largest differences: {max(r['d_sep'] for r in conv):.4f} mi in minimum "
+                     f"separation, {max(r['d_eff'] for r in conv):.4f} in efficiency.")
+    lines += ["", "| aircraft | seed | rule | stepped dt 0.01 | stepped dt 0.005 | event tau 0.01 "
+              "| converged | agrees |", "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['n']} | {r['seed']} | {r['rule']} | "
+                     f"{r['coarse']['min_separation']:.4f} | {r['fine']['min_separation']:.4f} | "
+                     f"{r['event']['min_separation']:.4f} | {'yes' if r['converged'] else 'no'} | "
+                     f"{'yes' if r['agrees'] else 'no'} |")
+    return "\n".join(lines)
+
+
+def ladder(cases: Sequence[tuple[int, int, str]], dts: Sequence[float], taus: Sequence[float],
+           radius: float = RADIUS) -> str:
+    """Minimum separation (mi) of each case over steps ``dts`` and periods ``taus``."""
+    head = ([f"stepped dt {d:g}" for d in dts] + [f"event tau {t:g}" for t in taus])
+    lines = ["| aircraft | seed | rule | " + " | ".join(head) + " |",
+             "|---|---|---|" + "---|" * len(head)]
+    for n, seed, rule in cases:
+        seps = [fly(n, seed, rule, "stepped", d, radius)["min_separation"] for d in dts]
+        seps += [fly(n, seed, rule, "event", t, radius)["min_separation"] for t in taus]
+        lines.append(f"| {n} | {seed} | {rule} | " + " | ".join(f"{s:.4f}" for s in seps) + " |")
+    return "\n".join(lines)
+
+
+def _read_rows(path: Path) -> list[dict[str, Any]]:
+    rows = []
+    for line in path.read_text(encoding="utf-8").splitlines():
+        try:
+            rows.append(json.loads(line))
+        except json.JSONDecodeError:  # a line torn by a kill: that case runs again
+            print(f"{path}: dropped an incomplete line", file=sys.stderr)
+    return rows
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Command line; see the module docstring."""
+    ap = argparse.ArgumentParser(prog="python -m analysis.convergence",
+                                 description=__doc__.split("\n\n")[0])
+    ap.add_argument("--encounters", type=int, default=50, help="encounters (default 50)")
+    ap.add_argument("--first", type=int, default=0, help="first encounter's seed (default 0)")
+    ap.add_argument("--workers", type=int, default=1, help="processes (default 1)")
+    ap.add_argument("--radius", type=float, default=RADIUS,
+                    help=f"launch circle radius, mi (default {RADIUS:g})")
+    ap.add_argument("--ladder", type=int, default=0,
+                    help="also print the step ladder for the first K encounters")
+    ap.add_argument("--out-dir", default="results/convergence", help="output folder")
+    ap.add_argument("--resume", action="store_true", help="keep the cases already in cases.jsonl")
+    ns = ap.parse_args(argv)
+    if ns.encounters < 0 or ns.workers < 1 or ns.ladder < 0 or not ns.radius > 0:
+        print("convergence: --encounters and --ladder must be >= 0, --workers >= 1 and "
+              "--radius > 0", file=sys.stderr)
+        return 2
+    out_dir = Path(ns.out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    store = out_dir / "cases.jsonl"
+    done = _read_rows(store) if ns.resume and store.exists() else []
+    if not ns.resume:
+        store.write_text("", encoding="utf-8")
+    rows = run_cases(encounter_cases(ns.encounters, ns.first), ns.workers, ns.radius, store, done)
+    report = summary(rows)
+    if ns.ladder:
+        table = ladder(encounter_cases(ns.ladder, ns.first), (0.04, 0.02, 0.01, 0.005),
+                       (0.2, 0.1, 0.05, 0.02, 0.01), ns.radius)
+        report += "\n\n" + table
+    (out_dir / "convergence.md").write_text(report + "\n", encoding="utf-8")
+    print(report)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,181 @@
+"""The event engine answers RIPNA's conflicts as the law sees them, arrives by the shared
+rule, and counts what it processed. Units: miles, seconds, radians.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from collections.abc import Sequence
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from ripna_events.engine import RunResult, simulate
+from ripna_events.geometry import Segment
+from ripna_events.laws import ripna
+from ripna_events.laws.base import Command, LawSpec, Observation, Own
+from ripna_events.params import Params
+from ripna_events.runner import run_one
+from ripna_events.scenario import Flight, ring_encounter, toward
+
+SCAN = 0.002  # s: the oracle's sampling step before it refines a start by bisection
+
+
+def _pose_at(chain: Sequence[tuple[Segment, float, float]], t: float
+             ) -> tuple[float, float, float] | None:
+    """(x, y, psi) on the piece of ``chain`` flown at t (the later piece at a joint)."""
+    if not chain[0][1] <= t <= chain[-1][2]:
+        return None
+    k = bisect.bisect_right([piece[1] for piece in chain], t) - 1
+    return chain[max(k, 0)][0].pose(t)
+
+
+def _sampled_poses(chain: Sequence[tuple[Segment, float, float]], ts: np.ndarray
+                   ) -> np.ndarray:
+    """(x, y, psi) of ``chain`` at every time of ``ts`` (NaN outside it), shape (3, n)."""
+    out = np.full((3, ts.size), np.nan)
+    for seg, t0, t1 in chain:
+        i0, i1 = np.searchsorted(ts, t0, "left"), np.searchsorted(ts, t1, "right")
+        for k in range(int(i0), int(i1)):
+            out[:, k] = seg.pose(float(ts[k]))
+    return out
+
+
+def _law_conflict(res: RunResult, p: Params, i: int, j: int, t: float) -> bool:
+    """RIPNA's own conflict test of i against j at t, from the recorded trajectories."""
+    assert res.chains is not None
+    a, b = _pose_at(res.chains[i], t), _pose_at(res.chains[j], t)
+    if a is None or b is None or math.hypot(b[0] - a[0], b[1] - a[1]) >= p.r_sen:
+        return False
+    own = Own(i, t, a[0], a[1], a[2], p.speed, p.r_min)
+    return ripna.conflict(own, Observation(j, b[0], b[1], b[2], p.speed, 0.0), p) is not None
+
+
+def _command_before(res: RunResult, i: int, t: float) -> tuple[float, str, int]:
+    """The last logged command of i that started before t."""
+    assert res.modes is not None
+    last = res.modes[i][0]
+    for entry in res.modes[i]:
+        if entry[0] < t:
+            last = entry
+    return last
+
+
+def unanswered_onsets(res: RunResult, p: Params) -> list[str]:
+    """Conflict onsets (in RIPNA's own view) that no decision answered within root_tol.
+
+    Every pair is scanned every SCAN s; a scan step over which the law's conflict test
+    turns true is narrowed by bisection to the first instant s at which it holds. If
+    the aircraft was not avoiding just before s, or avoided a threat that the newcomer
+    preempts (RIPNA's threat order), a decision must start within root_tol of s.
+    """
+    assert res.chains is not None and res.modes is not None
+    tol = p.root_tol
+    problems = []
+    ids = sorted(res.chains)
+    t_end = max(c[-1][2] for c in res.chains.values())
+    ts = np.arange(0.0, t_end, SCAN)
+    poses = {i: _sampled_poses(res.chains[i], ts) for i in ids}
+    v = p.speed
+    for i in ids:
+        decisions = np.array([e[0] for e in res.modes[i]])
+        xi, yi, pi = poses[i]
+        for j in ids:
+            if j == i:
+                continue
+            xj, yj, pj = poses[j]
+            rx, ry = xj - xi, yj - yi
+            wx, wy = v * np.cos(pj) - v * np.cos(pi), v * np.sin(pj) - v * np.sin(pi)
+            with np.errstate(invalid="ignore"):
+                rd = p.r_des * (1.0 - p.zem_margin)
+                seen = ((rx * wx + ry * wy < 0.0) & (np.hypot(rx, ry) < p.r_sen)
+                        & ((rx * wy - ry * wx) ** 2 < rd * rd * (wx * wx + wy * wy))
+                        & (wx * wx + wy * wy >= p.w_floor ** 2))
+            for k in np.flatnonzero(seen[1:] & ~seen[:-1]) + 1:
+                a, b = float(ts[k - 1]), float(ts[k])
+                if not _law_conflict(res, p, i, j, b) or _law_conflict(res, p, i, j, a):
+                    continue  # the sampled test and the law's differ by rounding here
+                while b - a > 0.05 * tol:
+                    m = 0.5 * (a + b)
+                    a, b = (a, m) if _law_conflict(res, p, i, j, m) else (m, b)
+                start = b
+                if not _law_conflict(res, p, i, j, start + tol):
+                    continue  # lasts no longer than root_tol: need not be answered
+                _, mode, threat = _command_before(res, i, start - tol)
+                must = mode != "avoid"
+                if not must and threat not in (j, -1):
+                    pa = _pose_at(res.chains[i], start)
+                    pn = _pose_at(res.chains[j], start)
+                    pc = _pose_at(res.chains[threat], start)
+                    if pa is not None and pn is not None and pc is not None:
+                        own = Own(i, start, *pa, p.speed, p.r_min)
+                        must = ripna.preempts(own, Observation(j, *pn, p.speed, 0.0),
+                                              Observation(threat, *pc, p.speed, 0.0), p)
+                if must and not np.any(np.abs(decisions - start) <= tol):
+                    problems.append(f"{i} met {j} at t = {start!r} s unanswered")
+    return problems
+
+
+@settings(max_examples=8, deadline=None)
+@given(n=st.integers(3, 5), seed=st.integers(0, 10_000), radius=st.floats(14.0, 22.0))
+def test_every_conflict_onset_is_answered_within_root_tol(n, seed, radius):
+    """A conflict that RIPNA itself sees is answered by a decision within root_tol."""
+    p = Params(capture=0.1)
+    res = simulate(p, 0, ring_encounter(n, seed, radius=radius), "ripna", record=True)
+    assert unanswered_onsets(res, p) == []
+    assert res.event_counts["repairs"] == 0
+
+
+@pytest.mark.slow
+@settings(max_examples=40, deadline=None)
+@given(n=st.integers(3, 6), seed=st.integers(0, 10_000), radius=st.floats(14.0, 30.0),
+       rule=st.sampled_from(["paper", "gradient"]))
+def test_every_conflict_onset_is_answered_in_many_encounters(n, seed, radius, rule):
+    """The onset law over more encounters, both turn rules."""
+    p = Params(capture=0.1, rule=rule)
+    res = simulate(p, 0, ring_encounter(n, seed, radius=radius), "ripna", record=True)
+    assert unanswered_onsets(res, p) == []
+
+
+def _fly_straight(own: Own, dest: object, observations: object, params: Params) -> Command:
+    return Command(0.0, math.inf, "straight")
+
+
+STRAIGHT = LawSpec("straight", _fly_straight, "none", False)
+
+
+@pytest.mark.parametrize("engine", ["event", "stepped"])
+@pytest.mark.parametrize(("miss", "arrives"), [(0.0, True), (1e-14, True), (1e-3, False)])
+def test_a_grazing_arrival_counts_alike_in_both_engines(engine, miss, arrives):
+    """A path that touches the capture circle arrives; one that misses it does not."""
+    p = Params(capture=1.0, window=600.0)
+    # flies along y = 1 + miss past a destination at the origin: closest approach 1 + miss
+    flight = Flight(-20.0, 1.0 + miss, 0.0, 0.0, 0.0)
+    res = run_one(p, 0, STRAIGHT, engine, [flight])
+    arrival = res.flights[0].arrival
+    assert (arrival is not None) == arrives
+    if arrives:
+        assert arrival == pytest.approx(20.0 / p.speed, abs=1e-6)
+
+
+def test_events_processed_exclude_the_stale_ones():
+    """The processed-event count leaves out stale events, which are counted apart."""
+    res = simulate(Params(density=8, window=120.0), 1)
+    row = res.to_dict()
+    counts = res.event_counts
+    assert row["stale_events"] == counts["stale"] > 0
+    assert row["events"] == sum(n for k, n in counts.items() if k not in ("stale", "repairs"))
+
+
+def test_a_pair_sliding_on_the_threshold_costs_a_few_events_per_tau():
+    """A head-on pair sliding on ZEM = R_des costs O(1) events per tau, not more."""
+    tau = 0.05
+    flights = [toward(0.0, 0.0, 100.0, 0.0), toward(100.0, 0.0, 0.0, 0.0)]
+    res = simulate(replace(Params(), tau=tau), 0, flights, "ripna")
+    flown = res.window_end - res.window_start
+    per_tau = (res.to_dict()["events"] + res.event_counts["stale"]) / (flown / tau)
+    assert per_tau < 12.0
