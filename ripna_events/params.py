@@ -92,32 +92,43 @@ class Params:
         return self.pos_noise > 0.0 or self.heading_noise_deg > 0.0
 
     def validate(self) -> Params:
-        """Return ``self`` or raise :class:`ParameterError` naming the first bad value."""
-        positive = (
-            "speed", "omega_max", "r_sen", "r_des", "k_gain", "capture", "tau", "near_miss",
-            "outer_radius", "inner_radius", "spawn_interval", "window", "sgta_period",
-            "sgta_horizon", "broadphase_period", "root_tol", "dt",
-        )
-        for name in positive:
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-                raise ParameterError(f"{name} must be a positive finite number, got {value!r}")
-        nonneg = ("lam", "w_floor", "epsilon", "straight_tol", "pos_noise", "heading_noise_deg",
-                  "sgta_q", "sgta_floor", "sgta_right_margin")
-        for name in nonneg:
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
-                raise ParameterError(f"{name} must be a finite number >= 0, got {value!r}")
-        if not isinstance(self.density, int) or isinstance(self.density, bool) or self.density < 1:
-            raise ParameterError(f"density must be a whole number >= 1, got {self.density!r}")
+        """Return ``self`` or raise :class:`ParameterError` naming the first bad value.
+
+        Every number must be finite, of its field's type and inside the range of
+        :data:`RANGES`; combinations that cannot be flown are refused too (R_des below
+        R_sen, the capture circle inside the inner circle, k_gain * tau < 2, ...).
+        """
+        for f in fields(self):
+            value = getattr(self, f.name)
+            kind = type(getattr(_DEFAULTS, f.name))
+            if kind is bool:
+                if not isinstance(value, bool):
+                    raise ParameterError(f"{f.name} must be true or false, got {value!r}")
+            elif kind is int:
+                if not isinstance(value, int) or isinstance(value, bool):
+                    raise ParameterError(f"{f.name} must be a whole number, got {value!r}")
+            elif kind is float:
+                if not isinstance(value, int | float) or isinstance(value, bool):
+                    raise ParameterError(f"{f.name} must be a number, got {value!r}")
+                if not math.isfinite(value):
+                    raise ParameterError(f"{f.name} must be a finite number, got {value!r}")
+            elif not isinstance(value, str):
+                raise ParameterError(f"{f.name} must be a name, got {value!r}")
+            if f.name in RANGES:
+                _check_range(f.name, value)
         if self.rule not in RULES:
             raise ParameterError(f"rule must be one of {', '.join(RULES)}, got {self.rule!r}")
         if self.ideal_time not in IDEAL_TIMES:
             raise ParameterError(
                 f"ideal_time must be one of {', '.join(IDEAL_TIMES)}, got {self.ideal_time!r}"
             )
-        if self.epsilon >= math.pi / 2:
-            raise ParameterError(f"epsilon must be below pi/2 rad, got {self.epsilon!r}")
+        if self.sgta_order not in SGTA_ORDERS:
+            raise ParameterError(
+                f"sgta_order must be one of {', '.join(SGTA_ORDERS)}, got {self.sgta_order!r}")
+        if self.r_des >= self.r_sen:
+            raise ParameterError(
+                f"r_des ({self.r_des:g} mi) must be below r_sen ({self.r_sen:g} mi): a "
+                "conflict must be sensed before it is flown")
         if self.k_gain * self.tau >= 2.0:
             raise ParameterError(
                 f"k_gain * tau = {self.k_gain * self.tau:g} >= 2: the sampled proportional "
@@ -125,21 +136,16 @@ class Params:
             )
         if self.inner_radius > self.outer_radius:
             raise ParameterError("inner_radius must not exceed outer_radius")
-        if self.sgta_options < 2 or self.sgta_options % 2 == 0:
+        if self.capture >= self.inner_radius:
+            raise ParameterError(
+                f"capture ({self.capture:g} mi) must be smaller than inner_radius "
+                f"({self.inner_radius:g} mi)")
+        if self.sgta_options % 2 == 0:
             raise ParameterError(
                 f"sgta_options must be an odd whole number >= 3, got {self.sgta_options!r}"
             )
-        if not (math.isfinite(self.sgta_power) and self.sgta_power > 0):
-            raise ParameterError(f"sgta_power must be positive and finite, got {self.sgta_power!r}")
-        if not isinstance(self.sgta_chords, int) or self.sgta_chords < 1:
-            raise ParameterError(f"sgta_chords must be an integer >= 1, got {self.sgta_chords!r}")
-        if self.sgta_order not in SGTA_ORDERS:
-            raise ParameterError(
-                f"sgta_order must be one of {', '.join(SGTA_ORDERS)}, got {self.sgta_order!r}")
         if self.sgta_horizon < self.sgta_period:
             raise ParameterError("sgta_horizon must not be shorter than sgta_period")
-        if self.max_events_per_instant < 1:
-            raise ParameterError("max_events_per_instant must be >= 1")
         return self
 
     def to_dict(self) -> dict[str, Any]:
@@ -154,3 +160,57 @@ class Params:
         if unknown:
             raise ParameterError(f"unknown parameter(s): {', '.join(unknown)}")
         return cls(**data).validate()
+
+
+_DEFAULTS = Params()
+
+# (low, high, whether low itself is allowed) of every numeric field; units as in Params.
+# The SPEC gives defaults, not ranges: these bounds keep a run finite and meaningful
+# (docs/cli.md lists them with the reasons).
+RANGES: dict[str, tuple[float, float, bool]] = {
+    "speed": (0.0, 1.0, False),  # mi/s: up to 3600 mph
+    "omega_max": (0.0, math.pi / 2, False),  # rad/s
+    "r_sen": (0.0, 1000.0, False),
+    "r_des": (0.0, 1000.0, False),
+    "lam": (0.0, 10.0, True),  # R = R_min exp(lam ZEM / R_des) stays below e^10 R_min
+    "w_floor": (0.0, 1.0, True),
+    "epsilon": (0.0, math.pi / 2, True),
+    "k_gain": (0.0, 100.0, False),
+    "straight_tol": (0.0, 0.1, True),
+    "capture": (0.0, 1000.0, False),
+    "tau": (0.0, 60.0, False),
+    "near_miss": (0.0, 1000.0, False),
+    "density": (1, 10_000, True),
+    "outer_radius": (0.0, 1e5, False),
+    "inner_radius": (0.0, 1e5, False),
+    "spawn_interval": (0.0, 1e4, False),
+    "window": (0.0, 1e6, False),
+    "pos_noise": (0.0, 100.0, True),
+    "heading_noise_deg": (0.0, 180.0, True),
+    "sgta_q": (0.0, 1000.0, True),
+    "sgta_options": (3, 101, True),
+    "sgta_period": (0.0, 600.0, False),
+    "sgta_horizon": (0.0, 1e5, False),
+    "sgta_power": (0.0, 10.0, False),
+    "sgta_chords": (1, 100, True),
+    "sgta_floor": (0.0, 1.0, True),
+    "sgta_right_margin": (0.0, 1.0, True),
+    "dt": (0.0, 60.0, False),
+    "broadphase_period": (0.0, 3600.0, False),
+    "root_tol": (0.0, 1e-3, False),
+    "max_events_per_instant": (1, 10**9, True),
+}
+
+
+_OPEN_TOP = {"epsilon"}  # the handover needs a heading error below a right angle
+
+
+def _check_range(name: str, value: float) -> None:
+    low, high, closed = RANGES[name]
+    below_top = value < high if name in _OPEN_TOP else value <= high
+    if (low <= value if closed else low < value) and below_top:
+        return
+    if name == "epsilon":
+        raise ParameterError(f"epsilon must be in [0, pi/2) rad, got {value!r}")
+    lo = "[" if closed else "("
+    raise ParameterError(f"{name} must be in {lo}{low:g}, {high:g}], got {value!r}")

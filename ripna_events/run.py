@@ -2,24 +2,30 @@
 
 Runs the random-flights test case (or a scenario file) and prints near misses and
 efficiency. ``--json`` prints exactly one JSON document on stdout; ``--out FILE.jsonl``
-writes one line per run. Bad input gets one line on stderr and exit code 2.
+writes one line per run as each finishes (ripna_events.store), and ``--resume`` completes
+a killed sweep from that file. Every input is checked before the first run: bad input
+gets one line on stderr and exit code 2. Progress goes to stderr (``--quiet``: none).
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import hashlib
 import json
+import math
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
 from .engine import RunResult, SimulationError
 from .laws import LAWS
 from .params import MPH, RULES, ParameterError, Params
-from .runner import ENGINES, SUMMARY_FIELDS, json_ready, run_many, summarize_runs
-from .scenario import ScenarioError, load_flights
+from .progress import RunProgress, SweepProgress
+from .runner import ENGINES, SUMMARY_FIELDS, run_many, run_one, summarize_rows, validate_run
+from .scenario import Flight, ScenarioError, load_flights, validate_flights
+from .store import Plan, RunStore, StoreError, json_ready, normalized, read_rows, resume_plan
 
 
 class UsageError(Exception):
@@ -79,10 +85,14 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--scenario", default=None, metavar="FILE",
                    help="fly the flights of a .json or .csv file instead of random flights")
     p.add_argument("--out", default=None, metavar="FILE.jsonl",
-                   help="write one JSON line per run (with incidents and flights)")
+                   help="write one JSON line per run (with incidents and flights) as each "
+                        "run finishes")
+    p.add_argument("--resume", action="store_true",
+                   help="with --out: keep the runs already in FILE.jsonl (same parameters "
+                        "required), run only the missing seeds and append them")
     p.add_argument("--json", action="store_true",
                    help="print one JSON document (params, runs, summary) on stdout")
-    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     return p
 
 
@@ -110,6 +120,8 @@ def params_from_args(ns: argparse.Namespace) -> Params:
         "window": ns.window, "r_sen": ns.r_sen, "r_des": ns.r_des, "lam": ns.lam,
     }
     if ns.speed is not None:
+        if not (math.isfinite(ns.speed) and 0.0 < ns.speed <= 3600.0):
+            raise UsageError(f"--speed must be in (0, 3600] mph, got {ns.speed}")
         values["speed"] = ns.speed * MPH
     fields = {f.name: f for f in dataclasses.fields(Params)}
     for item in ns.set:
@@ -160,62 +172,143 @@ def _table(params: Params, law: str, engine: str, seeds: Sequence[int],
     return "\n".join(lines)
 
 
+SEED_MAX = 2**63 - 1  # numpy seeds any non-negative integer; this keeps them 64-bit
+RUNS_MAX = 1_000_000
+WORKERS_MAX = 1024
+DETAIL = ("params", "incidents", "flights")  # keys of a stored line beyond RunResult.to_dict()
+
+
+def _check_counts(ns: argparse.Namespace) -> None:
+    if not 0 <= ns.seed <= SEED_MAX:
+        raise UsageError(f"--seed must be in [0, 2**63 - 1], got {ns.seed}")
+    if not 1 <= ns.runs <= RUNS_MAX:
+        raise UsageError(f"--runs must be in [1, {RUNS_MAX}], got {ns.runs}")
+    if ns.seed + ns.runs - 1 > SEED_MAX:
+        raise UsageError("--seed + --runs - 1 must not exceed 2**63 - 1")
+    if ns.workers is not None and not 1 <= ns.workers <= WORKERS_MAX:
+        raise UsageError(f"--workers must be in [1, {WORKERS_MAX}], got {ns.workers}")
+    if ns.resume and not ns.out:
+        raise UsageError("--resume needs --out FILE.jsonl (the sweep file to continue)")
+
+
+def _digest(path: str) -> str:
+    try:
+        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    except OSError as exc:
+        raise ScenarioError(f"cannot read scenario file {path}: {exc.strerror}") from None
+
+
+def _t_end_guess(params: Params, flights: Sequence[Flight] | None) -> float:
+    """Where a run should end (s): random flights ramp up for density x spawn interval
+    before their window; explicit flights open it at their first spawn."""
+    if flights is None:
+        return params.density * params.spawn_interval + params.window
+    return min(f.spawn_time for f in flights) + params.window
+
+
+def _error(exc: BaseException | str) -> int:
+    print(f"ripna_events: error: {exc}", file=sys.stderr)
+    return 2
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit code (0 ok, 2 bad input, 1 simulation failure)."""
     try:
         ns = _parser().parse_args(argv)
         params = params_from_args(ns)
-        if ns.law not in LAWS:
-            raise UsageError(f"unknown law {ns.law!r}; known laws: {', '.join(sorted(LAWS))}")
-        if ns.engine not in ENGINES:
-            raise UsageError(f"unknown engine {ns.engine!r}; known engines: {', '.join(ENGINES)}")
-        if ns.seed < 0:
-            raise UsageError(f"--seed must be >= 0, got {ns.seed}")
-        if ns.runs < 1:
-            raise UsageError(f"--runs must be >= 1, got {ns.runs}")
-        if ns.workers is not None and ns.workers < 1:
-            raise UsageError(f"--workers must be >= 1, got {ns.workers}")
+        validate_run(params, ns.law, ns.engine)
+        _check_counts(ns)
         flights = load_flights(ns.scenario) if ns.scenario else None
         if flights is not None:
-            from .scenario import validate_flights
-
             validate_flights(flights, params)
         seeds = [ns.seed + k for k in range(ns.runs)]
-        out_file = Path(ns.out) if ns.out else None
-        if out_file is not None and not out_file.parent.exists():
-            raise UsageError(f"--out: folder {out_file.parent} does not exist")
-    except (UsageError, ParameterError, ScenarioError) as exc:
-        print(f"ripna_events: error: {exc}", file=sys.stderr)
-        return 2
+        record = {**params.to_dict(), "law": ns.law, "engine": ns.engine, "seeds": seeds,
+                  "scenario": ns.scenario,
+                  "scenario_sha256": _digest(ns.scenario) if ns.scenario else None}
+        plan = Plan({}, list(seeds))
+        if ns.resume and Path(ns.out).is_file():
+            # check the stored runs before the file is touched
+            plan = resume_plan(read_rows(ns.out).rows, record, seeds)
+        store = RunStore.open(ns.out, resume=ns.resume) if ns.out else None
+    except (UsageError, ParameterError, ScenarioError, StoreError) as exc:
+        return _error(exc)
+    if store is not None and store.torn:
+        print(f"ripna_events: {store.path}: dropped a torn last line (a run cut off "
+              "mid-write); that run is done again", file=sys.stderr)
+    rows: dict[int, dict[str, Any]] = {s: _run_row(row) for s, row in plan.done.items()}
 
-    def progress(done: int, total: int, res: RunResult) -> None:
-        if total > 1 and not ns.quiet:
-            print(f"run {done}/{total} done (seed {res.seed}, {res.wall_s:.1f} s)",
-                  file=sys.stderr, flush=True)
+    def keep(res: RunResult) -> None:
+        if store is not None:
+            rows[res.seed] = _run_row(store.append({"params": record,
+                                                    **res.to_dict(detail=True)}))
+        else:
+            rows[res.seed] = normalized(res.to_dict())
 
     try:
-        results = run_many(params, seeds, ns.law, ns.engine, flights, ns.workers,
-                           ns.scheduler, progress)
+        try:
+            _run(ns, params, plan, seeds, flights, keep)
+        finally:
+            if store is not None:
+                store.close()
     except ScenarioError as exc:
-        print(f"ripna_events: error: {exc}", file=sys.stderr)
-        return 2
+        return _error(exc)
+    except ParameterError as exc:
+        return _error(exc)
+    except StoreError as exc:
+        print(f"ripna_events: output failed: {exc}", file=sys.stderr)
+        return 1
     except (SimulationError, RuntimeError) as exc:
         print(f"ripna_events: simulation failed: {exc}", file=sys.stderr)
         return 1
-    summary = summarize_runs(results)
-    record = {**params.to_dict(), "law": ns.law, "engine": ns.engine, "seeds": seeds,
-              "scenario": ns.scenario}
-    if out_file is not None:
-        with out_file.open("w", encoding="utf-8") as fh:
-            for res in results:
-                row = {"params": record, **res.to_dict(detail=True)}
-                fh.write(json.dumps(json_ready(row), sort_keys=True) + "\n")
+    except KeyboardInterrupt:
+        where = f"; the finished runs are in {ns.out} (--resume continues)" if ns.out else ""
+        print(f"ripna_events: interrupted{where}", file=sys.stderr)
+        return 130
+    runs = [rows[s] for s in seeds]
+    summary = summarize_rows(runs)
     if ns.json:
-        doc = {"params": record, "runs": [r.to_dict() for r in results], "summary": summary}
+        doc = {"params": record, "runs": runs, "summary": summary}
         print(json.dumps(json_ready(doc), sort_keys=True, indent=1))
     else:
         print(_table(params, ns.law, ns.engine, seeds, summary, ns.scenario))
     return 0
+
+
+def _run_row(row: dict[str, Any]) -> dict[str, Any]:
+    """A stored line without the detail that ``--json``'s runs leave out."""
+    return {k: v for k, v in row.items() if k not in DETAIL}
+
+
+def _run(ns: argparse.Namespace, params: Params, plan: Plan, seeds: Sequence[int],
+         flights: Sequence[Flight] | None, keep: Callable[[RunResult], None]) -> None:
+    """Run the missing seeds of ``plan``, handing each result to ``keep`` as it comes."""
+    if not plan.missing:
+        return
+    if len(plan.missing) == 1 and ns.scheduler is None:  # one run: progress within it
+        bar = None if ns.quiet else RunProgress(sys.stderr, _t_end_guess(params, flights),
+                                                f"seed {plan.missing[0]}")
+        try:
+            keep(run_one(params, plan.missing[0], ns.law, ns.engine, flights, progress=bar))
+        finally:
+            if bar is not None:
+                bar.close()
+        if not ns.quiet and len(seeds) > 1:
+            print(f"run {len(seeds)}/{len(seeds)} done (seed {plan.missing[0]})",
+                  file=sys.stderr, flush=True)
+        return
+    sweep = None if ns.quiet else SweepProgress(sys.stderr, len(seeds), len(plan.done))
+
+    def finished(done: int, total: int, res: RunResult) -> None:
+        keep(res)
+        if sweep is not None:
+            sweep(done, total, res)
+
+    try:
+        run_many(params, plan.missing, ns.law, ns.engine, flights, ns.workers, ns.scheduler,
+                 finished)
+    finally:
+        if sweep is not None:
+            sweep.close()
 
 
 if __name__ == "__main__":

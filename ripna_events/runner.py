@@ -7,9 +7,8 @@ in seed order.
 
 from __future__ import annotations
 
-import math
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
@@ -18,6 +17,7 @@ from .engine_common import Progress
 from .metrics import estimate
 from .params import ParameterError, Params
 from .scenario import Flight
+from .store import json_ready
 
 ENGINES = ("event", "stepped")
 
@@ -25,6 +25,24 @@ ENGINES = ("event", "stepped")
 SUMMARY_FIELDS = ("near_misses", "near_misses_spawn_born", "distinct_pairs", "pair_seconds",
                   "min_separation", "efficiency", "efficiency_median", "flights_counted",
                   "airborne_at_end", "overdue_at_end", "events", "wall_s", "cpu_s")
+
+
+def validate_run(params: Params, law: str, engine: str) -> Params:
+    """Check everything a run needs before any starts: the parameters, the law and the
+    engine, and what the engine itself would refuse later (the stepped engine's
+    k_gain * dt < 2). Returns ``params``; raises :class:`ParameterError`."""
+    from .laws import LAWS
+
+    params.validate()
+    if law not in LAWS:
+        raise ParameterError(f"unknown law {law!r}; known laws: {', '.join(sorted(LAWS))}")
+    if engine not in ENGINES:
+        raise ParameterError(f"unknown engine {engine!r}; known engines: {', '.join(ENGINES)}")
+    if engine == "stepped" and params.k_gain * params.dt >= 2.0:
+        raise ParameterError(
+            f"k_gain * dt = {params.k_gain * params.dt:g} >= 2: the stepped proportional "
+            "tail would oscillate; lower dt or k_gain")
+    return params
 
 
 def run_one(params: Params, seed: int, law: str = "ripna", engine: str = "event",
@@ -99,20 +117,15 @@ def run_many(params: Params, seeds: Sequence[int], law: str = "ripna",
 
 def summarize_runs(results: Sequence[RunResult]) -> dict[str, dict[str, Any]]:
     """Mean and 95 % interval of each per-run metric over ``results``."""
-    rows = [r.to_dict() for r in results]
+    return summarize_rows(r.to_dict() for r in results)
+
+
+def summarize_rows(rows: Iterable[Mapping[str, Any]]) -> dict[str, dict[str, Any]]:
+    """Mean and 95 % interval of each per-run metric over rows such as
+    ``RunResult.to_dict()`` gives or a sweep file holds (None values are skipped)."""
+    rows = list(rows)
     return {name: estimate(row[name] for row in rows).to_dict() for name in SUMMARY_FIELDS}
 
 
-def json_ready(obj: Any) -> Any:
-    """``obj`` with every non-finite float (JSON has no inf or nan) written as None.
-
-    >>> json_ready({"a": [1.0, float("inf")]})
-    {'a': [1.0, None]}
-    """
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    if isinstance(obj, dict):
-        return {k: json_ready(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [json_ready(v) for v in obj]
-    return obj
+__all__ = ["ENGINES", "SUMMARY_FIELDS", "default_workers", "json_ready", "run_many",
+           "run_one", "summarize_rows", "summarize_runs", "validate_run"]

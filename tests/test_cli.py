@@ -6,6 +6,10 @@ Runs here are tiny (a few aircraft, a window of 100-200 s) so the whole module i
 from __future__ import annotations
 
 import json
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -169,14 +173,15 @@ def test_json_output_is_one_document_with_params_runs_and_summary(capsys):
 
 
 def test_out_writes_one_json_line_per_run(capsys, tmp_path):
-    """--out FILE.jsonl writes one line per run, each with params, incidents and flights."""
+    """--out FILE.jsonl writes one line per run (in the order runs finish), each with
+    params, incidents and flights."""
     out = tmp_path / "runs.jsonl"
     assert main([*QUICK, "--runs", "3", "--quiet", "--out", str(out)]) == 0
     capsys.readouterr()
     lines = out.read_text(encoding="utf-8").splitlines()
     assert len(lines) == 3
     rows = [json.loads(line) for line in lines]
-    assert [r["seed"] for r in rows] == [0, 1, 2]
+    assert sorted(r["seed"] for r in rows) == [0, 1, 2]
     for row in rows:
         assert {"params", "incidents", "flights", "near_misses"} <= set(row)
         assert row["params"]["density"] == 4
@@ -242,3 +247,105 @@ def test_progress_lines_go_to_stderr_for_several_runs(capsys):
     assert capsys.readouterr().err == ""
     assert main([*QUICK, "--runs", "2", "--json", "--quiet", "--workers", "1"]) == 0
     assert capsys.readouterr().err == ""
+
+
+# ---------------------------------------------------------------------------------------
+# crash-safe output and --resume
+# ---------------------------------------------------------------------------------------
+
+TIMING = ("wall_s", "cpu_s")
+
+
+def untimed(doc: dict) -> dict:
+    """A --json document without its wall and CPU times (which no two runs share)."""
+    runs = [{k: v for k, v in r.items() if k not in TIMING} for r in doc["runs"]]
+    summary = {k: v for k, v in doc["summary"].items() if k not in TIMING}
+    return {"params": doc["params"], "runs": runs, "summary": summary}
+
+
+@pytest.mark.parametrize("where", ["folder", "missing parent", "parent is a file"])
+def test_unusable_out_exits_2_before_any_run(capsys, tmp_path, where):
+    """--out naming a folder, a missing folder or a file's child gives exit 2 at once."""
+    (tmp_path / "plain.txt").write_text("x", encoding="utf-8")
+    out = {"folder": str(tmp_path) + "/", "missing parent": str(tmp_path / "no" / "r.jsonl"),
+           "parent is a file": str(tmp_path / "plain.txt" / "r.jsonl")}[where]
+    # a sweep that would take minutes: the error must come before it starts
+    usage_error(capsys, ["--density", "200", "--runs", "50", "--out", out])
+
+
+def test_resume_needs_out(capsys):
+    """--resume without --out gives exit 2 and one line."""
+    assert "--out" in usage_error(capsys, [*QUICK, "--resume"])
+
+
+def test_resume_after_a_torn_line_equals_an_uninterrupted_sweep(capsys, tmp_path):
+    """A sweep file cut mid-line resumes to the --json document of one uninterrupted run."""
+    whole = untimed(run_json(capsys, [*QUICK, "--runs", "4", "--quiet", "--workers", "1"]))
+    out = tmp_path / "runs.jsonl"
+    assert main([*QUICK, "--runs", "4", "--quiet", "--workers", "2", "--out", str(out)]) == 0
+    capsys.readouterr()
+    lines = out.read_text(encoding="utf-8").splitlines(keepends=True)
+    out.write_text(lines[0] + lines[1][: len(lines[1]) // 2], encoding="utf-8")
+    code = main([*QUICK, "--runs", "4", "--workers", "2", "--out", str(out), "--resume",
+                 "--json", "--quiet"])
+    stdout, err = capsys.readouterr()
+    assert code == 0
+    assert "torn" in err and "Traceback" not in err
+    assert untimed(json.loads(stdout)) == whole
+    rows = [json.loads(line) for line in out.read_text(encoding="utf-8").splitlines()]
+    assert sorted(r["seed"] for r in rows) == [0, 1, 2, 3]
+
+
+def test_resume_runs_only_the_missing_seeds(capsys, tmp_path):
+    """Resuming a finished sweep with more runs keeps the stored lines and adds the rest."""
+    out = tmp_path / "runs.jsonl"
+    assert main([*QUICK, "--runs", "2", "--quiet", "--workers", "1", "--out", str(out)]) == 0
+    capsys.readouterr()
+    before = out.read_text(encoding="utf-8")
+    doc = run_json(capsys, [*QUICK, "--runs", "3", "--workers", "1", "--out", str(out),
+                            "--resume"])
+    after = out.read_text(encoding="utf-8")
+    assert after.startswith(before)  # stored lines are not rewritten
+    assert len(after.splitlines()) == 3
+    assert [r["seed"] for r in doc["runs"]] == [0, 1, 2]
+    stored = [json.loads(line) for line in before.splitlines()]
+    assert [r["wall_s"] for r in doc["runs"][:2]] == [r["wall_s"] for r in stored]
+
+
+def test_resume_with_other_parameters_exits_2_naming_them(capsys, tmp_path):
+    """Stored runs made with other parameters give exit 2 naming the fields."""
+    out = tmp_path / "runs.jsonl"
+    assert main([*QUICK, "--quiet", "--out", str(out)]) == 0
+    capsys.readouterr()
+    before = out.read_text(encoding="utf-8")
+    line = usage_error(capsys, [*QUICK, "--lam", "0.7", "--law", "none", "--out", str(out),
+                                "--resume"])
+    assert "lam" in line and "law" in line
+    assert out.read_text(encoding="utf-8") == before  # the file is left alone
+
+
+def test_a_sweep_killed_with_sigkill_resumes_to_the_uninterrupted_result(capsys, tmp_path):
+    """kill -9 of a real sweep process part-way, then --resume, gives the same document."""
+    sweep = ["--density", "16", "--window", "1500", "--runs", "4", "--workers", "1"]
+    whole = untimed(run_json(capsys, [*sweep, "--quiet"]))
+    out = tmp_path / "runs.jsonl"
+    proc = subprocess.Popen([sys.executable, "-m", "ripna_events.run", *sweep, "--quiet",
+                             "--out", str(out)], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE)
+    try:
+        deadline = time.monotonic() + 60.0
+        while time.monotonic() < deadline and proc.poll() is None:
+            if out.exists() and out.read_bytes().count(b"\n") >= 1:
+                break
+            time.sleep(0.005)
+        proc.send_signal(signal.SIGKILL)
+    finally:
+        proc.wait(timeout=30)
+        assert proc.stderr is not None
+        proc.stderr.close()
+    assert proc.returncode == -signal.SIGKILL  # killed, not finished
+    kept = out.read_bytes().count(b"\n")
+    assert 1 <= kept < 4
+    doc = run_json(capsys, [*sweep, "--quiet", "--out", str(out), "--resume"])
+    assert untimed(doc) == whole
+    assert out.read_bytes().count(b"\n") == 4

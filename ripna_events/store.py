@@ -1,0 +1,235 @@
+"""Crash-safe sweep output: one JSON line per run, appended as each run finishes.
+
+A sweep's file (``--out FILE.jsonl``) gets one line per finished run, written, flushed
+and fsynced before the next result is taken, so a crash or ``kill -9`` loses at most the
+runs still in flight. A kill can cut the last line short; :func:`read_rows` drops such a
+torn line, and :meth:`RunStore.open` with ``resume=True`` truncates it away before
+appending. Every line records its run's ``seed`` and its ``params``, so
+:func:`resume_plan` can check that stored runs belong to the sweep being resumed and say
+which seeds are still missing.
+
+The command line and both analysis scripts write through this module.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import IO, Any
+
+
+class StoreError(ValueError):
+    """A sweep file that cannot be written or resumed; the message says why."""
+
+
+def json_ready(obj: Any) -> Any:
+    """``obj`` with every non-finite float (JSON has no inf or nan) written as None.
+
+    >>> json_ready({"a": [1.0, float("inf")]})
+    {'a': [1.0, None]}
+    """
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, dict):
+        return {k: json_ready(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [json_ready(v) for v in obj]
+    return obj
+
+
+def dump_line(row: Mapping[str, Any]) -> str:
+    """The JSON line (keys sorted, no trailing newline) that stores ``row``."""
+    return json.dumps(json_ready(dict(row)), sort_keys=True, allow_nan=False)
+
+
+def normalized(row: Mapping[str, Any]) -> dict[str, Any]:
+    """``row`` exactly as it reads back from a file: a fresh run and a stored one compare
+    equal only after both went through JSON (tuples become lists, inf becomes None)."""
+    out: dict[str, Any] = json.loads(dump_line(row))
+    return out
+
+
+@dataclass(frozen=True, slots=True)
+class Contents:
+    """What a sweep file holds: its complete rows, and whether a torn last line was
+    dropped (with the byte offset where the complete lines end)."""
+
+    rows: tuple[dict[str, Any], ...]
+    torn: bool
+    good_bytes: int
+
+
+def read_rows(path: str | Path) -> Contents:
+    """Read a sweep file; a cut-off or unparsable *last* line is dropped (``torn``).
+
+    Any other line that is not a JSON object is an error: that file was not written by
+    this module, and guessing would risk mixing sweeps.
+    """
+    p = Path(path)
+    try:
+        data = p.read_bytes()
+    except IsADirectoryError:
+        raise StoreError(f"{p} is a folder, not a sweep file") from None
+    except OSError as exc:
+        raise StoreError(f"cannot read {p}: {exc.strerror}") from None
+    rows: list[dict[str, Any]] = []
+    pos = 0  # bytes of complete, parsed lines so far
+    chunks = data.split(b"\n")
+    for k, chunk in enumerate(chunks):
+        last = k == len(chunks) - 1 or all(not c.strip() for c in chunks[k + 1:])
+        if not chunk.strip():
+            if k < len(chunks) - 1:
+                pos += len(chunk) + 1
+            continue
+        complete = k < len(chunks) - 1  # a newline follows: the whole line was written
+        row: Any = None
+        if complete:
+            try:
+                row = json.loads(chunk.decode("utf-8"))
+            except (UnicodeDecodeError, json.JSONDecodeError):
+                row = None
+        if not isinstance(row, dict):
+            if last:  # cut off by a kill mid-write
+                return Contents(tuple(rows), True, pos)
+            raise StoreError(f"{p}: line {k + 1} is not a JSON object; not a sweep file")
+        rows.append(row)
+        pos += len(chunk) + 1
+    return Contents(tuple(rows), False, pos)
+
+
+class RunStore:
+    """An open sweep file: append one row per finished run, each flushed and fsynced.
+
+    >>> import tempfile, pathlib
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "runs.jsonl"
+    >>> with RunStore.open(path) as store:
+    ...     _ = store.append({"seed": 0, "params": {"density": 2}})
+    >>> [r["seed"] for r in read_rows(path).rows]
+    [0]
+    """
+
+    def __init__(self, path: Path, fh: IO[str], rows: Sequence[dict[str, Any]], torn: bool):
+        self.path = path
+        self._fh = fh
+        self.rows: list[dict[str, Any]] = list(rows)
+        self.torn = torn
+
+    @classmethod
+    def open(cls, path: str | Path, resume: bool = False) -> RunStore:
+        """Open ``path`` for a sweep: a new (or emptied) file, or with ``resume`` the rows
+        already there, a torn last line cut off, new rows appended after them.
+
+        Raises :class:`StoreError` at once for a folder, a missing parent folder or a
+        path that cannot be written, so that no run is wasted.
+        """
+        p = Path(path)
+        if p.is_dir() or str(path).endswith(("/", os.sep)):
+            raise StoreError(f"{p} is a folder; give a file name such as {p / 'runs.jsonl'}")
+        if not p.parent.exists():
+            raise StoreError(f"folder {p.parent} does not exist")
+        if not p.parent.is_dir():
+            raise StoreError(f"{p.parent} is not a folder")
+        rows: tuple[dict[str, Any], ...] = ()
+        torn = False
+        mode = "w"
+        if resume and p.exists():
+            contents = read_rows(p)
+            rows, torn = contents.rows, contents.torn
+            mode = "a"
+            if torn:
+                try:
+                    os.truncate(p, contents.good_bytes)
+                except OSError as exc:
+                    raise StoreError(f"cannot cut the torn line off {p}: {exc.strerror}"
+                                     ) from None
+        try:
+            fh = p.open(mode, encoding="utf-8")
+        except OSError as exc:
+            raise StoreError(f"cannot write {p}: {exc.strerror}") from None
+        if mode == "a" and p.stat().st_size > 0:
+            with p.open("rb") as check:  # a file that ended without a newline
+                check.seek(-1, os.SEEK_END)
+                if check.read(1) != b"\n":
+                    fh.write("\n")
+        return cls(p, fh, rows, torn)
+
+    def append(self, row: Mapping[str, Any]) -> dict[str, Any]:
+        """Write ``row`` as one line, flush and fsync it; return it as it reads back."""
+        line = dump_line(row)
+        try:
+            self._fh.write(line + "\n")
+            self._fh.flush()
+            os.fsync(self._fh.fileno())
+        except OSError as exc:
+            raise StoreError(f"cannot write {self.path}: {exc.strerror}") from None
+        out: dict[str, Any] = json.loads(line)
+        self.rows.append(out)
+        return out
+
+    def close(self) -> None:
+        """Close the file (every row is already on disk)."""
+        self._fh.close()
+
+    def __enter__(self) -> RunStore:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def differing_fields(stored: Mapping[str, Any], current: Mapping[str, Any],
+                     ignore: Iterable[str] = ()) -> list[str]:
+    """The names whose values differ between two parameter records (keys of either).
+
+    >>> differing_fields({"a": 1, "b": 2, "seeds": [0]}, {"a": 1, "b": 3}, ignore=["seeds"])
+    ['b']
+    """
+    skip = set(ignore)
+    names = (set(stored) | set(current)) - skip
+    missing = object()
+    return sorted(n for n in names if stored.get(n, missing) != current.get(n, missing))
+
+
+@dataclass(frozen=True, slots=True)
+class Plan:
+    """What a resumed sweep has and still needs: stored rows by seed, missing seeds."""
+
+    done: dict[int, dict[str, Any]]
+    missing: list[int]
+
+
+def resume_plan(rows: Iterable[Mapping[str, Any]], params: Mapping[str, Any],
+                seeds: Sequence[int],
+                belongs: Callable[[Mapping[str, Any]], bool] | None = None,
+                ignore: Iterable[str] = ("seeds",)) -> Plan:
+    """Which of ``seeds`` the stored ``rows`` already hold, for the sweep ``params``.
+
+    ``belongs(row)`` picks the rows of this sweep (default: all rows); each of them must
+    carry parameters equal to ``params`` (fields in ``ignore`` aside), otherwise
+    :class:`StoreError` names the fields that differ. A seed stored twice keeps its first
+    row. Rows of seeds not asked for are left alone.
+    """
+    current = normalized(params)
+    ignored = tuple(ignore)
+    done: dict[int, dict[str, Any]] = {}
+    for row in rows:
+        if belongs is not None and not belongs(row):
+            continue
+        stored = row.get("params")
+        seed = row.get("seed")
+        if not isinstance(stored, dict) or not isinstance(seed, int):
+            raise StoreError("a stored run has no seed or no params; not a sweep file")
+        diff = differing_fields(stored, current, ignored)
+        if diff:
+            shown = ", ".join(f"{n} (stored {stored.get(n)!r}, now {current.get(n)!r})"
+                              for n in diff[:4])
+            more = f" and {len(diff) - 4} more" if len(diff) > 4 else ""
+            raise StoreError(f"the stored runs were made with other parameters: {shown}{more}")
+        done.setdefault(seed, dict(row))
+    wanted = set(seeds)
+    return Plan({s: r for s, r in done.items() if s in wanted},
+                [s for s in seeds if s not in done])
