@@ -19,7 +19,8 @@ class ClusterError(RuntimeError):
 
 def map_on_dask(address: str, fn: Callable[[Any], R],
                 jobs: Sequence[Any]) -> Iterator[tuple[int, R]]:
-    """Yield (index, fn(job)) for every job as the cluster finishes them."""
+    """Yield (index, fn(job)) for every job as the cluster finishes them (callers that
+    store results do so as they arrive, so a lost cluster loses only runs in flight)."""
     try:
         from dask.distributed import Client, LocalCluster, as_completed
     except ImportError:
@@ -33,7 +34,7 @@ def map_on_dask(address: str, fn: Callable[[Any], R],
             client = Client(cluster)
         else:
             client = Client(address, timeout="10s")
-    except OSError as exc:
+    except (OSError, ValueError, TypeError) as exc:  # unreachable, or not an address
         if cluster is not None:
             cluster.close()
         raise ClusterError(f"cannot reach the Dask scheduler at {address}: {exc}") from None

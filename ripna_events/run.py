@@ -14,6 +14,7 @@ import dataclasses
 import hashlib
 import json
 import math
+import re
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -110,6 +111,18 @@ def _coerce(field: dataclasses.Field[Any], text: str) -> Any:
         raise UsageError(f"--set {field.name}: expected a {kind.__name__}, got {text!r}") from None
 
 
+def _check_types(parser: argparse.ArgumentParser, ns: argparse.Namespace) -> None:
+    """Every option holds a value of its type (argparse turns ``--seed=--`` into [])."""
+    for action in parser._actions:
+        value = getattr(ns, action.dest, None)
+        if value is None or not action.option_strings or action.nargs == 0:
+            continue  # unset, or a switch such as --json
+        want: type = action.type if isinstance(action.type, type) else str
+        items = value if isinstance(action, argparse._AppendAction) else [value]
+        if not isinstance(items, list) or not all(isinstance(v, want) for v in items):
+            raise UsageError(f"argument {action.option_strings[0]}: expected one value")
+
+
 def params_from_args(ns: argparse.Namespace) -> Params:
     """The Params that a parsed command line asks for (validated)."""
     if ns.density is None or ns.density < 1:
@@ -172,6 +185,7 @@ def _table(params: Params, law: str, engine: str, seeds: Sequence[int],
     return "\n".join(lines)
 
 
+SCHEDULER = re.compile(r"^(local|[a-z][a-z0-9+.-]*://[^\s/]+|[^\s/:]+:\d{1,5})$")
 SEED_MAX = 2**63 - 1  # numpy seeds any non-negative integer; this keeps them 64-bit
 RUNS_MAX = 1_000_000
 WORKERS_MAX = 1024
@@ -187,6 +201,9 @@ def _check_counts(ns: argparse.Namespace) -> None:
         raise UsageError("--seed + --runs - 1 must not exceed 2**63 - 1")
     if ns.workers is not None and not 1 <= ns.workers <= WORKERS_MAX:
         raise UsageError(f"--workers must be in [1, {WORKERS_MAX}], got {ns.workers}")
+    if ns.scheduler is not None and not SCHEDULER.match(ns.scheduler):
+        raise UsageError(f"--scheduler must be 'local' or an address such as "
+                         f"tcp://host:8786, got {ns.scheduler!r}")
     if ns.resume and not ns.out:
         raise UsageError("--resume needs --out FILE.jsonl (the sweep file to continue)")
 
@@ -214,7 +231,9 @@ def _error(exc: BaseException | str) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit code (0 ok, 2 bad input, 1 simulation failure)."""
     try:
-        ns = _parser().parse_args(argv)
+        parser = _parser()
+        ns = parser.parse_args(argv)
+        _check_types(parser, ns)
         params = params_from_args(ns)
         validate_run(params, ns.law, ns.engine)
         _check_counts(ns)

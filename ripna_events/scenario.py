@@ -69,25 +69,52 @@ def flight_stream(seed: int) -> np.random.Generator:
     return np.random.Generator(np.random.PCG64(np.random.SeedSequence([seed, 0])))
 
 
+COORD_MAX = 1e5  # mi: how far from the origin a start or destination may lie
+SPAWN_MAX = 1e7  # s: the latest spawn time
+SPEED_MAX = 1.0  # mi/s (3600 mph), as Params.speed
+TURN_RATE_MAX = math.pi / 2  # rad/s: r_min must be at least speed / this, as Params.omega_max
+
+
 def validate_flights(flights: Sequence[Flight], params: Params) -> None:
-    """Raise ScenarioError for a flight that cannot be flown under ``params``."""
+    """Raise ScenarioError for a flight that cannot be flown under ``params``: a value
+    that is not a finite number or lies outside its range (module constants above), a
+    start within the capture radius of its destination, or a flight listed twice
+    (every field equal)."""
     if not flights:
         raise ScenarioError("the scenario has no flights")
+    seen: dict[Flight, int] = {}
     for k, f in enumerate(flights):
         values = [f.x, f.y, f.psi, f.dest_x, f.dest_y, f.spawn_time]
-        if not all(isinstance(v, int | float) and math.isfinite(v) for v in values):
+        if not all(isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+                   for v in values):
             raise ScenarioError(f"flight {k}: every coordinate must be a finite number")
-        if f.spawn_time < 0.0:
-            raise ScenarioError(f"flight {k}: spawn_time must be >= 0, got {f.spawn_time}")
+        if max(abs(f.x), abs(f.y), abs(f.dest_x), abs(f.dest_y)) > COORD_MAX:
+            raise ScenarioError(f"flight {k}: coordinates must lie within {COORD_MAX:g} mi "
+                                "of the origin")
+        if not 0.0 <= f.spawn_time <= SPAWN_MAX:
+            raise ScenarioError(
+                f"flight {k}: spawn_time must be in [0, {SPAWN_MAX:g}] s, got {f.spawn_time}")
         for name in ("speed", "r_min"):
             v = getattr(f, name)
-            if v is not None and not (math.isfinite(v) and v > 0.0):
+            if v is not None and not (isinstance(v, int | float) and math.isfinite(v)
+                                      and v > 0.0):
                 raise ScenarioError(f"flight {k}: {name} must be positive, got {v}")
+        v, r_min = f.speed if f.speed is not None else params.speed, f.r_min
+        if v > SPEED_MAX:
+            raise ScenarioError(f"flight {k}: speed must be at most {SPEED_MAX * 3600:g} mph, "
+                                f"got {v * 3600:g}")
+        if r_min is not None and not v / TURN_RATE_MAX <= r_min <= COORD_MAX:
+            raise ScenarioError(
+                f"flight {k}: r_min must be in [{v / TURN_RATE_MAX:.4g}, {COORD_MAX:g}] mi "
+                f"(a turn of at most 90 deg/s at its speed), got {r_min}")
         if math.hypot(f.dest_x - f.x, f.dest_y - f.y) <= params.capture:
             raise ScenarioError(
                 f"flight {k} starts within the capture radius ({params.capture} mi) "
                 "of its destination"
             )
+        twin = seen.setdefault(Flight(*f), k)
+        if twin != k:
+            raise ScenarioError(f"flight {k} duplicates flight {twin} (every field equal)")
 
 
 RAMP_LIMIT = 10.0  # the ramp may last this many times density * spawn_interval
@@ -168,16 +195,27 @@ class Traffic:
 _FIELDS = ("x", "y", "dest_x", "dest_y", "spawn_time", "heading", "speed", "r_min")
 
 
-def _flight_from_record(k: int, rec: dict[Any, Any]) -> Flight:
+def _number(k: int, key: str, value: Any, text: bool) -> float | None:
+    """A field's value as a float (None when absent); ``text``: CSV cells, which are
+    strings, rather than JSON values, which must be numbers."""
+    if value is None or (text and isinstance(value, str) and not value.strip()):
+        return None
+    if isinstance(value, bool) or not isinstance(value, int | float | str) or (
+            isinstance(value, str) and not text):
+        raise ScenarioError(f"flight {k}: {key} must be a number, got {value!r}")
+    try:
+        return float(value)
+    except (ValueError, OverflowError):
+        raise ScenarioError(f"flight {k}: {key} must be a number, got {value!r}") from None
+
+
+def _flight_from_record(k: int, rec: dict[Any, Any], text: bool = True) -> Flight:
     if None in rec:  # csv.DictReader files surplus values of a row under the key None
         raise ScenarioError(f"flight {k}: more values than the header has columns")
     unknown = sorted(str(key) for key in set(rec) - set(_FIELDS))
     if unknown:
         raise ScenarioError(f"flight {k}: unknown field(s) {', '.join(unknown)}")
-    try:
-        vals = {key: (None if rec.get(key) in (None, "") else float(rec[key])) for key in _FIELDS}
-    except (TypeError, ValueError) as exc:
-        raise ScenarioError(f"flight {k}: every field must be a number ({exc})") from None
+    vals = {key: _number(k, key, rec.get(key), text) for key in _FIELDS}
     for key in ("x", "y", "dest_x", "dest_y"):
         if vals[key] is None:
             raise ScenarioError(f"flight {k}: missing {key}")
@@ -188,13 +226,17 @@ def _flight_from_record(k: int, rec: dict[Any, Any]) -> Flight:
     return Flight(x, y, psi, dx, dy, vals["spawn_time"] or 0.0, speed, vals["r_min"])
 
 
-def flights_from_records(records: Iterable[dict[str, Any]]) -> list[Flight]:
-    """Flights from dicts with the file fields above (units as in the file format)."""
+def flights_from_records(records: Iterable[dict[str, Any]], text: bool = True) -> list[Flight]:
+    """Flights from dicts with the file fields above (units as in the file format).
+
+    With ``text`` (CSV rows) values may be numbers written as strings; without it (JSON
+    objects) every value must be a JSON number or null.
+    """
     out = []
     for k, rec in enumerate(records):
         if not isinstance(rec, dict):
-            raise ScenarioError(f"flight {k}: expected an object with fields, got {rec!r}")
-        out.append(_flight_from_record(k, rec))
+            raise ScenarioError(f"flight {k}: expected an object with fields, got {rec!r:.60}")
+        out.append(_flight_from_record(k, rec, text))
     return out
 
 
@@ -202,13 +244,16 @@ def load_flights(path: str | Path) -> list[Flight]:
     """Read an explicit scenario from a .json or .csv file (see the module docstring)."""
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
+        text = p.read_text(encoding="utf-8-sig")  # a leading byte-order mark is not data
     except OSError as exc:
         raise ScenarioError(f"cannot read scenario file {p}: {exc.strerror}") from None
     except UnicodeDecodeError:
         raise ScenarioError(f"{p}: not a text file (expected UTF-8 JSON or CSV)") from None
     if p.suffix.lower() == ".csv":
-        rows = list(csv.DictReader(text.splitlines()))
+        try:
+            rows = list(csv.DictReader(text.splitlines()))
+        except csv.Error as exc:
+            raise ScenarioError(f"{p}: not a valid CSV file ({exc})") from None
         if not rows:
             raise ScenarioError(f"{p}: no flights (a header line and one row per flight)")
         return flights_from_records(rows)
@@ -216,10 +261,12 @@ def load_flights(path: str | Path) -> list[Flight]:
         doc = json.loads(text)
     except json.JSONDecodeError as exc:
         raise ScenarioError(f"{p}: not valid JSON ({exc.msg} at line {exc.lineno})") from None
+    except RecursionError:
+        raise ScenarioError(f"{p}: JSON nested too deeply") from None
     records = doc.get("flights") if isinstance(doc, dict) else doc
     if not isinstance(records, list):
         raise ScenarioError(f'{p}: expected {{"flights": [...]}} or a list of flights')
-    return flights_from_records(records)
+    return flights_from_records(records, text=False)
 
 
 __all__ = ["Flight", "ParameterError", "ScenarioError", "Traffic", "flight_stream",

@@ -77,6 +77,8 @@ def run_json(capsys: pytest.CaptureFixture[str], argv: list[str]) -> dict:
     (["--set", "tau=soon"], "tau"),
     (["--set", "density=2.5"], "density"),
     (["--set", "sgta_social=maybe"], "sgta_social"),
+    (["--scheduler", "bogus"], "--scheduler"),
+    (["--seed=--"], "--seed"),
 ], ids=lambda v: " ".join(v) if isinstance(v, list) else None)
 def test_bad_arguments_exit_2_with_one_line(capsys, argv, words):
     """Each bad argument gives exit code 2 and one stderr line that names it."""

@@ -1,0 +1,92 @@
+"""Parameter validation: every field's type, finiteness, range and the combinations."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import pytest
+
+from ripna_events.params import RANGES, ParameterError, Params
+from ripna_events.runner import validate_run
+
+DEFAULT = Params()
+
+
+def test_defaults_are_valid() -> None:
+    """The SPEC defaults pass validation, on both engines."""
+    assert DEFAULT.validate() is DEFAULT
+    for engine in ("event", "stepped"):
+        validate_run(DEFAULT, "ripna", engine)
+
+
+def test_every_numeric_field_has_a_range() -> None:
+    """No numeric field is left without a range."""
+    numeric = {f.name for f in dataclasses.fields(Params)
+               if type(getattr(DEFAULT, f.name)) in (int, float)}
+    assert numeric == set(RANGES)
+
+
+def _outside(name: str) -> list[float]:
+    low, high, closed = RANGES[name]
+    step = 1 if isinstance(getattr(DEFAULT, name), int) else max(abs(high), 1.0) * 1e-6
+    below = low - step if closed else low
+    values = [below, high + step]
+    if not isinstance(getattr(DEFAULT, name), int):
+        values += [math.nan, math.inf, -math.inf]
+    return values
+
+
+@pytest.mark.parametrize("name, value", [(n, v) for n in sorted(RANGES) for v in _outside(n)])
+def test_values_outside_a_range_are_refused_naming_the_field(name: str, value: float) -> None:
+    """Just outside its range, not finite: ParameterError naming the field."""
+    kind = type(getattr(DEFAULT, name))
+    bad = dataclasses.replace(DEFAULT, **{name: kind(value) if math.isfinite(value) else value})
+    with pytest.raises(ParameterError, match=name):
+        bad.validate()
+
+
+@pytest.mark.parametrize("name", sorted(RANGES))
+def test_range_ends_that_are_allowed_validate(name: str) -> None:
+    """A closed lower end and every upper end (epsilon's aside) are themselves valid,
+    unless a combination check forbids them."""
+    low, high, closed = RANGES[name]
+    for value in ([low] if closed else []) + ([] if name == "epsilon" else [high]):
+        p = dataclasses.replace(DEFAULT, **{name: type(getattr(DEFAULT, name))(value)})
+        try:
+            p.validate()
+        except ParameterError as exc:  # only a combination may refuse a range end
+            assert not str(exc).startswith(f"{name} must be in"), exc
+
+
+@pytest.mark.parametrize("changes, words", [
+    ({"r_des": 10.0}, "r_des"),
+    ({"r_des": 12.0}, "r_des"),
+    ({"capture": 100.0}, "capture"),
+    ({"k_gain": 5.0}, r"k_gain \* tau"),
+    ({"inner_radius": 130.0}, "inner_radius"),
+    ({"sgta_options": 4}, "sgta_options"),
+    ({"density": True}, "density"),
+    ({"lam": "0.5"}, "lam"),
+    ({"sgta_social": 1}, "sgta_social"),
+], ids=str)
+def test_combinations_and_types_are_refused(changes: dict, words: str) -> None:
+    """Combinations that cannot be flown and values of the wrong type are refused."""
+    with pytest.raises(ParameterError, match=words):
+        dataclasses.replace(DEFAULT, **changes).validate()
+
+
+def test_stepped_engine_dt_is_checked_before_any_run() -> None:
+    """k_gain * dt >= 2 is refused by validate_run for the stepped engine only."""
+    p = dataclasses.replace(DEFAULT, dt=2.0)
+    validate_run(p, "ripna", "event")
+    with pytest.raises(ParameterError, match="k_gain \\* dt"):
+        validate_run(p, "ripna", "stepped")
+
+
+def test_unknown_law_and_engine_are_refused() -> None:
+    """validate_run names an unknown law or engine."""
+    with pytest.raises(ParameterError, match="unknown law"):
+        validate_run(DEFAULT, "telepathy", "event")
+    with pytest.raises(ParameterError, match="unknown engine"):
+        validate_run(DEFAULT, "ripna", "warp")
