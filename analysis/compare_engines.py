@@ -25,7 +25,10 @@ Usage::
 
 Outputs (with the seeds and every parameter) go to ``--out-dir``: a markdown table, a CSV
 of the summary, a JSON file of every run, and a figure when matplotlib (the ``plot``
-extra) is installed. Units: miles, seconds.
+extra) is installed. Every run is also written to ``runs.jsonl`` there as it finishes;
+``--resume`` keeps the runs already in that file and runs only the missing ones, so a
+killed comparison continues where it stopped and ends with the same tables (timings
+aside). Units: miles, seconds.
 """
 
 from __future__ import annotations
@@ -46,6 +49,7 @@ from ripna_events.metrics import estimate
 from ripna_events.params import Params
 from ripna_events.replay import compare_incidents, exact_incidents
 from ripna_events.runner import run_many, run_one
+from ripna_events.store import RunStore, StoreError, resume_plan
 
 METRICS = ("near_misses", "distinct_pairs", "pair_seconds", "min_separation", "efficiency",
            "efficiency_median")
@@ -87,6 +91,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--from-json", default=None, metavar="FILE",
                    help="re-analyse the runs of an earlier compare_engines.json instead of "
                         "running (its seeds, densities, taus, dts and window are used)")
+    p.add_argument("--no-plot", action="store_true", help="write data only, no figure")
+    p.add_argument("--resume", action="store_true",
+                   help="keep the runs already in OUT_DIR/runs.jsonl and run only the rest")
     p.add_argument("--probe", action="store_true",
                    help="only time one run (the first seed) per configuration and project "
                         "the cost of the full comparison")
@@ -126,39 +133,75 @@ def _stepped_job(args: tuple[Params, int, bool]) -> tuple[Any, dict[str, Any]]:
     return replace(res, chains=None), extra
 
 
+def _plan(store: RunStore, key: str, record: dict[str, Any],
+          seeds: Sequence[int]) -> tuple[dict[int, dict[str, Any]], list[int]]:
+    """The stored rows of configuration ``key`` by seed, and the seeds still to run."""
+    plan = resume_plan(store.rows, record, seeds, ignore=(),
+                       belongs=lambda r: r.get("config") == key)
+    return {s: _stored_row(r) for s, r in plan.done.items()}, plan.missing
+
+
+def _stored_row(row: dict[str, Any]) -> dict[str, Any]:
+    return {k: v for k, v in row.items() if k not in ("config", "params")}
+
+
 def run_all(densities: Sequence[int], taus: Sequence[float], dts: Sequence[float],
             seeds: Sequence[int], window: float, workers: int, replay: bool,
-            log: Any = sys.stderr) -> tuple[list[dict[str, Any]], dict[str, Any]]:
-    """Every run; returns the per-run rows and the parameters of every configuration."""
+            log: Any = sys.stderr, store: RunStore | None = None,
+            ) -> tuple[list[dict[str, Any]], dict[str, Any]]:
+    """Every run; returns the per-run rows and the parameters of every configuration.
+
+    With ``store`` each run's row is appended to it as the run finishes, and the runs
+    it already holds (same configuration, same parameters) are not run again. Rows are
+    returned as they read back from the store, fresh or kept alike.
+    """
     rows: list[dict[str, Any]] = []
     configs: dict[str, Any] = {}
+
+    def keep(key: str, record: dict[str, Any], row: dict[str, Any]) -> None:
+        if store is not None:
+            row = _stored_row(store.append({"config": key, "params": record, **row}))
+        rows.append(row)
+
     for d in densities:
         for tau in taus:
             p = Params(density=d, window=window, tau=tau).validate()
-            configs[f"event d={d} tau={tau:g}"] = p.to_dict()
+            key = f"event d={d} tau={tau:g}"
+            configs[key] = p.to_dict()
+            record = {**p.to_dict(), "engine": "event", "law": LAW}
+            done, missing = _plan(store, key, record, seeds) if store else ({}, list(seeds))
+            rows.extend(done.values())
             t0 = time.perf_counter()
-            results = run_many(p, seeds, LAW, "event", workers=workers)
-            rows.extend(_row(r, d, "event", tau) for r in results)
-            print(f"event   density {d} tau {tau:g}: {len(results)} runs in "
-                  f"{time.perf_counter() - t0:.0f} s", file=log, flush=True)
+            if missing:
+                run_many(p, missing, LAW, "event", workers=workers,
+                         progress=lambda k, n, r, d=d, tau=tau, key=key, record=record:
+                         keep(key, record, _row(r, d, "event", tau)))
+            print(f"event   density {d} tau {tau:g}: {len(missing)} runs in "
+                  f"{time.perf_counter() - t0:.0f} s ({len(done)} kept)", file=log, flush=True)
     jobs = []
     for d in densities:
         for dt in sorted(dts):  # smallest (slowest) first keeps the workers busy
             p = Params(density=d, window=window, dt=dt).validate()
-            configs[f"stepped d={d} dt={dt:g}"] = p.to_dict()
-            jobs.extend((d, dt, (p, s, replay)) for s in seeds)
+            key = f"stepped d={d} dt={dt:g}"
+            configs[key] = p.to_dict()
+            record = {**p.to_dict(), "engine": "stepped", "law": LAW, "replay": replay}
+            done, missing = _plan(store, key, record, seeds) if store else ({}, list(seeds))
+            rows.extend(done.values())
+            jobs.extend((d, dt, key, record, (p, s, replay)) for s in missing)
     t0 = time.perf_counter()
-    done = 0
-    with ProcessPoolExecutor(max_workers=max(1, workers)) as pool:
-        futures = {pool.submit(_stepped_job, job): (d, dt) for d, dt, job in jobs}
-        for fut in as_completed(futures):
-            d, dt = futures[fut]
-            res, extra = fut.result()
-            rows.append({**_row(res, d, "stepped", dt), **extra})
-            done += 1
-            print(f"stepped density {d} dt {dt:g} seed {res.seed}: {res.wall_s:.1f} s "
-                  f"({done}/{len(jobs)}, {time.perf_counter() - t0:.0f} s)", file=log,
-                  flush=True)
+    count = 0
+    if jobs:
+        with ProcessPoolExecutor(max_workers=max(1, workers)) as pool:
+            futures = {pool.submit(_stepped_job, job): (d, dt, key, record)
+                       for d, dt, key, record, job in jobs}
+            for fut in as_completed(futures):
+                d, dt, key, record = futures[fut]
+                res, extra = fut.result()
+                keep(key, record, {**_row(res, d, "stepped", dt), **extra})
+                count += 1
+                print(f"stepped density {d} dt {dt:g} seed {res.seed}: {res.wall_s:.1f} s "
+                      f"({count}/{len(jobs)}, {time.perf_counter() - t0:.0f} s)", file=log,
+                      flush=True)
     rows.sort(key=lambda r: (r["density"], r["engine"], r["setting"], r["seed"]))
     return rows, configs
 
@@ -497,8 +540,24 @@ def main(argv: Sequence[str] | None = None) -> int:
         seeds = list(range(ns.seed0, ns.seed0 + ns.seeds))
         replay = not ns.no_replay
         t0 = time.perf_counter()
-        rows, configs = run_all(ns.densities, ns.taus, ns.dts, seeds, ns.window, ns.workers,
-                                replay)
+        out = Path(ns.out_dir)
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+            store = RunStore.open(out / "runs.jsonl", resume=ns.resume)
+        except (OSError, StoreError) as exc:
+            print(f"compare_engines: {exc}", file=sys.stderr)
+            return 2
+        if store.torn:
+            print(f"compare_engines: {store.path}: dropped a torn last line (a run cut off "
+                  "mid-write); that run is done again", file=sys.stderr)
+        try:
+            rows, configs = run_all(ns.densities, ns.taus, ns.dts, seeds, ns.window,
+                                    ns.workers, replay, store=store)
+        except StoreError as exc:
+            print(f"compare_engines: {exc}", file=sys.stderr)
+            return 2
+        finally:
+            store.close()
         elapsed = time.perf_counter() - t0
     summaries = summarize(rows)
     match = match_table(rows, summaries, ns.densities, ns.taus, ns.dts)
@@ -534,7 +593,9 @@ def main(argv: Sequence[str] | None = None) -> int:
            **({"reanalysed_with": argv_list} if ns.from_json else {})}
     (out / "compare_engines.json").write_text(
         json.dumps(doc, indent=1, sort_keys=True, default=str), encoding="utf-8")
-    if plot(out / "compare_engines.png", summaries):
+    if ns.no_plot:
+        pass
+    elif plot(out / "compare_engines.png", summaries):
         print(f"\nfigure: {out / 'compare_engines.png'}")
     else:
         print("\nmatplotlib is not installed (the 'plot' extra): no figure")

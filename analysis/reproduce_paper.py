@@ -6,7 +6,10 @@
 Every cell runs the same seeds for every law (common random numbers) on the exact event
 engine. Each table prints the paper's value beside ours (mean and 95 % interval) and is
 also written as markdown and CSV under --out-dir, with all per-run results (seed and
-every parameter) as JSON lines. Figures need the optional ``plot`` extra (matplotlib);
+every parameter) as JSON lines in ``runs.jsonl``, one line as each run finishes. A
+killed reproduction continues with ``--resume``: the runs already in ``runs.jsonl`` are
+kept, only the missing ones run, and the tables come out as an uninterrupted
+reproduction's (timings aside). Figures need the optional ``plot`` extra (matplotlib);
 without it their data are still written as CSV.
 """
 
@@ -24,7 +27,8 @@ from typing import Any
 
 from ripna_events import LAWS, Params, RunResult, estimate, run_many
 from ripna_events.engine import EventEngine
-from ripna_events.runner import json_ready
+from ripna_events.runner import result_from_row
+from ripna_events.store import RunStore, StoreError, resume_plan
 
 # paper values: Table I (near misses, efficiency %), Table II (s per run), III, IV
 PAPER_T1 = {  # N: (SGTA nm, RIPNA nm, SGTA eff, RIPNA eff)
@@ -46,29 +50,45 @@ CONFIGS = {
 
 
 class Runner:
-    """Runs cells, remembers every run, and writes them out."""
+    """Runs cells, writes every run to ``runs.jsonl`` as it finishes, and (resuming)
+    reuses the runs already there."""
 
-    def __init__(self, seeds: Sequence[int], workers: int | None, out: Path, quiet: bool):
+    def __init__(self, seeds: Sequence[int], workers: int | None, out: Path, quiet: bool,
+                 resume: bool = False):
         self.seeds = list(seeds)
         self.workers = workers
         self.out = out
         self.quiet = quiet
-        self.log = (out / "runs.jsonl").open("w", encoding="utf-8")
+        self.store = RunStore.open(out / "runs.jsonl", resume=resume)
+        if self.store.torn:
+            print(f"reproduce_paper: {self.store.path}: dropped a torn last line (a run cut "
+                  "off mid-write); that run is done again", file=sys.stderr)
 
     def cell(self, tag: str, config: str, params: Params) -> list[RunResult]:
         label, law, over = CONFIGS[config]
         p = replace(params, **over)
+        record = {**p.to_dict(), "law": law}
+        plan = resume_plan(self.store.rows, record, self.seeds, ignore=(),
+                           belongs=lambda r: r.get("cell") == tag and r.get("config") == config)
+        rows = dict(plan.done)
+
+        def finished(done: int, total: int, r: RunResult) -> None:
+            rows[r.seed] = self.store.append({"cell": tag, "config": config, "params": record,
+                                              **r.to_dict()})
+
         t0 = time.perf_counter()
-        results = run_many(p, self.seeds, law, "event", workers=self.workers)
-        for r in results:
-            row = {"cell": tag, "config": config, "params": {**p.to_dict(), "law": law},
-                   **r.to_dict()}
-            self.log.write(json.dumps(json_ready(row), sort_keys=True) + "\n")
-        self.log.flush()
+        if plan.missing:
+            run_many(p, plan.missing, law, "event", workers=self.workers, progress=finished)
         if not self.quiet:
-            print(f"  {tag:24s} {label:22s} {len(results)} runs "
+            kept = f" ({len(plan.done)} kept)" if plan.done else ""
+            print(f"  {tag:24s} {label:22s} {len(self.seeds)} runs{kept} "
                   f"{time.perf_counter() - t0:6.1f} s", file=sys.stderr, flush=True)
-        return results
+        # every table is computed from the rows as stored, fresh or resumed alike
+        return [result_from_row(rows[s]) for s in self.seeds]
+
+    def close(self) -> None:
+        """Close runs.jsonl (each row is already on disk)."""
+        self.store.close()
 
 
 def _est(results: Sequence[RunResult], key: str, scale: float = 1.0) -> str:
@@ -367,6 +387,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--out-dir", default="results/paper", help="where outputs go")
     ap.add_argument("--no-plot", action="store_true", help="write data only, no PNGs")
     ap.add_argument("--quiet", action="store_true")
+    ap.add_argument("--resume", action="store_true",
+                    help="keep the runs already in OUT_DIR/runs.jsonl and run only the rest")
     ns = ap.parse_args(argv)
     configs = ns.configs.split(",") if ns.configs else [
         c for c in CONFIGS if CONFIGS[c][1] in LAWS]
@@ -379,11 +401,37 @@ def main(argv: Sequence[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     seeds = [ns.seed + k for k in range(ns.seeds)]
     base = Params()
-    run = Runner(seeds, ns.workers, out, ns.quiet)
+    try:
+        run = Runner(seeds, ns.workers, out, ns.quiet, ns.resume)
+    except StoreError as exc:
+        print(f"reproduce_paper: {exc}", file=sys.stderr)
+        return 2
     tables = set(ns.tables.split(",")) if ns.tables else set()
     figs = set(ns.figs.split(",")) if ns.figs else set()
     densities = [int(x) for x in ns.densities.split(",")]
     t0 = time.perf_counter()
+    try:
+        _tables(run, base, tables, densities, configs, ns)
+    except StoreError as exc:
+        print(f"reproduce_paper: {exc}", file=sys.stderr)
+        return 2
+    finally:
+        run.close()
+    if "5" in figs:
+        fig5(out, base, ns.seed, None, not ns.no_plot)
+    meta = {"seeds": seeds, "tables": sorted(tables), "figs": sorted(figs),
+            "sensitivity": ns.sensitivity,
+            "densities": densities, "configs": configs, "params": base.to_dict(),
+            "elapsed_s": time.perf_counter() - t0}
+    (out / "meta.json").write_text(json.dumps(meta, indent=1, sort_keys=True), "utf-8")
+    print(f"done in {meta['elapsed_s']:.0f} s; outputs in {out}")
+    return 0
+
+
+def _tables(run: Runner, base: Params, tables: set[str], densities: Sequence[int],
+            configs: Sequence[str], ns: argparse.Namespace) -> None:
+    """Every table, the sensitivity study and Fig. 4, as the command line asks."""
+    figs = set(ns.figs.split(",")) if ns.figs else set()
     cells: dict[tuple[int, str], list[RunResult]] = {}
     if "1" in tables or "2" in tables:
         cells = table1(run, base, densities, configs)
@@ -400,16 +448,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         sensitivity(run, base, [int(x) for x in ns.sens_densities.split(",")])
     if "4" in figs:
         fig4(run, base, _floats(ns.r_sen), _floats(ns.r_des), not ns.no_plot)
-    if "5" in figs:
-        fig5(out, base, ns.seed, None, not ns.no_plot)
-    run.log.close()
-    meta = {"seeds": seeds, "tables": sorted(tables), "figs": sorted(figs),
-            "sensitivity": ns.sensitivity,
-            "densities": densities, "configs": configs, "params": base.to_dict(),
-            "elapsed_s": time.perf_counter() - t0}
-    (out / "meta.json").write_text(json.dumps(meta, indent=1, sort_keys=True), "utf-8")
-    print(f"done in {meta['elapsed_s']:.0f} s; outputs in {out}")
-    return 0
 
 
 if __name__ == "__main__":

@@ -7,6 +7,7 @@ in seed order.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
@@ -14,7 +15,7 @@ from typing import Any
 
 from .engine import EventEngine, RunResult
 from .engine_common import Progress
-from .metrics import estimate
+from .metrics import Metrics, estimate
 from .params import ParameterError, Params
 from .scenario import Flight
 from .store import json_ready
@@ -127,5 +128,17 @@ def summarize_rows(rows: Iterable[Mapping[str, Any]]) -> dict[str, dict[str, Any
     return {name: estimate(row[name] for row in rows).to_dict() for name in SUMMARY_FIELDS}
 
 
+def result_from_row(row: Mapping[str, Any]) -> RunResult:
+    """A :class:`RunResult` rebuilt from a stored row (``RunResult.to_dict()`` as a sweep
+    file holds it): seed, metrics, window, event counts and timings. Incidents and
+    flights are left empty (a row may not carry them) and chains are None."""
+    metrics = Metrics(**{f.name: row[f.name] for f in dataclasses.fields(Metrics)})
+    known = {f.name for f in dataclasses.fields(Params)}
+    params = {k: v for k, v in dict(row.get("params") or {}).items() if k in known}
+    return RunResult(int(row["seed"]), str(row["engine"]), str(row["law"]), params, metrics,
+                     float(row["window_start"]), float(row["window_end"]), (), (),
+                     dict(row["event_counts"]), float(row["wall_s"]), float(row["cpu_s"]))
+
+
 __all__ = ["ENGINES", "SUMMARY_FIELDS", "default_workers", "json_ready", "run_many",
-           "run_one", "summarize_rows", "summarize_runs", "validate_run"]
+           "result_from_row", "run_one", "summarize_rows", "summarize_runs", "validate_run"]

@@ -32,3 +32,26 @@ def test_unreachable_scheduler_is_a_clear_error() -> None:
 
     with pytest.raises(ClusterError, match="cannot reach"):
         run_many(Params(density=2, window=50.0), [0], scheduler="tcp://127.0.0.1:9")
+
+
+def test_dask_sweep_writes_through_the_store_and_resumes(tmp_path, capsys) -> None:
+    """--scheduler local with --out stores one line per run; --resume then adds the rest."""
+    import json
+
+    from ripna_events.run import main
+
+    out = tmp_path / "runs.jsonl"
+    argv = ["--density", "4", "--window", "100", "--quiet", "--out", str(out), "--json"]
+    assert main([*argv, "--runs", "2", "--scheduler", "local"]) == 0
+    capsys.readouterr()
+    assert sorted(json.loads(line)["seed"] for line in out.read_text().splitlines()) == [0, 1]
+    assert main([*argv, "--runs", "3", "--workers", "1", "--resume"]) == 0
+    resumed = json.loads(capsys.readouterr().out)
+    assert main(["--density", "4", "--window", "100", "--quiet", "--json", "--runs", "3",
+                 "--workers", "1"]) == 0
+    local = json.loads(capsys.readouterr().out)
+    assert _strip_rows(resumed["runs"]) == _strip_rows(local["runs"])
+
+
+def _strip_rows(rows):  # type: ignore[no-untyped-def]
+    return [{k: v for k, v in r.items() if k not in ("wall_s", "cpu_s")} for r in rows]

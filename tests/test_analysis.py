@@ -1,0 +1,74 @@
+"""The analysis scripts resume a killed study from runs.jsonl to the same tables."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from analysis import compare_engines, reproduce_paper
+from ripna_events.store import read_rows
+
+PAPER = ["--tables", "1", "--figs", "", "--densities", "4", "--configs", "ripna,none",
+         "--seeds", "3", "--workers", "1", "--quiet", "--no-plot"]
+COMPARE = ["--seeds", "2", "--densities", "3", "--window", "100", "--taus", "0.5,1",
+           "--dts", "0.5", "--workers", "1", "--no-plot"]
+TIMING = ("wall_s", "cpu_s", "replay_s")
+
+
+def _tear(path: Path, keep: int) -> None:
+    """Keep the first ``keep`` lines of a sweep file and half of the next one."""
+    lines = path.read_text(encoding="utf-8").splitlines(keepends=True)
+    path.write_text("".join(lines[:keep]) + lines[keep][: len(lines[keep]) // 2],
+                    encoding="utf-8")
+
+
+def test_resumed_paper_reproduction_writes_identical_tables(tmp_path, capsys):
+    """A reproduction cut mid-line and resumed gives the uninterrupted Table I, byte for byte."""
+    whole, cut = tmp_path / "whole", tmp_path / "cut"
+    assert reproduce_paper.main([*PAPER, "--out-dir", str(whole)]) == 0
+    assert reproduce_paper.main([*PAPER, "--out-dir", str(cut)]) == 0
+    _tear(cut / "runs.jsonl", 2)
+    capsys.readouterr()
+    assert reproduce_paper.main([*PAPER, "--out-dir", str(cut), "--resume"]) == 0
+    assert "torn" in capsys.readouterr().err
+    for name in ("table1.md", "table1.csv"):
+        assert (cut / name).read_bytes() == (whole / name).read_bytes()
+    rows = read_rows(cut / "runs.jsonl").rows
+    assert sorted((r["config"], r["seed"]) for r in rows) == sorted(
+        (c, s) for c in ("ripna", "none") for s in range(3))
+
+
+def test_paper_resume_refuses_runs_made_with_other_parameters(tmp_path, capsys):
+    """A stored cell whose parameters differ is exit 2 naming the field, not reused."""
+    out = tmp_path / "paper"
+    assert reproduce_paper.main([*PAPER, "--out-dir", str(out)]) == 0
+    path = out / "runs.jsonl"
+    rows = [json.loads(line) for line in path.read_text(encoding="utf-8").splitlines()]
+    rows[0]["params"]["lam"] = 0.75
+    path.write_text("".join(json.dumps(r) + "\n" for r in rows), encoding="utf-8")
+    capsys.readouterr()
+    assert reproduce_paper.main([*PAPER, "--out-dir", str(out), "--resume"]) == 2
+    assert "lam" in capsys.readouterr().err
+
+
+def _untimed(summary: list[dict]) -> list[dict]:
+    return [{k: v for k, v in s.items() if k not in TIMING} for s in summary]
+
+
+def test_resumed_engine_comparison_gives_the_same_summary(tmp_path, capsys):
+    """compare_engines cut mid-line and resumed gives the uninterrupted runs and summary."""
+    whole, cut = tmp_path / "whole", tmp_path / "cut"
+    assert compare_engines.main([*COMPARE, "--out-dir", str(whole)]) == 0
+    assert compare_engines.main([*COMPARE, "--out-dir", str(cut)]) == 0
+    _tear(cut / "runs.jsonl", 3)  # three of four event runs kept; the rest run again
+    assert compare_engines.main([*COMPARE, "--out-dir", str(cut), "--resume"]) == 0
+    capsys.readouterr()
+    a = json.loads((whole / "compare_engines.json").read_text(encoding="utf-8"))
+    b = json.loads((cut / "compare_engines.json").read_text(encoding="utf-8"))
+    assert _untimed(a["summary"]) == _untimed(b["summary"])
+    strip = [{k: v for k, v in r.items() if k not in TIMING} for r in a["runs"]]
+    assert strip == [{k: v for k, v in r.items() if k not in TIMING} for r in b["runs"]]
+    for tau in a["match"]:
+        for kind in ("interval", "paired"):
+            assert a["match"][tau][kind]["match"] == b["match"][tau][kind]["match"]
+    assert len(read_rows(cut / "runs.jsonl").rows) == len(a["runs"])
