@@ -10,6 +10,8 @@ run. The engines never import this module; they only call the ``progress`` hook
 
 from __future__ import annotations
 
+import io
+import os
 import time
 from collections.abc import Callable
 from typing import IO, Any
@@ -17,6 +19,14 @@ from typing import IO, Any
 from tqdm import tqdm
 
 LINE_EVERY = 10.0  # s of wall time between progress lines when stderr is not a terminal
+
+
+def _columns(stream: IO[str]) -> int:
+    """The terminal's width, or 100 when it does not say (a pty without a size)."""
+    try:
+        return os.get_terminal_size(stream.fileno()).columns or 100
+    except (AttributeError, ValueError, OSError, io.UnsupportedOperation):
+        return 100
 
 
 def is_terminal(stream: IO[str]) -> bool:
@@ -49,7 +59,7 @@ class RunProgress:
         self.bar: Any = None
         if is_terminal(stream):
             self.bar = tqdm(total=self._total(), file=stream, unit="sim s", desc=label,
-                            dynamic_ncols=True, leave=True,
+                            ncols=_columns(stream), leave=True,
                             bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.0f}/{total:.0f}"
                                        " sim s [{elapsed}<{remaining}{postfix}]")
 
@@ -116,7 +126,7 @@ class SweepProgress:
         self.bar: Any = None
         if is_terminal(stream):
             self.bar = tqdm(total=total, initial=already, file=stream, unit="run",
-                            desc="sweep", dynamic_ncols=True, leave=True)
+                            desc="sweep", ncols=_columns(stream), leave=True)
 
     def __call__(self, done: int, total: int, result: Any) -> None:
         if self.bar is not None:
