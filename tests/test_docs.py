@@ -29,3 +29,19 @@ def test_doc_snippet_runs(where: str, code: str) -> None:
 def test_docs_have_snippets() -> None:
     """The README carries at least one runnable Python example."""
     assert any(w.startswith("README.md") for w, _ in _snippets())
+
+
+def test_cli_reference_lists_every_parameter_range() -> None:
+    """docs/cli.md's range table matches ripna_events.params.RANGES, row for row."""
+    import math
+
+    from ripna_events.params import RANGES, Params
+
+    text = (ROOT / "docs" / "cli.md").read_text(encoding="utf-8")
+    rows = dict(re.findall(r"^\| `(\w+)` \| [^|]+ \| [^|]+ \| ([^|]+) \|$", text, re.M))
+    default = Params()
+    for name, (low, high, closed) in RANGES.items():
+        top = "pi/2" if math.isclose(high, math.pi / 2) else f"{high:g}"
+        want = f"{'[' if closed else '('}{low:g}, {top}{')' if name == 'epsilon' else ']'}"
+        assert rows.get(name, "").strip() == want, name
+        assert f"| `{name}` |" in text and f"| {getattr(default, name):g} |" in text
