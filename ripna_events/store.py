@@ -64,10 +64,11 @@ class Contents:
 
 
 def read_rows(path: str | Path) -> Contents:
-    """Read a sweep file; a cut-off or unparsable *last* line is dropped (``torn``).
+    """Read a sweep file; a last line without its newline (cut off by a kill while it
+    was written) is dropped and flagged ``torn``.
 
     Any other line that is not a JSON object is an error: that file was not written by
-    this module, and guessing would risk mixing sweeps.
+    this module, and guessing would risk losing data or mixing sweeps.
     """
     p = Path(path)
     try:
@@ -90,10 +91,10 @@ def read_rows(path: str | Path) -> Contents:
         if complete:
             try:
                 row = json.loads(chunk.decode("utf-8"))
-            except (UnicodeDecodeError, json.JSONDecodeError):
+            except (UnicodeDecodeError, json.JSONDecodeError, RecursionError):
                 row = None
         if not isinstance(row, dict):
-            if last:  # cut off by a kill mid-write
+            if last and not complete:  # cut off by a kill mid-write: no newline yet
                 return Contents(tuple(rows), True, pos)
             raise StoreError(f"{p}: line {k + 1} is not a JSON object; not a sweep file")
         rows.append(row)

@@ -87,6 +87,16 @@ def test_a_bad_line_before_the_end_is_an_error(tmp_path: Path) -> None:
         read_rows(path)
 
 
+def test_a_complete_bad_last_line_is_an_error(tmp_path: Path) -> None:
+    """A last line with its newline was written whole: if it is not JSON, refuse the file
+    rather than cut it (it may not be a sweep file at all)."""
+    path = tmp_path / "notes.txt"
+    path.write_text("shopping list\n", encoding="utf-8")
+    with pytest.raises(StoreError, match="line 1"):
+        RunStore.open(path, resume=True)
+    assert path.read_text(encoding="utf-8") == "shopping list\n"
+
+
 def test_resume_cuts_the_torn_line_and_appends_after_it(tmp_path: Path) -> None:
     """Opening with resume drops a torn last line, so appended rows start a clean line."""
     path = tmp_path / "runs.jsonl"
