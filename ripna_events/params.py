@@ -172,7 +172,7 @@ RANGES: dict[str, tuple[float, float, bool]] = {
     "omega_max": (0.0, math.pi / 2, False),  # rad/s
     "r_sen": (0.0, 1000.0, False),
     "r_des": (0.0, 1000.0, False),
-    "lam": (0.0, 10.0, True),  # R = R_min exp(lam ZEM / R_des) stays below e^10 R_min
+    "lam": (0.0, 10.0, True),  # keeps the avoidance radius below e^10 times R_min
     "w_floor": (0.0, 1.0, True),
     "epsilon": (0.0, math.pi / 2, True),
     "k_gain": (0.0, 100.0, False),
