@@ -255,10 +255,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"ripna_events: {store.path}: dropped a torn last line (a run cut off "
               "mid-write); that run is done again", file=sys.stderr)
     rows: dict[int, dict[str, Any]] = {s: _run_row(row) for s, row in plan.done.items()}
+    # a line holds its own seed; the sweep's list of seeds would make lines grow with it
+    line_params = {k: v for k, v in record.items() if k != "seeds"}
 
     def keep(res: RunResult) -> None:
         if store is not None:
-            rows[res.seed] = _run_row(store.append({"params": record,
+            rows[res.seed] = _run_row(store.append({"params": line_params,
                                                     **res.to_dict(detail=True)}))
         else:
             rows[res.seed] = normalized(res.to_dict())

@@ -13,6 +13,7 @@ The command line and both analysis scripts write through this module.
 
 from __future__ import annotations
 
+import errno
 import json
 import math
 import os
@@ -164,7 +165,11 @@ class RunStore:
         try:
             self._fh.write(line + "\n")
             self._fh.flush()
-            os.fsync(self._fh.fileno())
+            try:
+                os.fsync(self._fh.fileno())
+            except OSError as exc:  # a device such as /dev/null cannot be synced
+                if exc.errno not in (errno.EINVAL, errno.ENOTSUP):
+                    raise
         except OSError as exc:
             raise StoreError(f"cannot write {self.path}: {exc.strerror}") from None
         out: dict[str, Any] = json.loads(line)
