@@ -5,9 +5,10 @@ Each pair (two segments, a radius, an interval) is solved by
 
 * dense time-synchronous sampling of the separation (the oracle of
   tests/test_crossings.py, reused from there): every sign change of separation - radius
-  between samples must have a crossing of the right kind in its cell, every ENTRY/EXIT
-  must lie on the threshold and a TOUCH next to it, and ENTRY/EXIT must alternate from
-  the side the pair starts on;
+  between samples must have a crossing of the right kind in its cell, and ENTRY/EXIT
+  must alternate from the side the pair starts on; every ENTRY/EXIT must lie on the
+  threshold (within 1e-8 mi) and a TOUCH next to it (1e-6 mi), judged in extended
+  precision because the very wide arcs below are beyond what doubles resolve;
 * shapely: the relative path r(t) = p_b - p_a as a polyline, cut at the reported
   crossings. A piece the crossings say lies outside the radius must keep its shapely
   distance to the origin at least radius - tol, a piece inside must keep its Hausdorff
@@ -15,7 +16,10 @@ Each pair (two segments, a radius, an interval) is solved by
   the 1e-6 mi a TOUCH may be off). This catches dips shorter than a sample cell.
 
 A pair fails as *missed* when an oracle finds a crossing the solver did not report, and
-as *false* when a reported crossing is off the threshold or out of order. The pairs mix
+as *false* when a reported crossing is off the threshold or out of order. A crossing off
+the threshold by more than 1e-8 mi but less than the rounding of a double position
+(1e-15 of the coordinates' size: 1e-7 mi on a 1e8-mile arc) is not false, since no
+solver in doubles can do better; such pairs are counted in the "rounding" column. The pairs mix
 the simulator's segments (the test strategy's lines, arcs and wide arcs) with hard
 cases: exact tangential grazes, grazes missed or hit by 1e-12..1e-4 mi, osculating arcs
 (one point, one velocity), near-parallel lines one radius apart and very wide arcs
@@ -56,7 +60,6 @@ from tests.test_crossings import (  # noqa: E402
     _curvature,
     _random_encounter,
     _rounding,
-    check_genuine,
     check_kinds_alternate,
     check_no_crossing_missed,
     tangent_pair,
@@ -193,6 +196,28 @@ def _accel(s: Segment) -> float:
     return s.accel if isinstance(s, Arc) else 0.0
 
 
+def _position_ld(seg: Segment, t: float) -> tuple[np.longdouble, np.longdouble]:
+    ld = np.longdouble
+    if isinstance(seg, Arc):
+        th = ld(seg.phase0) + ld(seg.sense) * ld(seg.v) / ld(seg.r) * (ld(t) - ld(seg.t0))
+        return ld(seg.cx) + ld(seg.r) * np.cos(th), ld(seg.cy) + ld(seg.r) * np.sin(th)
+    d = ld(seg.v) * (ld(t) - ld(seg.t0))
+    return ld(seg.x0) + d * np.cos(ld(seg.psi)), ld(seg.y0) + d * np.sin(ld(seg.psi))
+
+
+def threshold_gap(sa: Segment, sb: Segment, radius: float, t: float) -> float:
+    """|separation - radius| (mi) at t, in extended precision.
+
+    A double-precision position on an arc of radius 1e8 mi is only good to about 1e-8
+    mi (centre plus radius times a cosine), as large as the threshold tolerance itself;
+    long double (64-bit mantissa on x86) keeps it near 1e-11 mi, so a reported crossing
+    is judged on the segments' exact meaning, not on the oracle's rounding.
+    """
+    ax, ay = _position_ld(sa, t)
+    bx, by = _position_ld(sb, t)
+    return float(abs(np.hypot(bx - ax, by - ay) - np.longdouble(radius)))
+
+
 def shapely_misses(sa: Segment, sb: Segment, radius: float, lo: float, hi: float,
                    cs: Sequence[Crossing], n: int) -> int:
     """Pieces of the relative path on the wrong side of the radius, by shapely."""
@@ -232,6 +257,7 @@ class Tally:
     with_crossings: int = 0
     missed: int = 0
     false: int = 0
+    imprecise: int = 0  # an ENTRY/EXIT off by more than 1e-8 mi, within double rounding
     worst_gap: float = 0.0  # mi, |separation - radius| at a reported ENTRY/EXIT
     worst_touch: float = 0.0  # mi, the same at a reported TOUCH
     cpu_s: float = 0.0  # solver CPU time
@@ -246,37 +272,43 @@ def soak_one(pair: Pair, tally: Tally, samples: int) -> None:
     tally.cpu_s += time.process_time() - t0
     tally.pairs += 1
     tally.with_crossings += bool(cs)
-    if cs:
-        gaps = np.abs(sample_separation(sa, sb, np.array([c.t for c in cs])) - radius)
-        for c, g in zip(cs, gaps, strict=True):
-            if c.kind == TOUCH:
-                tally.worst_touch = max(tally.worst_touch, float(g))
-            else:
-                tally.worst_gap = max(tally.worst_gap, float(g))
-    missed = false = False
+    missed = false = imprecise = False
+    # a solver working in doubles cannot place a crossing better than the rounding of a
+    # double position (about 1e-15 of |centre| + radius: 1e-7 mi on a 1e8-mile arc)
+    allowed = GENUINE + _rounding(sa, sb)
+    for c in cs:  # every ENTRY/EXIT on the threshold, every TOUCH next to it
+        g = threshold_gap(sa, sb, radius, c.t)
+        if c.kind == TOUCH:
+            tally.worst_touch = max(tally.worst_touch, g)
+            false |= g > TOUCH_GAP
+        else:
+            tally.worst_gap = max(tally.worst_gap, g)
+            imprecise |= GENUINE < g <= allowed
+            false |= g > allowed
     try:
         check_no_crossing_missed(sa, sb, radius, lo, hi, cs, samples)
     except AssertionError:
         missed = True
     if shapely_misses(sa, sb, radius, lo, hi, cs, max(1001, samples // 5)):
         missed = True
-    for check in (lambda: check_genuine(sa, sb, radius, cs),
-                  lambda: check_kinds_alternate(sa, sb, radius, lo, hi, cs)):
-        try:
-            check()
-        except AssertionError:
-            false = True
+    try:
+        check_kinds_alternate(sa, sb, radius, lo, hi, cs)
+    except AssertionError:
+        false = True
     tally.missed += missed
     tally.false += false
+    tally.imprecise += imprecise and not false
     if (missed or false) and len(tally.failures) < 5:
         tally.failures.append(f"{'missed' if missed else 'false'}: {pair!r} -> {cs!r}")
 
 
 def soak(pairs: int, seed: int, samples: int,
-         report: Callable[[str], None] | None = None) -> dict[str, Tally]:
-    """Run ``pairs`` pairs drawn from FAMILIES (seeded) and return the tally per family."""
+         report: Callable[[str], None] | None = None,
+         families: Sequence[str] | None = None) -> dict[str, Tally]:
+    """Run ``pairs`` pairs drawn from FAMILIES (seeded; only ``families`` if given) and
+    return the tally per family."""
     rng = np.random.default_rng(seed)
-    names = list(FAMILIES)
+    names = list(families or FAMILIES)
     weights = np.array([FAMILIES[n][0] for n in names])
     picks = rng.choice(len(names), size=pairs, p=weights / weights.sum())
     tallies = {n: Tally() for n in names}
@@ -294,31 +326,35 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=20261216, help="seed of the pairs")
     ap.add_argument("--samples", type=int, default=20001,
                     help="dense samples per pair (default 20001, as the tests)")
+    ap.add_argument("--family", action="append", choices=list(FAMILIES),
+                    help="only this family (may be repeated; default: all, mixed)")
     ns = ap.parse_args(argv)
     cpu0, wall0 = time.process_time(), time.perf_counter()
     tallies = soak(ns.pairs, ns.seed, ns.samples,
-                   lambda msg: print(msg, file=sys.stderr, flush=True))
+                   lambda msg: print(msg, file=sys.stderr, flush=True), ns.family)
     total = Tally()
     print(f"soak of ripna_events.crossings: {ns.pairs} pairs, seed {ns.seed}, "
           f"{ns.samples} samples per pair, radii {', '.join(f'{r:g}' for r in RADII)} mi")
     print(f"{'family':14s} {'pairs':>7s} {'crossing':>9s} {'missed':>7s} {'false':>6s} "
-          f"{'worst gap mi':>13s} {'worst touch':>12s} {'solver CPU s':>13s}")
+          f"{'rounding':>9s} {'worst gap mi':>13s} {'worst touch':>12s} {'solver CPU s':>13s}")
     for name, t in tallies.items():
         print(f"{name:14s} {t.pairs:7d} {t.with_crossings:9d} {t.missed:7d} {t.false:6d} "
-              f"{t.worst_gap:13.2e} {t.worst_touch:12.2e} {t.cpu_s:13.2f}")
+              f"{t.imprecise:9d} {t.worst_gap:13.2e} {t.worst_touch:12.2e} {t.cpu_s:13.2f}")
         total.pairs += t.pairs
         total.with_crossings += t.with_crossings
         total.missed += t.missed
         total.false += t.false
+        total.imprecise += t.imprecise
         total.worst_gap = max(total.worst_gap, t.worst_gap)
         total.worst_touch = max(total.worst_touch, t.worst_touch)
         total.cpu_s += t.cpu_s
         total.failures += t.failures
     print(f"{'all':14s} {total.pairs:7d} {total.with_crossings:9d} {total.missed:7d} "
-          f"{total.false:6d} {total.worst_gap:13.2e} {total.worst_touch:12.2e} "
-          f"{total.cpu_s:13.2f}")
-    print(f"missed {total.missed}, false {total.false}, worst |separation - radius| at an "
-          f"ENTRY/EXIT {total.worst_gap:.2e} mi (allowed {GENUINE:g}), at a TOUCH "
+          f"{total.false:6d} {total.imprecise:9d} {total.worst_gap:13.2e} "
+          f"{total.worst_touch:12.2e} {total.cpu_s:13.2f}")
+    print(f"missed {total.missed}, false {total.false}; worst |separation - radius| at an "
+          f"ENTRY/EXIT {total.worst_gap:.2e} mi (allowed {GENUINE:g} plus the rounding of "
+          f"a double position; {total.imprecise} pairs needed that rounding), at a TOUCH "
           f"{total.worst_touch:.2e} mi (allowed {TOUCH_GAP:g}); solver CPU "
           f"{total.cpu_s:.2f} s ({total.cpu_s / max(1, total.pairs) * 1e6:.0f} us per pair); "
           f"script CPU {time.process_time() - cpu0:.1f} s, wall "
