@@ -55,9 +55,10 @@ def encounter_cases(count: int, first: int = 0) -> list[tuple[int, int, str]]:
 
 
 def fly(n: int, seed: int, rule: str, engine: str, step: float,
-        radius: float = RADIUS) -> dict[str, Any]:
-    """One encounter flown by ``engine`` with step (stepped: dt, event: tau) ``step`` s."""
-    params = replace(Params(capture=CAPTURE, rule=rule), dt=step, tau=step)
+        radius: float = RADIUS, reaction: str = "grid") -> dict[str, Any]:
+    """One encounter flown by ``engine`` with step (stepped: dt, event: tau) ``step`` s;
+    ``reaction`` is the event engine's (Params.reaction)."""
+    params = replace(Params(capture=CAPTURE, rule=rule, reaction=reaction), dt=step, tau=step)
     res = run_one(params, 0, "ripna", engine, ring_encounter(n, seed, radius=radius))
     return {"min_separation": res.metrics.min_separation,
             "efficiencies": [f.efficiency for f in res.flights],
@@ -150,13 +151,17 @@ def summary(rows: Sequence[dict[str, Any]]) -> str:
 
 def ladder(cases: Sequence[tuple[int, int, str]], dts: Sequence[float], taus: Sequence[float],
            radius: float = RADIUS) -> str:
-    """Minimum separation (mi) of each case over steps ``dts`` and periods ``taus``."""
-    head = ([f"stepped dt {d:g}" for d in dts] + [f"event tau {t:g}" for t in taus])
+    """Minimum separation (mi) of each case over steps ``dts`` (stepped engine) and periods
+    ``taus`` (event engine, both reactions)."""
+    head = ([f"stepped dt {d:g}" for d in dts] + [f"grid tau {t:g}" for t in taus]
+            + [f"onset tau {t:g}" for t in taus])
     lines = ["| aircraft | seed | rule | " + " | ".join(head) + " |",
              "|---|---|---|" + "---|" * len(head)]
     for n, seed, rule in cases:
         seps = [fly(n, seed, rule, "stepped", d, radius)["min_separation"] for d in dts]
-        seps += [fly(n, seed, rule, "event", t, radius)["min_separation"] for t in taus]
+        for reaction in ("grid", "onset"):
+            seps += [fly(n, seed, rule, "event", t, radius, reaction)["min_separation"]
+                     for t in taus]
         lines.append(f"| {n} | {seed} | {rule} | " + " | ".join(f"{s:.4f}" for s in seps) + " |")
     return "\n".join(lines)
 
@@ -182,6 +187,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                     help=f"launch circle radius, mi (default {RADIUS:g})")
     ap.add_argument("--ladder", type=int, default=0,
                     help="also print the step ladder for the first K encounters")
+    ap.add_argument("--ladder-first", type=int, default=0,
+                    help="seed of the first encounter of the ladder (default 0)")
     ap.add_argument("--out-dir", default="results/convergence", help="output folder")
     ap.add_argument("--resume", action="store_true", help="keep the cases already in cases.jsonl")
     ns = ap.parse_args(argv)
@@ -198,8 +205,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     rows = run_cases(encounter_cases(ns.encounters, ns.first), ns.workers, ns.radius, store, done)
     report = summary(rows)
     if ns.ladder:
-        table = ladder(encounter_cases(ns.ladder, ns.first), (0.04, 0.02, 0.01, 0.005),
-                       (0.2, 0.1, 0.05, 0.02, 0.01), ns.radius)
+        table = ladder(encounter_cases(ns.ladder, ns.ladder_first), (0.04, 0.02, 0.01, 0.005),
+                       (0.1, 0.05, 0.02, 0.01), ns.radius)
         report += "\n\n" + table
     (out_dir / "convergence.md").write_text(report + "\n", encoding="utf-8")
     print(report)

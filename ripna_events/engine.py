@@ -292,10 +292,11 @@ class EventEngine:
         pair (:meth:`_law_sees`) turns from no conflict to conflict.
 
         A conflict under way (``pair.conflict``) is no onset, whatever segment changed:
-        re-deciding there would cut short the holds of the sliding mode. An onset found at
-        t that one of the pair already decided on at t (before the other's segment change
-        at t moved its pose by an ulp) is looked for again half a root_tol later rather
-        than lost to the once-per-instant rule. docs/design.md says why this cannot loop.
+        re-deciding there would cut short the holds of the sliding mode. An onset at t
+        that can change the command of an aircraft that already decided at t (before the
+        other's segment change at t moved its pose by an ulp) is looked for again half a
+        root_tol later rather than lost to the once-per-instant rule. docs/design.md says
+        why this cannot loop.
         """
         if self.trigger != "conflict":
             return
@@ -306,7 +307,8 @@ class EventEngine:
         if holds(t):
             if pair.conflict:
                 return
-            if a.last_decision >= t or b.last_decision >= t:
+            if any(ac.last_decision >= t and self._reacts(ac, other, t)
+                   for ac, other in ((a, b), (b, a))):
                 lo = t + 0.5 * p.root_tol
         else:
             pair.conflict = False

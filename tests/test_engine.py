@@ -116,10 +116,11 @@ HEAD_ON_TAUS = (1.0, 0.5, 0.25, 0.1, 0.05)
 
 
 def test_ripna_head_on_separation_converges_to_r_des_as_tau_shrinks():
-    """RIPNA's head-on minimum separation lies just above R_des and tends to it with tau."""
+    """Answered at the onset, RIPNA's head-on minimum separation lies just above R_des and
+    tends to it with tau."""
     seps = []
     for tau in HEAD_ON_TAUS:
-        res = fly(as_flights(head_on()), "ripna", tau=tau)
+        res = fly(as_flights(head_on()), "ripna", tau=tau, reaction="onset")
         assert res.incidents == ()
         assert res.metrics.airborne_at_end == 0
         seps.append(res.metrics.min_separation)
@@ -130,6 +131,18 @@ def test_ripna_head_on_separation_converges_to_r_des_as_tau_shrinks():
     assert all(-1e-5 < e < 0.01 for e in errors), seps
     assert all(later <= earlier + 1e-9 for earlier, later in pairwise(errors)), seps
     assert errors[-1] < 1e-4
+
+
+def test_ripna_head_on_on_the_tau_grid_converges_to_r_des():
+    """Answered on the tau grid, the head-on separation misses R_des by under 0.02 tau mi,
+    and the miss shrinks with tau."""
+    errors = []
+    for tau in HEAD_ON_TAUS:
+        res = fly(as_flights(head_on()), "ripna", tau=tau)
+        assert res.incidents == ()
+        errors.append(res.metrics.min_separation - R_DES)
+    assert all(abs(e) < 0.02 * tau for e, tau in zip(errors, HEAD_ON_TAUS, strict=True)), errors
+    assert all(abs(later) <= abs(earlier) for earlier, later in pairwise(errors)), errors
 
 
 def test_ripna_resolves_the_90_degree_crossing():
@@ -143,13 +156,15 @@ def test_ripna_resolves_the_90_degree_crossing():
     assert all(0.9 < f.efficiency < 1.0 for f in with_ripna.flights)
 
 
+@pytest.mark.parametrize(("reaction", "margin"), [("onset", 0.01), ("grid", 0.1)])
 @pytest.mark.parametrize("enc", [e for e in canonical() if len(e.flights) == 2],
                          ids=lambda e: e.name)
-def test_ripna_keeps_every_canonical_pair_apart(enc):
-    """RIPNA keeps every two-aircraft canonical encounter out of near miss; both arrive."""
-    res = fly(as_flights(enc), "ripna")
+def test_ripna_keeps_every_canonical_pair_apart(enc, reaction, margin):
+    """RIPNA keeps every two-aircraft canonical encounter out of near miss, within a
+    margin of R_des (the grid answers up to tau late); both arrive."""
+    res = fly(as_flights(enc), "ripna", reaction=reaction)
     assert res.incidents == ()
-    assert res.metrics.min_separation > R_DES - 0.01
+    assert res.metrics.min_separation > R_DES - margin
     assert res.metrics.airborne_at_end == 0
 
 
@@ -470,25 +485,25 @@ def _sample_states(chain: tuple[tuple[Segment, float, float], ...], ts: np.ndarr
 
 @pytest.mark.parametrize("tau", HEAD_ON_TAUS)
 def test_ripna_head_on_never_leaves_a_conflict_unanswered(tau):
-    """In the head-on pair an aircraft in conflict is always avoiding (every tau)."""
-    p = replace(Params(), tau=tau)
-    res = fly(as_flights(head_on()), "ripna", record=True, tau=tau)
+    """Answered at the onset, an aircraft of the head-on pair in conflict is avoiding."""
+    p = replace(Params(), tau=tau, reaction="onset")
+    res = fly(as_flights(head_on()), "ripna", record=True, tau=tau, reaction="onset")
     assert unanswered_conflicts(res, p) == []
 
 
 @pytest.mark.parametrize("seed", range(4))
 def test_ripna_never_leaves_a_conflict_unanswered(seed):
-    """In random traffic an aircraft in RIPNA conflict is always in its avoid mode."""
-    res = fly_random(8, seed, "ripna")
-    assert unanswered_conflicts(res, replace(SMALL, density=8)) == []
+    """Answered at the onset, an aircraft in RIPNA conflict is always in its avoid mode."""
+    res = fly_random(8, seed, "ripna", reaction="onset")
+    assert unanswered_conflicts(res, replace(SMALL, density=8, reaction="onset")) == []
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", range(4, 64))
 def test_ripna_never_leaves_a_conflict_unanswered_in_many_runs(seed):
     """The conflict invariant over sixty random runs."""
-    res = fly_random(8, seed, "ripna")
-    assert unanswered_conflicts(res, replace(SMALL, density=8)) == []
+    res = fly_random(8, seed, "ripna", reaction="onset")
+    assert unanswered_conflicts(res, replace(SMALL, density=8, reaction="onset")) == []
 
 
 @pytest.mark.parametrize("law", ["none", "ripna"])

@@ -22,7 +22,7 @@ def _state(chain, t):  # type: ignore[no-untyped-def]
 
 
 def _unanswered_conflicts(seed: int, tau: float, step: float = 0.05) -> list[str]:
-    params = Params(density=8, tau=tau, **SMALL)
+    params = Params(density=8, tau=tau, reaction="onset", **SMALL)
     res = EventEngine(params, seed, None, "ripna", record=True).run()
     chains = res.chains or {}
     modes = {(i, t0): m for i, log in (res.modes or {}).items() for t0, m, _ in log}
@@ -56,7 +56,8 @@ def _unanswered_conflicts(seed: int, tau: float, step: float = 0.05) -> list[str
 
 @pytest.mark.parametrize("seed", range(4))
 def test_no_conflict_goes_unanswered(seed: int) -> None:
-    """While an aircraft is not avoiding, no sensed neighbour is in conflict with it."""
+    """Answered at the onset: while an aircraft is not avoiding, no sensed neighbour is in
+    conflict with it."""
     assert _unanswered_conflicts(seed, 0.5) == []
 
 

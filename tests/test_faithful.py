@@ -66,18 +66,21 @@ def _command_before(res: RunResult, i: int, t: float) -> tuple[float, str, int]:
 
 
 def unanswered_onsets(res: RunResult, p: Params) -> list[str]:
-    """Conflict onsets (in RIPNA's own view) that no decision answered within root_tol.
+    """Conflict onsets (in RIPNA's own view) that no decision answered in time.
 
     Every pair is scanned every SCAN s; a scan step over which the law's conflict test
     turns true is narrowed by bisection to the first instant s at which it holds. If
     the aircraft was not avoiding just before s, or avoided a threat that the newcomer
-    preempts (RIPNA's threat order), a decision must start within root_tol of s.
+    preempts (RIPNA's threat order), a decision must start within root_tol of s
+    (``reaction = "onset"``), or at the first tick of the tau grid at or after s
+    (``reaction = "grid"``).
     """
     assert res.chains is not None and res.modes is not None
     tol = p.root_tol
     problems = []
     ids = sorted(res.chains)
     t_end = max(c[-1][2] for c in res.chains.values())
+    t_first = min(c[0][1] for c in res.chains.values())  # the grid's origin
     ts = np.arange(0.0, t_end, SCAN)
     poses = {i: _sampled_poses(res.chains[i], ts) for i in ids}
     v = p.speed
@@ -115,28 +118,35 @@ def unanswered_onsets(res: RunResult, p: Params) -> list[str]:
                         own = Own(i, start, *pa, p.speed, p.r_min)
                         must = ripna.preempts(own, Observation(j, *pn, p.speed, 0.0),
                                               Observation(threat, *pc, p.speed, 0.0), p)
-                if must and not np.any(np.abs(decisions - start) <= tol):
+                if p.reaction == "grid":
+                    k = math.ceil((start - t_first) / p.tau - 1e-9)
+                    answer = t_first + k * p.tau
+                else:
+                    answer = start
+                if must and not np.any(np.abs(decisions - answer) <= tol):
                     problems.append(f"{i} met {j} at t = {start!r} s unanswered")
     return problems
 
 
-@settings(max_examples=8, deadline=None)
+@pytest.mark.parametrize("reaction", ["onset", "grid"])
+@settings(max_examples=5, deadline=None)
 @given(n=st.integers(3, 5), seed=st.integers(0, 10_000), radius=st.floats(14.0, 22.0))
-def test_every_conflict_onset_is_answered_within_root_tol(n, seed, radius):
-    """A conflict that RIPNA itself sees is answered by a decision within root_tol."""
-    p = Params(capture=0.1)
+def test_every_conflict_onset_is_answered_in_time(reaction, n, seed, radius):
+    """A conflict that RIPNA itself sees is answered: within root_tol, or at the next tick."""
+    p = Params(capture=0.1, reaction=reaction)
     res = simulate(p, 0, ring_encounter(n, seed, radius=radius), "ripna", record=True)
     assert unanswered_onsets(res, p) == []
     assert res.event_counts["repairs"] == 0
 
 
 @pytest.mark.slow
-@settings(max_examples=40, deadline=None)
+@pytest.mark.parametrize("reaction", ["onset", "grid"])
+@settings(max_examples=25, deadline=None)
 @given(n=st.integers(3, 6), seed=st.integers(0, 10_000), radius=st.floats(14.0, 30.0),
        rule=st.sampled_from(["paper", "gradient"]))
-def test_every_conflict_onset_is_answered_in_many_encounters(n, seed, radius, rule):
-    """The onset law over more encounters, both turn rules."""
-    p = Params(capture=0.1, rule=rule)
+def test_every_conflict_onset_is_answered_in_many_encounters(reaction, n, seed, radius, rule):
+    """The onset law over more encounters, both turn rules and both reactions."""
+    p = Params(capture=0.1, rule=rule, reaction=reaction)
     res = simulate(p, 0, ring_encounter(n, seed, radius=radius), "ripna", record=True)
     assert unanswered_onsets(res, p) == []
 
