@@ -262,6 +262,11 @@ def scenario_files(draw: st.DrawFn) -> tuple[str, bytes]:
 @example(("s.json", b"[" * 100_000), "none")
 def test_every_scenario_file_exits_0_with_finite_json_or_2_with_one_line(case, law):
     """Any scenario file ends in exit 0 with finite JSON or exit 2 with one stderr line."""
+    check_scenario_file(case, law)
+
+
+def check_scenario_file(case: tuple[str, bytes], law: str) -> None:
+    """Write the generated file and check that flying it exits cleanly."""
     name, data = case
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / name
@@ -275,12 +280,7 @@ def test_every_scenario_file_exits_0_with_finite_json_or_2_with_one_line(case, l
 @given(scenario_files(), st.sampled_from(sorted(LAWS)))
 def test_every_scenario_file_exits_cleanly_at_length(case, law):
     """The scenario-file law over ten times more generated cases."""
-    name, data = case
-    with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / name
-        path.write_bytes(data)
-        check_exit(["--scenario", str(path), "--law", law, "--window", "30", "--json",
-                    "--quiet"])
+    check_scenario_file(case, law)
 
 
 @pytest.mark.parametrize("text, words", [

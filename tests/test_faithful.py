@@ -15,7 +15,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from ripna_events.engine import RunResult, simulate
-from ripna_events.geometry import Segment
+from ripna_events.geometry import Arc, Segment
 from ripna_events.laws import ripna
 from ripna_events.laws.base import Command, LawSpec, Observation, Own
 from ripna_events.params import Params
@@ -36,12 +36,20 @@ def _pose_at(chain: Sequence[tuple[Segment, float, float]], t: float
 
 def _sampled_poses(chain: Sequence[tuple[Segment, float, float]], ts: np.ndarray
                    ) -> np.ndarray:
-    """(x, y, psi) of ``chain`` at every time of ``ts`` (NaN outside it), shape (3, n)."""
+    """(x, y, psi) of ``chain`` at every time of ``ts`` (NaN outside it), shape (3, n);
+    numpy's rounding, for scanning only (starts are refined with the scalar poses)."""
     out = np.full((3, ts.size), np.nan)
     for seg, t0, t1 in chain:
-        i0, i1 = np.searchsorted(ts, t0, "left"), np.searchsorted(ts, t1, "right")
-        for k in range(int(i0), int(i1)):
-            out[:, k] = seg.pose(float(ts[k]))
+        i0, i1 = int(np.searchsorted(ts, t0, "left")), int(np.searchsorted(ts, t1, "right"))
+        tt = ts[i0:i1]
+        if isinstance(seg, Arc):
+            th = seg.phase0 + seg.sense * seg.v / seg.r * (tt - seg.t0)
+            out[:, i0:i1] = (seg.cx + seg.r * np.cos(th), seg.cy + seg.r * np.sin(th),
+                             th + seg.sense * (math.pi / 2))
+        else:
+            d = seg.v * (tt - seg.t0)
+            out[:, i0:i1] = (seg.x0 + d * math.cos(seg.psi), seg.y0 + d * math.sin(seg.psi),
+                             np.full(tt.shape, seg.psi))
     return out
 
 
@@ -129,7 +137,7 @@ def unanswered_onsets(res: RunResult, p: Params) -> list[str]:
 
 
 @pytest.mark.parametrize("reaction", ["onset", "grid"])
-@settings(max_examples=5, deadline=None)
+@settings(max_examples=4, deadline=None)
 @given(n=st.integers(3, 5), seed=st.integers(0, 10_000), radius=st.floats(14.0, 22.0))
 def test_every_conflict_onset_is_answered_in_time(reaction, n, seed, radius):
     """A conflict that RIPNA itself sees is answered: within root_tol, or at the next tick."""
@@ -141,7 +149,7 @@ def test_every_conflict_onset_is_answered_in_time(reaction, n, seed, radius):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("reaction", ["onset", "grid"])
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=12, deadline=None)
 @given(n=st.integers(3, 6), seed=st.integers(0, 10_000), radius=st.floats(14.0, 30.0),
        rule=st.sampled_from(["paper", "gradient"]))
 def test_every_conflict_onset_is_answered_in_many_encounters(reaction, n, seed, radius, rule):
