@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from collections.abc import Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor
@@ -66,10 +67,24 @@ def fly(n: int, seed: int, rule: str, engine: str, step: float,
 
 
 def agree(x: dict[str, Any], y: dict[str, Any]) -> tuple[float, float]:
-    """(|difference of minimum separations| mi, largest |difference of efficiencies|)."""
+    """(|difference of minimum separations| mi, largest |difference of efficiencies|).
+
+    A flight still airborne at the window's end has no efficiency: two such flights agree,
+    one such flight against one that arrived differs without bound.
+
+    >>> agree({"min_separation": 6.0, "efficiencies": [1.0, None]},
+    ...       {"min_separation": 5.5, "efficiencies": [0.9, None]})
+    (0.5, 0.09999999999999998)
+    """
     sep = abs(x["min_separation"] - y["min_separation"])
-    eff = max(abs(a - b) for a, b in zip(x["efficiencies"], y["efficiencies"], strict=True))
+    eff = max(_gap(a, b) for a, b in zip(x["efficiencies"], y["efficiencies"], strict=True))
     return sep, eff
+
+
+def _gap(a: float | None, b: float | None) -> float:
+    if a is None or b is None:
+        return 0.0 if a is b else math.inf
+    return abs(a - b)
 
 
 def compare_case(case: tuple[int, int, str], radius: float = RADIUS) -> dict[str, Any]:

@@ -100,8 +100,9 @@ class Params:
         """Return ``self`` or raise :class:`ParameterError` naming the first bad value.
 
         Every number must be finite, of its field's type and inside the range of
-        :data:`RANGES`; combinations that cannot be flown are refused too (R_des below
-        R_sen, the capture circle inside the inner circle, k_gain * tau < 2, ...).
+        :data:`RANGES`; combinations that cannot be flown are refused too (the capture
+        circle inside the inner circle, k_gain * tau < 2, ...). R_des at or beyond R_sen
+        can be flown (the paper's Fig. 4 flies R_des = 7 mi with R_sen = 6 mi).
         """
         for f in fields(self):
             value = getattr(self, f.name)
@@ -133,10 +134,6 @@ class Params:
         if self.sgta_order not in SGTA_ORDERS:
             raise ParameterError(
                 f"sgta_order must be one of {', '.join(SGTA_ORDERS)}, got {self.sgta_order!r}")
-        if self.r_des >= self.r_sen:
-            raise ParameterError(
-                f"r_des ({self.r_des:g} mi) must be below r_sen ({self.r_sen:g} mi): a "
-                "conflict must be sensed before it is flown")
         if self.k_gain * self.tau >= 2.0:
             raise ParameterError(
                 f"k_gain * tau = {self.k_gain * self.tau:g} >= 2: the sampled proportional "

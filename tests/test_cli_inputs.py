@@ -166,7 +166,7 @@ def test_every_command_line_exits_cleanly_at_length(argv):
 @pytest.mark.parametrize("argv, words", [
     (["--lam", "1e308"], "lam"),
     (["--engine", "stepped", "--dt", "2"], "k_gain * dt"),
-    (["--r-des", "10", "--r-sen", "10"], "r_des"),
+    (["--r-des", "0"], "r_des"),
     (["--capture", "100"], "capture"),
     (["--window", "0"], "window"),
     (["--set", "r_sen=inf"], "r_sen"),

@@ -59,9 +59,12 @@ def test_range_ends_that_are_allowed_validate(name: str) -> None:
             assert not str(exc).startswith(f"{name} must be in"), exc
 
 
+def test_a_desired_separation_beyond_the_sensor_range_is_flown() -> None:
+    """R_des at or beyond R_sen is a valid, if blind, setting: the paper's Fig. 4 flies it."""
+    assert Params(r_sen=6.0, r_des=7.0).validate().r_des == 7.0
+
+
 @pytest.mark.parametrize("changes, words", [
-    ({"r_des": 10.0}, "r_des"),
-    ({"r_des": 12.0}, "r_des"),
     ({"capture": 100.0}, "capture"),
     ({"k_gain": 5.0}, r"k_gain \* tau"),
     ({"inner_radius": 130.0}, "inner_radius"),
