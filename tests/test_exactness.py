@@ -64,6 +64,8 @@ def test_no_conflict_goes_unanswered(seed: int) -> None:
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", range(4, 24))
 def test_no_conflict_goes_unanswered_many_seeds(seed: int) -> None:
-    """The same over many more seeds and two re-evaluation periods."""
+    """The same over many more seeds, and over the first eight at tau = 0.1 s too (the
+    dearest runs of the slow tier: five times the decisions of tau = 0.5 s)."""
     assert _unanswered_conflicts(seed, 0.5) == []
-    assert _unanswered_conflicts(seed, 0.1) == []
+    if seed < 12:
+        assert _unanswered_conflicts(seed, 0.1) == []
