@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from ripna_events import LAWS, Params, RunResult, estimate, run_many
-from ripna_events.engine import EventEngine
+from ripna_events.engines import EventEngine
 from ripna_events.runner import result_from_row
 from ripna_events.store import RunStore, StoreError, resume_plan
 

@@ -25,8 +25,13 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from ripna_events.crossings import crossings, first_conflict, min_separation
-from ripna_events.geometry import Segment, segment_from_state
+from ripna_events.geometry import (
+    Segment,
+    crossings,
+    first_conflict,
+    min_separation,
+    segment_from_state,
+)
 
 MPH = 1.0 / 3600.0  # mi/s
 OMEGA_MAX = math.radians(5.0)  # rad/s

@@ -47,8 +47,8 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import NamedTuple
 
-from ripna_events.engine import EventEngine, RunResult
-from ripna_events.events import Event
+from ripna_events.engines import EventEngine, RunResult
+from ripna_events.engines.queue import Event
 from ripna_events.params import Params
 
 PAPER_N = (20, 40, 60)
@@ -207,7 +207,7 @@ class _Capture:
 _CHILD = """
 import json, sys, time
 from dataclasses import replace
-from ripna_events.engine import simulate
+from ripna_events import simulate
 from ripna_events.params import Params
 p = replace(Params(), density=60, window=float(sys.argv[2]))
 cpu0 = time.process_time()

@@ -1,7 +1,7 @@
 """Soak test of the certified crossings: many random segment pairs against two oracles.
 
 Each pair (two segments, a radius, an interval) is solved by
-``ripna_events.crossings.crossings`` and checked against
+``ripna_events.geometry.approach.crossings`` and checked against
 
 * dense time-synchronous sampling of the separation (the oracle of
   tests/test_crossings.py, reused from there): every sign change of separation - radius
@@ -51,8 +51,15 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:  # the oracles live with the tests
     sys.path.insert(0, str(ROOT))
 
-from ripna_events.crossings import TOUCH, Crossing, crossings  # noqa: E402
-from ripna_events.geometry import Arc, Line, Segment, segment_from_state  # noqa: E402
+from ripna_events.geometry import (  # noqa: E402
+    TOUCH,
+    Arc,
+    Crossing,
+    Line,
+    Segment,
+    crossings,
+    segment_from_state,
+)
 from tests.common import MPH, OMEGA_MAX, sample_positions, sample_separation  # noqa: E402
 from tests.test_crossings import (  # noqa: E402
     GENUINE,
@@ -333,7 +340,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     tallies = soak(ns.pairs, ns.seed, ns.samples,
                    lambda msg: print(msg, file=sys.stderr, flush=True), ns.family)
     total = Tally()
-    print(f"soak of ripna_events.crossings: {ns.pairs} pairs, seed {ns.seed}, "
+    print(f"soak of ripna_events.geometry.approach: {ns.pairs} pairs, seed {ns.seed}, "
           f"{ns.samples} samples per pair, radii {', '.join(f'{r:g}' for r in RADII)} mi")
     print(f"{'family':14s} {'pairs':>7s} {'crossing':>9s} {'missed':>7s} {'false':>6s} "
           f"{'rounding':>9s} {'worst gap mi':>13s} {'worst touch':>12s} {'solver CPU s':>13s}")

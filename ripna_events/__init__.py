@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .engine import EventEngine, RunResult, SimulationError, simulate
+from .engines.event import EventEngine, RunResult, SimulationError, simulate
 from .laws import LAWS, Command, LawSpec, Observation, Own, get_law
 from .metrics import Estimate, FlightRecord, Incident, Metrics, estimate
 from .params import ParameterError, Params

@@ -5,7 +5,7 @@ an ETA; a sweep: runs done out of the total with an ETA). When stderr is a file 
 pipe, a bar's carriage returns would pile up, so a plain line is written instead: for a
 run now and then (every ``every`` seconds of wall time), for a sweep once per finished
 run. The engines never import this module; they only call the ``progress`` hook
-(:data:`ripna_events.engine_common.Progress`).
+(:data:`ripna_events.engines.common.Progress`).
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 A recorded run (``record=True``) keeps every aircraft's chain of exact segments
 ``(segment, t_start, t_end)``. :func:`exact_incidents` finds the maximal intervals in which
 a pair's separation is below ``params.near_miss`` on those chains, exactly (closed form
-on lines, guaranteed root isolation on arcs: :func:`ripna_events.crossings.crossings`),
+on lines, guaranteed root isolation on arcs: :func:`ripna_events.geometry.approach.crossings`),
 whatever engine flew them. :func:`compare_incidents` then tells how a sampled incident
 list (the time-stepped engine's) relates to the exact one of the same trajectories.
 
@@ -23,8 +23,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .crossings import ENTRY, EXIT, crossings, min_separation
-from .geometry import Point, Segment
+from .geometry.approach import crossings, min_separation
+from .geometry.roots import ENTRY, EXIT
+from .geometry.segments import Point, Segment
 from .metrics import Incident
 from .params import Params
 

@@ -13,8 +13,8 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
-from .engine import EventEngine, RunResult
-from .engine_common import Progress
+from .engines.common import Progress
+from .engines.event import EventEngine, RunResult
 from .metrics import Metrics, estimate
 from .params import ParameterError, Params
 from .scenario import Flight
@@ -51,11 +51,11 @@ def run_one(params: Params, seed: int, law: str = "ripna", engine: str = "event"
             flights: Sequence[Flight] | None = None, record: bool = False,
             progress: Progress | None = None) -> RunResult:
     """One run of ``engine`` ("event" or "stepped", the latter with ``params.dt``);
-    ``progress`` as in :data:`ripna_events.engine_common.Progress`."""
+    ``progress`` as in :data:`ripna_events.engines.common.Progress`."""
     if engine == "event":
         return EventEngine(params, seed, flights, law, record, progress).run()
     if engine == "stepped":
-        from .stepped import SteppedEngine
+        from .engines.stepped import SteppedEngine
 
         return SteppedEngine(params, seed, flights, law, record, progress).run()
     raise ValueError(f"unknown engine {engine!r}; known engines: {', '.join(ENGINES)}")

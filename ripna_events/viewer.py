@@ -31,8 +31,8 @@ from typing import Any
 
 import numpy as np
 
-from .engine_common import RunResult
-from .geometry import Arc, Line
+from .engines.common import RunResult
+from .geometry.segments import Arc, Line
 
 FORMAT = "ripna_events replay 1"
 PLACEHOLDER_DATA = "/*REPLAY_DATA*/"

@@ -15,23 +15,31 @@ import shapely
 from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
-from ripna_events import crossings as crossings_module
-from ripna_events.crossings import (
+from ripna_events import geometry
+from ripna_events.geometry import (
     ENTRY,
     EXIT,
     TOUCH,
     W_FLOOR,
     ZEM_MARGIN,
+    Arc,
     Crossing,
+    Line,
     Relative,
+    Segment,
+    approach,
+    conflict,
     crossings,
     first_conflict,
+    fixed_point,
     in_conflict,
     isolate_roots,
     min_separation,
+    predict,
+    relative,
+    roots,
+    segment_from_state,
 )
-from ripna_events.geometry import Arc, Line, Segment, fixed_point, segment_from_state
-from ripna_events.zem import predict
 from tests.common import (
     MPH,
     NEAR_MISS,
@@ -491,8 +499,8 @@ def test_conflict_taylor_bounds_contain_the_sampled_functions(enc, where, r_des)
     rd2 = (r_des * (1.0 - ZEM_MARGIN)) ** 2
     k = rel.at(m)
     rmax, wmax, amax, jmax = rel.local(k, hw)
-    f1, s1, falling1 = crossings_module._range_f1(k, rmax, wmax, amax, jmax, rel.snap, rd2, hw)
-    f2, s2, falling2 = crossings_module._range_f2(k, rmax, wmax, amax, jmax, rel.snap,
+    f1, s1, falling1 = conflict._range_f1(k, rmax, wmax, amax, jmax, rel.snap, rd2, hw)
+    f2, s2, falling2 = conflict._range_f2(k, rmax, wmax, amax, jmax, rel.snap,
                                                   0.5 * rel.wave_bound(3),
                                                   0.5 * rel.wave_bound(4), hw)
     g1, g2 = [], []
@@ -771,9 +779,11 @@ def test_in_conflict_agrees_with_the_zem_prediction(rx, ry, wx, wy):
     assert in_conflict(rx, ry, wx, wy, R_DES) == _predicted_conflict(rx, ry, wx, wy, R_DES)
 
 
-def test_docstring_examples_run():
-    """The module's doctests pass."""
-    assert doctest.testmod(crossings_module, raise_on_error=False).failed == 0
+@pytest.mark.parametrize("module", [geometry, relative, roots, approach, conflict],
+                         ids=lambda m: m.__name__)
+def test_docstring_examples_run(module):
+    """The doctests of the geometry package and its search modules pass."""
+    assert doctest.testmod(module, raise_on_error=False).failed == 0
 
 
 def test_w_floor_parameter_sets_the_slowest_conflict():

@@ -10,9 +10,8 @@ import pytest
 from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
-from ripna_events import dubins
-from ripna_events.dubins import DubinsPlan, path_length, plan
-from ripna_events.geometry import Line, Segment, segment_from_state, wrap_angle
+from ripna_events.geometry import Line, Segment, dubins, segment_from_state, wrap_angle
+from ripna_events.geometry.dubins import DubinsPlan, path_length, plan
 from tests.common import R_MIN, V, canonical, sample_positions
 
 EPS = 0.05  # rad, the SPEC default handover error

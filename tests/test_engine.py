@@ -17,10 +17,9 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from ripna_events import events as ev
-from ripna_events.crossings import W_FLOOR
-from ripna_events.engine import EventEngine, RunResult, SimulationError, simulate
-from ripna_events.geometry import Arc, Segment, wrap_angle
+from ripna_events.engines import EventEngine, RunResult, SimulationError, simulate
+from ripna_events.engines import queue as ev
+from ripna_events.geometry import W_FLOOR, Arc, Segment, wrap_angle
 from ripna_events.laws import none
 from ripna_events.laws.base import Command, LawSpec
 from ripna_events.metrics import (

@@ -14,7 +14,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ripna_events.engine import RunResult, simulate
+from ripna_events.engines import RunResult, simulate
 from ripna_events.geometry import Arc, Segment
 from ripna_events.laws import ripna
 from ripna_events.laws.base import Command, LawSpec, Observation, Own

@@ -9,7 +9,6 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from ripna_events import geometry
 from ripna_events.geometry import (
     Arc,
     Line,
@@ -18,6 +17,7 @@ from ripna_events.geometry import (
     segment_from_state,
     wrap_angle,
 )
+from ripna_events.geometry import segments as segments_module
 from tests.common import MPH, OMEGA_MAX, R_MIN, V, canonical, circle, straight_segment
 
 H = 1e-3  # s, finite-difference step
@@ -196,4 +196,4 @@ def test_circle_encounter_meets_at_the_centre():
 
 def test_docstring_examples_run():
     """The module's doctests pass."""
-    assert doctest.testmod(geometry, raise_on_error=False).failed == 0
+    assert doctest.testmod(segments_module, raise_on_error=False).failed == 0

@@ -14,7 +14,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from ripna_events.engine import simulate
+from ripna_events.engines import simulate
 from ripna_events.metrics import FlightRecord
 from ripna_events.params import Params
 from ripna_events.scenario import Traffic, flight_stream, random_flight, toward

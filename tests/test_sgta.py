@@ -12,8 +12,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from ripna_events.crossings import min_separation
-from ripna_events.geometry import Line, Point, segment_from_state
+from ripna_events.geometry import Line, Point, min_separation, segment_from_state
 from ripna_events.laws import LAWS, navigate, none, sgta
 from ripna_events.laws.base import Command, Decide, Observation, Own
 from ripna_events.params import ParameterError, Params

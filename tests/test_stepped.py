@@ -1,4 +1,4 @@
-"""The time-stepped reference engine (stepped.py) and exact replay of chains (replay.py)."""
+"""The time-stepped reference engine (engines/stepped.py) and exact replay (replay.py)."""
 
 from __future__ import annotations
 
@@ -13,7 +13,8 @@ from typing import Any
 import numpy as np
 import pytest
 
-from ripna_events.engine_common import RunResult
+from ripna_events.engines.common import RunResult
+from ripna_events.engines.stepped import SteppedEngine, close_pairs
 from ripna_events.geometry import Line, Point
 from ripna_events.laws import get_law
 from ripna_events.laws.base import Command, LawSpec, Observation, Own
@@ -23,7 +24,6 @@ from ripna_events.replay import compare_incidents, exact_incidents
 from ripna_events.run import main
 from ripna_events.runner import run_one
 from ripna_events.scenario import Flight, toward
-from ripna_events.stepped import SteppedEngine, close_pairs
 
 from .common import V, head_on, sample_positions
 

@@ -9,10 +9,7 @@ import pytest
 from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
-from ripna_events import zem
-from ripna_events.crossings import in_conflict, min_separation
-from ripna_events.geometry import Line
-from ripna_events.zem import predict
+from ripna_events.geometry import Line, in_conflict, min_separation, predict, zem
 from tests.common import (
     MPH,
     R_DES,

@@ -9,7 +9,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from typing import Literal, NamedTuple
 
-from ..geometry import Point
+from ..geometry.segments import Point
 from ..params import Params
 
 

@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import math
 
-from .. import dubins
-from ..geometry import Point, wrap_angle
+from ..geometry import dubins
+from ..geometry.segments import Point, wrap_angle
 from ..params import Params
 from .base import Command, Own
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from ..geometry import Point
+from ..geometry.segments import Point
 from ..params import Params
 from .base import Command, LawSpec, Observation, Own
 from .navigation import navigate

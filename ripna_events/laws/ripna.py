@@ -17,10 +17,9 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from ..crossings import in_conflict, relative_state
-from ..geometry import Point
+from ..geometry.segments import Point
+from ..geometry.zem import Prediction, in_conflict, predict, relative_state
 from ..params import Params
-from ..zem import Prediction, predict
 from .base import Command, LawSpec, Observation, Own
 from .navigation import navigate
 
@@ -29,7 +28,7 @@ def conflict(own: Own, obs: Observation, params: Params) -> Prediction | None:
     """The straight-line prediction of ``obs`` if it is in conflict with ``own``, else None.
 
     Conflict: t_go > 0 and ZEM < R_des (with the numerical edges of
-    :func:`ripna_events.crossings.in_conflict`).
+    :func:`ripna_events.geometry.zem.in_conflict`).
     """
     rx, ry, wx, wy = relative_state(own.x, own.y, own.psi, own.v, obs.x, obs.y, obs.psi,
                                     obs.v)

@@ -36,9 +36,9 @@ import math
 from collections.abc import Sequence
 from typing import NamedTuple
 
-from .. import dubins
-from ..crossings import in_conflict, relative_state
-from ..geometry import Point
+from ..geometry import dubins
+from ..geometry.segments import Point
+from ..geometry.zem import in_conflict, relative_state
 from ..params import Params
 from .base import Command, LawSpec, Observation, Own
 from .navigation import navigate

@@ -1,8 +1,9 @@
 """What both engines share: asking a law for a command, flight records, the run result.
 
-The event-driven engine (engine.py) and the time-stepped one (stepped.py) differ only in
-their clock; everything an aircraft is, asks and reports goes through this module, so
-the two cannot drift apart. Units: miles, seconds, radians; headings CCW from +x.
+The event-driven engine (``engines/event.py``) and the time-stepped one
+(``engines/stepped.py``) differ only in their clock; everything an aircraft is, asks and
+reports goes through this module, so the two cannot drift apart. Units: miles, seconds,
+radians; headings CCW from +x.
 """
 
 from __future__ import annotations
@@ -12,12 +13,12 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from .geometry import Line, Point, Segment
-from .laws.base import Command, LawSpec, Observation, Own
-from .metrics import FlightRecord, Incident, Metrics, ideal_time, summarize
-from .params import Params
-from .scenario import Flight
-from .sensing import noise_stream
+from ..geometry.segments import Line, Point, Segment
+from ..laws.base import Command, LawSpec, Observation, Own
+from ..metrics import FlightRecord, Incident, Metrics, ideal_time, summarize
+from ..params import Params
+from ..scenario import Flight
+from ..sensing import noise_stream
 
 Chain = tuple[tuple[Segment, float, float], ...]
 

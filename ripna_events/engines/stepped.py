@@ -37,8 +37,15 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .crossings import first_arrival
-from .engine_common import (
+from ..geometry.approach import first_arrival
+from ..geometry.segments import Segment, segment_from_state
+from ..laws import get_law
+from ..laws.base import Command, LawSpec, Observation, Own
+from ..metrics import FlightRecord, Incident
+from ..params import ParameterError, Params
+from ..scenario import Flight, Traffic
+from ..sensing import observe
+from .common import (
     PROGRESS_STEPS,
     Chain,
     Craft,
@@ -48,13 +55,6 @@ from .engine_common import (
     flight_record,
     make_result,
 )
-from .geometry import Segment, segment_from_state
-from .laws import get_law
-from .laws.base import Command, LawSpec, Observation, Own
-from .metrics import FlightRecord, Incident
-from .params import ParameterError, Params
-from .scenario import Flight, Traffic
-from .sensing import observe
 
 NEVER = math.inf
 SNAP = 1e-9  # s: a spawn this close to a step boundary joins that boundary's decision
@@ -332,7 +332,8 @@ class SteppedEngine:
 
     def _arrival_time(self, ac: _Craft, lo: float, hi: float) -> float | None:
         """The first time in [lo, hi] at which ``ac`` reaches its capture radius (the rule
-        of :func:`ripna_events.crossings.first_arrival`, shared with the event engine)."""
+        of :func:`ripna_events.geometry.approach.first_arrival`, shared with the event
+        engine)."""
         return first_arrival(ac.seg, ac.dest.x, ac.dest.y, self.p.capture, lo, hi,
                              self.p.root_tol)
 

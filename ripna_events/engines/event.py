@@ -20,20 +20,20 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import replace
 
-from . import events as ev
-from .crossings import (
-    TOUCH,
-    Relative,
-    crossings,
-    first_arrival,
-    first_conflict,
-    in_conflict,
-    min_separation,
-    motion,
-    relative_state,
-    separation,
-)
-from .engine_common import (
+from ..geometry.approach import crossings, first_arrival, min_separation
+from ..geometry.conflict import first_conflict
+from ..geometry.relative import Relative, motion, separation
+from ..geometry.roots import TOUCH
+from ..geometry.segments import Segment, segment_from_state
+from ..geometry.zem import in_conflict, relative_state
+from ..laws import get_law
+from ..laws.base import Command, LawSpec, Observation, Own
+from ..metrics import FlightRecord, Incident
+from ..params import Params
+from ..scenario import Flight, Traffic
+from ..sensing import observe
+from . import queue as ev
+from .common import (
     PROGRESS_EVENTS,
     Craft,
     Progress,
@@ -43,13 +43,6 @@ from .engine_common import (
     flight_record,
     make_result,
 )
-from .geometry import Segment, segment_from_state
-from .laws import get_law
-from .laws.base import Command, LawSpec, Observation, Own
-from .metrics import FlightRecord, Incident
-from .params import Params
-from .scenario import Flight, Traffic
-from .sensing import observe
 
 NEVER = math.inf
 LINE_HORIZON = 1.0e7  # s: how far ahead a line's arrival is searched
@@ -611,7 +604,7 @@ def simulate(params: Params | None = None, seed: int = 0,
     ``flights=None`` flies the random-flights case at ``params.density``; otherwise the
     given flights. ``law`` defaults to RIPNA. ``record`` keeps every aircraft's segment
     chain (segment, t_start, t_end) and its command log (t, mode, threat) in the result.
-    ``progress(t, t_end, events)`` is called now and then (engine_common.Progress).
+    ``progress(t, t_end, events)`` is called now and then (engines.common.Progress).
 
     >>> from ripna_events.scenario import toward
     >>> r = simulate(Params(), flights=[toward(0.0, 0.0, 50.0, 0.0)])

@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from .geometry import TWO_PI, wrap_angle
+from .segments import TWO_PI, wrap_angle
 
 INSIDE_TOL = 1e-9  # relative: D counts as strictly inside C+ when rho < r (1 - INSIDE_TOL)
 

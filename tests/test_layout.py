@@ -1,0 +1,55 @@
+"""The package layout: what the geometry package exports and what the laws may import."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import ripna_events
+from ripna_events import geometry
+
+PKG = Path(ripna_events.__file__).resolve().parent
+ROOT_ISOLATION = ("ripna_events.geometry.roots", "ripna_events.geometry.approach",
+                  "ripna_events.geometry.conflict")
+
+
+def _loaded_after(statements: str) -> set[str]:
+    """The ripna_events modules loaded by ``statements`` in a fresh interpreter.
+
+    The top-level package is replaced by an empty one (its __init__ is the public facade,
+    which imports the engines), so that only the import graph below it counts.
+    """
+    code = (
+        "import sys, types\n"
+        "pkg = types.ModuleType('ripna_events')\n"
+        f"pkg.__path__ = [{str(PKG)!r}]\n"
+        "sys.modules['ripna_events'] = pkg\n"
+        f"{statements}\n"
+        "print('\\n'.join(m for m in sys.modules if m.startswith('ripna_events.')))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    return set(out.stdout.split())
+
+
+def test_laws_never_import_root_isolation() -> None:
+    """The laws, and the closed-form geometry they use, load no root isolation."""
+    loaded = _loaded_after("import ripna_events.laws\n"
+                           "from ripna_events.geometry import Line, in_conflict, dubins")
+    assert "ripna_events.laws.ripna" in loaded and "ripna_events.geometry.zem" in loaded
+    assert not loaded & set(ROOT_ISOLATION)
+    assert not any(m.startswith("ripna_events.engines") for m in loaded)
+
+
+def test_geometry_exports_resolve_to_their_modules() -> None:
+    """Every name in geometry.__all__ resolves, the lazy ones to their module's object."""
+    from ripna_events.geometry import approach, conflict, roots
+
+    for name in geometry.__all__:
+        assert getattr(geometry, name) is not None, name
+    assert geometry.crossings is approach.crossings
+    assert geometry.first_conflict is conflict.first_conflict
+    assert geometry.isolate_roots is roots.isolate_roots
+    assert set(geometry.__all__) <= set(dir(geometry))
+
