@@ -8,6 +8,7 @@ from pathlib import Path
 
 import ripna_events
 from ripna_events import geometry
+from ripna_events.engines import queue
 
 PKG = Path(ripna_events.__file__).resolve().parent
 ROOT_ISOLATION = ("ripna_events.geometry.roots", "ripna_events.geometry.approach",
@@ -53,3 +54,13 @@ def test_geometry_exports_resolve_to_their_modules() -> None:
     assert geometry.isolate_roots is roots.isolate_roots
     assert set(geometry.__all__) <= set(dir(geometry))
 
+
+def test_event_kinds_keep_their_priorities() -> None:
+    """The kinds' values are their order at equal times, and name the event counts."""
+    assert [k.value for k in queue.Kind] == list(range(10))
+    assert queue.KIND_NAMES == ("near_out", "near_in", "sensor_out", "sensor_in", "arrival",
+                                "spawn", "conflict", "decision", "broadphase", "window_end")
+    q = queue.EventQueue()
+    q.push(1.0, queue.Kind.DECISION, 0)
+    q.push(1.0, queue.Kind.NEAR_OUT, 1, 2)
+    assert q.pop().kind is queue.Kind.NEAR_OUT

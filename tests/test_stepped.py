@@ -13,8 +13,9 @@ from typing import Any
 import numpy as np
 import pytest
 
+from ripna_events.engines.broadphase import close_pairs
 from ripna_events.engines.common import RunResult
-from ripna_events.engines.stepped import SteppedEngine, close_pairs
+from ripna_events.engines.stepped import SteppedEngine
 from ripna_events.geometry import Line, Point
 from ripna_events.laws import get_law
 from ripna_events.laws.base import Command, LawSpec, Observation, Own

@@ -1,4 +1,5 @@
-"""What both engines share: asking a law for a command, flight records, the run result.
+"""What both engines share: asking a law for a command, flight records, near-miss
+incidents, the run result.
 
 The event-driven engine (``engines/event.py``) and the time-stepped one
 (``engines/stepped.py``) differ only in their clock; everything an aircraft is, asks and
@@ -10,7 +11,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from ..geometry.segments import Line, Point, Segment
@@ -18,7 +19,7 @@ from ..laws.base import Command, LawSpec, Observation, Own
 from ..metrics import FlightRecord, Incident, Metrics, ideal_time, summarize
 from ..params import Params
 from ..scenario import Flight
-from ..sensing import noise_stream
+from ..sensing import noise_stream, observe
 
 Chain = tuple[tuple[Segment, float, float], ...]
 
@@ -132,6 +133,56 @@ def ask_law(law: LawSpec, own: Own, dest: Point, observations: Sequence[Observat
         raise SimulationError(
             f"law {law.name!r} returned hold = {cmd.hold!r} s (must be > 0)")
     return cmd
+
+
+def record_spawn(flights: dict[int, FlightRecord], ac: Craft, t: float, flight: Flight,
+                 params: Params) -> None:
+    """Enter the record of ``ac``, spawned at t (s) flying ``flight``, in ``flights``."""
+    flights[ac.ident] = flight_record(ac.ident, t, flight, ac.v, params)
+
+
+def record_arrival(flights: dict[int, FlightRecord], ident: int, t: float) -> None:
+    """Note in ``flights`` that aircraft ``ident`` arrived at t (s)."""
+    flights[ident] = replace(flights[ident], arrival=t)
+
+
+def decide(law: LawSpec, ac: Craft, t: float, x: float, y: float, psi: float,
+           truth: Sequence[Observation] | None, params: Params
+           ) -> tuple[Command, tuple[Observation, ...]]:
+    """Ask ``law`` for the command of ``ac`` at t (s) from its pose (x, y, psi).
+
+    ``truth`` is the true neighbour states the aircraft observes (through
+    :func:`ripna_events.sensing.observe`, with its noise stream), or None for no
+    observations at all (then the noise stream is not touched). A committed command
+    (``Command.commit``) is noted in ``ac.committed_until``. Returns the checked command
+    (:func:`ask_law`) and the observations it was decided on.
+    """
+    obs = observe(truth, params, ac.rng) if truth is not None else ()
+    own = Own(ac.ident, t, x, y, psi, ac.v, ac.r_min)
+    cmd = ask_law(law, own, ac.dest, obs, params)
+    ac.committed_until = t + cmd.hold if cmd.commit else -math.inf
+    return cmd, obs
+
+
+class OpenIncident:
+    """A near-miss incident under way: its start (s), the least separation so far (mi) and
+    when (s), and whether it began at a spawn. Both engines keep one per pair inside
+    ``near_miss`` and turn it into an :class:`~ripna_events.metrics.Incident` on closing.
+    """
+
+    __slots__ = ("start", "dmin", "tmin", "spawn_born")
+
+    def __init__(self, t: float, d: float, spawn_born: bool):
+        self.start, self.dmin, self.tmin, self.spawn_born = t, d, t, spawn_born
+
+    def fold(self, d: float, t: float) -> None:
+        """Take a separation d (mi) at time t (s) into the running minimum."""
+        if d < self.dmin:
+            self.dmin, self.tmin = d, t
+
+    def close(self, a: int, b: int, t: float, censored: bool) -> Incident:
+        """The finished incident of aircraft a < b, ending at t (s)."""
+        return Incident(a, b, self.start, t, self.dmin, self.tmin, self.spawn_born, censored)
 
 
 def make_result(seed: int, engine: str, law: str, params: Params,

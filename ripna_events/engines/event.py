@@ -18,7 +18,8 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import replace
+
+import numpy as np
 
 from ..geometry.approach import crossings, first_arrival, min_separation
 from ..geometry.conflict import first_conflict
@@ -31,18 +32,20 @@ from ..laws.base import Command, LawSpec, Observation, Own
 from ..metrics import FlightRecord, Incident
 from ..params import Params
 from ..scenario import Flight, Traffic
-from ..sensing import observe
-from . import queue as ev
+from .broadphase import close_pairs
 from .common import (
     PROGRESS_EVENTS,
     Craft,
+    OpenIncident,
     Progress,
     RunResult,
     SimulationError,
-    ask_law,
-    flight_record,
+    decide,
     make_result,
+    record_arrival,
+    record_spawn,
 )
+from .queue import KIND_NAMES, Event, EventQueue, Kind
 
 NEVER = math.inf
 LINE_HORIZON = 1.0e7  # s: how far ahead a line's arrival is searched
@@ -69,20 +72,20 @@ class _Aircraft(Craft):
 
 
 class _Pair:
-    __slots__ = ("a", "b", "version", "sensor", "near", "last", "inc_start", "inc_min",
-                 "inc_tmin", "inc_spawn", "conflict")
+    __slots__ = ("a", "b", "version", "sensor", "incident", "last", "conflict")
 
     def __init__(self, a: _Aircraft, b: _Aircraft, t: float):
         self.a, self.b = (a, b) if a.ident < b.ident else (b, a)
         self.version = 0
         self.sensor = False
-        self.near = False
+        self.incident: OpenIncident | None = None  # the near miss under way, if any
         self.last = t  # separation accounted up to this time
-        self.inc_start = 0.0
-        self.inc_min = math.inf
-        self.inc_tmin = 0.0
-        self.inc_spawn = False
         self.conflict = False  # the law's view of the pair was in conflict at its last look
+
+    @property
+    def near(self) -> bool:
+        """Whether the pair is inside the near-miss radius (an incident is open)."""
+        return self.incident is not None
 
 
 class EventEngine:
@@ -105,7 +108,7 @@ class EventEngine:
         self.trigger = trigger
         self.vmax = max([params.speed] + [f.speed for f in flights or () if f.speed])
         self.watch = max(params.r_sen, params.near_miss)
-        self.q = ev.EventQueue()
+        self.q = EventQueue()
         self.air: dict[int, _Aircraft] = {}
         self.next_id = 0
         self.next_refresh = 0.0
@@ -116,7 +119,7 @@ class EventEngine:
         self.chains: dict[int, tuple[tuple[Segment, float, float], ...]] = {}
         self.modes: dict[int, list[tuple[float, str, int]]] = {}
         self.min_sep = math.inf
-        self.counts = [0] * len(ev.KIND_NAMES)
+        self.counts = [0] * len(KIND_NAMES)
         self.stale = 0
         self.repairs = 0
         self.now = 0.0
@@ -129,20 +132,26 @@ class EventEngine:
         """Simulate until the window ends (or explicit traffic has all arrived)."""
         wall0, cpu0 = time.perf_counter(), time.process_time()
         t0 = self.t0 = self.traffic.first_spawn_time()
-        self.q.push(t0, ev.SPAWN, -1)
+        self.q.push(t0, Kind.SPAWN, -1)
         self.next_refresh = t0 + self.p.broadphase_period
-        self.q.push(self.next_refresh, ev.BROADPHASE, -1)
+        self.q.push(self.next_refresh, Kind.BROADPHASE, -1)
         same_t, same_n = -NEVER, 0
-        handlers = (self._near_out, self._near_in, self._sensor_out, self._sensor_in,
-                    self._arrival, self._spawn, self._conflict, self._decision,
-                    self._broadphase, None)
+        # every kind but WINDOW_END, which ends the loop; bound here so that subclasses'
+        # overrides are called
+        handlers: dict[Kind, Callable[[Event], bool]] = {
+            Kind.NEAR_OUT: self._near_out, Kind.NEAR_IN: self._near_in,
+            Kind.SENSOR_OUT: self._sensor_out, Kind.SENSOR_IN: self._sensor_in,
+            Kind.ARRIVAL: self._arrival, Kind.SPAWN: self._spawn,
+            Kind.CONFLICT: self._conflict, Kind.DECISION: self._decision,
+            Kind.BROADPHASE: self._broadphase,
+        }
         end = NEVER
         popped = 0
         while self.q:
             e = self.q.pop()
             if e.t > self.window_end:
                 break
-            if e.kind == ev.WINDOW_END:
+            if e.kind == Kind.WINDOW_END:
                 end = e.t
                 break
             if e.t - same_t <= ZENO_WINDOW:
@@ -150,13 +159,11 @@ class EventEngine:
                 if same_n > self.p.max_events_per_instant:
                     raise SimulationError(
                         f"more than {self.p.max_events_per_instant} events at t = {e.t!r} s "
-                        f"(last: {ev.KIND_NAMES[e.kind]} of {e.a},{e.b}): a Zeno loop")
+                        f"(last: {KIND_NAMES[e.kind]} of {e.a},{e.b}): a Zeno loop")
             else:
                 same_t, same_n = e.t, 0
             self.now = e.t
-            handler = handlers[e.kind]
-            assert handler is not None
-            if handler(e):
+            if handlers[e.kind](e):
                 self.counts[e.kind] += 1
             else:
                 self.stale += 1
@@ -180,7 +187,7 @@ class EventEngine:
                         self._close(pair, end, censored=True)
             if self.record:
                 self._chain_append(ac, end)
-        counts = {name: n for name, n in zip(ev.KIND_NAMES, self.counts, strict=True)}
+        counts = {name: n for name, n in zip(KIND_NAMES, self.counts, strict=True)}
         counts["stale"] = self.stale
         counts["repairs"] = self.repairs
         return make_result(self.seed, self.name, self.law.name, self.p, self.incidents,
@@ -194,15 +201,14 @@ class EventEngine:
         x, y, psi = other.seg.pose(t)
         return Observation(other.ident, x, y, psi, other.v, other.seg.turn_rate)
 
-    def _observations(self, ac: _Aircraft, t: float) -> tuple[Observation, ...]:
-        truth = [self._observe(self.air[j], t) for j in ac.nbrs]
-        return observe(truth, self.p, ac.rng)
+    def _truth(self, ac: _Aircraft, t: float) -> list[Observation]:
+        """The true states at t of the neighbours of ``ac`` (what it observes, noise aside)."""
+        return [self._observe(self.air[j], t) for j in ac.nbrs]
 
     def _decide(self, ac: _Aircraft, t: float) -> None:
         x, y, psi = ac.seg.pose(t)
-        own = Own(ac.ident, t, x, y, psi, ac.v, ac.r_min)
-        obs = self._observations(ac, t) if self.law.uses_neighbours else ()
-        cmd = ask_law(self.law, own, ac.dest, obs, self.p)
+        truth = self._truth(ac, t) if self.law.uses_neighbours else None
+        cmd, obs = decide(self.law, ac, t, x, y, psi, truth, self.p)
         hold = cmd.hold
         if obs and self.p.noisy and not cmd.commit:
             hold = min(hold, self.p.tau)
@@ -210,7 +216,6 @@ class EventEngine:
         if self.grid and hold == self.p.tau and not cmd.commit:
             end = self._tick_after(t)  # periodic re-evaluation on the common grid
         ac.last_decision = t
-        ac.committed_until = end if cmd.commit else -NEVER
         self._set_segment(ac, t, segment_from_state(t, x, y, psi, ac.v, cmd.u), end, cmd)
 
     def _tick_after(self, t: float) -> float:
@@ -234,7 +239,7 @@ class EventEngine:
         ac.motion = motion(seg)
         ac.version += 1
         if end < NEVER:
-            self.q.push(end, ev.DECISION, ac.ident, -1, ac.version)
+            self.q.push(end, Kind.DECISION, ac.ident, -1, ac.version)
         self._predict_arrival(ac, t)
         for pair in ac.pairs.values():
             self._predict_pair(pair, t)
@@ -252,7 +257,7 @@ class EventEngine:
         ta = first_arrival(ac.seg, ac.dest.x, ac.dest.y, self.p.capture, t, hi,
                            self.p.root_tol)
         if ta is not None:
-            self.q.push(ta, ev.ARRIVAL, ac.ident, -1, ac.version)
+            self.q.push(ta, Kind.ARRIVAL, ac.ident, -1, ac.version)
 
     def _predict_pair(self, pair: _Pair, t: float) -> None:
         pair.version += 1
@@ -267,8 +272,8 @@ class EventEngine:
         p = self.p
         self._repair(pair, d, t)
         rel = None  # built only for a pair that needs a search
-        for radius, in_kind, out_kind in ((p.near_miss, ev.NEAR_IN, ev.NEAR_OUT),
-                                          (p.r_sen, ev.SENSOR_IN, ev.SENSOR_OUT)):
+        for radius, in_kind, out_kind in ((p.near_miss, Kind.NEAR_IN, Kind.NEAR_OUT),
+                                          (p.r_sen, Kind.SENSOR_IN, Kind.SENSOR_OUT)):
             if abs(d - radius) > reach:
                 continue
             rel = rel or Relative(a.seg, b.seg, a.motion, b.motion)
@@ -313,7 +318,7 @@ class EventEngine:
             if self.grid:
                 tick = self._tick_after(tc)
                 tc = tick - self.p.tau if tick - self.p.tau >= tc else tick
-            self.q.push(tc, ev.CONFLICT, a.ident, b.ident, pair.version)
+            self.q.push(tc, Kind.CONFLICT, a.ident, b.ident, pair.version)
 
     def _law_sees(self, a: _Aircraft, b: _Aircraft) -> Callable[[float], bool]:
         """The conflict predicate of the pair as a law computes it from the two poses."""
@@ -368,10 +373,10 @@ class EventEngine:
         pair.last = t
         if not (pair.near or pair.sensor):
             return
-        if pair.near:
+        inc = pair.incident
+        if inc is not None:
             ap = min_separation(pair.a.seg, pair.b.seg, lo, t, self.p.root_tol)
-            if ap.distance < pair.inc_min:
-                pair.inc_min, pair.inc_tmin = ap.distance, ap.t
+            inc.fold(ap.distance, ap.t)
         if self.window_start is None:
             return
         wlo, whi = max(lo, self.window_start), min(t, self.window_end)
@@ -386,17 +391,14 @@ class EventEngine:
             self.min_sep = min(self.min_sep, ap.distance)
 
     def _open(self, pair: _Pair, t: float, spawn_born: bool) -> None:
-        pair.near = True
-        pair.inc_start = t
         pa, pb = pair.a.seg.position(t), pair.b.seg.position(t)
-        pair.inc_min = math.hypot(pb.x - pa.x, pb.y - pa.y)
-        pair.inc_tmin = t
-        pair.inc_spawn = spawn_born
+        pair.incident = OpenIncident(t, math.hypot(pb.x - pa.x, pb.y - pa.y), spawn_born)
 
     def _close(self, pair: _Pair, t: float, censored: bool) -> None:
-        pair.near = False
-        self.incidents.append(Incident(pair.a.ident, pair.b.ident, pair.inc_start, t,
-                                       pair.inc_min, pair.inc_tmin, pair.inc_spawn, censored))
+        inc = pair.incident
+        assert inc is not None
+        pair.incident = None
+        self.incidents.append(inc.close(pair.a.ident, pair.b.ident, t, censored))
 
     def _set_sensor(self, pair: _Pair, inside: bool) -> None:
         pair.sensor = inside
@@ -409,7 +411,7 @@ class EventEngine:
             pair.b.nbrs.discard(pair.a.ident)
 
     # ------------------------------------------------------------------ pair handlers
-    def _pair_of(self, e: ev.Event) -> _Pair | None:
+    def _pair_of(self, e: Event) -> _Pair | None:
         a = self.air.get(e.a)
         if a is None:
             return None
@@ -418,7 +420,7 @@ class EventEngine:
             return None
         return pair
 
-    def _near_in(self, e: ev.Event) -> bool:
+    def _near_in(self, e: Event) -> bool:
         pair = self._pair_of(e)
         if pair is None or pair.near:
             return False
@@ -426,7 +428,7 @@ class EventEngine:
         self._open(pair, e.t, spawn_born=False)
         return True
 
-    def _near_out(self, e: ev.Event) -> bool:
+    def _near_out(self, e: Event) -> bool:
         pair = self._pair_of(e)
         if pair is None or not pair.near:
             return False
@@ -434,7 +436,7 @@ class EventEngine:
         self._close(pair, e.t, censored=False)
         return True
 
-    def _sensor_in(self, e: ev.Event) -> bool:
+    def _sensor_in(self, e: Event) -> bool:
         pair = self._pair_of(e)
         if pair is None or pair.sensor:
             return False
@@ -446,7 +448,7 @@ class EventEngine:
             self._predict_conflict(pair, e.t, min(pair.a.end, pair.b.end, self.next_refresh))
         return True
 
-    def _sensor_out(self, e: ev.Event) -> bool:
+    def _sensor_out(self, e: Event) -> bool:
         pair = self._pair_of(e)
         if pair is None or not pair.sensor:
             return False
@@ -459,7 +461,7 @@ class EventEngine:
             self._lost_threat(pair.b, pair.a.ident, e.t)
         return True
 
-    def _conflict(self, e: ev.Event) -> bool:
+    def _conflict(self, e: Event) -> bool:
         pair = self._pair_of(e)
         if pair is None or not pair.sensor:
             return False
@@ -492,14 +494,14 @@ class EventEngine:
             self._decide(ac, t)
 
     # ------------------------------------------------------------------ aircraft handlers
-    def _decision(self, e: ev.Event) -> bool:
+    def _decision(self, e: Event) -> bool:
         ac = self.air.get(e.a)
         if ac is None or ac.version != e.version:
             return False
         self._decide(ac, e.t)
         return True
 
-    def _arrival(self, e: ev.Event) -> bool:
+    def _arrival(self, e: Event) -> bool:
         ac = self.air.get(e.a)
         if ac is None or ac.version != e.version:
             return False
@@ -518,18 +520,17 @@ class EventEngine:
         del self.air[ac.ident]
         for other in partners:
             self._lost_threat(other, ac.ident, t)
-        rec = self.flights[ac.ident]
-        self.flights[ac.ident] = replace(rec, arrival=t)
+        record_arrival(self.flights, ac.ident, t)
         if self.traffic.replacing:
-            self.q.push(t, ev.SPAWN, -1)
+            self.q.push(t, Kind.SPAWN, -1)
         return True
 
-    def _spawn(self, e: ev.Event) -> bool:
+    def _spawn(self, e: Event) -> bool:
         t = e.t
         flight = self.traffic.take(t)
         ac = _Aircraft(self.next_id, flight, t, self.p, self.seed)
         self.next_id += 1
-        self.flights[ac.ident] = flight_record(ac.ident, t, flight, ac.v, self.p)
+        record_spawn(self.flights, ac, t, flight, self.p)
         track = self.watch + 2.0 * self.vmax * max(0.0, self.next_refresh - t) + 1e-6
         for other in sorted(self.air.values(), key=lambda a: a.ident):
             po = other.seg.position(t)
@@ -551,33 +552,24 @@ class EventEngine:
                     self._decide(other, t)
         nxt, starts = self.traffic.after_spawn(t, len(self.air))
         if nxt is not None:
-            self.q.push(nxt, ev.SPAWN, -1)
+            self.q.push(nxt, Kind.SPAWN, -1)
         if starts:
             self.window_start = t
             self.window_end = t + self.p.window
-            self.q.push(self.window_end, ev.WINDOW_END, -1)
+            self.q.push(self.window_end, Kind.WINDOW_END, -1)
         return True
 
-    def _broadphase(self, e: ev.Event) -> bool:
+    def _broadphase(self, e: Event) -> bool:
         t = e.t
         self.next_refresh = t + self.p.broadphase_period
-        self.q.push(self.next_refresh, ev.BROADPHASE, -1)
+        self.q.push(self.next_refresh, Kind.BROADPHASE, -1)
         track = self.watch + 2.0 * self.vmax * self.p.broadphase_period + 1e-6
-        pos = {i: ac.seg.position(t) for i, ac in self.air.items()}
-        grid: dict[tuple[int, int], list[int]] = {}
-        for i in sorted(pos):
-            pt = pos[i]
-            grid.setdefault((math.floor(pt.x / track), math.floor(pt.y / track)), []).append(i)
-        near: set[tuple[int, int]] = set()
-        for (cx, cy), members in grid.items():
-            for gx in (cx - 1, cx, cx + 1):
-                for gy in (cy - 1, cy, cy + 1):
-                    for j in grid.get((gx, gy), ()):
-                        for i in members:
-                            if i < j:
-                                pi, pj = pos[i], pos[j]
-                                if math.hypot(pj.x - pi.x, pj.y - pi.y) < track:
-                                    near.add((i, j))
+        ids = sorted(self.air)
+        pos = [self.air[i].seg.position(t) for i in ids]
+        xs = np.fromiter((pt.x for pt in pos), float, len(pos))
+        ys = np.fromiter((pt.y for pt in pos), float, len(pos))
+        ii, jj, _ = close_pairs(xs, ys, track)
+        near = {(ids[i], ids[j]) for i, j in zip(ii.tolist(), jj.tolist(), strict=True)}
         for i in sorted(self.air):
             ac = self.air[i]
             for j in sorted(ac.pairs):

@@ -1,34 +1,42 @@
 """The event queue: a sorted list with a total, deterministic order.
 
-Events compare as tuples ``(t, kind, a, b, seq)``: time first, then the kind (whose
-number is its priority at equal times), then the aircraft ids, then a sequence number
-that makes every key unique. Stale predictions are not removed from the queue (lazy
-deletion: finding them would cost more than skipping them); each carries the version
-of the pair or aircraft it was predicted for, and the engine drops it on pop when that
-version has moved on. Invariant: an event is live iff its version equals the current
-version of its owner.
+Events compare as tuples ``(t, kind, a, b, seq)``: time first, then the kind (a
+:class:`Kind`, whose number is its priority at equal times), then the aircraft ids, then
+a sequence number that makes every key unique. Stale predictions are not removed from
+the queue (lazy deletion: finding them would cost more than skipping them); each carries
+the version of the pair or aircraft it was predicted for, and the engine drops it on pop
+when that version has moved on. Invariant: an event is live iff its version equals the
+current version of its owner.
 """
 
 from __future__ import annotations
 
+from enum import IntEnum
 from typing import NamedTuple
 
 from sortedcontainers import SortedList
 
-# kinds, in the order they are processed at equal times
-NEAR_OUT = 0
-NEAR_IN = 1
-SENSOR_OUT = 2
-SENSOR_IN = 3
-ARRIVAL = 4
-SPAWN = 5
-CONFLICT = 6
-DECISION = 7
-BROADPHASE = 8
-WINDOW_END = 9
 
-KIND_NAMES = ("near_out", "near_in", "sensor_out", "sensor_in", "arrival", "spawn",
-              "conflict", "decision", "broadphase", "window_end")
+class Kind(IntEnum):
+    """The kinds of event. The value is the priority at equal times: lower goes first.
+
+    Reordering or renumbering the members changes which of two simultaneous events is
+    processed first, and with it the results of a run.
+    """
+
+    NEAR_OUT = 0
+    NEAR_IN = 1
+    SENSOR_OUT = 2
+    SENSOR_IN = 3
+    ARRIVAL = 4
+    SPAWN = 5
+    CONFLICT = 6
+    DECISION = 7
+    BROADPHASE = 8
+    WINDOW_END = 9
+
+
+KIND_NAMES = tuple(k.name.lower() for k in Kind)  # "near_out", ..., the event_counts keys
 
 
 class Event(NamedTuple):
@@ -36,7 +44,7 @@ class Event(NamedTuple):
     sequence number and the owner's version when it was predicted."""
 
     t: float
-    kind: int
+    kind: Kind
     a: int
     b: int
     seq: int
@@ -47,8 +55,8 @@ class EventQueue:
     """A priority queue of :class:`Event` on ``sortedcontainers.SortedList``.
 
     >>> q = EventQueue()
-    >>> _ = q.push(2.0, DECISION, 1); _ = q.push(1.0, SPAWN, 0)
-    >>> q.pop().kind == SPAWN, len(q)
+    >>> _ = q.push(2.0, Kind.DECISION, 1); _ = q.push(1.0, Kind.SPAWN, 0)
+    >>> q.pop().kind is Kind.SPAWN, len(q)
     (True, 1)
     """
 
@@ -58,7 +66,7 @@ class EventQueue:
         self._items: SortedList = SortedList()
         self._seq = 0
 
-    def push(self, t: float, kind: int, a: int, b: int = -1, version: int = 0) -> Event:
+    def push(self, t: float, kind: Kind, a: int, b: int = -1, version: int = 0) -> Event:
         """Schedule an event and return it."""
         self._seq += 1
         ev = tuple.__new__(Event, (t, kind, a, b, self._seq, version))  # Event(...), faster

@@ -32,7 +32,6 @@ import heapq
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import replace
 from typing import NamedTuple
 
 import numpy as np
@@ -40,81 +39,26 @@ import numpy as np
 from ..geometry.approach import first_arrival
 from ..geometry.segments import Segment, segment_from_state
 from ..laws import get_law
-from ..laws.base import Command, LawSpec, Observation, Own
+from ..laws.base import Command, LawSpec, Observation
 from ..metrics import FlightRecord, Incident
 from ..params import ParameterError, Params
 from ..scenario import Flight, Traffic
-from ..sensing import observe
+from .broadphase import close_pairs
 from .common import (
     PROGRESS_STEPS,
     Chain,
     Craft,
+    OpenIncident,
     Progress,
     RunResult,
-    ask_law,
-    flight_record,
+    decide,
     make_result,
+    record_arrival,
+    record_spawn,
 )
 
 NEVER = math.inf
 SNAP = 1e-9  # s: a spawn this close to a step boundary joins that boundary's decision
-DENSE_MAX = 128  # up to this many aircraft all pairs are compared; beyond, a sweep on x
-
-
-def close_pairs(xs: np.ndarray, ys: np.ndarray,
-                radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Index pairs (i < j) of the points (xs, ys) closer than ``radius``, and their distances.
-
-    Few points: all pairs at once. Many: sort on x and compare each point with its k-th
-    successor for k = 1, 2, ... until no successor is within ``radius`` in x (sweep and
-    prune), which costs about n times the number of points in a strip of width ``radius``.
-
-    >>> i, j, d = close_pairs(np.array([0.0, 3.0, 20.0]), np.array([0.0, 4.0, 0.0]), 10.0)
-    >>> i.tolist(), j.tolist(), d.tolist()
-    ([0], [1], [5.0])
-    """
-    n = len(xs)
-    r2 = radius * radius
-    if n < 2:
-        empty = np.zeros(0, dtype=np.intp)
-        return empty, empty, np.zeros(0)
-    if n <= DENSE_MAX:
-        ii, jj = _triu(n)
-        dx = xs[jj] - xs[ii]
-        dy = ys[jj] - ys[ii]
-        d2 = dx * dx + dy * dy
-        keep = d2 < r2
-        return ii[keep], jj[keep], np.sqrt(d2[keep])
-    order = np.argsort(xs, kind="stable")
-    sx, sy = xs[order], ys[order]
-    parts_i, parts_j, parts_d = [], [], []
-    for k in range(1, n):
-        dx = sx[k:] - sx[:-k]  # >= 0 and non-decreasing in k: stop at the first empty strip
-        idx = np.flatnonzero(dx < radius)
-        if idx.size == 0:
-            break
-        dy = sy[idx + k] - sy[idx]
-        d2 = dx[idx] * dx[idx] + dy * dy
-        keep = d2 < r2
-        a, b = order[idx[keep]], order[idx[keep] + k]
-        parts_i.append(np.minimum(a, b))
-        parts_j.append(np.maximum(a, b))
-        parts_d.append(np.sqrt(d2[keep]))
-    if not parts_i:
-        empty = np.zeros(0, dtype=np.intp)
-        return empty, empty, np.zeros(0)
-    i_all, j_all, d_all = np.concatenate(parts_i), np.concatenate(parts_j), np.concatenate(parts_d)
-    o = np.lexsort((j_all, i_all))
-    return i_all[o], j_all[o], d_all[o]
-
-
-_TRIU: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-
-
-def _triu(n: int) -> tuple[np.ndarray, np.ndarray]:
-    if n not in _TRIU:
-        _TRIU[n] = np.triu_indices(n, 1)
-    return _TRIU[n]
 
 
 class _Craft(Craft):
@@ -134,13 +78,6 @@ class _Snapshot(NamedTuple):
     crafts: list[_Craft]
     states: list[tuple[float, float, float]]
     nbrs: dict[int, list[int]]
-
-
-class _Open:
-    __slots__ = ("start", "dmin", "tmin", "spawn_born")
-
-    def __init__(self, t: float, d: float, spawn_born: bool):
-        self.start, self.dmin, self.tmin, self.spawn_born = t, d, t, spawn_born
 
 
 class SteppedEngine:
@@ -168,7 +105,7 @@ class SteppedEngine:
         self.t0 = 0.0
         self.window_start: float | None = None
         self.window_end = NEVER
-        self.open: dict[tuple[int, int], _Open] = {}
+        self.open: dict[tuple[int, int], OpenIncident] = {}
         self.incidents: list[Incident] = []
         self.flights: dict[int, FlightRecord] = {}
         self.chains: dict[int, Chain] = {}
@@ -189,7 +126,7 @@ class SteppedEngine:
             t = min(self.t0 + k * p.dt, self.window_end)
             while (self.pending and self.pending[0] <= t + SNAP
                    and self.pending[0] <= self.window_end):
-                self._spawn(heapq.heappop(self.pending), decide=False)
+                self._spawn(heapq.heappop(self.pending), now=False)
             snap = self._snapshot(t)
             if t >= self.window_end:
                 end = t
@@ -253,9 +190,9 @@ class SteppedEngine:
                 seen.add(key)
                 inc = self.open.get(key)
                 if inc is None:
-                    self.open[key] = _Open(t, d, False)
-                elif d < inc.dmin:
-                    inc.dmin, inc.tmin = d, t
+                    self.open[key] = OpenIncident(t, d, False)
+                else:
+                    inc.fold(d, t)
         for key in [k for k in self.open if k not in seen]:
             self._close(key, t, censored=False)
         ws = self.window_start
@@ -274,14 +211,11 @@ class SteppedEngine:
                 commands.append(None)  # the law committed to its command for its whole hold
                 continue
             x, y, psi = states[i]
-            obs: tuple[Observation, ...] = ()
+            truth: list[Observation] | None = None
             if uses and i in nbrs:
                 truth = [Observation(crafts[j].ident, states[j][0], states[j][1], states[j][2],
                                      crafts[j].v, crafts[j].u) for j in nbrs[i]]
-                obs = observe(truth, self.p, ac.rng)
-            own = Own(ac.ident, t, x, y, psi, ac.v, ac.r_min)
-            cmd = ask_law(self.law, own, ac.dest, obs, self.p)
-            ac.committed_until = t + cmd.hold if cmd.commit else -math.inf
+            cmd, _ = decide(self.law, ac, t, x, y, psi, truth, self.p)
             commands.append(cmd)
             self.counts["decisions"] += 1
         for i, ac in enumerate(crafts):
@@ -325,7 +259,7 @@ class SteppedEngine:
                     return
             else:
                 heapq.heappop(self.pending)
-                ac = self._spawn(ts, decide=True)
+                ac = self._spawn(ts, now=True)
                 tb = self._arrival_time(ac, ts, t_next)
                 if tb is not None:
                     heapq.heappush(arrivals, (tb, ac.ident))
@@ -342,19 +276,19 @@ class SteppedEngine:
             self._close(key, t, censored=False)
         self._chain_close(ac, t)
         del self.air[ac.ident]
-        self.flights[ac.ident] = replace(self.flights[ac.ident], arrival=t)
+        record_arrival(self.flights, ac.ident, t)
         self.counts["arrival"] += 1
         if self.traffic.replacing:
             heapq.heappush(self.pending, t)
 
-    def _spawn(self, t: float, decide: bool) -> _Craft:
-        """A new aircraft at t, its separations sampled. Inside a step (``decide``) it asks
+    def _spawn(self, t: float, now: bool) -> _Craft:
+        """A new aircraft at t, its separations sampled. Inside a step (``now``) it asks
         its law at once and holds the command to the next boundary; at a boundary it joins
         the synchronous decision instead."""
         flight = self.traffic.take(t)
         ac = _Craft(self.next_id, flight, t, self.p, self.seed)
         self.next_id += 1
-        self.flights[ac.ident] = flight_record(ac.ident, t, flight, ac.v, self.p)
+        record_spawn(self.flights, ac, t, flight, self.p)
         self.counts["spawn"] += 1
         others = [self.air[i] for i in sorted(self.air)]
         states = []
@@ -375,27 +309,22 @@ class SteppedEngine:
         ws = self.window_start
         for j, d in sample:  # the pair's first sample: spawn-born if below
             if d < self.p.near_miss:
-                self.open[(j, ac.ident)] = _Open(t, d, True)
+                self.open[(j, ac.ident)] = OpenIncident(t, d, True)
             if ws is not None and ws <= t <= self.window_end and d < self.min_sep:
                 self.min_sep = d
-        if decide:
-            obs: tuple[Observation, ...] = ()
+        if now:
+            truth: list[Observation] | None = None
             if self.law.uses_neighbours:
                 truth = [Observation(o.ident, s[0], s[1], s[2], o.v, o.u)
                          for o, s in zip(others, states, strict=True) if s[3] < self.p.r_sen]
-                obs = observe(truth, self.p, ac.rng)
-            own = Own(ac.ident, t, flight.x, flight.y, flight.psi, ac.v, ac.r_min)
-            cmd = ask_law(self.law, own, ac.dest, obs, self.p)
-            ac.committed_until = t + cmd.hold if cmd.commit else -math.inf
+            cmd, _ = decide(self.law, ac, t, flight.x, flight.y, flight.psi, truth, self.p)
             self.counts["decisions"] += 1
             self._fly(ac, t, (flight.x, flight.y, flight.psi), cmd)
         return ac
 
     # ------------------------------------------------------------------ bookkeeping
     def _close(self, key: tuple[int, int], t: float, censored: bool) -> None:
-        inc = self.open.pop(key)
-        self.incidents.append(Incident(key[0], key[1], inc.start, t, inc.dmin, inc.tmin,
-                                       inc.spawn_born, censored))
+        self.incidents.append(self.open.pop(key).close(key[0], key[1], t, censored))
 
     def _chain_close(self, ac: _Craft, t: float) -> None:
         if not self.record:
