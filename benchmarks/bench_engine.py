@@ -20,6 +20,7 @@ Usage::
     python benchmarks/bench_engine.py --only 2000 --window 300 --seeds 2
     python benchmarks/bench_engine.py --profile 2000 --window 200   # where the time goes
     python benchmarks/bench_engine.py --against HEAD~1 --ref-seeds 10  # vs a git revision
+    python benchmarks/bench_engine.py --process-against 8fe1459 --repeats 3  # whole CLI
 
 ``--against REV`` times density-60 runs of this tree and of git revision REV alternately
 in one invocation (each run in a fresh process, the same seeds for both) and prints the
@@ -37,6 +38,7 @@ import json
 import math
 import os
 import pstats
+import resource
 import subprocess
 import sys
 import tarfile
@@ -249,6 +251,44 @@ def against(rev: str, seeds: Sequence[int], window: float, law: str) -> str:
     return "\n".join(lines)
 
 
+def _process_cpu(tree: Path, argv: Sequence[str]) -> float:
+    """Whole-process CPU seconds (user + system, interpreter start and imports included)
+    of ``python -m ripna_events.run ARGV`` with the package found in ``tree``."""
+    env = {**os.environ, "PYTHONPATH": str(tree)}
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    subprocess.run([sys.executable, "-m", "ripna_events.run", *argv], cwd=tree, env=env,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
+def process_against(rev: str, repeats: int, argv: Sequence[str]) -> str:
+    """Whole-process CPU of the command line ``argv`` in this tree and in revision ``rev``,
+    alternated ``repeats`` times, and the ratio of the means."""
+    root = Path(__file__).resolve().parents[1]
+    archive = subprocess.run(["git", "-C", str(root), "archive", rev, "ripna_events"],
+                             capture_output=True, check=False)
+    if archive.returncode != 0:
+        raise ValueError(f"git archive {rev!r} failed: {archive.stderr.decode().strip()}")
+    command = " ".join(["python -m ripna_events.run", *argv])
+    lines = [f"whole-process CPU s of `{command}`, this tree vs {rev}",
+             f"{'repeat':>6} {'this':>8} {rev:>10}"]
+    mine: list[float] = []
+    theirs: list[float] = []
+    with tempfile.TemporaryDirectory() as tmp:
+        with tarfile.open(fileobj=io.BytesIO(archive.stdout)) as tar:
+            tar.extractall(tmp, filter="data")
+        for k in range(repeats):
+            pair = [(root, mine), (Path(tmp), theirs)]
+            for tree, into in pair if k % 2 == 0 else pair[::-1]:
+                into.append(_process_cpu(tree, argv))
+            lines.append(f"{k:6d} {mine[-1]:8.2f} {theirs[-1]:10.2f}")
+            print(lines[-1], file=sys.stderr, flush=True)
+    a, b = sum(mine) / len(mine), sum(theirs) / len(theirs)
+    lines.append(f"mean   {a:8.2f} {b:10.2f}   ratio this/{rev} = {a / b:.3f}")
+    return "\n".join(lines)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Parse the arguments, run the benchmark, print the table."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -264,6 +304,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--profile", type=int, default=None, metavar="N",
                     help="instead of timing, print a cProfile of one run with N aircraft")
     ap.add_argument("--top", type=int, default=25, help="profile lines to print")
+    ap.add_argument("--process-against", default=None, metavar="REV",
+                    help="whole-process CPU of `python -m ripna_events.run --density 60 "
+                         "--runs 3 --workers 1` here and in git revision REV, alternated "
+                         "--repeats times")
+    ap.add_argument("--repeats", type=int, default=3,
+                    help="alternations for --process-against (default 3)")
     ap.add_argument("--against", default=None, metavar="REV",
                     help="compare density-60 runs (--ref-seeds of them) with git revision REV")
     ns = ap.parse_args(argv)
@@ -272,6 +318,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     if ns.profile is not None:
         print(profile(ns.profile, 0, ns.window, ns.law, ns.top))
+        return 0
+    if ns.process_against is not None:
+        try:
+            print(process_against(ns.process_against, ns.repeats,
+                                  ["--density", "60", "--runs", "3", "--workers", "1"]))
+        except (ValueError, subprocess.CalledProcessError) as exc:
+            print(f"--process-against: {exc}", file=sys.stderr)
+            return 2
         return 0
     if ns.against is not None:
         try:

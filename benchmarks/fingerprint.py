@@ -26,34 +26,8 @@ from dataclasses import replace
 from typing import Any
 
 from ripna_events.params import Params
-from ripna_events.runner import run_one
+from ripna_events.runner import result_digest, run_one
 from ripna_events.scenario import ring_encounter
-
-
-def _canon(x: Any) -> str:
-    """A canonical text of x with floats by repr (exact) and dict keys sorted."""
-    if isinstance(x, float):
-        return repr(x)
-    if isinstance(x, dict):
-        return "{" + ",".join(f"{_canon(k)}:{_canon(v)}" for k, v in sorted(x.items())) + "}"
-    if isinstance(x, list | tuple):
-        return "[" + ",".join(_canon(v) for v in x) + "]"
-    return repr(x)
-
-
-def digest(result: Any) -> str:
-    """SHA-256 of everything in a RunResult but its timings."""
-    d = result.to_dict(detail=True)
-    d.pop("wall_s")
-    d.pop("cpu_s")
-    d.pop("params", None)
-    parts = [_canon(d), _canon(result.params)]
-    if result.chains is not None:
-        parts.append(_canon({k: [(type(s).__name__, tuple(s), a, b) for s, a, b in v]
-                             for k, v in result.chains.items()}))
-    if result.modes is not None:
-        parts.append(_canon(result.modes))
-    return hashlib.sha256("\n".join(parts).encode()).hexdigest()
 
 
 def cases(quick: bool) -> Iterator[tuple[str, dict[str, Any]]]:
@@ -94,7 +68,7 @@ def main(argv: list[str] | None = None) -> int:
     ns = ap.parse_args(argv)
     total = hashlib.sha256()
     for name, kwargs in cases(ns.quick):
-        h = digest(run_one(**kwargs))
+        h = result_digest(run_one(**kwargs))
         total.update(f"{name}:{h}\n".encode())
         print(f"{name:32s} {h[:16]}", flush=True)
     print(f"{'all':32s} {total.hexdigest()}")

@@ -8,6 +8,7 @@ in seed order.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import os
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
@@ -144,3 +145,30 @@ def result_from_row(row: Mapping[str, Any]) -> RunResult:
 
 __all__ = ["ENGINES", "SUMMARY_FIELDS", "default_workers", "json_ready", "run_many",
            "result_from_row", "run_one", "summarize_rows", "summarize_runs", "validate_run"]
+
+
+def _canon(x: Any) -> str:
+    """A canonical text of x with floats by repr (exact) and dict keys sorted."""
+    if isinstance(x, float):
+        return repr(x)
+    if isinstance(x, dict):
+        return "{" + ",".join(f"{_canon(k)}:{_canon(v)}" for k, v in sorted(x.items())) + "}"
+    if isinstance(x, list | tuple):
+        return "[" + ",".join(_canon(v) for v in x) + "]"
+    return repr(x)
+
+
+def result_digest(result: RunResult) -> str:
+    """SHA-256 of everything in a run's result but its timings: equal digests mean
+    bit-identical results (``benchmarks/fingerprint.py`` compares revisions by it)."""
+    d = result.to_dict(detail=True)
+    d.pop("wall_s")
+    d.pop("cpu_s")
+    d.pop("params", None)
+    parts = [_canon(d), _canon(result.params)]
+    if result.chains is not None:
+        parts.append(_canon({k: [(type(s).__name__, tuple(s), a, b) for s, a, b in v]
+                             for k, v in result.chains.items()}))
+    if result.modes is not None:
+        parts.append(_canon(result.modes))
+    return hashlib.sha256("\n".join(parts).encode()).hexdigest()

@@ -22,11 +22,10 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from ..geometry.approach import crossings, first_arrival, min_separation
-from ..geometry.conflict import first_conflict
+from ..geometry.conflict import LawView, first_conflict
 from ..geometry.relative import Relative, motion, separation
 from ..geometry.roots import TOUCH
 from ..geometry.segments import Segment, segment_from_state
-from ..geometry.zem import in_conflict, relative_state
 from ..laws import get_law
 from ..laws.base import Command, LawSpec, Observation, Own
 from ..metrics import FlightRecord, Incident
@@ -302,7 +301,7 @@ class EventEngine:
         p = self.p
         holds = self._law_sees(a, b)
         lo = t
-        if holds(t):
+        if holds.holds(t):
             if pair.conflict:
                 return
             if any(ac.last_decision >= t and self._reacts(ac, other, t)
@@ -320,17 +319,10 @@ class EventEngine:
                 tc = tick - self.p.tau if tick - self.p.tau >= tc else tick
             self.q.push(tc, Kind.CONFLICT, a.ident, b.ident, pair.version)
 
-    def _law_sees(self, a: _Aircraft, b: _Aircraft) -> Callable[[float], bool]:
+    def _law_sees(self, a: _Aircraft, b: _Aircraft) -> LawView:
         """The conflict predicate of the pair as a law computes it from the two poses."""
-        sa, sb, va, vb, p = a.seg, b.seg, a.v, b.v, self.p
-
-        def holds(t: float) -> bool:
-            xa, ya, pa = sa.pose(t)
-            xb, yb, pb = sb.pose(t)
-            return in_conflict(*relative_state(xa, ya, pa, va, xb, yb, pb, vb), p.r_des,
-                               p.w_floor, p.zem_margin)
-
-        return holds
+        p = self.p
+        return LawView(a.seg, b.seg, a.v, b.v, p.r_des, p.w_floor, p.zem_margin)
 
     def _reacts(self, ac: _Aircraft, other: _Aircraft, t: float) -> bool:
         """Whether a conflict of ``ac`` with ``other`` beginning at t can change the command

@@ -1,4 +1,4 @@
-"""The event queue: a sorted list with a total, deterministic order.
+"""The event queue: a binary heap with a total, deterministic order.
 
 Events compare as tuples ``(t, kind, a, b, seq)``: time first, then the kind (a
 :class:`Kind`, whose number is its priority at equal times), then the aircraft ids, then
@@ -11,10 +11,9 @@ current version of its owner.
 
 from __future__ import annotations
 
+import heapq
 from enum import IntEnum
 from typing import NamedTuple
-
-from sortedcontainers import SortedList
 
 
 class Kind(IntEnum):
@@ -52,7 +51,11 @@ class Event(NamedTuple):
 
 
 class EventQueue:
-    """A priority queue of :class:`Event` on ``sortedcontainers.SortedList``.
+    """A priority queue of :class:`Event` on a binary heap (``heapq``).
+
+    Keys are unique, so the order of pops is the total order of the keys, whatever the
+    order of pushes. ``benchmarks/bench_queue.py`` measures it against a
+    ``sortedcontainers.SortedList`` of the same events (docs/design.md).
 
     >>> q = EventQueue()
     >>> _ = q.push(2.0, Kind.DECISION, 1); _ = q.push(1.0, Kind.SPAWN, 0)
@@ -60,27 +63,26 @@ class EventQueue:
     (True, 1)
     """
 
-    __slots__ = ("_items", "_seq")
+    __slots__ = ("_heap", "_seq")
 
     def __init__(self) -> None:
-        self._items: SortedList = SortedList()
+        self._heap: list[Event] = []
         self._seq = 0
 
     def push(self, t: float, kind: Kind, a: int, b: int = -1, version: int = 0) -> Event:
         """Schedule an event and return it."""
         self._seq += 1
         ev = tuple.__new__(Event, (t, kind, a, b, self._seq, version))  # Event(...), faster
-        self._items.add(ev)
+        heapq.heappush(self._heap, ev)
         return ev
 
     def pop(self) -> Event:
         """Remove and return the earliest event."""
-        ev: Event = self._items.pop(0)
-        return ev
+        return heapq.heappop(self._heap)
 
     def peek(self) -> Event | None:
         """The earliest event without removing it, or None when empty."""
-        return self._items[0] if self._items else None
+        return self._heap[0] if self._heap else None
 
     def __len__(self) -> int:
-        return len(self._items)
+        return len(self._heap)

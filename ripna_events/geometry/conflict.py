@@ -4,24 +4,205 @@ Units: miles and seconds. The predicate itself is closed form (:func:`.zem.in_co
 here the first time it holds on a pair of segments is searched by guaranteed bounds on
 f1 = (r x w)^2 - R_des^2 |w|^2 and f2 = r.w, with the root isolation tools of
 :mod:`.roots`.
+
+This module is compiled (Cython in pure-Python mode) when the package is built with a C
+compiler, and runs as plain Python otherwise: the ``cython`` annotations are C types for
+the compiler and no-ops for the interpreter, and both give the same results bit for bit
+(docs/design.md, "The compiled core").
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 
-from .relative import Relative
-from .roots import MAX_NODES, Fn, IsolationError, _newton_bracketed
-from .segments import Segment
-from .zem import FLAT_W, FLAT_ZEM, W_FLOOR, ZEM_MARGIN, in_conflict
+import cython
+
+from .roots import MAX_NODES, IsolationError
+from .segments import Arc, Segment
+from .zem import FLAT_W, FLAT_ZEM, W_FLOOR, ZEM_MARGIN
+
+if cython.compiled:
+    from cython.cimports.ripna_events.geometry.relative import Relative, hypot
+    from cython.cimports.ripna_events.geometry.roots import Smooth, _newton_bracketed
+    from cython.cimports.ripna_events.geometry.segments import arc_pose, line_pose
+    from cython.cimports.ripna_events.geometry.zem import in_conflict, relative_state
+else:
+    from .relative import Relative, hypot
+    from .roots import Smooth, _newton_bracketed
+    from .segments import arc_pose, line_pose
+    from .zem import in_conflict, relative_state
+
+_MAX_NODES = cython.declare(cython.long, MAX_NODES)
+_STACK = cython.declare(cython.int, 256)  # intervals held at once (depth ~ log2(span / tol))
+
+
+@cython.cclass
+class View:
+    """A conflict predicate of a pair in time (:meth:`holds`), which the onset search
+    :func:`first_conflict` decides by. Subclass it, or pass a plain function."""
+
+    @cython.ccall
+    def holds(self, t: cython.double) -> cython.bint:
+        """Whether the pair is in conflict at t."""
+        raise NotImplementedError
+
+
+@cython.final
+@cython.cclass
+class _FunctionView(View):
+    """A plain function t -> bool as a :class:`View`."""
+
+    fn = cython.declare(object)
+
+    def __init__(self, fn: Callable[[float], bool]) -> None:
+        self.fn = fn
+
+    @cython.ccall
+    def holds(self, t: cython.double) -> cython.bint:
+        return bool(self.fn(t))
+
+
+@cython.final
+@cython.cclass
+class _RelativeView(View):
+    """:func:`in_conflict` on the relative state of the search's own :class:`Relative`."""
+
+    rel = cython.declare(Relative)
+    r_des = cython.declare(cython.double)
+    w_floor = cython.declare(cython.double)
+    zem_margin = cython.declare(cython.double)
+
+    def __init__(self, rel: Relative, r_des: float, w_floor: float,
+                 zem_margin: float) -> None:
+        self.rel = rel
+        self.r_des, self.w_floor, self.zem_margin = r_des, w_floor, zem_margin
+
+    @cython.ccall
+    def holds(self, t: cython.double) -> cython.bint:
+        k = self.rel.at(t)
+        return in_conflict(k[0], k[1], k[2], k[3], self.r_des, self.w_floor,
+                           self.zem_margin)
+
+
+@cython.final
+@cython.cclass
+class _Track:
+    """One segment's pose at t, computed as :meth:`Line.pose` and :meth:`Arc.pose` do."""
+
+    arc = cython.declare(cython.bint)
+    t0 = cython.declare(cython.double)
+    x = cython.declare(cython.double)  # x0 of a line, cx of an arc
+    y = cython.declare(cython.double)
+    angle = cython.declare(cython.double)  # psi of a line, phase0 of an arc
+    r = cython.declare(cython.double)
+    sense = cython.declare(cython.double)
+    v = cython.declare(cython.double)
+
+    def __init__(self, seg: Segment) -> None:
+        self.t0, self.v = seg.t0, seg.v
+        if isinstance(seg, Arc):
+            self.arc = True
+            self.x, self.y, self.angle, self.r, self.sense = (seg.cx, seg.cy, seg.phase0,
+                                                              seg.r, seg.sense)
+        else:
+            self.arc = False
+            self.x, self.y, self.angle, self.r, self.sense = seg.x0, seg.y0, seg.psi, 0.0, 0.0
+
+    @cython.cfunc
+    def pose(self, t: cython.double) -> tuple[cython.double, cython.double, cython.double]:
+        if self.arc:
+            return arc_pose(self.t0, self.x, self.y, self.r, self.sense, self.angle, self.v, t)
+        return line_pose(self.t0, self.x, self.y, self.angle, self.v, t)
+
+
+@cython.final
+@cython.cclass
+class LawView(View):
+    """A pair's conflict predicate as a law computes it from the two poses: the
+    :func:`in_conflict` of the :func:`relative_state` of segments ``sa`` and ``sb``
+    (speeds ``va``, ``vb``) at t, bit for bit."""
+
+    ta = cython.declare(_Track)
+    tb = cython.declare(_Track)
+    va = cython.declare(cython.double)
+    vb = cython.declare(cython.double)
+    r_des = cython.declare(cython.double)
+    w_floor = cython.declare(cython.double)
+    zem_margin = cython.declare(cython.double)
+
+    def __init__(self, sa: Segment, sb: Segment, va: float, vb: float, r_des: float,
+                 w_floor: float, zem_margin: float) -> None:
+        self.ta, self.tb = _Track(sa), _Track(sb)
+        self.va, self.vb = va, vb
+        self.r_des, self.w_floor, self.zem_margin = r_des, w_floor, zem_margin
+
+    @cython.ccall
+    def holds(self, t: cython.double) -> cython.bint:
+        a = self.ta.pose(t)
+        b = self.tb.pose(t)
+        k = relative_state(a[0], a[1], a[2], self.va, b[0], b[1], b[2], self.vb)
+        return in_conflict(k[0], k[1], k[2], k[3], self.r_des, self.w_floor,
+                           self.zem_margin)
+
+
+@cython.final
+@cython.cclass
+class _F1(Smooth):
+    """f1 = (r x w)^2 - rd2 |w|^2: ZEM^2 against the threshold, times |w|^2."""
+
+    rel = cython.declare(Relative)
+    rd2 = cython.declare(cython.double)
+
+    def __init__(self, rel: Relative, rd2: float) -> None:
+        self.rel = rel
+        self.rd2 = rd2
+
+    @cython.ccall
+    def value(self, t: cython.double) -> cython.double:
+        f: cython.double
+        f, self.slope = _f1(self.rel, t, self.rd2)
+        return f
+
+
+@cython.final
+@cython.cclass
+class _F2(Smooth):
+    """f2 = r.w: negative while the pair closes (t_go > 0)."""
+
+    rel = cython.declare(Relative)
+
+    def __init__(self, rel: Relative) -> None:
+        self.rel = rel
+
+    @cython.ccall
+    def value(self, t: cython.double) -> cython.double:
+        k = self.rel.at(t)
+        self.slope = k[2] * k[2] + k[3] * k[3] + k[0] * k[4] + k[1] * k[5]
+        return k[0] * k[2] + k[1] * k[3]
+
+
+@cython.cfunc
+def _onset(fn: Smooth, view: View, lo: cython.double, hi: cython.double,
+           tol: cython.double) -> tuple[cython.bint, cython.double]:
+    """(found, t): the first conflict at or just after the root of a falling fn in
+    [lo, hi]."""
+    f_lo: cython.double = fn.value(lo)
+    f_hi: cython.double = fn.value(hi)
+    if f_hi >= 0.0:
+        return False, 0.0
+    root: cython.double = _newton_bracketed(fn, lo, hi, f_lo, f_hi, tol) if f_lo > 0.0 else lo
+    probe: cython.double
+    for probe in (root, root + 0.25 * tol, root + tol):
+        if probe <= hi and view.holds(probe):
+            return True, probe
+    return False, 0.0  # rounding at the root: halving the interval settles it
 
 
 def first_conflict(sa: Segment, sb: Segment, r_des: float, t_lo: float, t_hi: float,
                    tol: float = 1e-9, *, rel: Relative | None = None,
                    w_floor: float = W_FLOOR, zem_margin: float = ZEM_MARGIN,
                    flat_zem: float = FLAT_ZEM, flat_w: float = FLAT_W,
-                   holds: Callable[[float], bool] | None = None) -> float | None:
+                   holds: View | Callable[[float], bool] | None = None) -> float | None:
     """The first time in [t_lo, t_hi] at which the pair is in conflict, or None.
 
     Conflict is the RIPNA predicate of SPEC §4 on the true states (:func:`in_conflict`):
@@ -37,62 +218,82 @@ def first_conflict(sa: Segment, sb: Segment, r_des: float, t_lo: float, t_hi: fl
     threshold, or |w| within ``flat_w`` (relative) of ``w_floor``, is the boundary itself
     and holds no onset (docs/model.md).
 
-    ``holds(t)``, when given, is the predicate that decides: the search returns only a
-    time at which it is true. The engine passes the law's own view of the pair (from the
-    segments' poses through :func:`relative_state`), so that the law, asked at that
-    time, sees the conflict whatever the rounding of r and w here.
+    ``holds``, when given, is the predicate that decides (a :class:`View`, or a function
+    of t): the search returns only a time at which it is true. The engine passes the
+    law's own view of the pair (from the segments' poses through
+    :func:`relative_state`), so that the law, asked at that time, sees the conflict
+    whatever the rounding of r and w here.
     """
     if rel is None:  # callers that query one pair several times pass it in
         rel = Relative(sa, sb)
+    view: View
+    if holds is None:
+        view = _RelativeView(rel, r_des, w_floor, zem_margin)
+    elif isinstance(holds, View):
+        view = holds
+    else:
+        view = _FunctionView(holds)
+    return _first_conflict(rel, view, r_des, t_lo, t_hi, tol, zem_margin, w_floor,
+                           flat_zem, flat_w)
 
-    def own_view(t: float) -> bool:
-        rx, ry, wx, wy = rel.at(t)[:4]
-        return in_conflict(rx, ry, wx, wy, r_des, w_floor, zem_margin)
 
-    conflict_at = holds or own_view
-    if conflict_at(t_lo):
+@cython.cfunc
+def _first_conflict(rel: Relative, view: View, r_des: cython.double, t_lo: cython.double,
+                    t_hi: cython.double, tol: cython.double, zem_margin: cython.double,
+                    w_floor: cython.double, flat_zem: cython.double,
+                    flat_w: cython.double) -> object:
+    """:func:`first_conflict` with its predicate as a :class:`View`."""
+    if view.holds(t_lo):
         return t_lo
     if rel.straight or not t_hi > t_lo:
         return None  # ZEM is constant and t_go only decreases: no onset
-    rd = r_des * (1.0 - zem_margin)
-    rd2 = rd * rd
-    snap = rel.snap
+    rd: cython.double = r_des * (1.0 - zem_margin)
+    rd2: cython.double = rd * rd
+    snap: cython.double = rel.snap
     # f2 = (|r|^2)' / 2: for two arcs its derivatives are bounded by the waves of |r|^2
+    waves3: cython.double
+    waves4: cython.double
     waves3, waves4 = rel.wave_bounds(3, 4)
     waves3, waves4 = 0.5 * waves3, 0.5 * waves4
-
-    def onset(fn: Fn, lo: float, hi: float) -> float | None:
-        """The first conflict at or just after the root of a falling fn in [lo, hi]."""
-        f_lo, f_hi = fn(lo)[0], fn(hi)[0]
-        if f_hi >= 0.0:
-            return None
-        root = _newton_bracketed(fn, lo, hi, f_lo, f_hi, tol) if f_lo > 0.0 else lo
-        for probe in (root, root + 0.25 * tol, root + tol):
-            if probe <= hi and conflict_at(probe):
-                return probe
-        return None  # rounding at the root: halving the interval settles it
-
-    def f1_at(t: float) -> tuple[float, float]:
-        return _f1(rel, t, rd2)
-
-    def f2_at(t: float) -> tuple[float, float]:
-        rx, ry, wx, wy, ax, ay = rel.at(t)[:6]
-        return rx * wx + ry * wy, wx * wx + wy * wy + rx * ax + ry * ay
-
-    stack = [(t_lo, t_hi)]
-    nodes = 0
-    while stack:
+    f1_fn: _F1 = _F1(rel, rd2)
+    f2_fn: _F2 = _F2(rel)
+    s_lo: cython.double[256]
+    s_hi: cython.double[256]
+    if not cython.compiled:  # C arrays when compiled, lists when not
+        s_lo, s_hi = [0.0] * 256, [0.0] * 256
+    s_lo[0], s_hi[0] = t_lo, t_hi
+    top: cython.int = 1
+    nodes: cython.long = 0
+    lo: cython.double
+    hi: cython.double
+    m: cython.double
+    hw: cython.double
+    rmax: cython.double
+    wmax: cython.double
+    amax: cython.double
+    jmax: cython.double
+    wmin: cython.double
+    f1: cython.double
+    s1: cython.double
+    f2: cython.double
+    s2: cython.double
+    falling1: cython.bint
+    falling2: cython.bint
+    found: cython.bint
+    tc: cython.double
+    while top:
         nodes += 1
-        if nodes > MAX_NODES:
+        if nodes > _MAX_NODES:
             raise IsolationError(f"conflict search on [{t_lo!r}, {t_hi!r}] did not converge")
-        lo, hi = stack.pop()
+        top -= 1
+        lo, hi = s_lo[top], s_hi[top]
         m = 0.5 * (lo + hi)
         hw = 0.5 * (hi - lo)
         k = rel.at(m)
         rmax, wmax, amax, jmax = rel.local(k, hw)
         if wmax < w_floor:
             continue
-        wmin = max(math.hypot(k[2], k[3]) - amax * hw, rel.speed_floor)
+        wmin = max(hypot(k[2], k[3]) - amax * hw, rel.speed_floor)
         if wmax <= w_floor * (1.0 + flat_w) and wmin >= w_floor * (1.0 - flat_w):
             # |w| equals the floor to 1e-6 on the whole interval: two aircraft flying the
             # same turn side by side settle there (RIPNA turns until |w| drops below it),
@@ -109,24 +310,33 @@ def first_conflict(sa: Segment, sb: Segment, r_des: float, t_lo: float, t_hi: fl
             # keep it constant): the boundary itself, where ZEM < r_des does not hold
             continue
         if wmin > w_floor:  # |w| >= w_floor throughout
-            tc = None
+            found = False
             if f2 + s2 < 0.0 and falling1:
-                tc = onset(f1_at, lo, hi)  # closing throughout, ZEM falls through r_des
+                # closing throughout, ZEM falls through r_des
+                found, tc = _onset(f1_fn, view, lo, hi, tol)
             elif f1 + s1 < 0.0 and falling2:
-                tc = onset(f2_at, lo, hi)  # ZEM below r_des throughout, starts closing
-            if tc is not None:
+                # ZEM below r_des throughout, starts closing
+                found, tc = _onset(f2_fn, view, lo, hi, tol)
+            if found:
                 return tc
         if hw < 0.5 * tol:
-            if conflict_at(hi):
+            if view.holds(hi):
                 return hi
             continue
-        stack.append((m, hi))
-        stack.append((lo, m))
+        if top + 2 > _STACK:
+            raise IsolationError(f"conflict search on [{t_lo!r}, {t_hi!r}] is too deep")
+        s_lo[top], s_hi[top] = m, hi
+        s_lo[top + 1], s_hi[top + 1] = lo, m
+        top += 2
     return None
 
 
-def _range_f1(k: tuple[float, ...], rmax: float, wmax: float, amax: float, jmax: float,
-              snap: float, rd2: float, hw: float) -> tuple[float, float, bool]:
+@cython.ccall
+def _range_f1(k: tuple[cython.double, cython.double, cython.double, cython.double,
+                       cython.double, cython.double, cython.double, cython.double],
+              rmax: cython.double, wmax: cython.double, amax: cython.double,
+              jmax: cython.double, snap: cython.double, rd2: cython.double,
+              hw: cython.double) -> tuple[cython.double, cython.double, cython.bint]:
     """Bounds of f1 = (r x w)^2 - rd2 |w|^2 on [m - hw, m + hw]: (f1(m), spread, falling).
 
     ``k`` is Relative.at(m); (rmax, wmax, amax, jmax) bound |r|, |w|, |a|, |j| on the
@@ -138,53 +348,86 @@ def _range_f1(k: tuple[float, ...], rmax: float, wmax: float, amax: float, jmax:
     shrinks as hw^3 and clears such intervals near the top of the search tree. When the
     second-order bound already proves f1 > 0 the rest is skipped (``falling`` False).
     """
+    rx: cython.double
+    ry: cython.double
+    wx: cython.double
+    wy: cython.double
+    ax: cython.double
+    ay: cython.double
+    jx: cython.double
+    jy: cython.double
     rx, ry, wx, wy, ax, ay, jx, jy = k
     # c = r x w: c' = r x a, c'' = w x a + r x j, c''' = 2 w x j + r x s;
     # (|w|^2)' = 2 w.a, (|w|^2)'' = 2 (|a|^2 + w.j), (|w|^2)''' = 2 (3 a.j + w.s)
-    c = rx * wy - ry * wx
-    dc = rx * ay - ry * ax
-    f1 = c * c - rd2 * (wx * wx + wy * wy)
-    df1 = 2.0 * c * dc - 2.0 * rd2 * (wx * ax + wy * ay)
-    c_max, dc_max, d2c_max = rmax * wmax, rmax * amax, wmax * amax + rmax * jmax
-    m2 = 2.0 * dc_max * dc_max + 2.0 * c_max * d2c_max + 2.0 * rd2 * (amax * amax + wmax * jmax)
-    hw2 = hw * hw
-    spread = abs(df1) * hw + 0.5 * m2 * hw2
+    c: cython.double = rx * wy - ry * wx
+    dc: cython.double = rx * ay - ry * ax
+    f1: cython.double = c * c - rd2 * (wx * wx + wy * wy)
+    df1: cython.double = 2.0 * c * dc - 2.0 * rd2 * (wx * ax + wy * ay)
+    c_max: cython.double = rmax * wmax
+    dc_max: cython.double = rmax * amax
+    d2c_max: cython.double = wmax * amax + rmax * jmax
+    m2: cython.double = (2.0 * dc_max * dc_max + 2.0 * c_max * d2c_max
+                         + 2.0 * rd2 * (amax * amax + wmax * jmax))
+    hw2: cython.double = hw * hw
+    spread: cython.double = abs(df1) * hw + 0.5 * m2 * hw2
     if f1 - spread > 0.0:
         return f1, spread, False
-    d2c = wx * ay - wy * ax + rx * jy - ry * jx
-    d2f1 = 2.0 * dc * dc + 2.0 * c * d2c - 2.0 * rd2 * (ax * ax + ay * ay + wx * jx + wy * jy)
-    m3 = (6.0 * dc_max * d2c_max + 2.0 * c_max * (2.0 * wmax * jmax + rmax * snap)
-          + 2.0 * rd2 * (3.0 * amax * jmax + wmax * snap))
+    d2c: cython.double = wx * ay - wy * ax + rx * jy - ry * jx
+    d2f1: cython.double = (2.0 * dc * dc + 2.0 * c * d2c
+                           - 2.0 * rd2 * (ax * ax + ay * ay + wx * jx + wy * jy))
+    m3: cython.double = (6.0 * dc_max * d2c_max + 2.0 * c_max * (2.0 * wmax * jmax + rmax * snap)
+                         + 2.0 * rd2 * (3.0 * amax * jmax + wmax * snap))
     spread = min(spread, abs(df1) * hw + 0.5 * abs(d2f1) * hw2 + m3 * hw2 * hw / 6.0)
-    falling = df1 + min(m2 * hw, abs(d2f1) * hw + 0.5 * m3 * hw2) < 0.0
+    falling: cython.bint = df1 + min(m2 * hw, abs(d2f1) * hw + 0.5 * m3 * hw2) < 0.0
     return f1, spread, falling
 
 
-def _range_f2(k: tuple[float, ...], rmax: float, wmax: float, amax: float, jmax: float,
-              snap: float, waves3: float, waves4: float, hw: float) -> tuple[float, float, bool]:
+@cython.ccall
+def _range_f2(k: tuple[cython.double, cython.double, cython.double, cython.double,
+                       cython.double, cython.double, cython.double, cython.double],
+              rmax: cython.double, wmax: cython.double, amax: cython.double,
+              jmax: cython.double, snap: cython.double, waves3: cython.double,
+              waves4: cython.double,
+              hw: cython.double) -> tuple[cython.double, cython.double, cython.bint]:
     """Bounds of f2 = r.w on [m - hw, m + hw], as :func:`_range_f1` does for f1.
 
     ``waves3``/``waves4`` bound f2'' and f2''' (infinite unless both segments are arcs).
     """
+    rx: cython.double
+    ry: cython.double
+    wx: cython.double
+    wy: cython.double
+    ax: cython.double
+    ay: cython.double
+    jx: cython.double
+    jy: cython.double
     rx, ry, wx, wy, ax, ay, jx, jy = k
     # f2' = |w|^2 + r.a, f2'' = 3 w.a + r.j, f2''' = 3 |a|^2 + 4 w.j + r.s
-    f2 = rx * wx + ry * wy
-    df2 = wx * wx + wy * wy + rx * ax + ry * ay
-    n2 = min(3.0 * wmax * amax + rmax * jmax, waves3)
-    hw2 = hw * hw
-    spread = abs(df2) * hw + 0.5 * n2 * hw2
+    f2: cython.double = rx * wx + ry * wy
+    df2: cython.double = wx * wx + wy * wy + rx * ax + ry * ay
+    n2: cython.double = min(3.0 * wmax * amax + rmax * jmax, waves3)
+    hw2: cython.double = hw * hw
+    spread: cython.double = abs(df2) * hw + 0.5 * n2 * hw2
     if f2 - spread > 0.0:
         return f2, spread, False
-    d2f2 = 3.0 * (wx * ax + wy * ay) + rx * jx + ry * jy
-    n3 = min(3.0 * amax * amax + 4.0 * wmax * jmax + rmax * snap, waves4)
+    d2f2: cython.double = 3.0 * (wx * ax + wy * ay) + rx * jx + ry * jy
+    n3: cython.double = min(3.0 * amax * amax + 4.0 * wmax * jmax + rmax * snap, waves4)
     spread = min(spread, abs(df2) * hw + 0.5 * abs(d2f2) * hw2 + n3 * hw2 * hw / 6.0)
-    falling = df2 + min(n2 * hw, abs(d2f2) * hw + 0.5 * n3 * hw2) < 0.0
+    falling: cython.bint = df2 + min(n2 * hw, abs(d2f2) * hw + 0.5 * n3 * hw2) < 0.0
     return f2, spread, falling
 
 
-def _f1(rel: Relative, t: float, rd2: float) -> tuple[float, float]:
+@cython.cfunc
+def _f1(rel: Relative, t: cython.double,
+        rd2: cython.double) -> tuple[cython.double, cython.double]:
     """f1 = (r x w)^2 - rd2 |w|^2 and its derivative at t."""
-    rx, ry, wx, wy, ax, ay = rel.at(t)[:6]
-    c = rx * wy - ry * wx
-    dc = rx * ay - ry * ax
+    k = rel.at(t)
+    rx: cython.double = k[0]
+    ry: cython.double = k[1]
+    wx: cython.double = k[2]
+    wy: cython.double = k[3]
+    ax: cython.double = k[4]
+    ay: cython.double = k[5]
+    c: cython.double = rx * wy - ry * wx
+    dc: cython.double = rx * ay - ry * ax
     return c * c - rd2 * (wx * wx + wy * wy), 2.0 * c * dc - 2.0 * rd2 * (wx * ax + wy * ay)

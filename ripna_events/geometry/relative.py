@@ -5,17 +5,94 @@ is r(t) = p_b(t) - p_a(t). :class:`Relative` evaluates r and its first three der
 in closed form and bounds them (globally, and on an interval from its midpoint): the
 bounds that the root searches of :mod:`.approach` and :mod:`.conflict` rest on. Nothing
 here searches for roots.
+
+This module is compiled (Cython in pure-Python mode) when the package is built with a C
+compiler, and runs as plain Python otherwise: the ``cython`` annotations are C types for
+the compiler and no-ops for the interpreter, and both give the same results bit for bit
+(docs/design.md, "The compiled core"). Its C declarations are in ``relative.pxd``.
 """
 
 from __future__ import annotations
 
 import math
 
+import cython
+from cython.cimports.libc.math import cos, sin, sqrt
+
 from .segments import Arc, Segment, wrap_angle
 
 PHASE_SLACK = 1e-12  # rad: allowance for rounding in a phase difference
+_py_hypot = math.hypot
 
 
+@cython.cfunc
+def hypot(x: cython.double, y: cython.double) -> cython.double:
+    """math.hypot(x, y): CPython's own algorithm, not the C library's, so that the
+    compiled and the plain module give the same bits."""
+    return _py_hypot(x, y)
+
+
+@cython.final
+@cython.cclass
+class Motion:
+    """What :class:`Relative` needs of one segment, computed once per segment.
+
+    The speed v and the magnitudes of acceleration, jerk and snap (v^2/R, v^3/R^2,
+    v^4/R^3 on an arc, 0 on a line), then the form
+    p(t) = P + V (t - t0) + R (cos th, sin th), th = th0 + om (t - t0).
+    """
+
+    def __init__(self, v: cython.double, acc: cython.double, jerk: cython.double,
+                 snap: cython.double, px: cython.double, py: cython.double,
+                 vx: cython.double, vy: cython.double, t0: cython.double, r: cython.double,
+                 th0: cython.double, om: cython.double) -> None:
+        self.v, self.acc, self.jerk, self.snap = v, acc, jerk, snap
+        self.px, self.py, self.vx, self.vy = px, py, vx, vy
+        self.t0, self.r, self.th0, self.om = t0, r, th0, om
+
+
+def motion(seg: Segment) -> Motion:
+    """The :class:`Motion` of one segment."""
+    v: cython.double
+    r: cython.double
+    if isinstance(seg, Arc):
+        v, r = seg.v, seg.r
+        return Motion(v, v * v / r, v * v * v / (r * r), v ** 4 / r ** 3,
+                      seg.cx, seg.cy, 0.0, 0.0, seg.t0, r, seg.phase0, seg.sense * v / r)
+    v = seg.v
+    psi: cython.double = seg.psi
+    return Motion(v, 0.0, 0.0, 0.0, seg.x0, seg.y0, v * cos(psi), v * sin(psi),
+                  seg.t0, 0.0, 0.0, 0.0)
+
+
+@cython.cfunc
+def _distance(ma: Motion, mb: Motion, t: cython.double) -> cython.double:
+    """|r(t)| from the forms of both segments."""
+    da: cython.double = t - ma.t0
+    db: cython.double = t - mb.t0
+    rx: cython.double = mb.px + mb.vx * db - ma.px - ma.vx * da
+    ry: cython.double = mb.py + mb.vy * db - ma.py - ma.vy * da
+    th: cython.double
+    if ma.r:
+        th = ma.th0 + ma.om * da
+        rx -= ma.r * cos(th)
+        ry -= ma.r * sin(th)
+    if mb.r:
+        th = mb.th0 + mb.om * db
+        rx += mb.r * cos(th)
+        ry += mb.r * sin(th)
+    return hypot(rx, ry)
+
+
+@cython.ccall
+def separation(ma: Motion, mb: Motion, t: cython.double) -> cython.double:
+    """|r(t)| in miles from motion(a), motion(b): Relative(a, b).distance(t) bit for bit,
+    without building the Relative."""
+    return _distance(ma, mb, t)
+
+
+@cython.final
+@cython.cclass
 class Relative:
     """Relative motion r(t) = p_b(t) - p_a(t) of two segments, with derivative bounds.
 
@@ -26,27 +103,25 @@ class Relative:
     For two arcs, :meth:`wave_bound` bounds the derivatives of |r|^2 directly.
     """
 
-    __slots__ = ("a", "b", "lipschitz", "accel", "jerk", "snap", "straight", "speed_floor",
-                 "_k")
 
     def __init__(self, a: Segment, b: Segment, ma: Motion | None = None,
                  mb: Motion | None = None) -> None:
         # ma, mb: motion(a), motion(b) when the caller keeps them (the engine does)
-        ma = ma or motion(a)
-        mb = mb or motion(b)
         self.a = a
         self.b = b
-        self.lipschitz = ma[0] + mb[0]
-        self.accel = ma[1] + mb[1]
-        self.jerk = ma[2] + mb[2]
-        self.snap = ma[3] + mb[3]
+        self.ma = ma if ma is not None else motion(a)
+        self.mb = mb if mb is not None else motion(b)
+        self.lipschitz = self.ma.v + self.mb.v
+        self.accel = self.ma.acc + self.mb.acc
+        self.jerk = self.ma.jerk + self.mb.jerk
+        self.snap = self.ma.snap + self.mb.snap
         self.straight = self.accel == 0.0  # neither turns
-        self._k = ma[4:] + mb[4:]
         self.speed_floor = 0.0  # <= |r'| everywhere
-        if ma[9] and mb[9] and ma[11] == mb[11]:
-            self._in_step(ma, mb, ma[11])
+        if self.ma.r and self.mb.r and self.ma.om == self.mb.om:
+            self._in_step(self.ma.om)
 
-    def _in_step(self, ma: Motion, mb: Motion, om: float) -> None:
+    @cython.cfunc
+    def _in_step(self, om: cython.double) -> cython.void:
         """Tighten the bounds of two arcs turning at one rate ``om`` (rad/s).
 
         Then r(t) = C + Rot(theta_a(t)) D with D = R_b e(delta) - R_a e(0) fixed (delta
@@ -56,13 +131,17 @@ class Relative:
         where the sums of the two accelerations, jerks and snaps overestimate the
         relative ones by orders of magnitude and the searches halve intervals deeply.
         """
-        ra, rb = ma[9], mb[9]
-        delta = abs(wrap_angle((mb[10] - ma[10]) - om * (mb[8] - ma[8])))
-        half = min(0.5 * delta + PHASE_SLACK, 0.5 * math.pi)
-        d = math.sqrt((rb - ra) ** 2 + 4.0 * ra * rb * math.sin(half) ** 2) * (1.0 + 1e-9)
+        ra: cython.double = self.ma.r
+        rb: cython.double = self.mb.r
+        delta: cython.double = abs(wrap_angle((self.mb.th0 - self.ma.th0)
+                                              - om * (self.mb.t0 - self.ma.t0)))
+        half: cython.double = min(0.5 * delta + PHASE_SLACK, 0.5 * math.pi)
+        d: cython.double = (sqrt((rb - ra) ** 2 + 4.0 * ra * rb * sin(half) ** 2)
+                            * (1.0 + 1e-9))
         half = min(max(0.5 * delta - PHASE_SLACK, 0.0), 0.5 * math.pi)
-        d_lo = math.sqrt((rb - ra) ** 2 + 4.0 * ra * rb * math.sin(half) ** 2) * (1.0 - 1e-9)
-        w = abs(om)
+        d_lo: cython.double = (sqrt((rb - ra) ** 2 + 4.0 * ra * rb * sin(half) ** 2)
+                               * (1.0 - 1e-9))
+        w: cython.double = abs(om)
         self.speed_floor = w * d_lo
         self.lipschitz = min(self.lipschitz, w * d)
         self.accel = min(self.accel, w * w * d)
@@ -73,114 +152,111 @@ class Relative:
         """Bound on the k-th time derivative (k >= 1) of |r|^2 for two arcs, else inf."""
         return self.wave_bounds(k, k)[0]
 
-    def wave_bounds(self, k: int, k2: int) -> tuple[float, float]:
+    @cython.ccall
+    def wave_bounds(self, k: cython.int, k2: cython.int
+                    ) -> tuple[cython.double, cython.double]:
         """wave_bound(k) and wave_bound(k2) in one call."""
         # two arcs: |r|^2 is a constant plus three sinusoids, of frequencies |omega_b|,
         # |omega_a| and |omega_b - omega_a| and amplitudes 2|C| r_b, 2|C| r_a, 2 r_a r_b
         # (C the offset of the centres). Their sum bounds every derivative and vanishes
         # when both turn at one rate about one centre, where the bounds from |w|, |a|
         # and |j| cannot see that the terms cancel.
-        kk = self._k
-        ra, oa, rb, ob = kk[5], kk[7], kk[13], kk[15]
+        ra: cython.double = self.ma.r
+        oa: cython.double = self.ma.om
+        rb: cython.double = self.mb.r
+        ob: cython.double = self.mb.om
         if not (ra and rb):
             return math.inf, math.inf
-        cc = math.hypot(kk[8] - kk[0], kk[9] - kk[1])
-        fa, fb, fd = abs(oa), abs(ob), abs(ob - oa)
-        amp_a, amp_b, amp_d = 2.0 * cc * ra, 2.0 * cc * rb, 2.0 * ra * rb
+        cc: cython.double = hypot(self.mb.px - self.ma.px, self.mb.py - self.ma.py)
+        fa: cython.double = abs(oa)
+        fb: cython.double = abs(ob)
+        fd: cython.double = abs(ob - oa)
+        amp_a: cython.double = 2.0 * cc * ra
+        amp_b: cython.double = 2.0 * cc * rb
+        amp_d: cython.double = 2.0 * ra * rb
         return (amp_b * fb ** k + amp_a * fa ** k + amp_d * fd ** k,
                 amp_b * fb ** k2 + amp_a * fa ** k2 + amp_d * fd ** k2)
 
-    def at(self, t: float) -> tuple[float, float, float, float, float, float, float, float]:
+    @cython.ccall
+    def at(self, t: cython.double) -> tuple[cython.double, cython.double, cython.double,
+                                             cython.double, cython.double, cython.double,
+                                             cython.double, cython.double]:
         """(rx, ry, wx, wy, ax, ay, jx, jy): relative position, velocity, accel and jerk."""
         # hot path: both segments written as p(t) = P + V (t - t0) + R (cos th, sin th)
-        pxa, pya, vxa, vya, t0a, ra, tha, oma, pxb, pyb, vxb, vyb, t0b, rb, thb, omb = self._k
-        da, db = t - t0a, t - t0b
-        rx = pxb + vxb * db - pxa - vxa * da
-        ry = pyb + vyb * db - pya - vya * da
-        wx, wy = vxb - vxa, vyb - vya
-        ax = ay = jx = jy = 0.0
-        if ra:
-            th = tha + oma * da
-            c, s = math.cos(th), math.sin(th)
-            rc, rs = ra * c, ra * s
+        ma: Motion = self.ma
+        mb: Motion = self.mb
+        da: cython.double = t - ma.t0
+        db: cython.double = t - mb.t0
+        rx: cython.double = mb.px + mb.vx * db - ma.px - ma.vx * da
+        ry: cython.double = mb.py + mb.vy * db - ma.py - ma.vy * da
+        wx: cython.double = mb.vx - ma.vx
+        wy: cython.double = mb.vy - ma.vy
+        ax: cython.double = 0.0
+        ay: cython.double = 0.0
+        jx: cython.double = 0.0
+        jy: cython.double = 0.0
+        th: cython.double
+        c: cython.double
+        s: cython.double
+        rc: cython.double
+        rs: cython.double
+        o2: cython.double
+        o3: cython.double
+        om: cython.double
+        if ma.r:
+            om = ma.om
+            th = ma.th0 + om * da
+            c, s = cos(th), sin(th)
+            rc, rs = ma.r * c, ma.r * s
             rx -= rc
             ry -= rs
-            wx += oma * rs
-            wy -= oma * rc
-            o2 = oma * oma
+            wx += om * rs
+            wy -= om * rc
+            o2 = om * om
             ax += o2 * rc
             ay += o2 * rs
-            o3 = o2 * oma
+            o3 = o2 * om
             jx -= o3 * rs
             jy += o3 * rc
-        if rb:
-            th = thb + omb * db
-            c, s = math.cos(th), math.sin(th)
-            rc, rs = rb * c, rb * s
+        if mb.r:
+            om = mb.om
+            th = mb.th0 + om * db
+            c, s = cos(th), sin(th)
+            rc, rs = mb.r * c, mb.r * s
             rx += rc
             ry += rs
-            wx -= omb * rs
-            wy += omb * rc
-            o2 = omb * omb
+            wx -= om * rs
+            wy += om * rc
+            o2 = om * om
             ax -= o2 * rc
             ay -= o2 * rs
-            o3 = o2 * omb
+            o3 = o2 * om
             jx += o3 * rs
             jy -= o3 * rc
         return rx, ry, wx, wy, ax, ay, jx, jy
 
-    def local(self, k: tuple[float, ...], hw: float) -> tuple[float, float, float, float]:
+    @cython.ccall
+    def local(self, k: tuple[cython.double, cython.double, cython.double, cython.double,
+                             cython.double, cython.double, cython.double, cython.double],
+              hw: cython.double
+              ) -> tuple[cython.double, cython.double, cython.double, cython.double]:
         """Bounds on |r|, |w|, |a|, |j| over [m - hw, m + hw], from k = self.at(m)."""
+        rx: cython.double
+        ry: cython.double
+        wx: cython.double
+        wy: cython.double
+        ax: cython.double
+        ay: cython.double
+        jx: cython.double
+        jy: cython.double
         rx, ry, wx, wy, ax, ay, jx, jy = k
-        jmax = min(self.jerk, math.hypot(jx, jy) + self.snap * hw)
-        amax = min(self.accel, math.hypot(ax, ay) + jmax * hw)
-        wmax = min(self.lipschitz, math.hypot(wx, wy) + amax * hw)
-        rmax = math.hypot(rx, ry) + wmax * hw
+        jmax: cython.double = min(self.jerk, hypot(jx, jy) + self.snap * hw)
+        amax: cython.double = min(self.accel, hypot(ax, ay) + jmax * hw)
+        wmax: cython.double = min(self.lipschitz, hypot(wx, wy) + amax * hw)
+        rmax: cython.double = hypot(rx, ry) + wmax * hw
         return rmax, wmax, amax, jmax
 
-    def distance(self, t: float) -> float:
+    @cython.ccall
+    def distance(self, t: cython.double) -> cython.double:
         """Separation |r(t)| in miles."""
-        return _distance(self._k, t)
-
-
-def _distance(k: tuple[float, ...], t: float) -> float:
-    """|r(t)| from the 16 numbers of Relative._k (the forms of both segments)."""
-    pxa, pya, vxa, vya, t0a, ra, tha, oma, pxb, pyb, vxb, vyb, t0b, rb, thb, omb = k
-    da, db = t - t0a, t - t0b
-    rx = pxb + vxb * db - pxa - vxa * da
-    ry = pyb + vyb * db - pya - vya * da
-    if ra:
-        th = tha + oma * da
-        rx -= ra * math.cos(th)
-        ry -= ra * math.sin(th)
-    if rb:
-        th = thb + omb * db
-        rx += rb * math.cos(th)
-        ry += rb * math.sin(th)
-    return math.hypot(rx, ry)
-
-
-Motion = tuple[float, float, float, float, float, float, float, float, float, float, float,
-               float]
-
-
-def motion(seg: Segment) -> Motion:
-    """What :class:`Relative` needs of one segment, computed once per segment.
-
-    (v, |a|, |j|, |s|, Px, Py, Vx, Vy, t0, R, th0, omega): the speed and the magnitudes
-    of acceleration, jerk and snap (v^2/R, v^3/R^2, v^4/R^3 on an arc, 0 on a line),
-    then the form p(t) = P + V (t - t0) + R (cos th, sin th), th = th0 + omega (t - t0).
-    """
-    if isinstance(seg, Arc):
-        v, r = seg.v, seg.r
-        return (v, v * v / r, v * v * v / (r * r), v ** 4 / r ** 3,
-                seg.cx, seg.cy, 0.0, 0.0, seg.t0, r, seg.phase0, seg.sense * v / r)
-    v = seg.v
-    return (v, 0.0, 0.0, 0.0, seg.x0, seg.y0, v * math.cos(seg.psi), v * math.sin(seg.psi),
-            seg.t0, 0.0, 0.0, 0.0)
-
-
-def separation(ma: Motion, mb: Motion, t: float) -> float:
-    """|r(t)| in miles from motion(a), motion(b): Relative(a, b).distance(t) bit for bit,
-    without building the Relative."""
-    return _distance(ma[4:] + mb[4:], t)
+        return _distance(self.ma, self.mb, t)

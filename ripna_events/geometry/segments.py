@@ -12,19 +12,44 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
+import cython
+from cython.cimports.libc.math import cos, fmod, sin
+
 TWO_PI = 2.0 * math.pi
+_PI = cython.declare(cython.double, math.pi)
+_TWO_PI = cython.declare(cython.double, 2.0 * math.pi)
+_HALF_PI = cython.declare(cython.double, math.pi / 2)
 
 
-def wrap_angle(a: float) -> float:
+@cython.ccall
+def wrap_angle(a: cython.double) -> cython.double:
     """Wrap an angle in radians to the interval (-pi, pi].
 
     >>> round(wrap_angle(3 * math.pi / 2), 12)
     -1.570796326795
     """
-    a = math.fmod(a + math.pi, TWO_PI)
+    a = fmod(a + _PI, _TWO_PI)
     if a <= 0.0:
-        a += TWO_PI
-    return a - math.pi
+        a += _TWO_PI
+    return a - _PI
+
+
+@cython.cfunc
+def line_pose(t0: cython.double, x0: cython.double, y0: cython.double, psi: cython.double,
+              v: cython.double, t: cython.double
+              ) -> tuple[cython.double, cython.double, cython.double]:
+    """(x, y, heading) at t on the :class:`Line` (t0, x0, y0, psi, v)."""
+    d: cython.double = v * (t - t0)
+    return x0 + d * cos(psi), y0 + d * sin(psi), psi
+
+
+@cython.cfunc
+def arc_pose(t0: cython.double, cx: cython.double, cy: cython.double, r: cython.double,
+             sense: cython.double, phase0: cython.double, v: cython.double,
+             t: cython.double) -> tuple[cython.double, cython.double, cython.double]:
+    """(x, y, heading) at t on the :class:`Arc` (t0, cx, cy, r, sense, phase0, v)."""
+    th: cython.double = phase0 + sense * v / r * (t - t0)
+    return cx + r * cos(th), cy + r * sin(th), wrap_angle(th + sense * _HALF_PI)
 
 
 class Point(NamedTuple):
@@ -94,8 +119,7 @@ class Line(NamedTuple):
 
     def pose(self, t: float) -> tuple[float, float, float]:
         """(x, y, heading) at time t: position(t) and heading(t) in one call."""
-        d = self.v * (t - self.t0)
-        return self.x0 + d * math.cos(self.psi), self.y0 + d * math.sin(self.psi), self.psi
+        return line_pose(self.t0, self.x0, self.y0, self.psi, self.v, t)
 
     def velocity(self, t: float) -> Point:
         """Velocity vector in mi/s at time t (constant)."""
@@ -165,9 +189,7 @@ class Arc(NamedTuple):
 
     def pose(self, t: float) -> tuple[float, float, float]:
         """(x, y, heading) at time t: position(t) and heading(t) in one call."""
-        th = self.phase(t)
-        return (self.cx + self.r * math.cos(th), self.cy + self.r * math.sin(th),
-                wrap_angle(th + self.sense * (math.pi / 2)))
+        return arc_pose(self.t0, self.cx, self.cy, self.r, self.sense, self.phase0, self.v, t)
 
     def velocity(self, t: float) -> Point:
         """Velocity vector in mi/s at time t."""

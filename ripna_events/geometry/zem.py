@@ -13,12 +13,20 @@ The conflict predicate (ZEM < r_des with t_go > 0, :func:`in_conflict`) and the 
 state a law computes from two poses (:func:`relative_state`) live here too, in closed
 form. The laws import this module, so it must never import root isolation (``roots``,
 ``approach``, ``conflict``), not even transitively.
+
+This module is compiled (Cython in pure-Python mode) when the package is built with a C
+compiler, and runs as plain Python otherwise: the ``cython`` annotations are C types for
+the compiler and no-ops for the interpreter, and both give the same results bit for bit
+(docs/design.md, "The compiled core"). Its C declarations are in ``zem.pxd``.
 """
 
 from __future__ import annotations
 
 import math
 from typing import NamedTuple
+
+import cython
+from cython.cimports.libc.math import cos, sin
 
 
 class Prediction(NamedTuple):
@@ -52,8 +60,10 @@ FLAT_ZEM = 2e-7  # relative width of ZEM^2 around the threshold treated as the b
 FLAT_W = 1e-6  # relative width of |w| around w_floor treated as the boundary
 
 
-def in_conflict(rx: float, ry: float, wx: float, wy: float, r_des: float,
-                w_floor: float = W_FLOOR, zem_margin: float = ZEM_MARGIN) -> bool:
+@cython.ccall
+def in_conflict(rx: cython.double, ry: cython.double, wx: cython.double, wy: cython.double,
+                r_des: cython.double, w_floor: cython.double = W_FLOOR,
+                zem_margin: cython.double = ZEM_MARGIN) -> cython.bint:
     """True when straight-line extrapolation predicts ZEM < r_des with t_go > 0.
 
     With c = r x w this is ``c^2 < r_des^2 |w|^2 and r.w < 0``. A relative speed below
@@ -68,19 +78,22 @@ def in_conflict(rx: float, ry: float, wx: float, wy: float, r_des: float,
     >>> in_conflict(10.0, 3.0, -1.0, 0.0, 6.0), in_conflict(10.0, 7.0, -1.0, 0.0, 6.0)
     (True, False)
     """
-    dot = rx * wx + ry * wy
+    dot: cython.double = rx * wx + ry * wy
     if dot >= 0.0:
         return False
-    ww = wx * wx + wy * wy
+    ww: cython.double = wx * wx + wy * wy
     if ww < w_floor * w_floor:
         return False
-    c = rx * wy - ry * wx
-    rd = r_des * (1.0 - zem_margin)
+    c: cython.double = rx * wy - ry * wx
+    rd: cython.double = r_des * (1.0 - zem_margin)
     return c * c < rd * rd * ww
 
 
-def relative_state(xa: float, ya: float, psi_a: float, va: float, xb: float, yb: float,
-                   psi_b: float, vb: float) -> tuple[float, float, float, float]:
+@cython.ccall
+def relative_state(xa: cython.double, ya: cython.double, psi_a: cython.double,
+                   va: cython.double, xb: cython.double, yb: cython.double,
+                   psi_b: cython.double, vb: cython.double
+                   ) -> tuple[cython.double, cython.double, cython.double, cython.double]:
     """(rx, ry, wx, wy): b's position and velocity relative to a's, from their states.
 
     Positions in mi, headings in rad, speeds in mi/s. This is the arithmetic by which a
@@ -91,5 +104,5 @@ def relative_state(xa: float, ya: float, psi_a: float, va: float, xb: float, yb:
     >>> relative_state(0.0, 0.0, 0.0, 1.0, 3.0, 4.0, math.pi, 1.0)
     (3.0, 4.0, -2.0, 1.2246467991473532e-16)
     """
-    return (xb - xa, yb - ya, vb * math.cos(psi_b) - va * math.cos(psi_a),
-            vb * math.sin(psi_b) - va * math.sin(psi_a))
+    return (xb - xa, yb - ya, vb * cos(psi_b) - va * cos(psi_a),
+            vb * sin(psi_b) - va * sin(psi_a))

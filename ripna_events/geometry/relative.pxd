@@ -1,0 +1,24 @@
+# C declarations of relative.py, for the compiler and for the compiled modules that
+# cimport it (approach, conflict); see docs/design.md, "The compiled core".
+
+cdef double hypot(double x, double y)
+cdef double _distance(Motion ma, Motion mb, double t)
+cpdef double separation(Motion ma, Motion mb, double t)
+
+
+cdef class Motion:
+    cdef readonly double v, acc, jerk, snap, px, py, vx, vy, t0, r, th0, om
+
+
+cdef class Relative:
+    cdef readonly object a, b
+    cdef readonly Motion ma, mb
+    cdef readonly double lipschitz, accel, jerk, snap, speed_floor
+    cdef readonly bint straight
+
+    cdef void _in_step(self, double om)
+    cpdef (double, double) wave_bounds(self, int k, int k2)
+    cpdef (double, double, double, double, double, double, double, double) at(self, double t)
+    cpdef (double, double, double, double) local(
+        self, (double, double, double, double, double, double, double, double) k, double hw)
+    cpdef double distance(self, double t)

@@ -1,0 +1,8 @@
+# C declarations of segments.py, for the compiled modules that cimport it; see
+# docs/design.md, "The compiled core".
+
+cpdef double wrap_angle(double a)
+cdef (double, double, double) line_pose(double t0, double x0, double y0, double psi,
+                                        double v, double t)
+cdef (double, double, double) arc_pose(double t0, double cx, double cy, double r,
+                                       double sense, double phase0, double v, double t)

@@ -1,0 +1,81 @@
+"""Build of the compiled core: the engine's hot modules, compiled by Cython where possible.
+
+Everything else about the package is in pyproject.toml. The modules listed in
+``ripna_events/core.py`` are plain Python with Cython type annotations (pure-Python
+mode). ``pip install .`` compiles them with the machine's C compiler; where that fails
+(no compiler, no Python headers), the install goes on without them and the same modules
+run as plain Python, with the same results bit for bit (docs/design.md, "The compiled
+core").
+
+``RIPNA_EVENTS_PURE=1 pip install -e .`` skips compiling: for working on these modules,
+where a compiled copy next to the source would shadow every edit.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import sys
+from pathlib import Path
+from types import ModuleType
+
+from setuptools import Extension, setup
+from setuptools.command.build_ext import build_ext
+
+
+def _core() -> ModuleType:
+    """ripna_events/core.py, which lists the compiled modules (loaded on its own: the
+    package's dependencies need not be installed yet)."""
+    spec = importlib.util.spec_from_file_location(
+        "_ripna_events_core", Path(__file__).parent / "ripna_events" / "core.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+CORE = _core()
+
+# no fused multiply-add: the compiled arithmetic rounds exactly as the interpreter's
+FLAGS = [] if sys.platform == "win32" else ["-O2", "-g0", "-ffp-contract=off"]
+
+
+class OptionalBuildExt(build_ext):
+    """build_ext that compiles in parallel and falls back to plain Python on failure."""
+
+    def finalize_options(self) -> None:
+        super().finalize_options()
+        if self.parallel is None:
+            self.parallel = os.cpu_count() or 1
+
+    def run(self) -> None:
+        try:
+            super().run()
+        except Exception as exc:  # no compiler at all: plain Python
+            self.warn(f"compiled core not built ({exc}); the package runs as plain Python")
+
+    def build_extension(self, ext: Extension) -> None:
+        try:
+            super().build_extension(ext)
+        except Exception as exc:  # this module stays plain Python
+            self.warn(f"{ext.name} not compiled ({exc}); it runs as plain Python")
+
+
+def extensions() -> list[Extension]:
+    """The compiled modules, or none when asked for a plain-Python build."""
+    if os.environ.get("RIPNA_EVENTS_PURE", "") not in ("", "0"):
+        return []
+    try:
+        from Cython.Build import cythonize
+    except ImportError:
+        return []
+    modules = [Extension(name, [name.replace(".", "/") + ".py"], extra_compile_args=FLAGS)
+               for name in CORE.COMPILED]
+    out = []
+    for ext in modules:
+        directives = {"annotation_typing": ext.name not in CORE.UNTYPED}
+        out += cythonize([ext], language_level=3, quiet=True, compiler_directives=directives)
+    return out
+
+
+setup(ext_modules=extensions(), cmdclass={"build_ext": OptionalBuildExt})

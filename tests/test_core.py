@@ -1,0 +1,122 @@
+"""The compiled core: built where CI says it must be, and equal to the plain-Python source.
+
+The modules of :data:`ripna_events.core.COMPILED` are plain Python that Cython compiles.
+Whatever was compiled here must give exactly the results of the same source run by the
+interpreter, and a law written in plain Python must fly exactly as a compiled one.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import os
+import shutil
+import subprocess
+import sys
+from dataclasses import replace
+from pathlib import Path
+from types import ModuleType
+
+import pytest
+
+import ripna_events
+from ripna_events import LawSpec, Params
+from ripna_events.core import COMPILED, compiled
+from ripna_events.runner import result_digest, run_one
+from ripna_events.scenario import ring_encounter
+
+PACKAGE = Path(ripna_events.__file__).parent
+
+# small cases that pass through every compiled module: random flights with each law and
+# both engines, and a recorded ring encounter of five aircraft with both RIPNA rules
+CASES = """
+import json, sys
+from dataclasses import replace
+from ripna_events import Params
+from ripna_events.core import compiled
+from ripna_events.runner import result_digest, run_one
+from ripna_events.scenario import ring_encounter
+
+p = Params(density=12, window=400.0)
+out = {"compiled": any(compiled().values())}
+for law in ("ripna", "sgta", "none"):
+    out[law] = result_digest(run_one(p, 3, law=law))
+out["stepped"] = result_digest(run_one(replace(p, dt=0.5), 3, engine="stepped"))
+flights = ring_encounter(5, seed=2)
+for rule in ("paper", "gradient"):
+    q = Params(rule=rule, capture=0.1, tau=0.05, reaction="onset")
+    out["ring-" + rule] = result_digest(run_one(q, 2, flights=flights, record=True))
+json.dump(out, sys.stdout)
+"""
+
+
+def _digests(where: Path) -> dict[str, object]:
+    """The digests of CASES run in a fresh interpreter from folder ``where`` (first on its
+    path: a copy of the package there is the one imported)."""
+    env = dict(os.environ)
+    env.pop("PYTHONPATH", None)
+    done = subprocess.run([sys.executable, "-c", CASES], env=env, cwd=where,
+                          capture_output=True, text=True, timeout=600, check=True)
+    out: dict[str, object] = json.loads(done.stdout)
+    return out
+
+
+def test_the_core_is_compiled_under_ci() -> None:
+    """CI installs with a C compiler: every module of the core must have been compiled
+    (elsewhere a plain-Python install is legitimate and this test says so)."""
+    built = compiled()
+    if os.environ.get("CI") != "true" and not all(built.values()):
+        pytest.skip("compiled core not built here (plain-Python install)")
+    assert all(built.values()), [name for name, ok in built.items() if not ok]
+
+
+def test_compiled_and_plain_core_give_identical_results(tmp_path: Path) -> None:
+    """The installed (compiled) package and a copy of its Python sources alone, run by
+    the interpreter, give the same digests for cases through every compiled module."""
+    if not any(compiled().values()):
+        pytest.skip("compiled core not built here: nothing to compare the source with")
+    source = tmp_path / "source"
+    shutil.copytree(PACKAGE, source / "ripna_events",
+                    ignore=shutil.ignore_patterns("*.so", "*.pyd", "*.c", "__pycache__"))
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    plain = _digests(source)
+    built = _digests(elsewhere)
+    assert built.pop("compiled") is True
+    assert plain.pop("compiled") is False
+    assert plain == built
+
+
+def _plain_module(name: str) -> ModuleType:
+    """A fresh, interpreted copy of module ``name`` of the package, from its .py source."""
+    path = PACKAGE.joinpath(*name.split(".")[1:]).with_suffix(".py")
+    spec = importlib.util.spec_from_file_location(f"_plain_{name.replace('.', '_')}", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    module.__package__ = name.rsplit(".", 1)[0]
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.parametrize("rule", ["paper", "gradient"])
+def test_a_plain_python_law_flies_exactly_as_the_compiled_one(rule: str) -> None:
+    """RIPNA's decide() loaded from its source as plain Python (a user's own law, say)
+    flies a five-aircraft encounter exactly as the shipped, possibly compiled, law."""
+    plain = _plain_module("ripna_events.laws.ripna")
+    assert not str(plain.__file__).endswith(".so")
+    user_law = LawSpec("ripna_plain", plain.decide, "conflict", True, plain.preempts)
+    p = Params(rule=rule, capture=0.1, tau=0.05, reaction="onset")
+    flights = ring_encounter(5, seed=1)
+    shipped = run_one(p, 1, law="ripna", flights=flights, record=True)
+    own = run_one(p, 1, law=user_law, flights=flights, record=True)
+    assert own.chains == shipped.chains
+    assert own.modes == shipped.modes
+    assert replace(own, law="ripna", wall_s=0.0, cpu_s=0.0) == replace(
+        shipped, wall_s=0.0, cpu_s=0.0)
+    assert result_digest(replace(own, law="ripna")) == result_digest(shipped)
+
+
+def test_every_compiled_module_exists() -> None:
+    """core.COMPILED names real modules of the package (setup.py compiles that list)."""
+    for name in COMPILED:
+        assert importlib.util.find_spec(name) is not None, name
