@@ -75,6 +75,14 @@ class Params:
     sgta_order: str = "ident"  # whose announced choices count: "ident" (lower ids) or "all"
     sgta_right_margin: float = 0.05  # -, a right turn this close to the best score wins
     sgta_conflict_gate: bool = True  # deliberate only about neighbours in RIPNA's conflict
+    # --- MVP (Modified Voltage Potential baseline), see docs/model.md ---
+    mvp_rpz: float = 5.0  # mi, protected-zone radius (the near-miss separation)
+    mvp_margin: float = 1.05  # -, resolution factor: the zone defended is mvp_rpz * mvp_margin
+    mvp_lookahead: float = 300.0  # s, a conflict's closest approach must come within this
+    # --- VO (velocity-obstacle heading selection), see docs/model.md ---
+    vo_lookahead: float = 120.0  # s, truncation of the collision cones
+    vo_reciprocal: bool = False  # take half the avoidance (reciprocal velocity obstacles)
+    vo_keep_right: float = 0.5  # rad: the right way out wins unless the left is this much nearer
     # --- engine numerics ---
     dt: float = 0.1  # s, step of the time-stepped reference engine
     broadphase_period: float = 30.0  # s, how often far pairs are re-screened
@@ -203,6 +211,11 @@ RANGES: dict[str, tuple[float, float, bool]] = {
     "sgta_chords": (1, 100, True),
     "sgta_floor": (0.0, 1.0, True),
     "sgta_right_margin": (0.0, 1.0, True),
+    "mvp_rpz": (0.0, 1000.0, False),
+    "mvp_margin": (1.0, 10.0, True),  # below 1 would defend less than the protected zone
+    "mvp_lookahead": (0.0, 1e5, False),
+    "vo_lookahead": (0.0, 1e5, False),
+    "vo_keep_right": (0.0, math.pi, True),
     "dt": (0.0, 60.0, False),
     "broadphase_period": (0.0, 3600.0, False),
     "root_tol": (0.0, 1e-3, False),

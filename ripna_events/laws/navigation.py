@@ -51,3 +51,16 @@ def navigate(own: Own, dest: Point, params: Params) -> Command:
 def _tail(err: float, omega: float, params: Params) -> Command:
     u = max(-omega, min(omega, params.k_gain * err))
     return Command(u, params.tau, "tail")
+
+
+def steer(own: Own, heading: float, params: Params) -> float:
+    """The turn rate (rad/s) that turns ``own`` toward ``heading`` (rad): the heading error
+    times ``params.k_gain``, saturated at the maximum turn rate (the tail's controller).
+
+    >>> from ripna_events.params import Params
+    >>> own = Own(0, 0.0, 0.0, 0.0, 0.0, 0.1, 1.0)
+    >>> round(steer(own, 0.05, Params()), 9), steer(own, -2.0, Params())
+    (0.05, -0.1)
+    """
+    omega = own.omega_max
+    return max(-omega, min(omega, params.k_gain * wrap_angle(heading - own.psi)))
