@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from . import none, ripna, sgta
+from . import mvp, none, ripna, sgta
 from .base import Command, Decide, LawSpec, Observation, Own, Trigger
 from .navigation import navigate
 
@@ -10,6 +10,7 @@ LAWS: dict[str, LawSpec] = {
     ripna.SPEC.name: ripna.SPEC,
     none.SPEC.name: none.SPEC,
     sgta.SPEC.name: sgta.SPEC,
+    mvp.SPEC.name: mvp.SPEC,
 }
 
 
