@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from . import mvp, none, ripna, sgta
+from . import mvp, none, ripna, sgta, vo
 from .base import Command, Decide, LawSpec, Observation, Own, Trigger
 from .navigation import navigate
 
@@ -11,6 +11,7 @@ LAWS: dict[str, LawSpec] = {
     none.SPEC.name: none.SPEC,
     sgta.SPEC.name: sgta.SPEC,
     mvp.SPEC.name: mvp.SPEC,
+    vo.SPEC.name: vo.SPEC,
 }
 
 
