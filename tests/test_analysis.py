@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from analysis import compare_engines, reproduce_paper
+from analysis import compare_engines, compare_laws, reproduce_paper
 from ripna_events.store import read_rows
 
 PAPER = ["--tables", "1", "--figs", "", "--densities", "4", "--configs", "ripna,none",
@@ -72,3 +72,40 @@ def test_resumed_engine_comparison_gives_the_same_summary(tmp_path, capsys):
         for kind in ("interval", "paired"):
             assert a["match"][tau][kind]["match"] == b["match"][tau][kind]["match"]
     assert len(read_rows(cut / "runs.jsonl").rows) == len(a["runs"])
+
+
+LAWS_QUICK = ["--seeds", "2", "--densities", "4", "--window", "150", "--workers", "1",
+              "--quiet"]
+
+
+def test_law_comparison_runs_every_law_and_resumes_to_the_same_table(tmp_path, capsys):
+    """The quick comparison runs every law on the same seeds; cut mid-line and resumed,
+    it writes the same table, and its per-run CSV records seed and parameters."""
+    whole, cut = tmp_path / "whole", tmp_path / "cut"
+    assert compare_laws.main([*LAWS_QUICK, "--out-dir", str(whole)]) == 0
+    assert (whole / "compare_laws.png").exists()
+    assert compare_laws.main([*LAWS_QUICK, "--no-plot", "--out-dir", str(cut)]) == 0
+    _tear(cut / "runs.jsonl", 5)
+    capsys.readouterr()
+    assert compare_laws.main([*LAWS_QUICK, "--no-plot", "--out-dir", str(cut), "--resume"]) == 0
+    assert "torn" in capsys.readouterr().err
+
+    def untimed(path):  # the CPU-time column aside
+        rows = path.read_text(encoding="utf-8").splitlines()
+        return [row.rsplit("|", 4)[0] for row in rows]
+
+    assert untimed(cut / "compare_laws.md") == untimed(whole / "compare_laws.md")
+    rows = read_rows(cut / "runs.jsonl").rows
+    assert sorted((r["config"], r["seed"]) for r in rows) == sorted(
+        (c, s) for c in compare_laws.CONFIGS for s in range(2))
+    assert {r["params"]["law"] for r in rows} == {"none", "ripna", "sgta", "mvp", "vo"}
+    lines = (cut / "runs.csv").read_text(encoding="utf-8").splitlines()
+    assert len(lines) == 1 + 2 * len(compare_laws.CONFIGS)
+    assert lines[0].startswith("config,law,density,seed,")
+    assert "gradient" in (cut / "runs.csv").read_text(encoding="utf-8")
+
+
+def test_law_comparison_refuses_unknown_laws(capsys):
+    """An unknown law column is exit 2 with one line."""
+    assert compare_laws.main(["--configs", "ripna,telepathy", "--no-plot"]) == 2
+    assert "telepathy" in capsys.readouterr().err

@@ -1,0 +1,265 @@
+"""Compare the guidance laws on the random-flights test case with the exact event engine.
+
+    python -m analysis.compare_laws                              # 6 laws x 3 densities x 20 seeds
+    python -m analysis.compare_laws --seeds 2 --densities 20     # quick look
+    python -m analysis.compare_laws --resume                     # continue a killed comparison
+
+Every law flies the same seeds, so the same traffic (common random numbers): no avoidance,
+RIPNA with the paper's and the gradient turn rule, SGTA, MVP and VO, each with its default
+parameters. The table gives, per law and density, the mean and 95 % interval over the
+seeds of near misses (and how many began at a spawn), distinct pairs, pair-seconds below
+the near-miss separation, the minimum separation, the mean and median efficiency, the
+overdue flights and the CPU time per run, with the paper's Table I values beside RIPNA
+and SGTA. It is written as markdown and CSV under --out-dir, with every run (seed and
+every parameter) as a JSON line in ``runs.jsonl`` as it finishes and as a CSV row in
+``runs.csv``; ``--resume`` keeps the runs already in ``runs.jsonl`` and runs only the rest.
+The figure (near misses against efficiency, one point per law and density, with 95 %
+intervals) needs matplotlib; without it the data are still written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+from ripna_events import Params, RunResult, estimate, run_many
+from ripna_events.runner import result_from_row
+from ripna_events.store import RunStore, StoreError, resume_plan
+
+from .reproduce_paper import PAPER_T1, _pyplot
+
+# (label, law, overrides) of every column
+CONFIGS: dict[str, tuple[str, str, dict[str, Any]]] = {
+    "none": ("no avoidance", "none", {}),
+    "ripna": ("RIPNA (paper rule)", "ripna", {"rule": "paper"}),
+    "ripna-gradient": ("RIPNA (gradient rule)", "ripna", {"rule": "gradient"}),
+    "sgta": ("SGTA", "sgta", {}),
+    "mvp": ("MVP", "mvp", {}),
+    "vo": ("VO", "vo", {}),
+}
+
+# per-run metrics reported, with the scale they are shown in
+COLUMNS = (("near_misses", "near misses", 1.0), ("near_misses_spawn_born", "at a spawn", 1.0),
+           ("distinct_pairs", "distinct pairs", 1.0), ("pair_seconds", "pair-seconds", 1.0),
+           ("min_separation", "min sep. (mi)", 1.0), ("efficiency", "efficiency %", 100.0),
+           ("efficiency_median", "median eff. %", 100.0),
+           ("overdue_at_end", "overdue", 1.0), ("cpu_s", "CPU s", 1.0))
+
+
+def _value(r: RunResult, key: str) -> float | None:
+    metrics = r.metrics.to_dict()
+    v = metrics[key] if key in metrics else getattr(r, key)
+    return None if v is None else float(v)
+
+
+def _fmt(results: Sequence[RunResult], key: str, scale: float) -> str:
+    vals = [_value(r, key) for r in results]
+    e = estimate(None if v is None else v * scale for v in vals)
+    if e.mean is None:
+        return "-"
+    digits = 1 if key in ("pair_seconds", "cpu_s") and e.mean >= 100 else 2
+    if e.low is None or e.high is None:
+        return f"{e.mean:.{digits}f}"
+    return f"{e.mean:.{digits}f} [{e.low:.{digits}f}, {e.high:.{digits}f}]"
+
+
+def _paper(n: int, config: str) -> tuple[str, str]:
+    """The paper's Table I (near misses, efficiency %) for RIPNA and SGTA columns."""
+    values = PAPER_T1.get(n)
+    if values is None or not (config.startswith("ripna") or config == "sgta"):
+        return "-", "-"
+    if config == "sgta":
+        return f"{values[0]:.2f}", f"{values[2]:.2f}"
+    return f"{values[1]:.2f}", f"{values[3]:.2f}"
+
+
+class Runner:
+    """Runs each (density, law) cell, writing every run to ``runs.jsonl`` as it finishes;
+    resuming, the runs already there are kept."""
+
+    def __init__(self, seeds: Sequence[int], workers: int | None, out: Path, quiet: bool,
+                 resume: bool):
+        self.seeds = list(seeds)
+        self.workers = workers
+        self.quiet = quiet
+        self.store = RunStore.open(out / "runs.jsonl", resume=resume)
+        if self.store.torn:
+            print(f"compare_laws: {self.store.path}: dropped a torn last line (a run cut off "
+                  "mid-write); that run is done again", file=sys.stderr)
+
+    def cell(self, density: int, config: str, base: Params) -> list[RunResult]:
+        label, law, over = CONFIGS[config]
+        p = replace(base, density=density, **over)
+        record = {**p.to_dict(), "law": law}
+        tag = f"N={density}"
+        plan = resume_plan(self.store.rows, record, self.seeds, ignore=(),
+                           belongs=lambda r: r.get("cell") == tag and r.get("config") == config)
+        rows = dict(plan.done)
+
+        def finished(done: int, total: int, r: RunResult) -> None:
+            rows[r.seed] = self.store.append({"cell": tag, "config": config, "params": record,
+                                              **r.to_dict()})
+
+        t0 = time.perf_counter()
+        if plan.missing:
+            run_many(p, plan.missing, law, "event", workers=self.workers, progress=finished)
+        if not self.quiet:
+            kept = f" ({len(plan.done)} kept)" if plan.done else ""
+            print(f"  N={density:<4d} {label:22s} {len(self.seeds)} runs{kept} "
+                  f"{time.perf_counter() - t0:7.1f} s", file=sys.stderr, flush=True)
+        return [result_from_row(rows[s]) for s in self.seeds]
+
+    def close(self) -> None:
+        """Close runs.jsonl (every row is already on disk)."""
+        self.store.close()
+
+
+def table(cells: dict[tuple[int, str], list[RunResult]], seeds: int) -> tuple[list[str],
+                                                                             list[list[str]]]:
+    """The comparison table's header and rows."""
+    header = ["N", "law", *[c[1] for c in COLUMNS], "paper near misses", "paper eff. %"]
+    rows = []
+    for (n, config), res in cells.items():
+        rows.append([str(n), CONFIGS[config][0], *[_fmt(res, k, s) for k, _, s in COLUMNS],
+                     *_paper(n, config)])
+    return header, rows
+
+
+def write_outputs(out: Path, cells: dict[tuple[int, str], list[RunResult]], seeds: int,
+                  base: Params) -> str:
+    """compare_laws.md / .csv (the table) and runs.csv (one row per run)."""
+    header, rows = table(cells, seeds)
+    title = (f"**Guidance laws on the random-flights test case, event engine, {seeds} seeds "
+             "per cell (the same for every law), mean [95 % interval]**")
+    md = [title, "", "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    md += ["| " + " | ".join(row) + " |" for row in rows]
+    text = "\n".join(md) + "\n"
+    (out / "compare_laws.md").write_text(text, encoding="utf-8")
+    with (out / "compare_laws.csv").open("w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        w.writerow(header)
+        w.writerows(rows)
+    defaults = base.to_dict()
+    with (out / "runs.csv").open("w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        w.writerow(["config", "law", "density", "seed", *[k for k, _, _ in COLUMNS],
+                    "wall_s", "params_changed"])
+        for (n, config), res in cells.items():
+            _, law, over = CONFIGS[config]
+            changed = {k: v for k, v in replace(base, density=n, **over).to_dict().items()
+                       if v != defaults[k]}
+            for r in res:
+                w.writerow([config, law, n, r.seed, *[_value(r, k) for k, _, _ in COLUMNS],
+                            r.wall_s, json.dumps(changed, sort_keys=True)])
+    return text
+
+
+def figure(path: Path, cells: dict[tuple[int, str], list[RunResult]], seeds: int) -> None:
+    """Near misses against mean efficiency, one point per law and density (95 % intervals)."""
+    plt = _pyplot()
+    if plt is None:
+        return
+    fig, ax = plt.subplots(figsize=(8, 5.5))
+    markers = {20: "o", 40: "s", 60: "^"}
+    colours = {c: f"C{k}" for k, c in enumerate(CONFIGS)}
+    seen: set[str] = set()
+    for (n, config), res in cells.items():
+        nm = estimate(r.metrics.near_misses for r in res)
+        ef = estimate(None if r.metrics.efficiency is None else 100 * r.metrics.efficiency
+                      for r in res)
+        if nm.mean is None or ef.mean is None:
+            continue
+        xerr = [[ef.mean - (ef.low or ef.mean)], [(ef.high or ef.mean) - ef.mean]]
+        yerr = [[nm.mean - (nm.low or nm.mean)], [(nm.high or nm.mean) - nm.mean]]
+        label = CONFIGS[config][0] if config not in seen else None
+        seen.add(config)
+        ax.errorbar([ef.mean], [max(nm.mean, 0.05)], xerr=xerr, yerr=yerr,
+                    marker=markers.get(n, "D"), color=colours[config], capsize=3, ms=6,
+                    ls="none", label=label)
+        ax.annotate(f"{n}", (ef.mean, max(nm.mean, 0.05)), textcoords="offset points",
+                    xytext=(5, 4), fontsize=7, color=colours[config])
+    ax.set_yscale("log")
+    ax.set(xlabel="mean efficiency (%)", ylabel="near misses per run (log scale)",
+           title=f"Guidance laws, random flights, {seeds} seeds per point "
+                 "(label: density; 95 % intervals)")
+    ax.grid(alpha=0.3, which="both")
+    if seen:
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    print(f"figure written to {path}")
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the comparison; returns an exit code."""
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--seeds", type=int, default=20, help="runs per cell (default 20)")
+    ap.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
+    ap.add_argument("--densities", default="20,40,60", help="densities (default 20,40,60)")
+    ap.add_argument("--configs", default=",".join(CONFIGS),
+                    help="laws, of: " + ", ".join(CONFIGS) + " (default: all)")
+    ap.add_argument("--window", type=float, default=None,
+                    help="measurement window, s (default: the SPEC's 3000 s)")
+    ap.add_argument("--workers", type=int, default=None, help="worker processes")
+    ap.add_argument("--out-dir", default="results/compare_laws", help="where outputs go")
+    ap.add_argument("--figure", default=None,
+                    help="figure path (default OUT_DIR/compare_laws.png)")
+    ap.add_argument("--no-plot", action="store_true", help="write data only, no PNG")
+    ap.add_argument("--quiet", action="store_true")
+    ap.add_argument("--resume", action="store_true",
+                    help="keep the runs already in OUT_DIR/runs.jsonl and run only the rest")
+    ns = ap.parse_args(argv)
+    configs = [c for c in ns.configs.split(",") if c]
+    unknown = [c for c in configs if c not in CONFIGS]
+    if unknown:
+        print(f"compare_laws: unknown law column(s): {', '.join(unknown)}; known: "
+              f"{', '.join(CONFIGS)}", file=sys.stderr)
+        return 2
+    try:
+        densities = [int(x) for x in ns.densities.split(",") if x.strip()]
+        base = Params() if ns.window is None else Params(window=ns.window)
+        base.validate()
+        for n in densities:
+            replace(base, density=n).validate()
+    except ValueError as exc:
+        print(f"compare_laws: {exc}", file=sys.stderr)
+        return 2
+    if ns.seeds < 1:
+        print("compare_laws: --seeds must be at least 1", file=sys.stderr)
+        return 2
+    out = Path(ns.out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    seeds = [ns.seed + k for k in range(ns.seeds)]
+    t0 = time.perf_counter()
+    try:
+        run = Runner(seeds, ns.workers, out, ns.quiet, ns.resume)
+        cells: dict[tuple[int, str], list[RunResult]] = {}
+        try:
+            for n in densities:
+                for c in configs:
+                    cells[(n, c)] = run.cell(n, c, base)
+        finally:
+            run.close()
+    except StoreError as exc:
+        print(f"compare_laws: {exc}", file=sys.stderr)
+        return 2
+    print(write_outputs(out, cells, len(seeds), base))
+    if not ns.no_plot:
+        figure(Path(ns.figure) if ns.figure else out / "compare_laws.png", cells, len(seeds))
+    meta = {"seeds": seeds, "densities": densities, "configs": configs,
+            "params": base.to_dict(), "elapsed_s": time.perf_counter() - t0}
+    (out / "meta.json").write_text(json.dumps(meta, indent=1, sort_keys=True), "utf-8")
+    print(f"done in {meta['elapsed_s']:.0f} s; outputs in {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
