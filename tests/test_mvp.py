@@ -191,7 +191,7 @@ def test_a_lone_aircraft_flies_the_none_trajectory() -> None:
 
 def test_event_and_stepped_engines_agree_as_the_step_shrinks() -> None:
     """An offset head-on pair: event (tau = h) and stepped (dt = h) minimum separation and
-    efficiencies converge. Observed gaps (mi; efficiency): 6e-4, 8e-5, 5e-6 at h = 0.5,
+    efficiencies converge. Observed gaps (mi; efficiency): 6e-4, 9e-5, 9e-7 at h = 0.5,
     0.1, 0.02 s; 7e-4, 1e-4, 1e-5."""
     flights = [rp.toward(0.0, 0.0, 100.0, 0.0), rp.toward(100.0, 1.0, 0.0, 1.0)]
     gaps = []

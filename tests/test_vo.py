@@ -273,8 +273,8 @@ def test_a_lone_aircraft_flies_the_none_trajectory() -> None:
 
 def test_event_and_stepped_engines_agree_as_the_step_shrinks() -> None:
     """An asymmetric crossing: event (tau = h) and stepped (dt = h) minimum separation and
-    efficiencies converge. Observed gaps (mi; efficiency): 2e-4, 3e-7, 3e-9 at h = 0.5,
-    0.1, 0.02 s; 1e-6, 1e-8, 3e-10."""
+    efficiencies converge. Observed gaps (mi; efficiency): 2e-4, 4e-7, 7e-8 at h = 0.5,
+    0.1, 0.02 s; 8e-7, 2e-7, 9e-9."""
     flights = [rp.toward(-50.0, 0.0, 50.0, 0.0), rp.toward(-10.0, -40.0, 10.0, 60.0)]
     gaps = []
     for h in (0.5, 0.1, 0.02):
