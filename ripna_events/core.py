@@ -34,7 +34,6 @@ UNTYPED = frozenset({
     "ripna_events.laws.navigation",
     "ripna_events.laws.ripna",
     "ripna_events.engines.queue",
-    "ripna_events.engines.event",
 })
 """Compiled modules whose annotations are for type checkers only: Cython would read
 ``float`` there as a C double and ``tuple[...]`` as a C tuple. The other modules'

@@ -65,7 +65,7 @@ def test_the_core_is_compiled_under_ci() -> None:
     """CI installs with a C compiler: every module of the core must have been compiled
     (elsewhere a plain-Python install is legitimate and this test says so)."""
     built = compiled()
-    if os.environ.get("CI") != "true" and not all(built.values()):
+    if not os.environ.get("CI") and not all(built.values()):
         pytest.skip("compiled core not built here (plain-Python install)")
     assert all(built.values()), [name for name, ok in built.items() if not ok]
 
