@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from .core import compiled  # first: it swaps in the sources of stale compiled modules
 from .engines.event import EventEngine, RunResult, SimulationError, simulate
 from .laws import LAWS, Command, LawSpec, Observation, Own, get_law
 from .metrics import Estimate, FlightRecord, Incident, Metrics, estimate
@@ -38,6 +39,6 @@ __all__ = [
     "LAWS", "Command", "Estimate", "EventEngine", "Flight", "FlightRecord", "Incident",
     "LawSpec", "Metrics", "Observation", "Own", "ParameterError", "Params", "RunResult",
     "ScenarioError", "SimulationError", "estimate", "get_law", "load_flights", "run_many",
-    "run_one", "simulate", "summarize_runs", "toward",
+    "compiled", "run_one", "simulate", "summarize_runs", "toward",
     "write_replay",
 ]

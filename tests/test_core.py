@@ -13,6 +13,7 @@ import os
 import shutil
 import subprocess
 import sys
+import time
 from dataclasses import replace
 from pathlib import Path
 from types import ModuleType
@@ -120,3 +121,46 @@ def test_every_compiled_module_exists() -> None:
     """core.COMPILED names real modules of the package (setup.py compiles that list)."""
     for name in COMPILED:
         assert importlib.util.find_spec(name) is not None, name
+
+
+def test_a_source_edited_after_compiling_runs_the_core_from_source(tmp_path: Path) -> None:
+    """In a checkout, a compiled module whose source is newer than its compiled file
+    would shadow the edit: the package then runs the whole core from source, and warns."""
+    if not all(compiled().values()):
+        pytest.skip("compiled core not built here")
+    shutil.copytree(PACKAGE, tmp_path / "ripna_events",
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    source = tmp_path / "ripna_events" / "geometry" / "conflict.py"
+    later = time.time() + 10.0  # after every compiled file
+    os.utime(source, (later, later))
+    probe = ("import json, ripna_events as rp\n"
+             "r = rp.simulate(rp.Params(), flights=[rp.toward(0.0, 0.0, 30.0, 0.0)])\n"
+             "print(json.dumps([any(rp.compiled().values()), r.metrics.flights_counted]))")
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    done = subprocess.run([sys.executable, "-c", probe], cwd=tmp_path, env=env,
+                          capture_output=True, text=True, timeout=300, check=True)
+    assert json.loads(done.stdout) == [False, 1]
+    assert "geometry/conflict.py changed since the core was compiled" in done.stderr
+
+
+def test_stale_modules_compares_source_and_compiled_times(tmp_path: Path) -> None:
+    """stale_modules names exactly the modules whose .py is newer than their compiled
+    file; a module with no compiled file is never stale."""
+    from importlib.machinery import EXTENSION_SUFFIXES
+
+    from ripna_events.core import stale_modules
+
+    (tmp_path / "geometry").mkdir()
+    (tmp_path / "laws").mkdir()
+    for rel, source_time, built_time in (("geometry/roots", 200.0, 100.0),
+                                         ("geometry/zem", 100.0, 200.0),
+                                         ("laws/ripna", 300.0, None)):
+        py = tmp_path / f"{rel}.py"
+        py.write_text("")
+        os.utime(py, (source_time, source_time))
+        if built_time is not None:
+            so = tmp_path / f"{rel}{EXTENSION_SUFFIXES[0]}"
+            so.write_text("")
+            os.utime(so, (built_time, built_time))
+    assert stale_modules(tmp_path) == {
+        "ripna_events.geometry.roots": tmp_path / "geometry" / "roots.py"}
