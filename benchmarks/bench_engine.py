@@ -44,7 +44,7 @@ import sys
 import tarfile
 import tempfile
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import NamedTuple
@@ -218,6 +218,15 @@ print(json.dumps({"cpu": time.process_time() - cpu0, "near_misses": r.metrics.ne
 """
 
 
+def _archive(root: Path, rev: str) -> bytes:
+    """The package of git revision ``rev`` of the checkout at ``root``, as a tar archive."""
+    archive = subprocess.run(["git", "-C", str(root), "archive", rev, "ripna_events"],
+                             capture_output=True, check=False)
+    if archive.returncode != 0:
+        raise ValueError(f"git archive {rev!r} failed: {archive.stderr.decode().strip()}")
+    return archive.stdout
+
+
 def _timed_child(tree: Path, seed: int, window: float, law: str) -> float:
     """CPU seconds of one density-60 run of the package found in ``tree``."""
     env = {**os.environ, "PYTHONPATH": str(tree)}
@@ -226,29 +235,40 @@ def _timed_child(tree: Path, seed: int, window: float, law: str) -> float:
     return float(json.loads(out.stdout)["cpu"])
 
 
-def against(rev: str, seeds: Sequence[int], window: float, law: str) -> str:
-    """Density-60 CPU seconds of this tree and of git revision ``rev``, alternated."""
+def _alternate(rev: str, keys: Sequence[int],
+               measure: Callable[[Path, int], float]) -> tuple[list[float], list[float],
+                                                             list[str]]:
+    """``measure(tree, key)`` for each key in this tree and in git revision ``rev``,
+    alternating which goes first: (this tree's values, rev's values, one line per key)."""
     root = Path(__file__).resolve().parents[1]
-    archive = subprocess.run(["git", "-C", str(root), "archive", rev, "ripna_events"],
-                             capture_output=True, check=False)
-    if archive.returncode != 0:
-        raise ValueError(f"git archive {rev!r} failed: {archive.stderr.decode().strip()}")
-    lines = [f"density 60, law {law}, window {window:g} s: CPU s per run, this tree vs {rev}",
-             f"{'seed':>4} {'this':>8} {rev:>10}"]
+    archive = _archive(root, rev)
     mine: list[float] = []
     theirs: list[float] = []
+    rows: list[str] = []
     with tempfile.TemporaryDirectory() as tmp:
-        with tarfile.open(fileobj=io.BytesIO(archive.stdout)) as tar:
+        with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
             tar.extractall(tmp, filter="data")
-        for k, seed in enumerate(seeds):
+        for k, key in enumerate(keys):
             pair = [(root, mine), (Path(tmp), theirs)]
             for tree, into in pair if k % 2 == 0 else pair[::-1]:
-                into.append(_timed_child(tree, seed, window, law))
-            lines.append(f"{seed:4d} {mine[-1]:8.2f} {theirs[-1]:10.2f}")
-            print(lines[-1], file=sys.stderr, flush=True)
+                into.append(measure(tree, key))
+            rows.append(f"{key:6d} {mine[-1]:8.2f} {theirs[-1]:10.2f}")
+            print(rows[-1], file=sys.stderr, flush=True)
+    return mine, theirs, rows
+
+
+def _ratio_line(rev: str, mine: Sequence[float], theirs: Sequence[float]) -> str:
     a, b = sum(mine) / len(mine), sum(theirs) / len(theirs)
-    lines.append(f"mean {a:8.2f} {b:10.2f}   ratio this/{rev} = {a / b:.3f}")
-    return "\n".join(lines)
+    return f"{'mean':6s} {a:8.2f} {b:10.2f}   ratio this/{rev} = {a / b:.3f}"
+
+
+def against(rev: str, seeds: Sequence[int], window: float, law: str) -> str:
+    """Density-60 CPU seconds of this tree and of git revision ``rev``, alternated."""
+    mine, theirs, rows = _alternate(
+        rev, seeds, lambda tree, seed: _timed_child(tree, seed, window, law))
+    return "\n".join([f"density 60, law {law}, window {window:g} s: CPU s per run, "
+                      f"this tree vs {rev}", f"{'seed':>6} {'this':>8} {rev:>10}", *rows,
+                      _ratio_line(rev, mine, theirs)])
 
 
 def _process_cpu(tree: Path, argv: Sequence[str]) -> float:
@@ -265,28 +285,12 @@ def _process_cpu(tree: Path, argv: Sequence[str]) -> float:
 def process_against(rev: str, repeats: int, argv: Sequence[str]) -> str:
     """Whole-process CPU of the command line ``argv`` in this tree and in revision ``rev``,
     alternated ``repeats`` times, and the ratio of the means."""
-    root = Path(__file__).resolve().parents[1]
-    archive = subprocess.run(["git", "-C", str(root), "archive", rev, "ripna_events"],
-                             capture_output=True, check=False)
-    if archive.returncode != 0:
-        raise ValueError(f"git archive {rev!r} failed: {archive.stderr.decode().strip()}")
+    mine, theirs, rows = _alternate(rev, range(repeats),
+                                    lambda tree, _: _process_cpu(tree, argv))
     command = " ".join(["python -m ripna_events.run", *argv])
-    lines = [f"whole-process CPU s of `{command}`, this tree vs {rev}",
-             f"{'repeat':>6} {'this':>8} {rev:>10}"]
-    mine: list[float] = []
-    theirs: list[float] = []
-    with tempfile.TemporaryDirectory() as tmp:
-        with tarfile.open(fileobj=io.BytesIO(archive.stdout)) as tar:
-            tar.extractall(tmp, filter="data")
-        for k in range(repeats):
-            pair = [(root, mine), (Path(tmp), theirs)]
-            for tree, into in pair if k % 2 == 0 else pair[::-1]:
-                into.append(_process_cpu(tree, argv))
-            lines.append(f"{k:6d} {mine[-1]:8.2f} {theirs[-1]:10.2f}")
-            print(lines[-1], file=sys.stderr, flush=True)
-    a, b = sum(mine) / len(mine), sum(theirs) / len(theirs)
-    lines.append(f"mean   {a:8.2f} {b:10.2f}   ratio this/{rev} = {a / b:.3f}")
-    return "\n".join(lines)
+    return "\n".join([f"whole-process CPU s of `{command}`, this tree vs {rev}",
+                      f"{'repeat':>6} {'this':>8} {rev:>10}", *rows,
+                      _ratio_line(rev, mine, theirs)])
 
 
 def main(argv: Sequence[str] | None = None) -> int:
