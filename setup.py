@@ -36,8 +36,10 @@ def _core() -> ModuleType:
 
 CORE = _core()
 
-# no fused multiply-add: the compiled arithmetic rounds exactly as the interpreter's
-FLAGS = [] if sys.platform == "win32" else ["-O2", "-g0", "-ffp-contract=off"]
+# no fused multiply-add: the compiled arithmetic rounds exactly as the interpreter's.
+# -O1: as fast here as -O2 (the time goes to calls between Python objects), and compiles
+# in two thirds of the time
+FLAGS = [] if sys.platform == "win32" else ["-O1", "-g0", "-ffp-contract=off"]
 
 
 class OptionalBuildExt(build_ext):
@@ -71,11 +73,12 @@ def extensions() -> list[Extension]:
         return []
     modules = [Extension(name, [name.replace(".", "/") + ".py"], extra_compile_args=FLAGS)
                for name in CORE.COMPILED]
-    out = []
-    for ext in modules:
-        directives = {"annotation_typing": ext.name not in CORE.UNTYPED}
-        out += cythonize([ext], language_level=3, quiet=True, compiler_directives=directives)
-    return out
+    typed = [ext for ext in modules if ext.name not in CORE.UNTYPED]
+    untyped = [ext for ext in modules if ext.name in CORE.UNTYPED]
+    jobs = os.cpu_count() or 1
+    return (cythonize(typed, language_level=3, quiet=True, nthreads=jobs)
+            + cythonize(untyped, language_level=3, quiet=True, nthreads=jobs,
+                        compiler_directives={"annotation_typing": False}))
 
 
 setup(ext_modules=extensions(), cmdclass={"build_ext": OptionalBuildExt})
