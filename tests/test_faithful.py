@@ -11,7 +11,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from ripna_events.engines import RunResult, simulate
@@ -152,12 +152,16 @@ def test_every_conflict_onset_is_answered_in_time(reaction, n, seed, radius):
 @settings(max_examples=12, deadline=None)
 @given(n=st.integers(3, 6), seed=st.integers(0, 10_000), radius=st.floats(14.0, 30.0),
        rule=st.sampled_from(["paper", "gradient"]))
+@example(n=6, seed=0, radius=14.0, rule="gradient")
 def test_every_conflict_onset_is_answered_in_many_encounters(reaction, n, seed, radius, rule):
     """The onset law over more encounters, both turn rules and both reactions.
 
-    Under the ``validation`` marker, out of CI: in this version's slow run it found a
-    counterexample (up to six aircraft, radii up to 30 mi) that is still to be pinned
-    with ``@example`` and fixed.
+    Under the ``validation`` marker, out of CI. The pinned example still fails with
+    ``reaction = "onset"``: aircraft 2 and 3, mirror images, stop avoiding each other at
+    276.03 s with ZEM at the law's threshold and fly Dubins arcs that keep it there; from
+    297.06 s the law's own test sees a conflict (ZEM below the threshold by less than
+    ``flat_zem``), but the onset search treats such a flat interval as the boundary
+    itself and skips it, so the pair is answered only at the Dubins switch, 300.0 s.
     """
     p = Params(capture=0.1, rule=rule, reaction=reaction)
     res = simulate(p, 0, ring_encounter(n, seed, radius=radius), "ripna", record=True)
