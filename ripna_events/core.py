@@ -64,12 +64,17 @@ class _Sources(importlib.abc.MetaPathFinder):
         return importlib.util.spec_from_file_location(fullname, source) if source else None
 
 
+def source_of(root: Path, name: str) -> Path:
+    """The .py source of module ``name`` of the package whose folder is ``root``."""
+    return root.joinpath(*name.split(".")[1:]).with_suffix(".py")
+
+
 def stale_modules(root: Path) -> dict[str, Path]:
     """The compiled modules under package folder ``root`` whose source is newer than
     their compiled file, with the path of that source."""
     stale = {}
     for name in COMPILED:
-        source = root.joinpath(*name.split(".")[1:]).with_suffix(".py")
+        source = source_of(root, name)
         built = [source.with_suffix(suffix) for suffix in EXTENSION_SUFFIXES]
         built = [b for b in built if b.exists()]
         if built and source.exists() and source.stat().st_mtime > max(
@@ -91,8 +96,7 @@ def use_fresh_sources(root: Path) -> None:
     stale = stale_modules(root)
     if not stale:
         return
-    sources = {name: root.joinpath(*name.split(".")[1:]).with_suffix(".py")
-               for name in COMPILED}
+    sources = {name: source_of(root, name) for name in COMPILED}
     sys.meta_path.insert(0, _Sources(sources))
     names = ", ".join(sorted(str(p.relative_to(root)) for p in stale.values()))
     warnings.warn(f"ripna_events: {names} changed since the core was compiled; running "

@@ -22,7 +22,7 @@ import pytest
 
 import ripna_events
 from ripna_events import LawSpec, Params
-from ripna_events.core import COMPILED, compiled
+from ripna_events.core import COMPILED, compiled, source_of
 from ripna_events.runner import result_digest, run_one
 from ripna_events.scenario import ring_encounter
 
@@ -90,7 +90,7 @@ def test_compiled_and_plain_core_give_identical_results(tmp_path: Path) -> None:
 
 def _plain_module(name: str) -> ModuleType:
     """A fresh, interpreted copy of module ``name`` of the package, from its .py source."""
-    path = PACKAGE.joinpath(*name.split(".")[1:]).with_suffix(".py")
+    path = source_of(PACKAGE, name)
     spec = importlib.util.spec_from_file_location(f"_plain_{name.replace('.', '_')}", path)
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
