@@ -82,7 +82,10 @@ class RunResult:
 
 class Craft:
     """What both engines keep of an airborne aircraft: limits, destination, the segment it
-    flies since ``seg_t0``, its noise stream and until when a committed command holds."""
+    flies since ``seg_t0``, its noise stream and until when a committed command holds.
+
+    Compiled, a class with C fields (``common.pxd``), which the event engine's aircraft
+    extends; plain, a class with these slots."""
 
     __slots__ = ("ident", "v", "r_min", "dest", "seg", "seg_t0", "rng", "committed_until")
 
@@ -158,7 +161,7 @@ def decide(law: LawSpec, ac: Craft, t: float, x: float, y: float, psi: float,
     (:func:`ask_law`) and the observations it was decided on.
     """
     obs = observe(truth, params, ac.rng) if truth is not None else ()
-    own = Own(ac.ident, t, x, y, psi, ac.v, ac.r_min)
+    own = tuple.__new__(Own, (ac.ident, t, x, y, psi, ac.v, ac.r_min))  # Own(...), faster
     cmd = ask_law(law, own, ac.dest, obs, params)
     ac.committed_until = t + cmd.hold if cmd.commit else -math.inf
     return cmd, obs

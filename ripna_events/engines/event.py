@@ -19,11 +19,10 @@ import math
 import time
 from collections.abc import Callable, Sequence
 
+import cython
 import numpy as np
 
-from ..geometry.approach import crossings, first_arrival, min_separation
-from ..geometry.conflict import LawView, first_conflict
-from ..geometry.relative import Relative, motion, separation
+from ..geometry.relative import motion
 from ..geometry.roots import TOUCH
 from ..geometry.segments import Segment, segment_from_state
 from ..laws import get_law
@@ -34,7 +33,6 @@ from ..scenario import Flight, Traffic
 from .broadphase import close_pairs
 from .common import (
     PROGRESS_EVENTS,
-    Craft,
     OpenIncident,
     Progress,
     RunResult,
@@ -46,6 +44,27 @@ from .common import (
 )
 from .queue import KIND_NAMES, Event, EventQueue, Kind
 
+if cython.compiled:
+    from cython.cimports.ripna_events.engines.common import Craft
+    from cython.cimports.ripna_events.geometry.approach import (
+        _min_separation,
+        arrival,
+        crossings_of,
+    )
+    from cython.cimports.ripna_events.geometry.conflict import (
+        LawView,
+        _first_conflict,
+        law_view,
+    )
+    from cython.cimports.ripna_events.geometry.relative import Relative, separation
+    from cython.cimports.ripna_events.geometry.segments import Track
+else:
+    from ..geometry.approach import _min_separation, arrival, crossings_of
+    from ..geometry.conflict import LawView, _first_conflict, law_view
+    from ..geometry.relative import Relative, separation
+    from ..geometry.segments import Track
+    from .common import Craft
+
 NEVER = math.inf
 LINE_HORIZON = 1.0e7  # s: how far ahead a line's arrival is searched
 REPAIR_TOL = 1e-6  # mi: a pair state further off than this from the geometry is repaired
@@ -53,8 +72,10 @@ ZENO_WINDOW = 1e-6  # s: events this close to the first of a run count as one in
 
 
 class _Aircraft(Craft):
+    """An airborne aircraft as the event engine keeps it (C fields in ``event.pxd``)."""
+
     __slots__ = ("end", "version", "mode", "avoiding", "threat", "nbrs", "last_decision",
-                 "pairs", "chain", "motion")
+                 "pairs", "chain", "motion", "track")
 
     def __init__(self, ident: int, flight: Flight, t: float, params: Params, seed: int):
         super().__init__(ident, flight, t, params, seed)
@@ -68,9 +89,12 @@ class _Aircraft(Craft):
         self.pairs: dict[int, _Pair] = {}
         self.chain: list[tuple[Segment, float, float]] | None = None
         self.motion = motion(self.seg)  # of self.seg, kept with it for Relative
+        self.track = Track(self.seg)  # of self.seg: its pose in C
 
 
 class _Pair:
+    """A tracked pair of aircraft, a.ident < b.ident (C fields in ``event.pxd``)."""
+
     __slots__ = ("a", "b", "version", "sensor", "incident", "last", "conflict")
 
     def __init__(self, a: _Aircraft, b: _Aircraft, t: float):
@@ -105,6 +129,18 @@ class EventEngine:
         if params.noisy and self.law.uses_neighbours:
             trigger = "sensor"  # noisy observations are only refreshed at decisions
         self.trigger = trigger
+        self.sensor_trigger = trigger == "sensor"
+        self.conflict_trigger = trigger == "conflict"
+        self.uses_neighbours = self.law.uses_neighbours
+        self.preempts = self.law.preempts
+        p = self.p  # the parameters read per event, kept as fields
+        self.near_miss, self.r_sen, self.r_des = p.near_miss, p.r_sen, p.r_des
+        self.root_tol, self.tau, self.capture = p.root_tol, p.tau, p.capture
+        self.w_floor, self.zem_margin = p.w_floor, p.zem_margin
+        self.flat_zem, self.flat_w = p.flat_zem, p.flat_w
+        self.broadphase_period = p.broadphase_period
+        self.noisy = p.noisy
+        self.max_per_instant = p.max_events_per_instant
         self.vmax = max([params.speed] + [f.speed for f in flights or () if f.speed])
         self.watch = max(params.r_sen, params.near_miss)
         self.q = EventQueue()
@@ -132,7 +168,7 @@ class EventEngine:
         wall0, cpu0 = time.perf_counter(), time.process_time()
         t0 = self.t0 = self.traffic.first_spawn_time()
         self.q.push(t0, Kind.SPAWN, -1)
-        self.next_refresh = t0 + self.p.broadphase_period
+        self.next_refresh = t0 + self.broadphase_period
         self.q.push(self.next_refresh, Kind.BROADPHASE, -1)
         same_t, same_n = -NEVER, 0
         # every kind but WINDOW_END, which ends the loop; bound here so that subclasses'
@@ -155,7 +191,7 @@ class EventEngine:
                 break
             if e.t - same_t <= ZENO_WINDOW:
                 same_n += 1
-                if same_n > self.p.max_events_per_instant:
+                if same_n > self.max_per_instant:
                     raise SimulationError(
                         f"more than {self.p.max_events_per_instant} events at t = {e.t!r} s "
                         f"(last: {KIND_NAMES[e.kind]} of {e.a},{e.b}): a Zeno loop")
@@ -197,37 +233,40 @@ class EventEngine:
     # ------------------------------------------------------------------ decisions
     def _observe(self, other: _Aircraft, t: float) -> Observation:
         """The true state of ``other`` at t, as a law observes it without noise."""
-        x, y, psi = other.seg.pose(t)
-        return Observation(other.ident, x, y, psi, other.v, other.seg.turn_rate)
+        x, y, psi = other.track.pose(t)
+        # Observation(...) without the Python-level __new__ of a NamedTuple
+        return tuple.__new__(Observation,
+                             (other.ident, x, y, psi, other.v, other.track.turn_rate()))
 
     def _truth(self, ac: _Aircraft, t: float) -> list[Observation]:
         """The true states at t of the neighbours of ``ac`` (what it observes, noise aside)."""
         return [self._observe(self.air[j], t) for j in ac.nbrs]
 
     def _decide(self, ac: _Aircraft, t: float) -> None:
-        x, y, psi = ac.seg.pose(t)
-        truth = self._truth(ac, t) if self.law.uses_neighbours else None
+        x, y, psi = ac.track.pose(t)
+        truth = self._truth(ac, t) if self.uses_neighbours else None
         cmd, obs = decide(self.law, ac, t, x, y, psi, truth, self.p)
-        hold = cmd.hold
-        if obs and self.p.noisy and not cmd.commit:
-            hold = min(hold, self.p.tau)
+        hold: float = cmd.hold
+        if obs and self.noisy and not cmd.commit:
+            hold = min(hold, self.tau)
         end = t + hold
-        if self.grid and hold == self.p.tau and not cmd.commit:
+        if self.grid and hold == self.tau and not cmd.commit:
             end = self._tick_after(t)  # periodic re-evaluation on the common grid
         ac.last_decision = t
         self._set_segment(ac, t, segment_from_state(t, x, y, psi, ac.v, cmd.u), end, cmd)
 
     def _tick_after(self, t: float) -> float:
         """The first tick t0 + k tau of the common re-evaluation grid after t (s)."""
-        k = math.floor((t - self.t0) / self.p.tau) + 1
-        tick = self.t0 + k * self.p.tau
+        k = math.floor((t - self.t0) / self.tau) + 1
+        tick = self.t0 + k * self.tau
         while tick <= t:
             k += 1
-            tick = self.t0 + k * self.p.tau
+            tick = self.t0 + k * self.tau
         return tick
 
     def _set_segment(self, ac: _Aircraft, t: float, seg: Segment, end: float,
                      cmd: Command) -> None:
+        pair: _Pair
         for pair in ac.pairs.values():
             self._account(pair, t)
         if self.record:
@@ -236,6 +275,7 @@ class EventEngine:
         ac.seg, ac.seg_t0, ac.end, ac.mode = seg, t, end, cmd.mode
         ac.avoiding, ac.threat = cmd.avoiding, cmd.threat
         ac.motion = motion(seg)
+        ac.track = Track(seg)
         ac.version += 1
         if end < NEVER:
             self.q.push(end, Kind.DECISION, ac.ident, -1, ac.version)
@@ -253,8 +293,8 @@ class EventEngine:
     # ------------------------------------------------------------------ predictions
     def _predict_arrival(self, ac: _Aircraft, t: float) -> None:
         hi = ac.end if ac.end < NEVER else t + LINE_HORIZON
-        ta = first_arrival(ac.seg, ac.dest.x, ac.dest.y, self.p.capture, t, hi,
-                           self.p.root_tol)
+        ta = arrival(ac.track, ac.seg, ac.dest.x, ac.dest.y, self.capture, t, hi,
+                     self.root_tol)
         if ta is not None:
             self.q.push(ta, Kind.ARRIVAL, ac.ident, -1, ac.version)
 
@@ -268,15 +308,15 @@ class EventEngine:
         d = separation(a.motion, b.motion, t)
         # a pair that cannot reach any watched radius within the horizon needs no solve
         reach = (a.v + b.v) * (hi - lo)
-        p = self.p
         self._repair(pair, d, t)
         rel = None  # built only for a pair that needs a search
-        for radius, in_kind, out_kind in ((p.near_miss, Kind.NEAR_IN, Kind.NEAR_OUT),
-                                          (p.r_sen, Kind.SENSOR_IN, Kind.SENSOR_OUT)):
+        radius: float
+        for radius, in_kind, out_kind in ((self.near_miss, Kind.NEAR_IN, Kind.NEAR_OUT),
+                                          (self.r_sen, Kind.SENSOR_IN, Kind.SENSOR_OUT)):
             if abs(d - radius) > reach:
                 continue
             rel = rel or Relative(a.seg, b.seg, a.motion, b.motion)
-            for c in crossings(a.seg, b.seg, radius, lo, hi, p.root_tol, rel=rel):
+            for c in crossings_of(rel, radius, lo, hi, self.root_tol):
                 if c.kind != TOUCH:
                     kind = in_kind if c.kind < 0 else out_kind
                     self.q.push(max(c.t, t), kind, a.ident, b.ident, pair.version)
@@ -295,34 +335,32 @@ class EventEngine:
         root_tol later rather than lost to the once-per-instant rule. docs/design.md says
         why this cannot loop.
         """
-        if self.trigger != "conflict":
+        if not self.conflict_trigger:
             return
         a, b = pair.a, pair.b
-        p = self.p
         holds = self._law_sees(a, b)
         lo = t
         if holds.holds(t):
             if pair.conflict:
                 return
-            if any(ac.last_decision >= t and self._reacts(ac, other, t)
-                   for ac, other in ((a, b), (b, a))):
-                lo = t + 0.5 * p.root_tol
+            if ((a.last_decision >= t and self._reacts(a, b, t))
+                    or (b.last_decision >= t and self._reacts(b, a, t))):
+                lo = t + 0.5 * self.root_tol
         else:
             pair.conflict = False
-        tc = first_conflict(a.seg, b.seg, p.r_des, lo, hi, p.root_tol,
-                            rel=rel or Relative(a.seg, b.seg, a.motion, b.motion),
-                            w_floor=p.w_floor, zem_margin=p.zem_margin, flat_zem=p.flat_zem,
-                            flat_w=p.flat_w, holds=holds)
+        tc = _first_conflict(rel or Relative(a.seg, b.seg, a.motion, b.motion), holds,
+                             self.r_des, lo, hi, self.root_tol, self.zem_margin,
+                             self.w_floor, self.flat_zem, self.flat_w)
         if tc is not None:
             if self.grid:
                 tick = self._tick_after(tc)
-                tc = tick - self.p.tau if tick - self.p.tau >= tc else tick
+                tc = tick - self.tau if tick - self.tau >= tc else tick
             self.q.push(tc, Kind.CONFLICT, a.ident, b.ident, pair.version)
 
     def _law_sees(self, a: _Aircraft, b: _Aircraft) -> LawView:
         """The conflict predicate of the pair as a law computes it from the two poses."""
-        p = self.p
-        return LawView(a.seg, b.seg, a.v, b.v, p.r_des, p.w_floor, p.zem_margin)
+        return law_view(a.track, b.track, a.v, b.v, self.r_des, self.w_floor,
+                        self.zem_margin)
 
     def _reacts(self, ac: _Aircraft, other: _Aircraft, t: float) -> bool:
         """Whether a conflict of ``ac`` with ``other`` beginning at t can change the command
@@ -332,10 +370,10 @@ class EventEngine:
             return True
         if ac.threat == other.ident:
             return False
-        preempts = self.law.preempts
+        preempts = self.preempts
         if preempts is None or ac.threat not in ac.nbrs:
             return True
-        x, y, psi = ac.seg.pose(t)
+        x, y, psi = ac.track.pose(t)
         own = Own(ac.ident, t, x, y, psi, ac.v, ac.r_min)
         return preempts(own, self._observe(other, t), self._observe(self.air[ac.threat], t),
                         self.p)
@@ -346,13 +384,14 @@ class EventEngine:
         Crossings are found to ``root_tol``; a state that is wrong by more than
         REPAIR_TOL miles means an event was lost, which would be a bug: count it.
         """
-        if pair.near != (d < self.p.near_miss) and abs(d - self.p.near_miss) > REPAIR_TOL:
+        near = pair.incident is not None
+        if near != (d < self.near_miss) and abs(d - self.near_miss) > REPAIR_TOL:
             self.repairs += 1
-            if pair.near:
+            if near:
                 self._close(pair, t, censored=False)
             else:
                 self._open(pair, t, spawn_born=False)
-        if pair.sensor != (d < self.p.r_sen) and abs(d - self.p.r_sen) > REPAIR_TOL:
+        if pair.sensor != (d < self.r_sen) and abs(d - self.r_sen) > REPAIR_TOL:
             self.repairs += 1
             self._set_sensor(pair, not pair.sensor)
 
@@ -363,11 +402,14 @@ class EventEngine:
         if t <= lo:
             return
         pair.last = t
-        if not (pair.near or pair.sensor):
-            return
         inc = pair.incident
+        if not (inc is not None or pair.sensor):
+            return
+        a, b = pair.a, pair.b
+        rel: Relative | None = None  # built only for a search
         if inc is not None:
-            ap = min_separation(pair.a.seg, pair.b.seg, lo, t, self.p.root_tol)
+            rel = Relative(a.seg, b.seg, a.motion, b.motion)
+            ap = _min_separation(rel, lo, t, self.root_tol)
             inc.fold(ap.distance, ap.t)
         if self.window_start is None:
             return
@@ -376,15 +418,16 @@ class EventEngine:
             return
         # cheap lower bound first: the separation moves at most V_a + V_b
         mid = 0.5 * (wlo + whi)
-        bound = (separation(pair.a.motion, pair.b.motion, mid)
-                 - (pair.a.v + pair.b.v) * (whi - mid))
+        bound = separation(a.motion, b.motion, mid) - (a.v + b.v) * (whi - mid)
         if bound < self.min_sep:
-            ap = min_separation(pair.a.seg, pair.b.seg, wlo, whi, self.p.root_tol)
+            rel = rel or Relative(a.seg, b.seg, a.motion, b.motion)
+            ap = _min_separation(rel, wlo, whi, self.root_tol)
             self.min_sep = min(self.min_sep, ap.distance)
 
     def _open(self, pair: _Pair, t: float, spawn_born: bool) -> None:
-        pa, pb = pair.a.seg.position(t), pair.b.seg.position(t)
-        pair.incident = OpenIncident(t, math.hypot(pb.x - pa.x, pb.y - pa.y), spawn_born)
+        xa, ya, _ = pair.a.track.pose(t)
+        xb, yb, _ = pair.b.track.pose(t)
+        pair.incident = OpenIncident(t, math.hypot(xb - xa, yb - ya), spawn_born)
 
     def _close(self, pair: _Pair, t: float, censored: bool) -> None:
         inc = pair.incident
@@ -414,7 +457,7 @@ class EventEngine:
 
     def _near_in(self, e: Event) -> bool:
         pair = self._pair_of(e)
-        if pair is None or pair.near:
+        if pair is None or pair.incident is not None:
             return False
         self._account(pair, e.t)
         self._open(pair, e.t, spawn_born=False)
@@ -422,7 +465,7 @@ class EventEngine:
 
     def _near_out(self, e: Event) -> bool:
         pair = self._pair_of(e)
-        if pair is None or not pair.near:
+        if pair is None or pair.incident is None:
             return False
         self._account(pair, e.t)
         self._close(pair, e.t, censored=False)
@@ -434,7 +477,7 @@ class EventEngine:
             return False
         self._account(pair, e.t)
         self._set_sensor(pair, True)
-        if self.trigger == "sensor":
+        if self.sensor_trigger:
             self._ask_both(pair, e.t)
         else:
             self._predict_conflict(pair, e.t, min(pair.a.end, pair.b.end, self.next_refresh))
@@ -446,7 +489,7 @@ class EventEngine:
             return False
         self._account(pair, e.t)
         self._set_sensor(pair, False)
-        if self.trigger == "sensor":
+        if self.sensor_trigger:
             self._ask_both(pair, e.t)
         else:
             self._lost_threat(pair.a, pair.b.ident, e.t)
@@ -479,9 +522,9 @@ class EventEngine:
             if self._may_decide(ac, t):
                 self._decide(ac, t)
 
-    def _lost_threat(self, ac: _Aircraft, gone: int, t: float) -> None:
+    def _lost_threat(self, ac: _Aircraft, gone: cython.long, t: float) -> None:
         """``gone`` left the neighbours of ``ac``: re-decide if it was the threat avoided."""
-        if (self.trigger == "conflict" and ac.avoiding and ac.threat == gone
+        if (self.conflict_trigger and ac.avoiding and ac.threat == gone
                 and self._may_decide(ac, t)):
             self._decide(ac, t)
 
@@ -501,7 +544,7 @@ class EventEngine:
         partners = []
         for other_id, pair in sorted(ac.pairs.items()):
             self._account(pair, t)
-            if pair.near:
+            if pair.incident is not None:
                 self._close(pair, t, censored=False)
             other = self.air[other_id]
             del other.pairs[ac.ident]
@@ -524,20 +567,21 @@ class EventEngine:
         self.next_id += 1
         record_spawn(self.flights, ac, t, flight, self.p)
         track = self.watch + 2.0 * self.vmax * max(0.0, self.next_refresh - t) + 1e-6
+        other: _Aircraft
         for other in sorted(self.air.values(), key=lambda a: a.ident):
-            po = other.seg.position(t)
-            d = math.hypot(po.x - flight.x, po.y - flight.y)
+            xo, yo, _ = other.track.pose(t)
+            d = math.hypot(xo - flight.x, yo - flight.y)
             if d < track:
                 pair = _Pair(ac, other, t)
                 ac.pairs[other.ident] = pair
                 other.pairs[ac.ident] = pair
-                if d < self.p.r_sen:
+                if d < self.r_sen:
                     self._set_sensor(pair, True)
-                if d < self.p.near_miss:
+                if d < self.near_miss:
                     self._open(pair, t, spawn_born=True)
         self.air[ac.ident] = ac
         self._decide(ac, t)
-        if self.trigger == "sensor":
+        if self.sensor_trigger:
             for j in sorted(ac.nbrs):
                 other = self.air[j]
                 if self._may_decide(other, t):
@@ -553,9 +597,9 @@ class EventEngine:
 
     def _broadphase(self, e: Event) -> bool:
         t = e.t
-        self.next_refresh = t + self.p.broadphase_period
+        self.next_refresh = t + self.broadphase_period
         self.q.push(self.next_refresh, Kind.BROADPHASE, -1)
-        track = self.watch + 2.0 * self.vmax * self.p.broadphase_period + 1e-6
+        track = self.watch + 2.0 * self.vmax * self.broadphase_period + 1e-6
         ids = sorted(self.air)
         pos = [self.air[i].seg.position(t) for i in ids]
         xs = np.fromiter((pt.x for pt in pos), float, len(pos))

@@ -24,9 +24,11 @@ from .segments import Segment, fixed_point
 if cython.compiled:
     from cython.cimports.ripna_events.geometry.relative import Relative, hypot
     from cython.cimports.ripna_events.geometry.roots import Smooth, _isolate
+    from cython.cimports.ripna_events.geometry.segments import Track
 else:
     from .relative import Relative, hypot
     from .roots import Smooth, _isolate
+    from .segments import Track
 
 
 class Approach(NamedTuple):
@@ -136,6 +138,12 @@ def crossings(sa: Segment, sb: Segment, radius: float, t_lo: float, t_hi: float,
     """
     if rel is None:  # callers that query one pair several times pass it in
         rel = Relative(sa, sb)
+    return crossings_of(rel, radius, t_lo, t_hi, tol)
+
+
+def crossings_of(rel: Relative, radius: float, t_lo: float, t_hi: float,
+                 tol: float) -> list[Crossing]:
+    """:func:`crossings` of the pair whose relative motion is ``rel``."""
     if rel.straight:
         return _straight_crossings(rel, radius, t_lo, t_hi, tol)
     r2: cython.double = radius * radius
@@ -156,11 +164,19 @@ def first_arrival(seg: Segment, dest_x: float, dest_y: float, capture: float, t_
     >>> first_arrival(Line(0.0, 0.0, 1.0, 0.0, 1.0), 10.0, 0.0, 1.0, 0.0, 20.0)
     10.0
     """
-    pos = seg.position(t_lo)
-    gap: cython.double = hypot(pos.x - dest_x, pos.y - dest_y) - capture
+    return arrival(Track(seg), seg, dest_x, dest_y, capture, t_lo, t_hi, tol)
+
+
+def arrival(track: Track, seg: Segment, dest_x: float, dest_y: float, capture: float,
+            t_lo: float, t_hi: float, tol: float) -> float | None:
+    """:func:`first_arrival` of ``seg``, whose :class:`Track` the caller keeps."""
+    x: cython.double
+    y: cython.double
+    x, y, _ = track.pose(t_lo)
+    gap: cython.double = hypot(x - dest_x, y - dest_y) - capture
     if gap <= 0.0:
         return t_lo
-    if gap > seg.v * (t_hi - t_lo):
+    if gap > track.v * (t_hi - t_lo):
         return None  # too far to arrive in time
     for c in crossings(seg, fixed_point(dest_x, dest_y), capture, t_lo, t_hi, tol):
         if c.kind <= 0:  # ENTRY or TOUCH

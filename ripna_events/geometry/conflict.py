@@ -18,30 +18,28 @@ from collections.abc import Callable
 import cython
 
 from .roots import MAX_NODES, IsolationError
-from .segments import Arc, Segment
+from .segments import Segment
 from .zem import FLAT_W, FLAT_ZEM, W_FLOOR, ZEM_MARGIN
 
 if cython.compiled:
     from cython.cimports.ripna_events.geometry.relative import Relative, hypot
     from cython.cimports.ripna_events.geometry.roots import Smooth, _newton_bracketed
-    from cython.cimports.ripna_events.geometry.segments import arc_pose, line_pose
+    from cython.cimports.ripna_events.geometry.segments import Track
     from cython.cimports.ripna_events.geometry.zem import in_conflict, relative_state
 else:
     from .relative import Relative, hypot
     from .roots import Smooth, _newton_bracketed
-    from .segments import arc_pose, line_pose
+    from .segments import Track
     from .zem import in_conflict, relative_state
 
 _MAX_NODES = cython.declare(cython.long, MAX_NODES)
 _STACK = cython.declare(cython.int, 256)  # intervals held at once (depth ~ log2(span / tol))
 
 
-@cython.cclass
 class View:
     """A conflict predicate of a pair in time (:meth:`holds`), which the onset search
     :func:`first_conflict` decides by. Subclass it, or pass a plain function."""
 
-    @cython.ccall
     def holds(self, t: cython.double) -> cython.bint:
         """Whether the pair is in conflict at t."""
         raise NotImplementedError
@@ -84,65 +82,36 @@ class _RelativeView(View):
                            self.zem_margin)
 
 
-@cython.final
-@cython.cclass
-class _Track:
-    """One segment's pose at t, computed as :meth:`Line.pose` and :meth:`Arc.pose` do."""
-
-    arc = cython.declare(cython.bint)
-    t0 = cython.declare(cython.double)
-    x = cython.declare(cython.double)  # x0 of a line, cx of an arc
-    y = cython.declare(cython.double)
-    angle = cython.declare(cython.double)  # psi of a line, phase0 of an arc
-    r = cython.declare(cython.double)
-    sense = cython.declare(cython.double)
-    v = cython.declare(cython.double)
-
-    def __init__(self, seg: Segment) -> None:
-        self.t0, self.v = seg.t0, seg.v
-        if isinstance(seg, Arc):
-            self.arc = True
-            self.x, self.y, self.angle, self.r, self.sense = (seg.cx, seg.cy, seg.phase0,
-                                                              seg.r, seg.sense)
-        else:
-            self.arc = False
-            self.x, self.y, self.angle, self.r, self.sense = seg.x0, seg.y0, seg.psi, 0.0, 0.0
-
-    @cython.cfunc
-    def pose(self, t: cython.double) -> tuple[cython.double, cython.double, cython.double]:
-        if self.arc:
-            return arc_pose(self.t0, self.x, self.y, self.r, self.sense, self.angle, self.v, t)
-        return line_pose(self.t0, self.x, self.y, self.angle, self.v, t)
-
-
-@cython.final
-@cython.cclass
 class LawView(View):
     """A pair's conflict predicate as a law computes it from the two poses: the
     :func:`in_conflict` of the :func:`relative_state` of segments ``sa`` and ``sb``
     (speeds ``va``, ``vb``) at t, bit for bit."""
 
-    ta = cython.declare(_Track)
-    tb = cython.declare(_Track)
-    va = cython.declare(cython.double)
-    vb = cython.declare(cython.double)
-    r_des = cython.declare(cython.double)
-    w_floor = cython.declare(cython.double)
-    zem_margin = cython.declare(cython.double)
-
     def __init__(self, sa: Segment, sb: Segment, va: float, vb: float, r_des: float,
                  w_floor: float, zem_margin: float) -> None:
-        self.ta, self.tb = _Track(sa), _Track(sb)
+        self.ta, self.tb = Track(sa), Track(sb)
         self.va, self.vb = va, vb
         self.r_des, self.w_floor, self.zem_margin = r_des, w_floor, zem_margin
 
-    @cython.ccall
     def holds(self, t: cython.double) -> cython.bint:
         a = self.ta.pose(t)
         b = self.tb.pose(t)
         k = relative_state(a[0], a[1], a[2], self.va, b[0], b[1], b[2], self.vb)
         return in_conflict(k[0], k[1], k[2], k[3], self.r_des, self.w_floor,
                            self.zem_margin)
+
+
+@cython.cfunc
+def law_view(ta: Track, tb: Track, va: cython.double, vb: cython.double,
+             r_des: cython.double, w_floor: cython.double,
+             zem_margin: cython.double) -> LawView:
+    """The :class:`LawView` of two segments from their :class:`Track` s, which a caller
+    that keeps one per segment builds only once."""
+    view: LawView = LawView.__new__(LawView)
+    view.ta, view.tb = ta, tb
+    view.va, view.vb = va, vb
+    view.r_des, view.w_floor, view.zem_margin = r_des, w_floor, zem_margin
+    return view
 
 
 @cython.final

@@ -20,7 +20,14 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from .segments import TWO_PI, wrap_angle
+import cython
+
+from .segments import TWO_PI
+
+if cython.compiled:
+    from cython.cimports.ripna_events.geometry.segments import wrap_angle
+else:
+    from .segments import wrap_angle
 
 INSIDE_TOL = 1e-9  # relative: D counts as strictly inside C+ when rho < r (1 - INSIDE_TOL)
 
@@ -41,7 +48,15 @@ class DubinsPlan(NamedTuple):
     length: float
 
 
-def _advance(sense: int, start: float, target: float) -> float:
+@cython.cfunc
+def _plan(kind: str, sense: int, first_arc: float, handover: float,
+          length: float) -> DubinsPlan:
+    """DubinsPlan(...) without the Python-level __new__ of a NamedTuple."""
+    return tuple.__new__(DubinsPlan, (kind, sense, first_arc, handover, length))
+
+
+@cython.cfunc
+def _advance(sense: cython.int, start: float, target: float) -> float:
     """Phase advance in [0, 2 pi) from ``start`` to ``target`` turning with ``sense``."""
     d = math.fmod(sense * (target - start), TWO_PI)
     if d < 0.0:
@@ -51,7 +66,8 @@ def _advance(sense: int, start: float, target: float) -> float:
     return d
 
 
-def _phase_for_error(sense: int, cx: float, cy: float, r: float, dx: float, dy: float,
+@cython.cfunc
+def _phase_for_error(sense: cython.int, cx: float, cy: float, r: float, dx: float, dy: float,
                      eps: float) -> float:
     """Phase on circle (cx, cy, r) turning with ``sense`` where the heading error is eps."""
     rho = math.hypot(dx - cx, dy - cy)
@@ -61,6 +77,7 @@ def _phase_for_error(sense: int, cx: float, cy: float, r: float, dx: float, dy: 
     return beta - gamma - sense * (math.pi / 2 + eps)
 
 
+@cython.ccall
 def plan(x: float, y: float, psi: float, v: float, r: float, dx: float, dy: float,
          eps: float = 0.0, straight_tol: float = 1e-9) -> DubinsPlan:
     """Dubins path with free terminal heading from (x, y, psi) to (dx, dy).
@@ -75,7 +92,7 @@ def plan(x: float, y: float, psi: float, v: float, r: float, dx: float, dy: floa
     dist = math.hypot(ex, ey)
     err = wrap_angle(math.atan2(ey, ex) - psi)
     if abs(err) <= straight_tol or dist == 0.0:
-        return DubinsPlan("S", 0, 0.0, 0.0, dist)
+        return _plan("S", 0, 0.0, 0.0, dist)
     s = 1 if err > 0.0 else -1
     nx, ny = -s * math.sin(psi), s * math.cos(psi)  # unit normal toward the D side
     cpx, cpy = x + r * nx, y + r * ny
@@ -90,7 +107,7 @@ def plan(x: float, y: float, psi: float, v: float, r: float, dx: float, dy: floa
         else:
             hand = _advance(s, phase0_p, _phase_for_error(s, cpx, cpy, r, dx, dy, eps))
             handover = min(hand, tangent) * speed_scale
-        return DubinsPlan("CS", s, tangent * speed_scale, handover, length)
+        return _plan("CS", s, tangent * speed_scale, handover, length)
     # D strictly inside C+: first along C- (sense -s)
     cmx, cmy = x - r * nx, y - r * ny
     rho_m = math.hypot(dx - cmx, dy - cmy)
@@ -111,7 +128,7 @@ def plan(x: float, y: float, psi: float, v: float, r: float, dx: float, dy: floa
         handover = (first + max(0.0, second - 2.0 * eps)) * speed_scale
     else:
         handover = math.inf
-    return DubinsPlan("CC", -s, first * speed_scale, handover, r * (first + second))
+    return _plan("CC", -s, first * speed_scale, handover, r * (first + second))
 
 
 def path_length(x: float, y: float, psi: float, r: float, dx: float, dy: float) -> float:

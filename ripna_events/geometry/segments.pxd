@@ -6,3 +6,11 @@ cdef (double, double, double) line_pose(double t0, double x0, double y0, double 
                                         double v, double t)
 cdef (double, double, double) arc_pose(double t0, double cx, double cy, double r,
                                        double sense, double phase0, double v, double t)
+
+
+cdef class Track:
+    cdef readonly bint arc
+    cdef readonly double t0, x, y, angle, r, sense, v
+
+    cdef (double, double, double) pose(self, double t)
+    cdef double turn_rate(self)

@@ -234,3 +234,31 @@ def segment_from_state(t: float, x: float, y: float, psi: float, v: float, u: fl
 def fixed_point(x: float, y: float) -> Line:
     """A motionless segment at (x, y), for crossing times against a destination."""
     return Line(0.0, x, y, 0.0, 0.0)
+
+
+class Track:
+    """One segment's pose at t, computed as :meth:`Line.pose` and :meth:`Arc.pose` do,
+    from its fields held as C doubles (``segments.pxd``): x, y are x0, y0 of a line and
+    cx, cy of an arc, angle its psi or phase0; r and sense are 0 on a line."""
+
+    def __init__(self, seg: Line | Arc) -> None:
+        self.t0, self.v = seg.t0, seg.v
+        if isinstance(seg, Arc):
+            self.arc = True
+            self.x, self.y, self.angle, self.r, self.sense = (seg.cx, seg.cy, seg.phase0,
+                                                              seg.r, float(seg.sense))
+        else:
+            self.arc = False
+            self.x, self.y, self.angle, self.r, self.sense = seg.x0, seg.y0, seg.psi, 0.0, 0.0
+
+    def pose(self, t: cython.double) -> tuple[cython.double, cython.double, cython.double]:
+        """(x, y, heading) at t, bit for bit the segment's own ``pose(t)``."""
+        if self.arc:
+            return arc_pose(self.t0, self.x, self.y, self.r, self.sense, self.angle, self.v, t)
+        return line_pose(self.t0, self.x, self.y, self.angle, self.v, t)
+
+    def turn_rate(self) -> cython.double:
+        """Heading rate (rad/s), bit for bit the segment's own ``turn_rate``."""
+        if self.arc:
+            return self.sense * self.v / self.r
+        return 0.0

@@ -6,3 +6,4 @@ cpdef bint in_conflict(double rx, double ry, double wx, double wy, double r_des,
 cpdef (double, double, double, double) relative_state(
     double xa, double ya, double psi_a, double va, double xb, double yb, double psi_b,
     double vb)
+cpdef predict(double rx, double ry, double wx, double wy)

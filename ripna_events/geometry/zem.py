@@ -37,6 +37,7 @@ class Prediction(NamedTuple):
     los_rate: float
 
 
+@cython.ccall
 def predict(rx: float, ry: float, wx: float, wy: float) -> Prediction:
     """Time-to-go, ZEM and LOS rate of a pair from relative position r and velocity w.
 
@@ -47,11 +48,12 @@ def predict(rx: float, ry: float, wx: float, wy: float) -> Prediction:
     rr = rx * rx + ry * ry
     cross = rx * wy - ry * wx
     los = cross / rr if rr > 0.0 else 0.0
+    # tuple.__new__(Prediction, ...) is Prediction(...) without its Python-level __new__
     if ww == 0.0:
-        return Prediction(0.0, math.sqrt(rr), los)
+        return tuple.__new__(Prediction, (0.0, math.sqrt(rr), los))
     t_go = -(rx * wx + ry * wy) / ww
     # |r + w t_go| = |r x w| / |w|: exact and free of cancellation
-    return Prediction(t_go, abs(cross) / math.sqrt(ww), los)
+    return tuple.__new__(Prediction, (t_go, abs(cross) / math.sqrt(ww), los))
 
 
 W_FLOOR = 1e-6  # mi/s: default floor of the relative speed of a conflict (Params.w_floor)

@@ -11,10 +11,16 @@ from __future__ import annotations
 
 import math
 
-from ..geometry import dubins
+import cython
+
 from ..geometry.segments import Point, wrap_angle
 from ..params import Params
 from .base import Command, Own
+
+if cython.compiled:  # the same function, called at C level
+    from cython.cimports.ripna_events.geometry.dubins import plan as dubins_plan
+else:
+    from ..geometry.dubins import plan as dubins_plan
 
 MIN_HOLD = 1e-9  # s: a Dubins phase shorter than this is taken as already finished
 
@@ -33,7 +39,7 @@ def navigate(own: Own, dest: Point, params: Params) -> Command:
     omega = own.omega_max
     if abs(err) < params.epsilon:
         return _tail(err, omega, params)
-    plan = dubins.plan(own.x, own.y, own.psi, own.v, own.r_min, dest.x, dest.y,
+    plan = dubins_plan(own.x, own.y, own.psi, own.v, own.r_min, dest.x, dest.y,
                        params.epsilon, params.straight_tol)
     if plan.kind == "CC" and plan.first_arc > MIN_HOLD:
         return Command(plan.sense * omega, plan.first_arc, "dubins")

@@ -17,11 +17,18 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+import cython
+
 from ..geometry.segments import Point
-from ..geometry.zem import Prediction, in_conflict, predict, relative_state
+from ..geometry.zem import Prediction
 from ..params import Params
 from .base import Command, LawSpec, Observation, Own
 from .navigation import navigate
+
+if cython.compiled:  # the same functions, called at C level
+    from cython.cimports.ripna_events.geometry.zem import in_conflict, predict, relative_state
+else:
+    from ..geometry.zem import in_conflict, predict, relative_state
 
 
 def conflict(own: Own, obs: Observation, params: Params) -> Prediction | None:

@@ -1,0 +1,7 @@
+# C declarations of common.py, for the compiled event engine that cimports Craft; see
+# docs/design.md, "The compiled core".
+
+cdef class Craft:
+    cdef public long ident
+    cdef public double v, r_min, committed_until
+    cdef public object dest, seg, seg_t0, rng
