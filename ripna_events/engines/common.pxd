@@ -5,3 +5,8 @@ cdef class Craft:
     cdef public long ident
     cdef public double v, r_min, committed_until
     cdef public object dest, seg, seg_t0, rng
+
+
+cpdef object ask_law(object law, object own, object dest, object observations, object params)
+cpdef tuple decide(object law, Craft ac, double t, double x, double y, double psi,
+                   object truth, object params)

@@ -2,6 +2,7 @@
 # helpers the handlers call at C level; see docs/design.md, "The compiled core".
 
 from ripna_events.engines.common cimport Craft
+from ripna_events.engines.queue cimport EventQueue
 from ripna_events.geometry.conflict cimport LawView
 from ripna_events.geometry.relative cimport Motion, Relative
 from ripna_events.geometry.segments cimport Track
@@ -27,7 +28,8 @@ cdef class _Pair:
 
 
 cdef class EventEngine:
-    cdef public object p, progress, law, traffic, trigger, q, window_start, preempts
+    cdef public object p, progress, law, traffic, trigger, window_start, preempts
+    cdef public EventQueue q
     cdef public long seed, next_id, stale, repairs, max_per_instant
     cdef public bint record, grid, noisy, uses_neighbours, sensor_trigger, conflict_trigger
     cdef public double vmax, watch, next_refresh, window_end, min_sep, now, delta, t0
@@ -44,6 +46,8 @@ cdef class EventEngine:
     cdef _chain_append(self, _Aircraft ac, double t)
     cdef _predict_arrival(self, _Aircraft ac, double t)
     cdef _predict_pair(self, _Pair pair, double t)
+    cdef _push_crossings(self, _Pair pair, Relative rel, double radius, object in_kind,
+                         object out_kind, double t, double lo, double hi)
     cdef _predict_conflict(self, _Pair pair, double t, double hi, Relative rel=*)
     cdef LawView _law_sees(self, _Aircraft a, _Aircraft b)
     cdef bint _reacts(self, _Aircraft ac, _Aircraft other, double t) except -1

@@ -22,9 +22,8 @@ from collections.abc import Callable, Sequence
 import cython
 import numpy as np
 
-from ..geometry.relative import motion
 from ..geometry.roots import TOUCH
-from ..geometry.segments import Segment, segment_from_state
+from ..geometry.segments import Segment
 from ..laws import get_law
 from ..laws.base import Command, LawSpec, Observation, Own
 from ..metrics import FlightRecord, Incident
@@ -37,15 +36,15 @@ from .common import (
     Progress,
     RunResult,
     SimulationError,
-    decide,
     make_result,
     record_arrival,
     record_spawn,
 )
-from .queue import KIND_NAMES, Event, EventQueue, Kind
+from .queue import KIND_NAMES, Event, Kind
 
 if cython.compiled:
-    from cython.cimports.ripna_events.engines.common import Craft
+    from cython.cimports.ripna_events.engines.common import Craft, decide
+    from cython.cimports.ripna_events.engines.queue import EventQueue
     from cython.cimports.ripna_events.geometry.approach import (
         _min_separation,
         arrival,
@@ -56,16 +55,22 @@ if cython.compiled:
         _first_conflict,
         law_view,
     )
-    from cython.cimports.ripna_events.geometry.relative import Relative, separation
-    from cython.cimports.ripna_events.geometry.segments import Track
+    from cython.cimports.ripna_events.geometry.relative import Relative, motion, separation
+    from cython.cimports.ripna_events.geometry.segments import Track, segment_from_state
 else:
     from ..geometry.approach import _min_separation, arrival, crossings_of
     from ..geometry.conflict import LawView, _first_conflict, law_view
-    from ..geometry.relative import Relative, separation
-    from ..geometry.segments import Track
-    from .common import Craft
+    from ..geometry.relative import Relative, motion, separation
+    from ..geometry.segments import Track, segment_from_state
+    from .common import Craft, decide
+    from .queue import EventQueue
 
 NEVER = math.inf
+# the kinds, looked up once
+NEAR_OUT, NEAR_IN, SENSOR_OUT, SENSOR_IN = (Kind.NEAR_OUT, Kind.NEAR_IN, Kind.SENSOR_OUT,
+                                            Kind.SENSOR_IN)
+ARRIVAL, SPAWN, CONFLICT, DECISION = Kind.ARRIVAL, Kind.SPAWN, Kind.CONFLICT, Kind.DECISION
+BROADPHASE, WINDOW_END = Kind.BROADPHASE, Kind.WINDOW_END
 LINE_HORIZON = 1.0e7  # s: how far ahead a line's arrival is searched
 REPAIR_TOL = 1e-6  # mi: a pair state further off than this from the geometry is repaired
 ZENO_WINDOW = 1e-6  # s: events this close to the first of a run count as one instant
@@ -186,7 +191,7 @@ class EventEngine:
             e = self.q.pop()
             if e.t > self.window_end:
                 break
-            if e.kind == Kind.WINDOW_END:
+            if e.kind == WINDOW_END:
                 end = e.t
                 break
             if e.t - same_t <= ZENO_WINDOW:
@@ -257,7 +262,7 @@ class EventEngine:
 
     def _tick_after(self, t: float) -> float:
         """The first tick t0 + k tau of the common re-evaluation grid after t (s)."""
-        k = math.floor((t - self.t0) / self.tau) + 1
+        k: cython.long = math.floor((t - self.t0) / self.tau) + 1
         tick = self.t0 + k * self.tau
         while tick <= t:
             k += 1
@@ -278,7 +283,7 @@ class EventEngine:
         ac.track = Track(seg)
         ac.version += 1
         if end < NEVER:
-            self.q.push(end, Kind.DECISION, ac.ident, -1, ac.version)
+            self.q.push(end, DECISION, ac.ident, -1, ac.version)
         self._predict_arrival(ac, t)
         for pair in ac.pairs.values():
             self._predict_pair(pair, t)
@@ -296,7 +301,7 @@ class EventEngine:
         ta = arrival(ac.track, ac.seg, ac.dest.x, ac.dest.y, self.capture, t, hi,
                      self.root_tol)
         if ta is not None:
-            self.q.push(ta, Kind.ARRIVAL, ac.ident, -1, ac.version)
+            self.q.push(ta, ARRIVAL, ac.ident, -1, ac.version)
 
     def _predict_pair(self, pair: _Pair, t: float) -> None:
         pair.version += 1
@@ -309,19 +314,23 @@ class EventEngine:
         # a pair that cannot reach any watched radius within the horizon needs no solve
         reach = (a.v + b.v) * (hi - lo)
         self._repair(pair, d, t)
-        rel = None  # built only for a pair that needs a search
-        radius: float
-        for radius, in_kind, out_kind in ((self.near_miss, Kind.NEAR_IN, Kind.NEAR_OUT),
-                                          (self.r_sen, Kind.SENSOR_IN, Kind.SENSOR_OUT)):
-            if abs(d - radius) > reach:
-                continue
+        rel: Relative | None = None  # built only for a pair that needs a search
+        if abs(d - self.near_miss) <= reach:
+            rel = Relative(a.seg, b.seg, a.motion, b.motion)
+            self._push_crossings(pair, rel, self.near_miss, NEAR_IN, NEAR_OUT, t, lo, hi)
+        if abs(d - self.r_sen) <= reach:
             rel = rel or Relative(a.seg, b.seg, a.motion, b.motion)
-            for c in crossings_of(rel, radius, lo, hi, self.root_tol):
-                if c.kind != TOUCH:
-                    kind = in_kind if c.kind < 0 else out_kind
-                    self.q.push(max(c.t, t), kind, a.ident, b.ident, pair.version)
+            self._push_crossings(pair, rel, self.r_sen, SENSOR_IN, SENSOR_OUT, t, lo, hi)
         if pair.sensor:
             self._predict_conflict(pair, t, hi, rel)
+
+    def _push_crossings(self, pair: _Pair, rel: Relative, radius: float, in_kind: Kind,
+                        out_kind: Kind, t: float, lo: float, hi: float) -> None:
+        """Schedule the pair's crossings of ``radius`` over [lo, hi] (none before t)."""
+        for c in crossings_of(rel, radius, lo, hi, self.root_tol):
+            if c.kind != TOUCH:
+                kind = in_kind if c.kind < 0 else out_kind
+                self.q.push(max(c.t, t), kind, pair.a.ident, pair.b.ident, pair.version)
 
     def _predict_conflict(self, pair: _Pair, t: float, hi: float,
                           rel: Relative | None = None) -> None:
@@ -355,7 +364,7 @@ class EventEngine:
             if self.grid:
                 tick = self._tick_after(tc)
                 tc = tick - self.tau if tick - self.tau >= tc else tick
-            self.q.push(tc, Kind.CONFLICT, a.ident, b.ident, pair.version)
+            self.q.push(tc, CONFLICT, a.ident, b.ident, pair.version)
 
     def _law_sees(self, a: _Aircraft, b: _Aircraft) -> LawView:
         """The conflict predicate of the pair as a law computes it from the two poses."""

@@ -51,7 +51,8 @@ class Event(NamedTuple):
 
 
 class EventQueue:
-    """A priority queue of :class:`Event` on a binary heap (``heapq``).
+    """A priority queue of :class:`Event` on a binary heap (``heapq``); compiled, a class
+    with C fields and methods (``queue.pxd``).
 
     Keys are unique, so the order of pops is the total order of the keys, whatever the
     order of pushes. ``benchmarks/bench_queue.py`` measures it against a

@@ -4,6 +4,7 @@
 cdef double hypot(double x, double y)
 cdef double _distance(Motion ma, Motion mb, double t)
 cpdef double separation(Motion ma, Motion mb, double t)
+cpdef Motion motion(object seg)
 
 
 cdef class Motion:

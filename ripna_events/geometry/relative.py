@@ -51,6 +51,7 @@ class Motion:
         self.t0, self.r, self.th0, self.om = t0, r, th0, om
 
 
+@cython.ccall
 def motion(seg: Segment) -> Motion:
     """The :class:`Motion` of one segment."""
     v: cython.double

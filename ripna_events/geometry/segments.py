@@ -213,6 +213,7 @@ class Arc(NamedTuple):
 Segment = Line | Arc
 
 
+@cython.ccall
 def segment_from_state(t: float, x: float, y: float, psi: float, v: float, u: float) -> Segment:
     """The segment flown from state (x, y, psi) at time t with speed v and turn rate u.
 
@@ -222,13 +223,14 @@ def segment_from_state(t: float, x: float, y: float, psi: float, v: float, u: fl
     >>> (seg.cx, seg.cy, seg.r, seg.sense)
     (0.0, 2.0, 2.0, 1)
     """
+    # tuple.__new__(Line, ...) is Line(...) without its Python-level __new__
     if u == 0.0 or v == 0.0:
-        return Line(t, x, y, psi, v)
+        return tuple.__new__(Line, (t, x, y, psi, v))
     sense = 1 if u > 0.0 else -1
     r = v / abs(u)
     cx = x - sense * r * math.sin(psi)
     cy = y + sense * r * math.cos(psi)
-    return Arc(t, cx, cy, r, sense, psi - sense * (math.pi / 2), v)
+    return tuple.__new__(Arc, (t, cx, cy, r, sense, psi - sense * (math.pi / 2), v))
 
 
 def fixed_point(x: float, y: float) -> Line:
