@@ -76,7 +76,8 @@ def extensions() -> list[Extension]:
     typed = [ext for ext in modules if ext.name not in CORE.UNTYPED]
     untyped = [ext for ext in modules if ext.name in CORE.UNTYPED]
     jobs = os.cpu_count() or 1
-    return (cythonize(typed, language_level=3, quiet=True, nthreads=jobs)
+    return (cythonize(typed, language_level=3, quiet=True, nthreads=jobs,
+                      compiler_directives={"infer_types": True})
             + cythonize(untyped, language_level=3, quiet=True, nthreads=jobs,
                         compiler_directives={"annotation_typing": False}))
 

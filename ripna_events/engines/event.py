@@ -21,6 +21,7 @@ from collections.abc import Callable, Sequence
 
 import cython
 import numpy as np
+from cython.cimports.libc.math import floor
 
 from ..geometry.roots import TOUCH
 from ..geometry.segments import Segment
@@ -262,7 +263,7 @@ class EventEngine:
 
     def _tick_after(self, t: float) -> float:
         """The first tick t0 + k tau of the common re-evaluation grid after t (s)."""
-        k: cython.long = math.floor((t - self.t0) / self.tau) + 1
+        k: cython.long = cython.cast(cython.long, floor((t - self.t0) / self.tau)) + 1
         tick = self.t0 + k * self.tau
         while tick <= t:
             k += 1

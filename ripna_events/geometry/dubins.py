@@ -21,6 +21,7 @@ import math
 from typing import NamedTuple
 
 import cython
+from cython.cimports.libc.math import acos, asin, atan2, cos, fmod, sin, sqrt
 
 from .segments import TWO_PI
 
@@ -28,6 +29,9 @@ if cython.compiled:
     from cython.cimports.ripna_events.geometry.segments import wrap_angle
 else:
     from .segments import wrap_angle
+
+_HALF_PI = cython.declare(cython.double, math.pi / 2)
+_hypot = cython.declare(object, math.hypot)  # CPython's, as the plain module computes it
 
 INSIDE_TOL = 1e-9  # relative: D counts as strictly inside C+ when rho < r (1 - INSIDE_TOL)
 
@@ -58,7 +62,7 @@ def _plan(kind: str, sense: int, first_arc: float, handover: float,
 @cython.cfunc
 def _advance(sense: cython.int, start: float, target: float) -> float:
     """Phase advance in [0, 2 pi) from ``start`` to ``target`` turning with ``sense``."""
-    d = math.fmod(sense * (target - start), TWO_PI)
+    d = fmod(sense * (target - start), TWO_PI)
     if d < 0.0:
         d += TWO_PI
     if d > TWO_PI - 1e-12:
@@ -70,11 +74,11 @@ def _advance(sense: cython.int, start: float, target: float) -> float:
 def _phase_for_error(sense: cython.int, cx: float, cy: float, r: float, dx: float, dy: float,
                      eps: float) -> float:
     """Phase on circle (cx, cy, r) turning with ``sense`` where the heading error is eps."""
-    rho = math.hypot(dx - cx, dy - cy)
-    beta = math.atan2(dy - cy, dx - cx)
-    ratio = min(1.0, r * math.cos(eps) / rho) if rho > 0.0 else 1.0
-    gamma = -sense * math.asin(ratio)
-    return beta - gamma - sense * (math.pi / 2 + eps)
+    rho = _hypot(dx - cx, dy - cy)
+    beta = atan2(dy - cy, dx - cx)
+    ratio = min(1.0, r * cos(eps) / rho) if rho > 0.0 else 1.0
+    gamma = -sense * asin(ratio)
+    return beta - gamma - sense * (_HALF_PI + eps)
 
 
 @cython.ccall
@@ -89,19 +93,19 @@ def plan(x: float, y: float, psi: float, v: float, r: float, dx: float, dy: floa
     ('CS', -1, 10.626409)
     """
     ex, ey = dx - x, dy - y
-    dist = math.hypot(ex, ey)
-    err = wrap_angle(math.atan2(ey, ex) - psi)
+    dist = _hypot(ex, ey)
+    err = wrap_angle(atan2(ey, ex) - psi)
     if abs(err) <= straight_tol or dist == 0.0:
         return _plan("S", 0, 0.0, 0.0, dist)
-    s = 1 if err > 0.0 else -1
-    nx, ny = -s * math.sin(psi), s * math.cos(psi)  # unit normal toward the D side
+    s: cython.int = 1 if err > 0.0 else -1
+    nx, ny = -s * sin(psi), s * cos(psi)  # unit normal toward the D side
     cpx, cpy = x + r * nx, y + r * ny
-    rho_p = math.hypot(dx - cpx, dy - cpy)
-    phase0_p = math.atan2(y - cpy, x - cpx)
+    rho_p = _hypot(dx - cpx, dy - cpy)
+    phase0_p = atan2(y - cpy, x - cpx)
     speed_scale = r / v
     if rho_p >= r * (1.0 - INSIDE_TOL):
         tangent = _advance(s, phase0_p, _phase_for_error(s, cpx, cpy, r, dx, dy, 0.0))
-        length = r * tangent + math.sqrt(max(0.0, rho_p * rho_p - r * r))
+        length = r * tangent + sqrt(max(0.0, rho_p * rho_p - r * r))
         if abs(err) <= eps:
             handover = 0.0
         else:
@@ -110,17 +114,17 @@ def plan(x: float, y: float, psi: float, v: float, r: float, dx: float, dy: floa
         return _plan("CS", s, tangent * speed_scale, handover, length)
     # D strictly inside C+: first along C- (sense -s)
     cmx, cmy = x - r * nx, y - r * ny
-    rho_m = math.hypot(dx - cmx, dy - cmy)
-    beta_m = math.atan2(dy - cmy, dx - cmx)
+    rho_m = _hypot(dx - cmx, dy - cmy)
+    beta_m = atan2(dy - cmy, dx - cmx)
     kappa = min(1.0, (rho_m * rho_m + 3.0 * r * r) / (4.0 * r * rho_m))
-    half = math.acos(kappa)
-    phase0_m = math.atan2(y - cmy, x - cmx)
+    half = acos(kappa)
+    phase0_m = atan2(y - cmy, x - cmx)
     first = _advance(-s, phase0_m, beta_m - s * half)
     # the switch point and the second circle (C+ seen from there)
     ph1 = phase0_m - s * first
-    p1x, p1y = cmx + r * math.cos(ph1), cmy + r * math.sin(ph1)
+    p1x, p1y = cmx + r * cos(ph1), cmy + r * sin(ph1)
     c2x, c2y = 2.0 * p1x - cmx, 2.0 * p1y - cmy
-    second = _advance(s, math.atan2(p1y - c2y, p1x - c2x), math.atan2(dy - c2y, dx - c2x))
+    second = _advance(s, atan2(p1y - c2y, p1x - c2x), atan2(dy - c2y, dx - c2x))
     # on C+ through D the heading error is half the arc still to go
     if abs(err) <= eps:
         handover = 0.0

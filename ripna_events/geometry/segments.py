@@ -226,11 +226,11 @@ def segment_from_state(t: float, x: float, y: float, psi: float, v: float, u: fl
     # tuple.__new__(Line, ...) is Line(...) without its Python-level __new__
     if u == 0.0 or v == 0.0:
         return tuple.__new__(Line, (t, x, y, psi, v))
-    sense = 1 if u > 0.0 else -1
+    sense: cython.int = 1 if u > 0.0 else -1
     r = v / abs(u)
-    cx = x - sense * r * math.sin(psi)
-    cy = y + sense * r * math.cos(psi)
-    return tuple.__new__(Arc, (t, cx, cy, r, sense, psi - sense * (math.pi / 2), v))
+    cx = x - sense * r * sin(psi)
+    cy = y + sense * r * cos(psi)
+    return tuple.__new__(Arc, (t, cx, cy, r, sense, psi - sense * _HALF_PI, v))
 
 
 def fixed_point(x: float, y: float) -> Line:

@@ -22,11 +22,10 @@ the compiler and no-ops for the interpreter, and both give the same results bit 
 
 from __future__ import annotations
 
-import math
 from typing import NamedTuple
 
 import cython
-from cython.cimports.libc.math import cos, sin
+from cython.cimports.libc.math import cos, sin, sqrt
 
 
 class Prediction(NamedTuple):
@@ -50,10 +49,10 @@ def predict(rx: float, ry: float, wx: float, wy: float) -> Prediction:
     los = cross / rr if rr > 0.0 else 0.0
     # tuple.__new__(Prediction, ...) is Prediction(...) without its Python-level __new__
     if ww == 0.0:
-        return tuple.__new__(Prediction, (0.0, math.sqrt(rr), los))
+        return tuple.__new__(Prediction, (0.0, sqrt(rr), los))
     t_go = -(rx * wx + ry * wy) / ww
     # |r + w t_go| = |r x w| / |w|: exact and free of cancellation
-    return tuple.__new__(Prediction, (t_go, abs(cross) / math.sqrt(ww), los))
+    return tuple.__new__(Prediction, (t_go, abs(cross) / sqrt(ww), los))
 
 
 W_FLOOR = 1e-6  # mi/s: default floor of the relative speed of a conflict (Params.w_floor)

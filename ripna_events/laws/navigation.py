@@ -54,6 +54,7 @@ def navigate(own: Own, dest: Point, params: Params) -> Command:
     return Command(plan.sense * omega, plan.first_arc, "dubins")
 
 
+@cython.ccall  # compiled: called at C level within this module
 def _tail(err: float, omega: float, params: Params) -> Command:
     u = max(-omega, min(omega, params.k_gain * err))
     return Command(u, params.tau, "tail")

@@ -31,6 +31,7 @@ else:
     from ..geometry.zem import in_conflict, predict, relative_state
 
 
+@cython.ccall  # compiled: called at C level within this module (and plain Python otherwise)
 def conflict(own: Own, obs: Observation, params: Params) -> Prediction | None:
     """The straight-line prediction of ``obs`` if it is in conflict with ``own``, else None.
 
@@ -44,6 +45,7 @@ def conflict(own: Own, obs: Observation, params: Params) -> Prediction | None:
     return predict(rx, ry, wx, wy)
 
 
+@cython.ccall
 def threat(own: Own, observations: Sequence[Observation],
            params: Params) -> tuple[Observation, Prediction] | None:
     """The neighbour in conflict with least t_go (ties: lowest id), with its prediction."""
@@ -78,6 +80,7 @@ def preempts(own: Own, new: Observation, current: Observation, params: Params) -
     return pred is not None and (pred.t_go, new.ident) < (cur.t_go, current.ident)
 
 
+@cython.ccall
 def turn_sense(own: Own, obs: Observation, los_rate: float, rule: str) -> int:
     """+1 (left) or -1 (right): the turn that raises the LOS rate under ``rule``."""
     sense = 1 if los_rate < 0.0 else -1  # -sign(theta_dot); right turn when it is 0
