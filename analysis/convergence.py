@@ -15,7 +15,9 @@ still moves are reported and left out of the comparison.
 ``--ladder K`` also prints, for the first K encounters, the minimum separation over a
 ladder of steps and periods (the convergence table of docs/validation.md). Each case's
 result is written to ``cases.jsonl`` as soon as it is known; ``--resume`` keeps the cases
-already there and runs only the missing ones.
+already there and runs only the missing ones. ``--stepped-from FILE`` takes the stepped
+answers from an earlier ``cases.jsonl`` and flies only the event engine: valid while the
+stepped engine has not changed since that file was written.
 """
 
 from __future__ import annotations
@@ -87,12 +89,19 @@ def _gap(a: float | None, b: float | None) -> float:
     return abs(a - b)
 
 
-def compare_case(case: tuple[int, int, str], radius: float = RADIUS) -> dict[str, Any]:
+def compare_case(case: tuple[int, int, str], radius: float = RADIUS,
+                 stepped: dict[str, Any] | None = None) -> dict[str, Any]:
     """The stepped engine at COARSE_DT and FINE_DT and the event engine at EVENT_TAU on one
-    encounter, with whether the stepped answer converged and the event engine agrees."""
+    encounter, with whether the stepped answer converged and the event engine agrees.
+
+    ``stepped``, a row of an earlier run on the same case, gives the stepped answers
+    ("coarse", "fine") instead of flying them again; the row records that."""
     n, seed, rule = case
-    coarse = fly(n, seed, rule, "stepped", COARSE_DT, radius)
-    fine = fly(n, seed, rule, "stepped", FINE_DT, radius)
+    if stepped is None:
+        coarse = fly(n, seed, rule, "stepped", COARSE_DT, radius)
+        fine = fly(n, seed, rule, "stepped", FINE_DT, radius)
+    else:
+        coarse, fine = stepped["coarse"], stepped["fine"]
     event = fly(n, seed, rule, "event", EVENT_TAU, radius)
     moved_sep, moved_eff = agree(coarse, fine)
     d_sep, d_eff = agree(event, fine)
@@ -101,7 +110,8 @@ def compare_case(case: tuple[int, int, str], radius: float = RADIUS) -> dict[str
             "stepped_moved_sep": moved_sep, "stepped_moved_eff": moved_eff,
             "converged": moved_sep <= SEP_TOL and moved_eff <= EFF_TOL,
             "d_sep": d_sep, "d_eff": d_eff,
-            "agrees": d_sep <= SEP_TOL and d_eff <= EFF_TOL}
+            "agrees": d_sep <= SEP_TOL and d_eff <= EFF_TOL,
+            "stepped_reused": stepped is not None}
 
 
 def _key(row: dict[str, Any]) -> tuple[int, int, str]:
@@ -110,14 +120,18 @@ def _key(row: dict[str, Any]) -> tuple[int, int, str]:
 
 def run_cases(cases: Sequence[tuple[int, int, str]], workers: int = 1,
               radius: float = RADIUS, out: Path | None = None,
-              done: Iterable[dict[str, Any]] = ()) -> list[dict[str, Any]]:
+              done: Iterable[dict[str, Any]] = (),
+              stepped: Iterable[dict[str, Any]] = ()) -> list[dict[str, Any]]:
     """compare_case over ``cases`` (``workers`` processes), in the order of ``cases``.
 
     Rows in ``done`` are kept and not run again; each new row is appended to ``out``
-    (one JSON line, flushed) as soon as it is known.
+    (one JSON line, flushed) as soon as it is known. Rows in ``stepped`` (of the same
+    launch radius) lend their stepped answers to the cases they are of.
     """
     rows = {_key(r): r for r in done}
     todo = [c for c in cases if c not in rows]
+    lent = {_key(r): r for r in stepped if r["radius"] == radius}
+    given = [lent.get(c) for c in todo]
     sink = out.open("a", encoding="utf-8") if out is not None else None
 
     def keep(row: dict[str, Any]) -> None:
@@ -128,11 +142,11 @@ def run_cases(cases: Sequence[tuple[int, int, str]], workers: int = 1,
 
     try:
         if workers <= 1:
-            for c in todo:
-                keep(compare_case(c, radius))
+            for c, st in zip(todo, given, strict=True):
+                keep(compare_case(c, radius, st))
         else:
             with ProcessPoolExecutor(max_workers=workers) as pool:
-                for row in pool.map(compare_case, todo, [radius] * len(todo)):
+                for row in pool.map(compare_case, todo, [radius] * len(todo), given):
                     keep(row)
     finally:
         if sink is not None:
@@ -154,6 +168,10 @@ def summary(rows: Sequence[dict[str, Any]]) -> str:
     if conv:
         lines.append(f"Largest differences: {max(r['d_sep'] for r in conv):.4f} mi in minimum "
                      f"separation, {max(r['d_eff'] for r in conv):.4f} in efficiency.")
+    reused = sum(1 for r in rows if r.get("stepped_reused"))
+    if reused:
+        lines.append(f"The stepped answers of {reused} cases were taken from an earlier run "
+                     "(--stepped-from); the event engine was flown anew in every case.")
     lines += ["", "| aircraft | seed | rule | stepped dt 0.01 | stepped dt 0.005 | event tau 0.01 "
               "| converged | agrees |", "|---|---|---|---|---|---|---|---|"]
     for r in rows:
@@ -206,6 +224,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                     help="seed of the first encounter of the ladder (default 0)")
     ap.add_argument("--out-dir", default="results/convergence", help="output folder")
     ap.add_argument("--resume", action="store_true", help="keep the cases already in cases.jsonl")
+    ap.add_argument("--stepped-from", default=None, metavar="CASES_JSONL",
+                    help="take the stepped answers from this earlier cases.jsonl (valid while "
+                         "the stepped engine is unchanged) and fly only the event engine")
     ns = ap.parse_args(argv)
     if ns.encounters < 0 or ns.workers < 1 or ns.ladder < 0 or not ns.radius > 0:
         print("convergence: --encounters and --ladder must be >= 0, --workers >= 1 and "
@@ -217,7 +238,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     done = _read_rows(store) if ns.resume and store.exists() else []
     if not ns.resume:
         store.write_text("", encoding="utf-8")
-    rows = run_cases(encounter_cases(ns.encounters, ns.first), ns.workers, ns.radius, store, done)
+    lent: list[dict[str, Any]] = []
+    if ns.stepped_from is not None:
+        source = Path(ns.stepped_from)
+        if not source.is_file():
+            print(f"convergence: --stepped-from {source}: no such file", file=sys.stderr)
+            return 2
+        lent = _read_rows(source)
+    rows = run_cases(encounter_cases(ns.encounters, ns.first), ns.workers, ns.radius, store, done,
+                     lent)
     report = summary(rows)
     if ns.ladder:
         table = ladder(encounter_cases(ns.ladder, ns.ladder_first), (0.04, 0.02, 0.01, 0.005),

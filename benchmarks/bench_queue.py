@@ -1,9 +1,11 @@
-"""The event queue's cost: a binary heap against a sorted list, on one stream of events.
+"""The event queue's cost: binary heaps against a sorted list, on one stream of events.
 
 Replays the pushes and pops of one recorded density-60 run (by default a 600 s window)
-through ``heapq`` (the engine's queue) and through ``sortedcontainers.SortedList`` (the
-queue it replaced), alternately, and prints the microseconds per operation of each and
-their ratio. Both pop the same events in the same order (checked).
+through the engine's own ``EventQueue`` (a heap in C arrays where the core is compiled),
+through ``heapq`` on a list of event tuples (the queue as plain Python) and through
+``sortedcontainers.SortedList`` (the queue the heap replaced), alternately, and prints
+the microseconds per operation of each and their ratios. All three pop the same events
+in the same order (checked).
 
 Usage::
 
@@ -24,6 +26,7 @@ from dataclasses import replace
 
 from sortedcontainers import SortedList
 
+import ripna_events
 from ripna_events.engines import queue as queue_module
 from ripna_events.engines.event import EventEngine
 from ripna_events.params import Params
@@ -34,18 +37,20 @@ Op = tuple[int, tuple | None]  # (1, event) a push, (0, None) a pop
 def record(window: float, seed: int) -> list[Op]:
     """The queue operations of one run, in order."""
     ops: list[Op] = []
+    pushed = 0
 
     class Recording(queue_module.EventQueue):
-        def push(self, *args, **kwargs):  # type: ignore[no-untyped-def]
-            ev = super().push(*args, **kwargs)
-            ops.append((1, tuple(ev)))
-            return ev
+        def push(self, t, kind, a, b=-1, version=0):  # type: ignore[no-untyped-def]
+            nonlocal pushed
+            super().push(t, kind, a, b, version)
+            pushed += 1  # the queue's own sequence number
+            ops.append((1, (float(t), kind, a, b, pushed, version)))
 
         def pop(self):  # type: ignore[no-untyped-def]
             ops.append((0, None))
             return super().pop()
 
-    engine = EventEngine(replace(Params(), window=window), seed)
+    engine = EventEngine(replace(Params(), density=60, window=window), seed)
     engine.q = Recording()
     engine.run()
     return ops
@@ -54,11 +59,24 @@ def record(window: float, seed: int) -> list[Op]:
 def run_heap(ops: Sequence[Op]) -> list[tuple]:
     heap: list[tuple] = []
     out = []
+    event = queue_module.Event
     for push, ev in ops:
-        if push:
-            heapq.heappush(heap, ev)
+        if push:  # an Event built per push, as the queue does in plain Python
+            heapq.heappush(heap, tuple.__new__(event, ev))
         else:
             out.append(heapq.heappop(heap))
+    return out
+
+
+def run_queue(ops: Sequence[Op]) -> list[tuple]:
+    q = queue_module.EventQueue()
+    out = []
+    for push, ev in ops:
+        if push:
+            assert ev is not None
+            q.push(ev[0], ev[1], ev[2], ev[3], ev[5])
+        else:
+            out.append(q.pop())
     return out
 
 
@@ -80,11 +98,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--repeats", type=int, default=5)
     ns = ap.parse_args(argv)
     ops = record(ns.window, ns.seed)
-    if run_heap(ops) != run_sorted(ops):
-        raise SystemExit("the two queues popped different events")
-    times: dict[str, list[float]] = {"heapq": [], "SortedList": []}
+    if not run_queue(ops) == run_heap(ops) == run_sorted(ops):
+        raise SystemExit("the queues popped different events")
+    runs = (("EventQueue", run_queue), ("heapq", run_heap), ("SortedList", run_sorted))
+    times: dict[str, list[float]] = {name: [] for name, _ in runs}
     for _ in range(ns.repeats):
-        for name, fn in (("heapq", run_heap), ("SortedList", run_sorted)):
+        for name, fn in runs:
             t0 = time.perf_counter()
             fn(ops)
             times[name].append(time.perf_counter() - t0)
@@ -93,7 +112,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     med = {k: statistics.median(v) for k, v in times.items()}
     for name, m in med.items():
         print(f"  {name:10s} {1e6 * m / len(ops):6.3f} us per operation")
-    print(f"  SortedList / heapq = {med['SortedList'] / med['heapq']:.2f}")
+    print(f"  SortedList / heapq = {med['SortedList'] / med['heapq']:.2f}, "
+          f"heapq / EventQueue = {med['heapq'] / med['EventQueue']:.2f} "
+          f"(EventQueue compiled: {ripna_events.compiled()['ripna_events.engines.queue']})")
     return 0
 
 

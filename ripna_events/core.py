@@ -45,8 +45,7 @@ COMPILED = (
 """The modules compiled when the package is built with a C compiler."""
 
 UNTYPED = frozenset({"ripna_events.laws.navigation", "ripna_events.laws.ripna",
-                     "ripna_events.sensing", "ripna_events.engines.queue",
-                     "ripna_events.engines.common"})
+                     "ripna_events.sensing", "ripna_events.engines.common"})
 """Compiled modules whose annotations are for type checkers only: Cython would read
 ``float`` there as a C double and ``tuple[...]`` as a C tuple. The other modules'
 annotations are C types by design."""

@@ -42,6 +42,8 @@ cdef class EventEngine:
     cdef list _truth(self, _Aircraft ac, double t)
     cdef _decide(self, _Aircraft ac, double t)
     cdef double _tick_after(self, double t)
+    cdef double _tick_at_or_after(self, double t)
+    cdef _Aircraft _enter(self, double t)
     cdef _set_segment(self, _Aircraft ac, double t, object seg, double end, object cmd)
     cdef _chain_append(self, _Aircraft ac, double t)
     cdef _predict_arrival(self, _Aircraft ac, double t)

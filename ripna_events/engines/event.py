@@ -21,7 +21,7 @@ from collections.abc import Callable, Sequence
 
 import cython
 import numpy as np
-from cython.cimports.libc.math import floor
+from cython.cimports.libc.math import ceil, floor
 
 from ..geometry.roots import TOUCH
 from ..geometry.segments import Segment
@@ -57,12 +57,12 @@ if cython.compiled:
         law_view,
     )
     from cython.cimports.ripna_events.geometry.relative import Relative, motion, separation
-    from cython.cimports.ripna_events.geometry.segments import Track, segment_from_state
+    from cython.cimports.ripna_events.geometry.segments import segment_from_state, track_of
 else:
     from ..geometry.approach import _min_separation, arrival, crossings_of
     from ..geometry.conflict import LawView, _first_conflict, law_view
     from ..geometry.relative import Relative, motion, separation
-    from ..geometry.segments import Track, segment_from_state
+    from ..geometry.segments import segment_from_state, track_of
     from .common import Craft, decide
     from .queue import EventQueue
 
@@ -95,7 +95,7 @@ class _Aircraft(Craft):
         self.pairs: dict[int, _Pair] = {}
         self.chain: list[tuple[Segment, float, float]] | None = None
         self.motion = motion(self.seg)  # of self.seg, kept with it for Relative
-        self.track = Track(self.seg)  # of self.seg: its pose in C
+        self.track = track_of(self.seg)  # of self.seg: its pose in C
 
 
 class _Pair:
@@ -270,6 +270,18 @@ class EventEngine:
             tick = self.t0 + k * self.tau
         return tick
 
+    def _tick_at_or_after(self, t: float) -> float:
+        """The first tick of the grid at or after t (s), computed as :meth:`_tick_after`
+        computes every tick: t0 + k tau, so that an onset at a tick is answered at that
+        tick (the tick before a later one, recomputed as ``tick - tau``, can round below
+        it and push the answer a whole tau late)."""
+        k: cython.long = cython.cast(cython.long, ceil((t - self.t0) / self.tau))
+        while self.t0 + k * self.tau < t:
+            k += 1
+        while self.t0 + (k - 1) * self.tau >= t:
+            k -= 1
+        return self.t0 + k * self.tau
+
     def _set_segment(self, ac: _Aircraft, t: float, seg: Segment, end: float,
                      cmd: Command) -> None:
         pair: _Pair
@@ -281,7 +293,7 @@ class EventEngine:
         ac.seg, ac.seg_t0, ac.end, ac.mode = seg, t, end, cmd.mode
         ac.avoiding, ac.threat = cmd.avoiding, cmd.threat
         ac.motion = motion(seg)
-        ac.track = Track(seg)
+        ac.track = track_of(seg)
         ac.version += 1
         if end < NEVER:
             self.q.push(end, DECISION, ac.ident, -1, ac.version)
@@ -363,8 +375,7 @@ class EventEngine:
                              self.w_floor, self.flat_zem, self.flat_w)
         if tc is not None:
             if self.grid:
-                tick = self._tick_after(tc)
-                tc = tick - self.tau if tick - self.tau >= tc else tick
+                tc = self._tick_at_or_after(tc)
             self.q.push(tc, CONFLICT, a.ident, b.ident, pair.version)
 
     def _law_sees(self, a: _Aircraft, b: _Aircraft) -> LawView:
@@ -571,7 +582,34 @@ class EventEngine:
         return True
 
     def _spawn(self, e: Event) -> bool:
+        """Every flight due at e.t enters, then each decides (in id order): aircraft that
+        spawn at one instant see one another, as in the synchronous loop."""
         t = e.t
+        born = []
+        while True:
+            born.append(self._enter(t))
+            nxt, starts = self.traffic.after_spawn(t, len(self.air))
+            if starts:
+                self.window_start = t
+                self.window_end = t + self.p.window
+                self.q.push(self.window_end, Kind.WINDOW_END, -1)
+            if nxt is None or nxt != t:
+                break
+        ac: _Aircraft
+        for ac in born:
+            self._decide(ac, t)
+        if self.sensor_trigger:
+            for ac in born:
+                for j in sorted(ac.nbrs):
+                    other = self.air[j]
+                    if self._may_decide(other, t):
+                        self._decide(other, t)
+        if nxt is not None:
+            self.q.push(nxt, Kind.SPAWN, -1)
+        return True
+
+    def _enter(self, t: float) -> _Aircraft:
+        """The next flight enters at t, with its pairs; it has not decided yet."""
         flight = self.traffic.take(t)
         ac = _Aircraft(self.next_id, flight, t, self.p, self.seed)
         self.next_id += 1
@@ -590,20 +628,7 @@ class EventEngine:
                 if d < self.near_miss:
                     self._open(pair, t, spawn_born=True)
         self.air[ac.ident] = ac
-        self._decide(ac, t)
-        if self.sensor_trigger:
-            for j in sorted(ac.nbrs):
-                other = self.air[j]
-                if self._may_decide(other, t):
-                    self._decide(other, t)
-        nxt, starts = self.traffic.after_spawn(t, len(self.air))
-        if nxt is not None:
-            self.q.push(nxt, Kind.SPAWN, -1)
-        if starts:
-            self.window_start = t
-            self.window_end = t + self.p.window
-            self.q.push(self.window_end, Kind.WINDOW_END, -1)
-        return True
+        return ac
 
     def _broadphase(self, e: Event) -> bool:
         t = e.t

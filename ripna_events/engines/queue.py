@@ -15,6 +15,11 @@ import heapq
 from enum import IntEnum
 from typing import NamedTuple
 
+import cython
+
+if cython.compiled:
+    from cython.cimports.libc.stdlib import free, realloc
+
 
 class Kind(IntEnum):
     """The kinds of event. The value is the priority at equal times: lower goes first.
@@ -36,6 +41,7 @@ class Kind(IntEnum):
 
 
 KIND_NAMES = tuple(k.name.lower() for k in Kind)  # "near_out", ..., the event_counts keys
+KINDS = tuple(Kind)  # the kinds by number
 
 
 class Event(NamedTuple):
@@ -51,39 +57,163 @@ class Event(NamedTuple):
 
 
 class EventQueue:
-    """A priority queue of :class:`Event` on a binary heap (``heapq``); compiled, a class
-    with C fields and methods (``queue.pxd``).
+    """A priority queue of :class:`Event` on a binary heap.
 
     Keys are unique, so the order of pops is the total order of the keys, whatever the
-    order of pushes. ``benchmarks/bench_queue.py`` measures it against a
-    ``sortedcontainers.SortedList`` of the same events (docs/design.md).
+    order of pushes. Compiled, the heap is held in C arrays, one per field of the key
+    (``queue.pxd``), and compared field by field; as plain Python it is a ``heapq`` list
+    of Events. The order is the same, so are the pops. Times are kept as floats.
+    ``benchmarks/bench_queue.py`` measures both, and a ``sortedcontainers.SortedList``,
+    on one recorded event stream (docs/design.md).
 
     >>> q = EventQueue()
-    >>> _ = q.push(2.0, Kind.DECISION, 1); _ = q.push(1.0, Kind.SPAWN, 0)
+    >>> q.push(2.0, Kind.DECISION, 1); q.push(1.0, Kind.SPAWN, 0)
     >>> q.pop().kind is Kind.SPAWN, len(q)
     (True, 1)
     """
 
-    __slots__ = ("_heap", "_seq")
+    __slots__ = ("_heap", "_seq", "_n", "_cap", "_t", "_kind", "_a", "_b", "_sq", "_ver")
+    # compiled only (C arrays, queue.pxd): entry i is (_t[i], _kind[i], ..., _ver[i])
+    _n: cython.Py_ssize_t
+    _cap: cython.Py_ssize_t
+    _t: cython.p_double
+    _kind: cython.p_long
+    _a: cython.p_long
+    _b: cython.p_long
+    _sq: cython.p_long
+    _ver: cython.p_long
 
     def __init__(self) -> None:
-        self._heap: list[Event] = []
+        self._heap: list[Event] = []  # plain Python only
         self._seq = 0
+        if cython.compiled:
+            self._n = 0
+            self._cap = 0
 
-    def push(self, t: float, kind: Kind, a: int, b: int = -1, version: int = 0) -> Event:
-        """Schedule an event and return it."""
+    def __dealloc__(self) -> None:  # compiled only: a plain class never calls it
+        if cython.compiled:
+            free(self._t)
+            free(self._kind)
+            free(self._a)
+            free(self._b)
+            free(self._sq)
+            free(self._ver)
+
+    def push(self, t: float, kind: Kind, a: cython.long, b: cython.long = -1,
+             version: cython.long = 0) -> None:
+        """Schedule an event at time t (s) of ``kind`` for aircraft a (and b)."""
         self._seq += 1
-        ev = tuple.__new__(Event, (t, kind, a, b, self._seq, version))  # Event(...), faster
-        heapq.heappush(self._heap, ev)
-        return ev
+        if not cython.compiled:
+            heapq.heappush(self._heap, tuple.__new__(
+                Event, (float(t), kind, a, b, self._seq, version)))  # Event(...), faster
+            return
+        if self._n == self._cap:
+            self._grow()
+        i: cython.Py_ssize_t = self._n
+        self._n += 1
+        k: cython.long = kind
+        while i > 0:  # sift the hole up to where the new key belongs
+            up: cython.Py_ssize_t = (i - 1) >> 1
+            if not self._less(t, k, a, b, self._seq, up):
+                break
+            self._move(up, i)
+            i = up
+        self._set(i, t, k, a, b, self._seq, version)
 
     def pop(self) -> Event:
         """Remove and return the earliest event."""
-        return heapq.heappop(self._heap)
+        if not cython.compiled:
+            return heapq.heappop(self._heap)
+        if self._n == 0:
+            raise IndexError("pop from an empty EventQueue")
+        ev = self._event(0)
+        self._n -= 1
+        n: cython.Py_ssize_t = self._n
+        if n == 0:
+            return ev
+        # the last entry goes where the hole left at the root sinks to
+        tt: cython.double = self._t[n]
+        k: cython.long = self._kind[n]
+        a: cython.long = self._a[n]
+        b: cython.long = self._b[n]
+        sq: cython.long = self._sq[n]
+        ver: cython.long = self._ver[n]
+        i: cython.Py_ssize_t = 0
+        while True:
+            c: cython.Py_ssize_t = 2 * i + 1
+            if c >= n:
+                break
+            if c + 1 < n and self._earlier(c + 1, c):
+                c += 1
+            if self._less(tt, k, a, b, sq, c):
+                break
+            self._move(c, i)
+            i = c
+        self._set(i, tt, k, a, b, sq, ver)
+        return ev
 
     def peek(self) -> Event | None:
         """The earliest event without removing it, or None when empty."""
-        return self._heap[0] if self._heap else None
+        if not cython.compiled:
+            return self._heap[0] if self._heap else None
+        return self._event(0) if self._n else None
 
     def __len__(self) -> int:
-        return len(self._heap)
+        if not cython.compiled:
+            return len(self._heap)
+        return self._n
+
+    # ---- the compiled heap
+    def _grow(self) -> cython.void:
+        cap: cython.Py_ssize_t = max(64, 2 * self._cap)
+        t = cython.cast(cython.p_double, realloc(self._t, cap * cython.sizeof(cython.double)))
+        kind = cython.cast(cython.p_long, realloc(self._kind, cap * cython.sizeof(cython.long)))
+        a = cython.cast(cython.p_long, realloc(self._a, cap * cython.sizeof(cython.long)))
+        b = cython.cast(cython.p_long, realloc(self._b, cap * cython.sizeof(cython.long)))
+        sq = cython.cast(cython.p_long, realloc(self._sq, cap * cython.sizeof(cython.long)))
+        ver = cython.cast(cython.p_long, realloc(self._ver, cap * cython.sizeof(cython.long)))
+        if t:
+            self._t = t
+        if kind:
+            self._kind = kind
+        if a:
+            self._a = a
+        if b:
+            self._b = b
+        if sq:
+            self._sq = sq
+        if ver:
+            self._ver = ver
+        if not (t and kind and a and b and sq and ver):
+            raise MemoryError("the event queue cannot grow")
+        self._cap = cap
+
+    def _less(self, t: cython.double, kind: cython.long, a: cython.long, b: cython.long,
+              sq: cython.long, j: cython.Py_ssize_t) -> cython.bint:
+        """Whether the key (t, kind, a, b, sq) comes before entry j's."""
+        if t != self._t[j]:
+            return t < self._t[j]
+        if kind != self._kind[j]:
+            return kind < self._kind[j]
+        if a != self._a[j]:
+            return a < self._a[j]
+        if b != self._b[j]:
+            return b < self._b[j]
+        return sq < self._sq[j]
+
+    def _earlier(self, i: cython.Py_ssize_t, j: cython.Py_ssize_t) -> cython.bint:
+        return self._less(self._t[i], self._kind[i], self._a[i], self._b[i], self._sq[i], j)
+
+    def _move(self, src: cython.Py_ssize_t, dst: cython.Py_ssize_t) -> cython.void:
+        self._t[dst], self._kind[dst] = self._t[src], self._kind[src]
+        self._a[dst], self._b[dst] = self._a[src], self._b[src]
+        self._sq[dst], self._ver[dst] = self._sq[src], self._ver[src]
+
+    def _set(self, i: cython.Py_ssize_t, t: cython.double, kind: cython.long, a: cython.long,
+             b: cython.long, sq: cython.long, ver: cython.long) -> cython.void:
+        self._t[i], self._kind[i], self._a[i] = t, kind, a
+        self._b[i], self._sq[i], self._ver[i] = b, sq, ver
+
+    def _event(self, i: cython.Py_ssize_t) -> Event:
+        return tuple.__new__(Event, (self._t[i], KINDS[self._kind[i]], self._a[i], self._b[i],
+                                     self._sq[i], self._ver[i]))

@@ -51,19 +51,33 @@ class Motion:
         self.t0, self.r, self.th0, self.om = t0, r, th0, om
 
 
+@cython.cfunc
+def _new_motion(v: cython.double, acc: cython.double, jerk: cython.double,
+                snap: cython.double, px: cython.double, py: cython.double,
+                vx: cython.double, vy: cython.double, t0: cython.double, r: cython.double,
+                th0: cython.double, om: cython.double) -> Motion:
+    """Motion(v, ...), compiled without the Python-level call of the constructor."""
+    m: Motion = Motion.__new__(Motion)
+    m.v, m.acc, m.jerk, m.snap = v, acc, jerk, snap
+    m.px, m.py, m.vx, m.vy = px, py, vx, vy
+    m.t0, m.r, m.th0, m.om = t0, r, th0, om
+    return m
+
+
 @cython.ccall
 def motion(seg: Segment) -> Motion:
     """The :class:`Motion` of one segment."""
     v: cython.double
     r: cython.double
+    sense: cython.double
     if isinstance(seg, Arc):
-        v, r = seg.v, seg.r
-        return Motion(v, v * v / r, v * v * v / (r * r), v ** 4 / r ** 3,
-                      seg.cx, seg.cy, 0.0, 0.0, seg.t0, r, seg.phase0, seg.sense * v / r)
+        v, r, sense = seg.v, seg.r, seg.sense
+        return _new_motion(v, v * v / r, v * v * v / (r * r), v ** 4 / r ** 3,
+                           seg.cx, seg.cy, 0.0, 0.0, seg.t0, r, seg.phase0, sense * v / r)
     v = seg.v
     psi: cython.double = seg.psi
-    return Motion(v, 0.0, 0.0, 0.0, seg.x0, seg.y0, v * cos(psi), v * sin(psi),
-                  seg.t0, 0.0, 0.0, 0.0)
+    return _new_motion(v, 0.0, 0.0, 0.0, seg.x0, seg.y0, v * cos(psi), v * sin(psi),
+                       seg.t0, 0.0, 0.0, 0.0)
 
 
 @cython.cfunc

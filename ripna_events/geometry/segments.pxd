@@ -15,3 +15,6 @@ cdef class Track:
 
     cdef (double, double, double) pose(self, double t)
     cdef double turn_rate(self)
+
+
+cdef Track track_of(object seg)

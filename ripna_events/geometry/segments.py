@@ -243,15 +243,17 @@ class Track:
     from its fields held as C doubles (``segments.pxd``): x, y are x0, y0 of a line and
     cx, cy of an arc, angle its psi or phase0; r and sense are 0 on a line."""
 
+    arc: bool
+    t0: float
+    x: float
+    y: float
+    angle: float
+    r: float
+    sense: float
+    v: float
+
     def __init__(self, seg: Line | Arc) -> None:
-        self.t0, self.v = seg.t0, seg.v
-        if isinstance(seg, Arc):
-            self.arc = True
-            self.x, self.y, self.angle, self.r, self.sense = (seg.cx, seg.cy, seg.phase0,
-                                                              seg.r, float(seg.sense))
-        else:
-            self.arc = False
-            self.x, self.y, self.angle, self.r, self.sense = seg.x0, seg.y0, seg.psi, 0.0, 0.0
+        _fill(self, seg)
 
     def pose(self, t: cython.double) -> tuple[cython.double, cython.double, cython.double]:
         """(x, y, heading) at t, bit for bit the segment's own ``pose(t)``."""
@@ -264,3 +266,24 @@ class Track:
         if self.arc:
             return self.sense * self.v / self.r
         return 0.0
+
+
+@cython.cfunc
+def _fill(track: Track, seg: Line | Arc) -> cython.void:
+    track.t0, track.v = seg.t0, seg.v
+    if isinstance(seg, Arc):
+        track.arc = True
+        track.x, track.y, track.angle, track.r, track.sense = (seg.cx, seg.cy, seg.phase0,
+                                                               seg.r, float(seg.sense))
+    else:
+        track.arc = False
+        track.x, track.y, track.angle, track.r, track.sense = (seg.x0, seg.y0, seg.psi,
+                                                               0.0, 0.0)
+
+
+@cython.cfunc
+def track_of(seg: Line | Arc) -> Track:
+    """Track(seg), compiled without the Python-level call of the constructor."""
+    track: Track = Track.__new__(Track)
+    _fill(track, seg)
+    return track

@@ -102,6 +102,7 @@ def relative_state(xa: cython.double, ya: cython.double, psi_a: cython.double,
     conflict, so the two agree to the last bit (and a's view of b is exactly the
     negative of b's view of a).
 
+    >>> import math
     >>> relative_state(0.0, 0.0, 0.0, 1.0, 3.0, 4.0, math.pi, 1.0)
     (3.0, 4.0, -2.0, 1.2246467991473532e-16)
     """
