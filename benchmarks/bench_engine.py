@@ -219,12 +219,28 @@ print(json.dumps({"cpu": time.process_time() - cpu0, "near_misses": r.metrics.ne
 
 
 def _archive(root: Path, rev: str) -> bytes:
-    """The package of git revision ``rev`` of the checkout at ``root``, as a tar archive."""
-    archive = subprocess.run(["git", "-C", str(root), "archive", rev, "ripna_events"],
+    """The package of git revision ``rev`` of the checkout at ``root`` (with its setup.py
+    where it has one), as a tar archive."""
+    has_setup = subprocess.run(["git", "-C", str(root), "cat-file", "-e", f"{rev}:setup.py"],
+                               capture_output=True, check=False).returncode == 0
+    paths = ["ripna_events"] + (["setup.py"] if has_setup else [])
+    archive = subprocess.run(["git", "-C", str(root), "archive", rev, *paths],
                              capture_output=True, check=False)
     if archive.returncode != 0:
         raise ValueError(f"git archive {rev!r} failed: {archive.stderr.decode().strip()}")
     return archive.stdout
+
+
+def _build(tree: Path, rev: str) -> None:
+    """Compile the core of the revision extracted in ``tree`` in place, as its editable
+    install would, if it has one (a one-time cost, printed and not counted)."""
+    if not (tree / "setup.py").exists():
+        return
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "setup.py", "-q", "build_ext", "--inplace"], cwd=tree,
+                   capture_output=True, check=True)
+    print(f"compiled the core of {rev} in {time.perf_counter() - t0:.1f} s (once, not "
+          "counted)", file=sys.stderr, flush=True)
 
 
 def _timed_child(tree: Path, seed: int, window: float, law: str) -> float:
@@ -248,6 +264,7 @@ def _alternate(rev: str, keys: Sequence[int],
     with tempfile.TemporaryDirectory() as tmp:
         with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
             tar.extractall(tmp, filter="data")
+        _build(Path(tmp), rev)
         for k, key in enumerate(keys):
             pair = [(root, mine), (Path(tmp), theirs)]
             for tree, into in pair if k % 2 == 0 else pair[::-1]:

@@ -372,7 +372,8 @@ class EventEngine:
             pair.conflict = False
         tc = _first_conflict(rel or Relative(a.seg, b.seg, a.motion, b.motion), holds,
                              self.r_des, lo, hi, self.root_tol, self.zem_margin,
-                             self.w_floor, self.flat_zem, self.flat_w)
+                             self.w_floor, self.flat_zem, self.flat_w,
+                             self.t0 if self.grid else 0.0, self.tau if self.grid else 0.0)
         if tc is not None:
             if self.grid:
                 tc = self._tick_at_or_after(tc)

@@ -18,4 +18,5 @@ cdef LawView law_view(Track ta, Track tb, double va, double vb, double r_des,
                       double w_floor, double zem_margin)
 cdef object _first_conflict(Relative rel, View view, double r_des, double t_lo,
                             double t_hi, double tol, double zem_margin, double w_floor,
-                            double flat_zem, double flat_w)
+                            double flat_zem, double flat_w, double grid_t0,
+                            double grid_tau)

@@ -16,6 +16,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import cython
+from cython.cimports.libc.math import ceil
 
 from .roots import MAX_NODES, IsolationError
 from .segments import Segment
@@ -203,15 +204,17 @@ def first_conflict(sa: Segment, sb: Segment, r_des: float, t_lo: float, t_hi: fl
     else:
         view = _FunctionView(holds)
     return _first_conflict(rel, view, r_des, t_lo, t_hi, tol, zem_margin, w_floor,
-                           flat_zem, flat_w)
+                           flat_zem, flat_w, 0.0, 0.0)
 
 
 @cython.cfunc
 def _first_conflict(rel: Relative, view: View, r_des: cython.double, t_lo: cython.double,
                     t_hi: cython.double, tol: cython.double, zem_margin: cython.double,
                     w_floor: cython.double, flat_zem: cython.double,
-                    flat_w: cython.double) -> object:
-    """:func:`first_conflict` with its predicate as a :class:`View`."""
+                    flat_w: cython.double, grid_t0: cython.double,
+                    grid_tau: cython.double) -> object:
+    """:func:`first_conflict` with its predicate as a :class:`View`; ``grid_tau`` > 0 is
+    the period of a grid t0 + k tau on which the law is sampled (see the flat case)."""
     if view.holds(t_lo):
         return t_lo
     if rel.straight or not t_hi > t_lo:
@@ -275,8 +278,15 @@ def _first_conflict(rel: Relative, view: View, r_des: cython.double, t_lo: cytho
         if f1 - s1 > 0.0:
             continue
         if abs(f1) + s1 <= flat_zem * rd2 * wmax * wmax:
-            # ZEM equals the threshold to 1e-7 on the whole interval (mirror-image turns
-            # keep it constant): the boundary itself, where ZEM < r_des does not hold
+            # ZEM equals the threshold to 1e-7 on the whole interval (a sliding pair, or
+            # mirror-image turns that keep it constant): the boundary itself, where
+            # ZEM < r_des holds only by the rounding of the law's own test. A law sampled
+            # on a grid meets that rounding at its ticks: the first tick at which its
+            # view holds is the onset. Without a grid there is none.
+            if grid_tau > 0.0:
+                found, tc = _first_tick(view, lo, hi, grid_t0, grid_tau)
+                if found:
+                    return tc
             continue
         if wmin > w_floor:  # |w| >= w_floor throughout
             found = False
@@ -298,6 +308,25 @@ def _first_conflict(rel: Relative, view: View, r_des: cython.double, t_lo: cytho
         s_lo[top + 1], s_hi[top + 1] = lo, m
         top += 2
     return None
+
+
+@cython.cfunc
+def _first_tick(view: View, lo: cython.double, hi: cython.double, t0: cython.double,
+                tau: cython.double) -> tuple[cython.bint, cython.double]:
+    """(True, tick) for the first tick t0 + k tau in [lo, hi] at which ``view`` holds,
+    each computed as the engine computes its ticks; (False, 0.0) if there is none."""
+    k: cython.long = cython.cast(cython.long, ceil((lo - t0) / tau))
+    while t0 + k * tau < lo:
+        k += 1
+    while t0 + (k - 1) * tau >= lo:
+        k -= 1
+    tick: cython.double = t0 + k * tau
+    while tick <= hi:
+        if view.holds(tick):
+            return True, tick
+        k += 1
+        tick = t0 + k * tau
+    return False, 0.0
 
 
 @cython.ccall
