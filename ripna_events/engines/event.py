@@ -21,7 +21,6 @@ from collections.abc import Callable, Sequence
 
 import cython
 import numpy as np
-from cython.cimports.libc.math import ceil, floor
 
 from ..geometry.roots import TOUCH
 from ..geometry.segments import Segment
@@ -55,12 +54,13 @@ if cython.compiled:
         LawView,
         _first_conflict,
         law_view,
+        tick_index,
     )
     from cython.cimports.ripna_events.geometry.relative import Relative, motion, separation
     from cython.cimports.ripna_events.geometry.segments import segment_from_state, track_of
 else:
     from ..geometry.approach import _min_separation, arrival, crossings_of
-    from ..geometry.conflict import LawView, _first_conflict, law_view
+    from ..geometry.conflict import LawView, _first_conflict, law_view, tick_index
     from ..geometry.relative import Relative, motion, separation
     from ..geometry.segments import segment_from_state, track_of
     from .common import Craft, decide
@@ -263,24 +263,15 @@ class EventEngine:
 
     def _tick_after(self, t: float) -> float:
         """The first tick t0 + k tau of the common re-evaluation grid after t (s)."""
-        k: cython.long = cython.cast(cython.long, floor((t - self.t0) / self.tau)) + 1
-        tick = self.t0 + k * self.tau
-        while tick <= t:
+        k: cython.long = tick_index(self.t0, self.tau, t)
+        if self.t0 + k * self.tau <= t:
             k += 1
-            tick = self.t0 + k * self.tau
-        return tick
+        return self.t0 + k * self.tau
 
     def _tick_at_or_after(self, t: float) -> float:
-        """The first tick of the grid at or after t (s), computed as :meth:`_tick_after`
-        computes every tick: t0 + k tau, so that an onset at a tick is answered at that
-        tick (the tick before a later one, recomputed as ``tick - tau``, can round below
-        it and push the answer a whole tau late)."""
-        k: cython.long = cython.cast(cython.long, ceil((t - self.t0) / self.tau))
-        while self.t0 + k * self.tau < t:
-            k += 1
-        while self.t0 + (k - 1) * self.tau >= t:
-            k -= 1
-        return self.t0 + k * self.tau
+        """The first tick of the grid at or after t (s): an onset found at a tick is
+        answered at that tick (:func:`~ripna_events.geometry.conflict.tick_index`)."""
+        return self.t0 + tick_index(self.t0, self.tau, t) * self.tau
 
     def _set_segment(self, ac: _Aircraft, t: float, seg: Segment, end: float,
                      cmd: Command) -> None:

@@ -20,3 +20,4 @@ cdef object _first_conflict(Relative rel, View view, double r_des, double t_lo,
                             double t_hi, double tol, double zem_margin, double w_floor,
                             double flat_zem, double flat_w, double grid_t0,
                             double grid_tau)
+cpdef long tick_index(double t0, double tau, double t)

@@ -310,16 +310,31 @@ def _first_conflict(rel: Relative, view: View, r_des: cython.double, t_lo: cytho
     return None
 
 
+@cython.ccall
+def tick_index(t0: cython.double, tau: cython.double, t: cython.double) -> cython.long:
+    """The least k with t0 + k tau >= t, the tick computed in exactly that form.
+
+    Every tick of a grid is computed as ``t0 + k * tau`` from its integer k, never as
+    a neighbour tick plus or minus tau (which can round to another float), so a time
+    found at a tick is recognised as that tick.
+
+    >>> k = tick_index(0.0, 0.01, 83.71); (k, 0.0 + k * 0.01)
+    (8371, 83.71000000000001)
+    """
+    k: cython.long = cython.cast(cython.long, ceil((t - t0) / tau))
+    while t0 + k * tau < t:
+        k += 1
+    while t0 + (k - 1) * tau >= t:
+        k -= 1
+    return k
+
+
 @cython.cfunc
 def _first_tick(view: View, lo: cython.double, hi: cython.double, t0: cython.double,
                 tau: cython.double) -> tuple[cython.bint, cython.double]:
-    """(True, tick) for the first tick t0 + k tau in [lo, hi] at which ``view`` holds,
-    each computed as the engine computes its ticks; (False, 0.0) if there is none."""
-    k: cython.long = cython.cast(cython.long, ceil((lo - t0) / tau))
-    while t0 + k * tau < lo:
-        k += 1
-    while t0 + (k - 1) * tau >= lo:
-        k -= 1
+    """(True, tick) for the first tick t0 + k tau in [lo, hi] at which ``view`` holds;
+    (False, 0.0) if there is none."""
+    k: cython.long = tick_index(t0, tau, lo)
     tick: cython.double = t0 + k * tau
     while tick <= hi:
         if view.holds(tick):

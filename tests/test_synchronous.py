@@ -1,0 +1,63 @@
+"""The event engine's grid clock is the synchronous loop's: ticks computed one way, spawns
+at one instant seen by one another, a sliding pair answered at the tick where the law's
+own test flips. Units: miles, seconds, radians.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from ripna_events.geometry.conflict import tick_index
+from ripna_events.params import Params
+from ripna_events.runner import run_one
+from ripna_events.scenario import ring_encounter, toward
+
+TAUS = st.sampled_from([0.005, 0.01, 0.02, 0.05, 0.1, 0.3, 0.5, 1.0])
+
+
+@given(t0=st.floats(0.0, 1000.0), tau=TAUS, k=st.integers(0, 2_000_000))
+def test_a_time_at_a_tick_is_that_tick(t0, tau, k):
+    """A tick computed as t0 + k tau is recognised as tick k, whatever the rounding."""
+    assert tick_index(t0, tau, t0 + k * tau) == k
+
+
+@given(t0=st.floats(0.0, 1000.0), tau=TAUS, dt=st.floats(0.0, 20_000.0))
+def test_the_tick_at_or_after_a_time_is_the_first_one(t0, tau, dt):
+    """tick_index gives the first tick at or after t, each tick computed as t0 + k tau."""
+    t = t0 + dt
+    k = tick_index(t0, tau, t)
+    assert t0 + k * tau >= t
+    assert t0 + (k - 1) * tau < t
+
+
+@pytest.mark.parametrize("engine", ["event", "stepped"])
+def test_aircraft_spawning_together_see_one_another(engine):
+    """Two aircraft launched head-on 9 mi apart at one instant both avoid from that instant
+    (the event engine used to decide the first before the second had appeared)."""
+    p = replace(Params(tau=0.01, dt=0.01), capture=0.1)
+    flights = [toward(-4.5, 0.0, 40.0, 0.0), toward(4.5, 0.0, -40.0, 0.0)]
+    res = run_one(p, 0, "ripna", engine, flights, record=True)
+    assert res.modes is not None
+    assert res.modes[0][0] == (0.0, "avoid", 1)
+    assert res.modes[1][0] == (0.0, "avoid", 0)
+
+
+@pytest.mark.slow
+def test_a_sliding_encounter_follows_the_stepped_engine_at_tau_equal_to_dt():
+    """Three aircraft whose pairs slide along ZEM = R_des (encounter 48, paper rule): at
+    tau = dt = 0.01 s the event engine takes the stepped engine's decisions, so the two
+    agree to 1e-3 in every efficiency and in the minimum separation. Before the grid
+    searched flat ZEM intervals tick by tick they parted by 0.005 in efficiency."""
+    p = replace(Params(capture=0.1, rule="paper"), tau=0.01, dt=0.01)
+    flights = ring_encounter(3, 48, radius=20.0)
+    event = run_one(p, 0, "ripna", "event", flights)
+    stepped = run_one(p, 0, "ripna", "stepped", flights)
+    assert event.metrics.min_separation == pytest.approx(stepped.metrics.min_separation,
+                                                         abs=1e-3)
+    for e, s in zip(event.flights, stepped.flights, strict=True):
+        assert e.efficiency is not None and s.efficiency is not None
+        assert abs(e.efficiency - s.efficiency) <= 1e-3
