@@ -173,9 +173,9 @@ class EventEngine:
         """Simulate until the window ends (or explicit traffic has all arrived)."""
         wall0, cpu0 = time.perf_counter(), time.process_time()
         t0 = self.t0 = self.traffic.first_spawn_time()
-        self.q.push(t0, Kind.SPAWN, -1)
+        self.q.push(t0, SPAWN, -1)
         self.next_refresh = t0 + self.broadphase_period
-        self.q.push(self.next_refresh, Kind.BROADPHASE, -1)
+        self.q.push(self.next_refresh, BROADPHASE, -1)
         same_t, same_n = -NEVER, 0
         # every kind but WINDOW_END, which ends the loop; bound here so that subclasses'
         # overrides are called
@@ -570,7 +570,7 @@ class EventEngine:
             self._lost_threat(other, ac.ident, t)
         record_arrival(self.flights, ac.ident, t)
         if self.traffic.replacing:
-            self.q.push(t, Kind.SPAWN, -1)
+            self.q.push(t, SPAWN, -1)
         return True
 
     def _spawn(self, e: Event) -> bool:
@@ -584,7 +584,7 @@ class EventEngine:
             if starts:
                 self.window_start = t
                 self.window_end = t + self.p.window
-                self.q.push(self.window_end, Kind.WINDOW_END, -1)
+                self.q.push(self.window_end, WINDOW_END, -1)
             if nxt is None or nxt != t:
                 break
         ac: _Aircraft
@@ -597,7 +597,7 @@ class EventEngine:
                     if self._may_decide(other, t):
                         self._decide(other, t)
         if nxt is not None:
-            self.q.push(nxt, Kind.SPAWN, -1)
+            self.q.push(nxt, SPAWN, -1)
         return True
 
     def _enter(self, t: float) -> _Aircraft:
@@ -625,7 +625,7 @@ class EventEngine:
     def _broadphase(self, e: Event) -> bool:
         t = e.t
         self.next_refresh = t + self.broadphase_period
-        self.q.push(self.next_refresh, Kind.BROADPHASE, -1)
+        self.q.push(self.next_refresh, BROADPHASE, -1)
         track = self.watch + 2.0 * self.vmax * self.broadphase_period + 1e-6
         ids = sorted(self.air)
         pos = [self.air[i].seg.position(t) for i in ids]

@@ -166,26 +166,15 @@ class EventQueue:
     # ---- the compiled heap
     def _grow(self) -> cython.void:
         cap: cython.Py_ssize_t = max(64, 2 * self._cap)
-        t = cython.cast(cython.p_double, realloc(self._t, cap * cython.sizeof(cython.double)))
-        kind = cython.cast(cython.p_long, realloc(self._kind, cap * cython.sizeof(cython.long)))
-        a = cython.cast(cython.p_long, realloc(self._a, cap * cython.sizeof(cython.long)))
-        b = cython.cast(cython.p_long, realloc(self._b, cap * cython.sizeof(cython.long)))
-        sq = cython.cast(cython.p_long, realloc(self._sq, cap * cython.sizeof(cython.long)))
-        ver = cython.cast(cython.p_long, realloc(self._ver, cap * cython.sizeof(cython.long)))
-        if t:
-            self._t = t
-        if kind:
-            self._kind = kind
-        if a:
-            self._a = a
-        if b:
-            self._b = b
-        if sq:
-            self._sq = sq
-        if ver:
-            self._ver = ver
-        if not (t and kind and a and b and sq and ver):
-            raise MemoryError("the event queue cannot grow")
+        # an array that grew stays grown if a later one cannot (a larger block is harmless)
+        self._t = cython.cast(cython.p_double,
+                              _grown(self._t, cap * cython.sizeof(cython.double)))
+        longs: cython.size_t = cap * cython.sizeof(cython.long)
+        self._kind = cython.cast(cython.p_long, _grown(self._kind, longs))
+        self._a = cython.cast(cython.p_long, _grown(self._a, longs))
+        self._b = cython.cast(cython.p_long, _grown(self._b, longs))
+        self._sq = cython.cast(cython.p_long, _grown(self._sq, longs))
+        self._ver = cython.cast(cython.p_long, _grown(self._ver, longs))
         self._cap = cap
 
     def _less(self, t: cython.double, kind: cython.long, a: cython.long, b: cython.long,
@@ -217,3 +206,13 @@ class EventQueue:
     def _event(self, i: cython.Py_ssize_t) -> Event:
         return tuple.__new__(Event, (self._t[i], KINDS[self._kind[i]], self._a[i], self._b[i],
                                      self._sq[i], self._ver[i]))
+
+
+@cython.cfunc
+def _grown(block: cython.p_void, size: cython.size_t) -> cython.p_void:
+    """``block`` reallocated to ``size`` bytes (compiled only); MemoryError leaves it as
+    it was."""
+    grown: cython.p_void = realloc(block, size)
+    if not grown:
+        raise MemoryError("the event queue cannot grow")
+    return grown

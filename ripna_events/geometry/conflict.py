@@ -88,11 +88,17 @@ class LawView(View):
     :func:`in_conflict` of the :func:`relative_state` of segments ``sa`` and ``sb``
     (speeds ``va``, ``vb``) at t, bit for bit."""
 
+    ta: Track
+    tb: Track
+    va: float
+    vb: float
+    r_des: float
+    w_floor: float
+    zem_margin: float
+
     def __init__(self, sa: Segment, sb: Segment, va: float, vb: float, r_des: float,
                  w_floor: float, zem_margin: float) -> None:
-        self.ta, self.tb = Track(sa), Track(sb)
-        self.va, self.vb = va, vb
-        self.r_des, self.w_floor, self.zem_margin = r_des, w_floor, zem_margin
+        _set_view(self, Track(sa), Track(sb), va, vb, r_des, w_floor, zem_margin)
 
     def holds(self, t: cython.double) -> cython.bint:
         a = self.ta.pose(t)
@@ -109,10 +115,17 @@ def law_view(ta: Track, tb: Track, va: cython.double, vb: cython.double,
     """The :class:`LawView` of two segments from their :class:`Track` s, which a caller
     that keeps one per segment builds only once."""
     view: LawView = LawView.__new__(LawView)
+    _set_view(view, ta, tb, va, vb, r_des, w_floor, zem_margin)
+    return view
+
+
+@cython.cfunc
+def _set_view(view: LawView, ta: Track, tb: Track, va: cython.double, vb: cython.double,
+              r_des: cython.double, w_floor: cython.double,
+              zem_margin: cython.double) -> cython.void:
     view.ta, view.tb = ta, tb
     view.va, view.vb = va, vb
     view.r_des, view.w_floor, view.zem_margin = r_des, w_floor, zem_margin
-    return view
 
 
 @cython.final

@@ -42,13 +42,34 @@ class Motion:
     p(t) = P + V (t - t0) + R (cos th, sin th), th = th0 + om (t - t0).
     """
 
+    v: float
+    acc: float
+    jerk: float
+    snap: float
+    px: float
+    py: float
+    vx: float
+    vy: float
+    t0: float
+    r: float
+    th0: float
+    om: float
+
     def __init__(self, v: cython.double, acc: cython.double, jerk: cython.double,
                  snap: cython.double, px: cython.double, py: cython.double,
                  vx: cython.double, vy: cython.double, t0: cython.double, r: cython.double,
                  th0: cython.double, om: cython.double) -> None:
-        self.v, self.acc, self.jerk, self.snap = v, acc, jerk, snap
-        self.px, self.py, self.vx, self.vy = px, py, vx, vy
-        self.t0, self.r, self.th0, self.om = t0, r, th0, om
+        _set_motion(self, v, acc, jerk, snap, px, py, vx, vy, t0, r, th0, om)
+
+
+@cython.cfunc
+def _set_motion(m: Motion, v: cython.double, acc: cython.double, jerk: cython.double,
+                snap: cython.double, px: cython.double, py: cython.double,
+                vx: cython.double, vy: cython.double, t0: cython.double, r: cython.double,
+                th0: cython.double, om: cython.double) -> cython.void:
+    m.v, m.acc, m.jerk, m.snap = v, acc, jerk, snap
+    m.px, m.py, m.vx, m.vy = px, py, vx, vy
+    m.t0, m.r, m.th0, m.om = t0, r, th0, om
 
 
 @cython.cfunc
@@ -58,9 +79,7 @@ def _new_motion(v: cython.double, acc: cython.double, jerk: cython.double,
                 th0: cython.double, om: cython.double) -> Motion:
     """Motion(v, ...), compiled without the Python-level call of the constructor."""
     m: Motion = Motion.__new__(Motion)
-    m.v, m.acc, m.jerk, m.snap = v, acc, jerk, snap
-    m.px, m.py, m.vx, m.vy = px, py, vx, vy
-    m.t0, m.r, m.th0, m.om = t0, r, th0, om
+    _set_motion(m, v, acc, jerk, snap, px, py, vx, vy, t0, r, th0, om)
     return m
 
 
