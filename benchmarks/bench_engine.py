@@ -25,6 +25,8 @@ Usage::
 ``--against REV`` times density-60 runs of this tree and of git revision REV alternately
 in one invocation (each run in a fresh process, the same seeds for both) and prints the
 ratio of their mean CPU seconds; a shared machine's drift then affects both alike.
+``--process-against REV`` does the same for whole processes of the command line and also
+prints the peak resident memory of each (the kernel's max RSS of that process).
 
 This is a script, not a test: timings depend on the machine.
 """
@@ -38,7 +40,6 @@ import json
 import math
 import os
 import pstats
-import resource
 import subprocess
 import sys
 import tarfile
@@ -288,26 +289,41 @@ def against(rev: str, seeds: Sequence[int], window: float, law: str) -> str:
                       _ratio_line(rev, mine, theirs)])
 
 
-def _process_cpu(tree: Path, argv: Sequence[str]) -> float:
+def _process_cost(tree: Path, argv: Sequence[str]) -> tuple[float, float]:
     """Whole-process CPU seconds (user + system, interpreter start and imports included)
-    of ``python -m ripna_events.run ARGV`` with the package found in ``tree``."""
+    and peak resident memory (MB, the kernel's max RSS) of ``python -m ripna_events.run
+    ARGV`` with the package found in ``tree``."""
     env = {**os.environ, "PYTHONPATH": str(tree)}
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    subprocess.run([sys.executable, "-m", "ripna_events.run", *argv], cwd=tree, env=env,
-                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True)
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    child = subprocess.Popen([sys.executable, "-m", "ripna_events.run", *argv], cwd=tree,
+                             env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    _, status, usage = os.wait4(child.pid, 0)  # this child's own usage, not all children's
+    child.returncode = os.waitstatus_to_exitcode(status)
+    if child.returncode != 0:
+        raise subprocess.CalledProcessError(child.returncode, child.args)
+    return usage.ru_utime + usage.ru_stime, usage.ru_maxrss / 1024.0
 
 
 def process_against(rev: str, repeats: int, argv: Sequence[str]) -> str:
-    """Whole-process CPU of the command line ``argv`` in this tree and in revision ``rev``,
-    alternated ``repeats`` times, and the ratio of the means."""
-    mine, theirs, rows = _alternate(rev, range(repeats),
-                                    lambda tree, _: _process_cpu(tree, argv))
+    """Whole-process CPU and peak memory of the command line ``argv`` in this tree and in
+    revision ``rev``, alternated ``repeats`` times, and the ratios of the means."""
+    peaks: dict[Path, list[float]] = {}
+
+    def cpu(tree: Path, _: int) -> float:
+        seconds, peak = _process_cost(tree, argv)
+        peaks.setdefault(tree, []).append(peak)
+        return seconds
+
+    mine, theirs, rows = _alternate(rev, range(repeats), cpu)
+    root = Path(__file__).resolve().parents[1]
+    here = peaks.pop(root)
+    there = next(iter(peaks.values()))
     command = " ".join(["python -m ripna_events.run", *argv])
+    a, b = max(here), max(there)
     return "\n".join([f"whole-process CPU s of `{command}`, this tree vs {rev}",
                       f"{'repeat':>6} {'this':>8} {rev:>10}", *rows,
-                      _ratio_line(rev, mine, theirs)])
+                      _ratio_line(rev, mine, theirs),
+                      f"{'peak MB':6s} {a:8.1f} {b:10.1f}   ratio this/{rev} = {a / b:.3f} "
+                      "(largest max RSS of the repeats)"])
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -326,9 +342,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                     help="instead of timing, print a cProfile of one run with N aircraft")
     ap.add_argument("--top", type=int, default=25, help="profile lines to print")
     ap.add_argument("--process-against", default=None, metavar="REV",
-                    help="whole-process CPU of `python -m ripna_events.run --density 60 "
-                         "--runs 3 --workers 1` here and in git revision REV, alternated "
-                         "--repeats times")
+                    help="whole-process CPU and peak memory of `python -m ripna_events.run "
+                         "--density 60 --runs 3 --workers 1` here and in git revision REV, "
+                         "alternated --repeats times")
     ap.add_argument("--repeats", type=int, default=3,
                     help="alternations for --process-against (default 3)")
     ap.add_argument("--against", default=None, metavar="REV",

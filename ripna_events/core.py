@@ -17,7 +17,6 @@ True
 from __future__ import annotations
 
 import importlib
-import importlib.abc
 import importlib.machinery
 import importlib.util
 import sys
@@ -57,9 +56,11 @@ def compiled() -> dict[str, bool]:
         tuple(EXTENSION_SUFFIXES)) for name in COMPILED}
 
 
-class _Sources(importlib.abc.MetaPathFinder):
+class _Sources:
     """Finds the modules named in ``sources`` at their .py files, ahead of any compiled
-    copy."""
+    copy: a meta path finder (``find_spec`` is all the import system asks of one; not
+    derived from importlib.abc.MetaPathFinder, whose import pulls in importlib.resources
+    and tempfile, about 1 MB, for nothing)."""
 
     def __init__(self, sources: dict[str, Path]) -> None:
         self.sources = sources

@@ -11,6 +11,7 @@ exactly 1; ``"centre"`` uses |D - start| / V as SPEC §8 writes it (see docs/mod
 from __future__ import annotations
 
 import math
+import statistics
 from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
@@ -104,7 +105,9 @@ def summarize(incidents: Sequence[Incident], flights: Sequence[FlightRecord],
         pair_seconds=pair_seconds,
         min_separation=min_separation,
         efficiency=float(np.mean(values)) if values else None,
-        efficiency_median=float(np.median(values)) if values else None,
+        # statistics.median, not np.median: the same float (the middle value, or the
+        # mean of the two middle ones), without loading numpy.ma (about 1.3 MB)
+        efficiency_median=float(statistics.median(values)) if values else None,
         flights_counted=len(values),
         airborne_at_end=len(airborne),
         overdue_at_end=overdue,

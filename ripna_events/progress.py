@@ -16,7 +16,8 @@ import time
 from collections.abc import Callable
 from typing import IO, Any
 
-from tqdm import tqdm
+# tqdm is imported where a bar or a line is drawn, not here: importing it costs about
+# 4.6 MB of resident memory, which a run that never draws one should not pay.
 
 LINE_EVERY = 10.0  # s of wall time between progress lines when stderr is not a terminal
 
@@ -27,6 +28,17 @@ def _columns(stream: IO[str]) -> int:
         return os.get_terminal_size(stream.fileno()).columns or 100
     except (AttributeError, ValueError, OSError, io.UnsupportedOperation):
         return 100
+
+
+def clock_time(seconds: float) -> str:
+    """``seconds`` as MM:SS, or H:MM:SS from an hour on (as tqdm shows an ETA).
+
+    >>> clock_time(4.6), clock_time(3725.0)
+    ('00:04', '1:02:05')
+    """
+    minutes, sec = divmod(int(seconds), 60)
+    hours, minutes = divmod(minutes, 60)
+    return f"{hours:d}:{minutes:02d}:{sec:02d}" if hours else f"{minutes:02d}:{sec:02d}"
 
 
 def is_terminal(stream: IO[str]) -> bool:
@@ -58,6 +70,8 @@ class RunProgress:
         self.t = 0.0
         self.bar: Any = None
         if is_terminal(stream):
+            from tqdm import tqdm
+
             self.bar = tqdm(total=self._total(), file=stream, unit="sim s", desc=label,
                             ncols=_columns(stream), leave=True,
                             bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.0f}/{total:.0f}"
@@ -90,6 +104,8 @@ class RunProgress:
 
     def line(self, now: float) -> str:
         """The plain progress line: simulated time of the total, events/s and the ETA."""
+        from tqdm import tqdm
+
         elapsed = now - self.start
         meter = tqdm.format_meter(
             n=self.t, total=self._total(), elapsed=elapsed, prefix=self.label, unit="sim s",
@@ -125,6 +141,8 @@ class SweepProgress:
         self.start = clock()
         self.bar: Any = None
         if is_terminal(stream):
+            from tqdm import tqdm
+
             self.bar = tqdm(total=total, initial=already, file=stream, unit="run",
                             desc="sweep", ncols=_columns(stream), leave=True)
 
@@ -138,7 +156,7 @@ class SweepProgress:
         seed = getattr(result, "seed", "?")
         wall = getattr(result, "wall_s", 0.0)
         self.stream.write(f"run {self.already + done}/{self.total} done (seed {seed}, "
-                          f"{wall:.1f} s), ETA {tqdm.format_interval(eta)}\n")
+                          f"{wall:.1f} s), ETA {clock_time(eta)}\n")
         self.stream.flush()
 
     def close(self) -> None:

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import hashlib
 import json
 import math
 import re
@@ -216,6 +215,8 @@ def _check_counts(ns: argparse.Namespace) -> None:
 
 
 def _digest(path: str) -> str:
+    import hashlib  # here, not at the top: its OpenSSL costs ~3.6 MB that a run need not pay
+
     try:
         return hashlib.sha256(Path(path).read_bytes()).hexdigest()
     except OSError as exc:

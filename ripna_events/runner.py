@@ -8,10 +8,8 @@ in seed order.
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import os
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
 from .engines.common import Progress
@@ -110,10 +108,12 @@ def run_many(params: Params, seeds: Sequence[int], law: str = "ripna",
             for k, job in enumerate(jobs):
                 finished(k, _job(job))
         else:
+            # imported here: the process pool's modules (multiprocessing, tempfile,
+            # logging, ...) cost about 3 MB that a single-process run need not pay
+            from concurrent.futures import ProcessPoolExecutor, as_completed
+
             with ProcessPoolExecutor(max_workers=n) as pool:
                 futures = {pool.submit(_job, job): k for k, job in enumerate(jobs)}
-                from concurrent.futures import as_completed
-
                 for fut in as_completed(futures):
                     finished(futures[fut], fut.result())
     return [results[k] for k in range(total)]
@@ -171,4 +171,6 @@ def result_digest(result: RunResult) -> str:
                              for k, v in result.chains.items()}))
     if result.modes is not None:
         parts.append(_canon(result.modes))
+    import hashlib  # here, not at the top: its OpenSSL costs ~3.6 MB that a run need not pay
+
     return hashlib.sha256("\n".join(parts).encode()).hexdigest()
