@@ -2,12 +2,16 @@
 
 Multi-aircraft encounters (:func:`ripna_events.scenario.ring_encounter`: 3 to 6 aircraft
 launched together from a circle toward its far side, capture 0.1 mi) are flown with
-both RIPNA rules by the stepped engine at a coarse and a fine step and by the event
-engine at a small tau. An encounter counts as *converged* when the stepped engine's
-answer no longer moves between the two steps (minimum separation within ``SEP_TOL`` mi,
-every flight's efficiency within ``EFF_TOL``); for those, the event engine must agree
-with the fine stepped answer within the same tolerances. Encounters whose stepped answer
-still moves are reported and left out of the comparison.
+both RIPNA rules by the stepped engine at a coarse, a fine and a check step and by the
+event engine at a small tau. An encounter counts as *converged* when the stepped
+engine's answer no longer moves over the two halvings of its step, coarse to fine and
+fine to check (minimum separation within ``SEP_TOL`` mi, every flight's efficiency within
+``EFF_TOL``, both times); for those, the event engine must agree with the fine stepped
+answer within the same tolerances. Encounters whose stepped answer still moves are
+reported and left out of the comparison. The check step (``CHECK_DT``) is flown only
+where coarse and fine agree; set it to 0 for the two-step test alone. Two steps are not
+enough: in chaotic encounters they can agree by chance while the next halving jumps
+again (docs/validation.md).
 
     python -m analysis.convergence --encounters 50 --workers 2 --out-dir results/convergence
     python -m analysis.convergence --ladder 4 --out-dir results/convergence
@@ -32,7 +36,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from ripna_events.params import Params
+from ripna_events.params import REACTIONS, Params
 from ripna_events.runner import run_one
 from ripna_events.scenario import ring_encounter
 
@@ -41,6 +45,7 @@ EFF_TOL = 0.003  # efficiencies this close agree
 RULES = ("paper", "gradient")
 COARSE_DT = 0.01  # s
 FINE_DT = 0.005  # s
+CHECK_DT = 0.0025  # s: the second halving, which a converged answer must also survive
 EVENT_TAU = 0.01  # s
 RADIUS = 20.0  # mi: the launch circle of the encounters
 CAPTURE = 0.1  # mi
@@ -90,25 +95,40 @@ def _gap(a: float | None, b: float | None) -> float:
 
 
 def compare_case(case: tuple[int, int, str], radius: float = RADIUS,
-                 stepped: dict[str, Any] | None = None) -> dict[str, Any]:
-    """The stepped engine at COARSE_DT and FINE_DT and the event engine at EVENT_TAU on one
+                 stepped: dict[str, Any] | None = None,
+                 check_dt: float = CHECK_DT, reaction: str = "grid") -> dict[str, Any]:
+    """The stepped engine at COARSE_DT, FINE_DT and (where those two agree) ``check_dt``,
+    and the event engine at EVENT_TAU with ``reaction`` (Params.reaction), on one
     encounter, with whether the stepped answer converged and the event engine agrees.
 
     ``stepped``, a row of an earlier run on the same case, gives the stepped answers
-    ("coarse", "fine") instead of flying them again; the row records that."""
+    ("coarse", "fine", and "check" when it has one at ``check_dt``) instead of flying
+    them again; the row records that."""
     n, seed, rule = case
     if stepped is None:
         coarse = fly(n, seed, rule, "stepped", COARSE_DT, radius)
         fine = fly(n, seed, rule, "stepped", FINE_DT, radius)
     else:
         coarse, fine = stepped["coarse"], stepped["fine"]
-    event = fly(n, seed, rule, "event", EVENT_TAU, radius)
     moved_sep, moved_eff = agree(coarse, fine)
+    converged = moved_sep <= SEP_TOL and moved_eff <= EFF_TOL
+    check: dict[str, Any] | None = None
+    check_sep = check_eff = None
+    if converged and check_dt > 0.0:
+        if stepped is not None and stepped.get("check_dt") == check_dt and stepped.get("check"):
+            check = stepped["check"]
+        else:
+            check = fly(n, seed, rule, "stepped", check_dt, radius)
+        check_sep, check_eff = agree(fine, check)
+        converged = check_sep <= SEP_TOL and check_eff <= EFF_TOL
+    event = fly(n, seed, rule, "event", EVENT_TAU, radius, reaction)
     d_sep, d_eff = agree(event, fine)
     return {"n": n, "seed": seed, "rule": rule, "radius": radius,
-            "coarse": coarse, "fine": fine, "event": event,
+            "coarse": coarse, "fine": fine, "check": check, "check_dt": check_dt,
+            "event": event, "reaction": reaction,
             "stepped_moved_sep": moved_sep, "stepped_moved_eff": moved_eff,
-            "converged": moved_sep <= SEP_TOL and moved_eff <= EFF_TOL,
+            "check_moved_sep": check_sep, "check_moved_eff": check_eff,
+            "converged": converged,
             "d_sep": d_sep, "d_eff": d_eff,
             "agrees": d_sep <= SEP_TOL and d_eff <= EFF_TOL,
             "stepped_reused": stepped is not None}
@@ -121,7 +141,8 @@ def _key(row: dict[str, Any]) -> tuple[int, int, str]:
 def run_cases(cases: Sequence[tuple[int, int, str]], workers: int = 1,
               radius: float = RADIUS, out: Path | None = None,
               done: Iterable[dict[str, Any]] = (),
-              stepped: Iterable[dict[str, Any]] = ()) -> list[dict[str, Any]]:
+              stepped: Iterable[dict[str, Any]] = (),
+              check_dt: float = CHECK_DT, reaction: str = "grid") -> list[dict[str, Any]]:
     """compare_case over ``cases`` (``workers`` processes), in the order of ``cases``.
 
     Rows in ``done`` are kept and not run again; each new row is appended to ``out``
@@ -143,10 +164,11 @@ def run_cases(cases: Sequence[tuple[int, int, str]], workers: int = 1,
     try:
         if workers <= 1:
             for c, st in zip(todo, given, strict=True):
-                keep(compare_case(c, radius, st))
+                keep(compare_case(c, radius, st, check_dt, reaction))
         else:
             with ProcessPoolExecutor(max_workers=workers) as pool:
-                for row in pool.map(compare_case, todo, [radius] * len(todo), given):
+                for row in pool.map(compare_case, todo, [radius] * len(todo), given,
+                                    [check_dt] * len(todo), [reaction] * len(todo)):
                     keep(row)
     finally:
         if sink is not None:
@@ -158,12 +180,22 @@ def summary(rows: Sequence[dict[str, Any]]) -> str:
     """A markdown report: counts, worst differences, and every case that disagrees."""
     conv = [r for r in rows if r["converged"]]
     bad = [r for r in conv if not r["agrees"]]
+    two = [r for r in rows if r["stepped_moved_sep"] <= SEP_TOL
+           and r["stepped_moved_eff"] <= EFF_TOL]
+    checks = sorted({r["check_dt"] for r in rows if r.get("check") is not None})
+    reactions = sorted({r.get("reaction", "grid") for r in rows})
+    halvings = (f"dt {COARSE_DT} vs {FINE_DT} s" if not checks else
+                f"dt {COARSE_DT} vs {FINE_DT} s and {FINE_DT} vs "
+                f"{', '.join(f'{c:g}' for c in checks)} s")
     lines = [
         f"{len(rows)} cases ({len(rows) // len(RULES)} encounters x {len(RULES)} rules); "
-        f"stepped answer converged (dt {COARSE_DT} vs {FINE_DT} s within {SEP_TOL} mi and "
-        f"{EFF_TOL}) in {len(conv)}, not in {len(rows) - len(conv)}.",
-        f"Event engine at tau {EVENT_TAU} s against the stepped engine at dt {FINE_DT} s, "
-        f"converged cases: {len(conv) - len(bad)} agree, {len(bad)} differ.",
+        f"stepped answer converged ({halvings}, within {SEP_TOL} mi and "
+        f"{EFF_TOL}) in {len(conv)}, not in {len(rows) - len(conv)}"
+        + (f" ({len(two) - len(conv)} of them agreed over the first halving and moved "
+           "over the second)." if checks else "."),
+        f"Event engine at tau {EVENT_TAU} s (reaction {', '.join(reactions)}) against the "
+        f"stepped engine at dt {FINE_DT} s, converged cases: {len(conv) - len(bad)} agree, "
+        f"{len(bad)} differ.",
     ]
     if conv:
         lines.append(f"Largest differences: {max(r['d_sep'] for r in conv):.4f} mi in minimum "
@@ -172,13 +204,17 @@ def summary(rows: Sequence[dict[str, Any]]) -> str:
     if reused:
         lines.append(f"The stepped answers of {reused} cases were taken from an earlier run "
                      "(--stepped-from); the event engine was flown anew in every case.")
-    lines += ["", "| aircraft | seed | rule | stepped dt 0.01 | stepped dt 0.005 | event tau 0.01 "
-              "| converged | agrees |", "|---|---|---|---|---|---|---|---|"]
+    lines += ["", f"| aircraft | seed | rule | stepped dt {COARSE_DT:g} | stepped dt {FINE_DT:g} "
+              f"| stepped check dt | event tau {EVENT_TAU:g} | converged | agrees | "
+              "efficiency gap, event vs fine |", "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
+        chk = r.get("check")
+        shown = f"{chk['min_separation']:.4f} ({r['check_dt']:g})" if chk else "-"
         lines.append(f"| {r['n']} | {r['seed']} | {r['rule']} | "
                      f"{r['coarse']['min_separation']:.4f} | {r['fine']['min_separation']:.4f} | "
-                     f"{r['event']['min_separation']:.4f} | {'yes' if r['converged'] else 'no'} | "
-                     f"{'yes' if r['agrees'] else 'no'} |")
+                     f"{shown} | {r['event']['min_separation']:.4f} | "
+                     f"{'yes' if r['converged'] else 'no'} | "
+                     f"{'yes' if r['agrees'] else 'no'} | {r['d_eff']:.4f} |")
     return "\n".join(lines)
 
 
@@ -227,10 +263,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--stepped-from", default=None, metavar="CASES_JSONL",
                     help="take the stepped answers from this earlier cases.jsonl (valid while "
                          "the stepped engine is unchanged) and fly only the event engine")
+    ap.add_argument("--reaction", default="grid", choices=REACTIONS,
+                    help="the event engine's reaction (Params.reaction; default grid)")
+    ap.add_argument("--check-dt", type=float, default=CHECK_DT,
+                    help=f"the second halving's step, s (default {CHECK_DT:g}; 0: two steps "
+                         "only)")
     ns = ap.parse_args(argv)
-    if ns.encounters < 0 or ns.workers < 1 or ns.ladder < 0 or not ns.radius > 0:
-        print("convergence: --encounters and --ladder must be >= 0, --workers >= 1 and "
-              "--radius > 0", file=sys.stderr)
+    if (ns.encounters < 0 or ns.workers < 1 or ns.ladder < 0 or not ns.radius > 0
+            or not 0.0 <= ns.check_dt < FINE_DT):
+        print("convergence: --encounters and --ladder must be >= 0, --workers >= 1, "
+              f"--radius > 0 and 0 <= --check-dt < {FINE_DT:g}", file=sys.stderr)
         return 2
     out_dir = Path(ns.out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -246,7 +288,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 2
         lent = _read_rows(source)
     rows = run_cases(encounter_cases(ns.encounters, ns.first), ns.workers, ns.radius, store, done,
-                     lent)
+                     lent, ns.check_dt, ns.reaction)
     report = summary(rows)
     if ns.ladder:
         table = ladder(encounter_cases(ns.ladder, ns.ladder_first), (0.04, 0.02, 0.01, 0.005),

@@ -15,7 +15,7 @@ MPH = 1.0 / 3600.0  # one mile per hour in miles per second
 
 RULES = ("paper", "gradient")
 IDEAL_TIMES = ("capture", "centre")
-REACTIONS = ("onset", "grid")
+REACTIONS = ("onset", "grid", "synchronous")
 SGTA_ORDERS = ("ident", "all")
 
 
@@ -50,7 +50,9 @@ class Params:
     straight_tol: float = 1e-5  # rad; heading error below which the tail flies straight
     capture: float = 1.0  # mi, arrival capture radius
     tau: float = 0.5  # s, re-evaluation period of a law whose command varies continuously
-    reaction: str = "grid"  # conflicts answered on the common tau "grid" or at their "onset"
+    # when the law is asked: conflicts and periodic holds on the common tau "grid", or at
+    # their "onset"; "synchronous": every decision on the grid, Dubins switches too
+    reaction: str = "grid"
     # --- metrics ---
     near_miss: float = 5.0  # mi
     ideal_time: str = "capture"  # t_ideal to the capture circle ("capture") or to D ("centre")

@@ -1,25 +1,107 @@
 """The event engine's tau -> 0 limit against the stepped engine's dt -> 0 limit on
 encounters of three to six aircraft (analysis/convergence.py). Units: miles, seconds.
 
-This is the acceptance test of the faithful limit. It takes about an hour and a half of
-CPU on two cores, too long for CI, so it carries the ``validation`` marker
-(``python -m pytest -m validation``). docs/validation.md gives how the engines stood on
-the encounters measured so far; not every converged encounter agrees yet.
+The first test is the acceptance test of the faithful limit, for the default reaction
+("grid": mode switches exact) and for "synchronous" (every decision on the grid). It
+takes about two hours of CPU on two cores, too long for CI, so it carries the
+``validation`` marker (``python -m pytest -m validation``). docs/validation.md gives how
+the engines stood when it was last run: with "grid" one converged encounter of 44 still
+differs, by 0.0031 in one efficiency against the 0.003 allowed. The other tests check the
+study's own logic on stand-in answers, in the default run.
 """
 
 from __future__ import annotations
 
 import pytest
 
+from analysis import convergence
 from analysis.convergence import EFF_TOL, SEP_TOL, encounter_cases, run_cases, summary
 
 
-@pytest.mark.validation
-def test_event_limit_is_the_stepped_limit_on_fifty_encounters():
-    """Event engine at tau 0.01 s and stepped at dt 0.005 s agree on 50 encounters x 2 rules
-    wherever the stepped answer has converged."""
-    rows = run_cases(encounter_cases(50), workers=2)
+@pytest.fixture(scope="module")
+def grid_rows():
+    """The 100 cases with the default reaction; their stepped answers serve both tests."""
+    return run_cases(encounter_cases(50), workers=2)
+
+
+def _differing(rows):
     converged = [r for r in rows if r["converged"]]
     assert converged, "no encounter whose stepped answer converged"
-    bad = [r for r in converged if not (r["d_sep"] <= SEP_TOL and r["d_eff"] <= EFF_TOL)]
+    return [r for r in converged if not (r["d_sep"] <= SEP_TOL and r["d_eff"] <= EFF_TOL)]
+
+
+@pytest.mark.validation
+def test_event_limit_is_the_stepped_limit_on_fifty_encounters(grid_rows):
+    """Event engine at tau 0.01 s and stepped at dt 0.005 s agree on 50 encounters x 2 rules
+    wherever the stepped answer has converged (over dt 0.01, 0.005 and 0.0025 s)."""
+    bad = _differing(grid_rows)
     assert not bad, summary(bad)
+
+
+@pytest.mark.validation
+def test_synchronous_event_limit_is_the_stepped_limit_on_fifty_encounters(grid_rows):
+    """The same with reaction = "synchronous" (the stepped answers reused)."""
+    rows = run_cases(encounter_cases(50), workers=2, stepped=grid_rows,
+                     reaction="synchronous")
+    bad = _differing(rows)
+    assert not bad, summary(bad)
+
+
+def _fake_fly(answers):
+    """A stand-in for convergence.fly: the given answer per (engine, step), counting calls."""
+    calls = []
+
+    def fly(n, seed, rule, engine, step, radius=20.0, reaction="grid"):
+        calls.append((engine, step))
+        sep, eff = answers[(engine, step)]
+        return {"min_separation": sep, "efficiencies": [eff], "cpu_s": 0.0}
+
+    return fly, calls
+
+
+@pytest.mark.parametrize(("check", "converged"), [((4.0, 0.9001), True),
+                                                   ((4.0, 0.8950), False),
+                                                   ((4.5, 0.9001), False)])
+def test_a_converged_answer_must_survive_the_second_halving(monkeypatch, check, converged):
+    """Coarse and fine agree; the check step decides whether the case counts."""
+    fly, calls = _fake_fly({("stepped", convergence.COARSE_DT): (4.0, 0.9),
+                            ("stepped", convergence.FINE_DT): (4.001, 0.9002),
+                            ("stepped", convergence.CHECK_DT): check,
+                            ("event", convergence.EVENT_TAU): (4.0, 0.9)})
+    monkeypatch.setattr(convergence, "fly", fly)
+    row = convergence.compare_case((3, 0, "paper"))
+    assert row["converged"] is converged
+    assert row["agrees"]
+    assert ("stepped", convergence.CHECK_DT) in calls
+    moved = 0 if converged else 1
+    assert (f"({moved} of them agreed over the first halving and moved over the second)"
+            in convergence.summary([row]))
+
+
+def test_the_check_step_is_flown_only_where_the_first_halving_agreed(monkeypatch):
+    fly, calls = _fake_fly({("stepped", convergence.COARSE_DT): (4.0, 0.9),
+                            ("stepped", convergence.FINE_DT): (4.5, 0.9),
+                            ("event", convergence.EVENT_TAU): (4.5, 0.9)})
+    monkeypatch.setattr(convergence, "fly", fly)
+    row = convergence.compare_case((3, 0, "paper"))
+    assert not row["converged"] and row["check"] is None
+    assert ("stepped", convergence.CHECK_DT) not in calls
+
+
+def test_a_reused_check_answer_is_not_flown_again(monkeypatch):
+    fly, calls = _fake_fly({("event", convergence.EVENT_TAU): (4.0, 0.9)})
+    monkeypatch.setattr(convergence, "fly", fly)
+    old = {"coarse": {"min_separation": 4.0, "efficiencies": [0.9]},
+           "fine": {"min_separation": 4.0, "efficiencies": [0.9]},
+           "check": {"min_separation": 4.0, "efficiencies": [0.9]},
+           "check_dt": convergence.CHECK_DT}
+    row = convergence.compare_case((3, 0, "paper"), stepped=old)
+    assert row["converged"] and calls == [("event", convergence.EVENT_TAU)]
+
+
+@pytest.mark.parametrize("value", ["0.005", "-1", "nan"])
+def test_a_check_step_not_below_the_fine_step_is_refused(tmp_path, capsys, value):
+    code = convergence.main(["--encounters", "0", "--check-dt", value,
+                             "--out-dir", str(tmp_path)])
+    assert code == 2
+    assert "--check-dt" in capsys.readouterr().err

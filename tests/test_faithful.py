@@ -152,16 +152,22 @@ def test_every_conflict_onset_is_answered_in_time(reaction, n, seed, radius):
 @settings(max_examples=12, deadline=None)
 @given(n=st.integers(3, 6), seed=st.integers(0, 10_000), radius=st.floats(14.0, 30.0),
        rule=st.sampled_from(["paper", "gradient"]))
-@example(n=6, seed=0, radius=14.0, rule="gradient")
+@example(n=3, seed=0, radius=21.0, rule="gradient")
 def test_every_conflict_onset_is_answered_in_many_encounters(reaction, n, seed, radius, rule):
     """The onset law over more encounters, both turn rules and both reactions.
 
     Under the ``validation`` marker, out of CI. The pinned example still fails with
-    ``reaction = "onset"``: aircraft 2 and 3, mirror images, stop avoiding each other at
-    276.03 s with ZEM at the law's threshold and fly Dubins arcs that keep it there; from
-    297.06 s the law's own test sees a conflict (ZEM below the threshold by less than
-    ``flat_zem``), but the onset search treats such a flat interval as the boundary
-    itself and skips it, so the pair is answered only at the Dubins switch, 300.0 s.
+    ``reaction = "onset"``: aircraft 0 avoids aircraft 2 while aircraft 1, avoiding 0,
+    keeps ZEM of the pair (0, 1) at the law's threshold, 5.999994 mi, to about 1e-9 mi.
+    The law's own test of 0 against 1 then turns true and false with the last bits of
+    that ZEM, for stretches of milliseconds (true from 105.06194 s and still at
+    105.0629 s, false at 105.0719 and 105.1619 s, true again at 105.5619 s). The onset
+    search treats such a flat
+    interval as the boundary itself and skips it, so 0 is answered only at its next
+    periodic decision, 105.319 s. With the default ``reaction = "grid"`` the grid's ticks
+    in a flat interval are tried one by one, and the same encounter passes.
+    (The example pinned before, 6 aircraft, seed 0, radius 14 mi, no longer fails with
+    this version's engine.)
     """
     p = Params(capture=0.1, rule=rule, reaction=reaction)
     res = simulate(p, 0, ring_encounter(n, seed, radius=radius), "ripna", record=True)

@@ -61,3 +61,45 @@ def test_a_sliding_encounter_follows_the_stepped_engine_at_tau_equal_to_dt():
     for e, s in zip(event.flights, stepped.flights, strict=True):
         assert e.efficiency is not None and s.efficiency is not None
         assert abs(e.efficiency - s.efficiency) <= 1e-3
+
+
+def _off_grid(res, tau):
+    """The logged decisions of ``res`` that are neither at a spawn nor on the tau grid."""
+    assert res.modes is not None
+    t0 = min(log[0][0] for log in res.modes.values())
+    spawns = {f.spawn_time for f in res.flights}
+    return [(i, t) for i, log in res.modes.items() for t, _, _ in log
+            if t not in spawns and t != t0 + tick_index(t0, tau, t) * tau]
+
+
+@pytest.mark.parametrize("seed", [0, 5])
+def test_a_synchronous_law_decides_only_on_the_grid(seed):
+    """reaction = "synchronous": every decision but a spawn's falls on a tick t0 + k tau,
+    the Dubins switches and handovers included; with "grid" those stay exact."""
+    flights = ring_encounter(3 + seed % 4, seed, radius=20.0)
+    sync = run_one(Params(capture=0.1, reaction="synchronous"), 0, "ripna", "event", flights,
+                   record=True)
+    grid = run_one(Params(capture=0.1, reaction="grid"), 0, "ripna", "event", flights,
+                   record=True)
+    assert _off_grid(sync, 0.5) == []
+    assert _off_grid(grid, 0.5) != []  # the exact Dubins switches
+    assert all(f.arrival is not None for f in sync.flights)
+
+
+@pytest.mark.slow
+def test_a_synchronous_event_engine_follows_the_stepped_engine_at_tau_equal_to_dt():
+    """Encounter 37 (4 aircraft, gradient rule) at tau = dt = 0.01 s: with every decision
+    on the grid the event engine flies the stepped engine's trajectories (to 1e-3 in
+    every efficiency and in the minimum separation); with exact Dubins switches
+    ("grid") it passes 0.13 mi further away."""
+    p = replace(Params(capture=0.1, rule="gradient"), tau=0.01, dt=0.01)
+    flights = ring_encounter(4, 37, radius=20.0)
+    stepped = run_one(p, 0, "ripna", "stepped", flights)
+    sync = run_one(replace(p, reaction="synchronous"), 0, "ripna", "event", flights)
+    grid = run_one(p, 0, "ripna", "event", flights)
+    assert sync.metrics.min_separation == pytest.approx(stepped.metrics.min_separation,
+                                                        abs=1e-3)
+    for e, s in zip(sync.flights, stepped.flights, strict=True):
+        assert e.efficiency is not None and s.efficiency is not None
+        assert abs(e.efficiency - s.efficiency) <= 1e-3
+    assert abs(grid.metrics.min_separation - stepped.metrics.min_separation) > 0.1

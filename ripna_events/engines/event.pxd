@@ -31,7 +31,7 @@ cdef class EventEngine:
     cdef public object p, progress, law, traffic, trigger, window_start, preempts
     cdef public EventQueue q
     cdef public long seed, next_id, stale, repairs, max_per_instant
-    cdef public bint record, grid, noisy, uses_neighbours, sensor_trigger, conflict_trigger
+    cdef public bint record, grid, synchronous, noisy, uses_neighbours, sensor_trigger, conflict_trigger
     cdef public double vmax, watch, next_refresh, window_end, min_sep, now, delta, t0
     cdef public double near_miss, r_sen, r_des, root_tol, tau, w_floor, zem_margin
     cdef public double flat_zem, flat_w, capture, broadphase_period

@@ -165,7 +165,9 @@ class EventEngine:
         self.repairs = 0
         self.now = 0.0
         self.delta = 10.0 * params.root_tol  # search predictions from a little before now
-        self.grid = params.reaction == "grid"  # conflicts answered on the common tau grid
+        # conflicts answered on the common tau grid; synchronous: every hold ends on it
+        self.grid = params.reaction in ("grid", "synchronous")
+        self.synchronous = params.reaction == "synchronous"
         self.t0 = 0.0  # the first spawn: origin of the grid
 
     # ------------------------------------------------------------------ main loop
@@ -258,6 +260,8 @@ class EventEngine:
         end = t + hold
         if self.grid and hold == self.tau and not cmd.commit:
             end = self._tick_after(t)  # periodic re-evaluation on the common grid
+        elif self.synchronous and end < NEVER and not cmd.commit:
+            end = self._tick_at_or_after(end)  # a Dubins switch or handover, on the grid
         ac.last_decision = t
         self._set_segment(ac, t, segment_from_state(t, x, y, psi, ac.v, cmd.u), end, cmd)
 
