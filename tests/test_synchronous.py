@@ -56,11 +56,16 @@ def test_a_sliding_encounter_follows_the_stepped_engine_at_tau_equal_to_dt():
     flights = ring_encounter(3, 48, radius=20.0)
     event = run_one(p, 0, "ripna", "event", flights)
     stepped = run_one(p, 0, "ripna", "stepped", flights)
+    _assert_close(event, stepped, 1e-3)
+
+
+def _assert_close(event, stepped, tol):
+    """Minimum separations within tol mi and every flight's efficiency within tol."""
     assert event.metrics.min_separation == pytest.approx(stepped.metrics.min_separation,
-                                                         abs=1e-3)
+                                                         abs=tol)
     for e, s in zip(event.flights, stepped.flights, strict=True):
         assert e.efficiency is not None and s.efficiency is not None
-        assert abs(e.efficiency - s.efficiency) <= 1e-3
+        assert abs(e.efficiency - s.efficiency) <= tol
 
 
 def _off_grid(res, tau):
@@ -97,9 +102,5 @@ def test_a_synchronous_event_engine_follows_the_stepped_engine_at_tau_equal_to_d
     stepped = run_one(p, 0, "ripna", "stepped", flights)
     sync = run_one(replace(p, reaction="synchronous"), 0, "ripna", "event", flights)
     grid = run_one(p, 0, "ripna", "event", flights)
-    assert sync.metrics.min_separation == pytest.approx(stepped.metrics.min_separation,
-                                                        abs=1e-3)
-    for e, s in zip(sync.flights, stepped.flights, strict=True):
-        assert e.efficiency is not None and s.efficiency is not None
-        assert abs(e.efficiency - s.efficiency) <= 1e-3
+    _assert_close(sync, stepped, 1e-3)
     assert abs(grid.metrics.min_separation - stepped.metrics.min_separation) > 0.1
