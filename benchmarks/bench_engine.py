@@ -21,6 +21,7 @@ Usage::
     python benchmarks/bench_engine.py --profile 2000 --window 200   # where the time goes
     python benchmarks/bench_engine.py --against HEAD~1 --ref-seeds 10  # vs a git revision
     python benchmarks/bench_engine.py --process-against 8fe1459 --repeats 3  # whole CLI
+    python benchmarks/bench_engine.py --pairs --only 500 --only 2000 --window 300  # why
 
 ``--against REV`` times density-60 runs of this tree and of git revision REV alternately
 in one invocation (each run in a fresh process, the same seeds for both) and prints the
@@ -86,6 +87,50 @@ class _TimedEngine(EventEngine):
             self.cpu_at_window = time.process_time()
             self.events_at_window = sum(self.counts) + self.stale
         return done
+
+
+class _CountingEngine(_TimedEngine):
+    """The timed engine, also counting at each broad phase inside the window the airborne
+    aircraft, the pairs it tracks and the pairs within sensor range."""
+
+    def __init__(self, params: Params, seed: int, law: str) -> None:
+        super().__init__(params, seed, law)
+        self.samples: list[tuple[int, int, int]] = []
+
+    def _broadphase(self, e: Event) -> bool:
+        done = super()._broadphase(e)
+        if self.window_start is not None:
+            crafts = list(self.air.values())
+            tracked = sum(len(ac.pairs) for ac in crafts) // 2
+            sensed = sum(1 for ac in crafts for pair in ac.pairs.values()
+                         if pair.sensor and pair.a is ac)
+            self.samples.append((len(crafts), tracked, sensed))
+        return done
+
+
+def pair_table(sizes: Sequence[int], window: float, law: str) -> str:
+    """Per N (seed 0): aircraft airborne, tracked and sensed pairs per aircraft (means over
+    the window's broad phases), and the whole run's CPU microseconds per processed event:
+    whether a larger fleet costs more because each aircraft has more to do or because
+    each event costs more."""
+    lines = [f"law {law}, window {window:g} s, seed 0 (counting adds a little to the CPU time)",
+             "| N | airborne | tracked pairs per aircraft | sensed pairs per aircraft "
+             "| events processed | CPU s | CPU µs per event |", "|---|---|---|---|---|---|---|"]
+    for n in sizes:
+        eng = _CountingEngine(bench_params(n, window), 0, law)
+        cpu0 = time.process_time()
+        res = eng.run()
+        cpu = time.process_time() - cpu0
+        events = res.to_dict()["events"]
+        k = max(len(eng.samples), 1)
+        air = sum(x[0] for x in eng.samples) / k
+        per = max(air, 1.0)
+        tracked = sum(x[1] for x in eng.samples) / k / per
+        sensed = sum(x[2] for x in eng.samples) / k / per
+        lines.append(f"| {n} | {air:.0f} | {tracked:.2f} | {sensed:.3f} | {events} | "
+                     f"{cpu:.1f} | {1e6 * cpu / max(events, 1):.1f} |")
+        print(lines[-1], file=sys.stderr, flush=True)
+    return "\n".join(lines)
 
 
 @dataclass(frozen=True, slots=True)
@@ -347,6 +392,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                          "alternated --repeats times")
     ap.add_argument("--repeats", type=int, default=3,
                     help="alternations for --process-against (default 3)")
+    ap.add_argument("--pairs", action="store_true",
+                    help="instead of timing, count pairs per aircraft and CPU per event for "
+                         "each N of --only (default: the usual sizes)")
     ap.add_argument("--against", default=None, metavar="REV",
                     help="compare density-60 runs (--ref-seeds of them) with git revision REV")
     ns = ap.parse_args(argv)
@@ -372,6 +420,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 2
         return 0
     sizes = sorted(set(ns.only) | {REFERENCE_N}) if ns.only else [*PAPER_N, *LARGE_N]
+    if ns.pairs:
+        print(pair_table(sizes, ns.window, ns.law))
+        return 0
     rows = []
     for n in sizes:
         runs = max(ns.seeds, ns.ref_seeds) if n == REFERENCE_N else ns.seeds
