@@ -88,6 +88,16 @@ def agree(x: dict[str, Any], y: dict[str, Any]) -> tuple[float, float]:
     return sep, eff
 
 
+def within(sep: float, eff: float) -> bool:
+    """Whether gaps of ``sep`` mi in minimum separation and ``eff`` in efficiency agree
+    (SEP_TOL, EFF_TOL).
+
+    >>> within(0.01, 0.002), within(0.01, 0.004)
+    (True, False)
+    """
+    return sep <= SEP_TOL and eff <= EFF_TOL
+
+
 def _gap(a: float | None, b: float | None) -> float:
     if a is None or b is None:
         return 0.0 if a is b else math.inf
@@ -111,7 +121,7 @@ def compare_case(case: tuple[int, int, str], radius: float = RADIUS,
     else:
         coarse, fine = stepped["coarse"], stepped["fine"]
     moved_sep, moved_eff = agree(coarse, fine)
-    converged = moved_sep <= SEP_TOL and moved_eff <= EFF_TOL
+    converged = within(moved_sep, moved_eff)
     check: dict[str, Any] | None = None
     check_sep = check_eff = None
     if converged and check_dt > 0.0:
@@ -120,7 +130,7 @@ def compare_case(case: tuple[int, int, str], radius: float = RADIUS,
         else:
             check = fly(n, seed, rule, "stepped", check_dt, radius)
         check_sep, check_eff = agree(fine, check)
-        converged = check_sep <= SEP_TOL and check_eff <= EFF_TOL
+        converged = within(check_sep, check_eff)
     event = fly(n, seed, rule, "event", EVENT_TAU, radius, reaction)
     d_sep, d_eff = agree(event, fine)
     return {"n": n, "seed": seed, "rule": rule, "radius": radius,
@@ -130,7 +140,7 @@ def compare_case(case: tuple[int, int, str], radius: float = RADIUS,
             "check_moved_sep": check_sep, "check_moved_eff": check_eff,
             "converged": converged,
             "d_sep": d_sep, "d_eff": d_eff,
-            "agrees": d_sep <= SEP_TOL and d_eff <= EFF_TOL,
+            "agrees": within(d_sep, d_eff),
             "stepped_reused": stepped is not None}
 
 
@@ -180,8 +190,7 @@ def summary(rows: Sequence[dict[str, Any]]) -> str:
     """A markdown report: counts, worst differences, and every case that disagrees."""
     conv = [r for r in rows if r["converged"]]
     bad = [r for r in conv if not r["agrees"]]
-    two = [r for r in rows if r["stepped_moved_sep"] <= SEP_TOL
-           and r["stepped_moved_eff"] <= EFF_TOL]
+    two = [r for r in rows if within(r["stepped_moved_sep"], r["stepped_moved_eff"])]
     checks = sorted({r["check_dt"] for r in rows if r.get("check") is not None})
     reactions = sorted({r.get("reaction", "grid") for r in rows})
     halvings = (f"dt {COARSE_DT} vs {FINE_DT} s" if not checks else
