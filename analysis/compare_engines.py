@@ -45,6 +45,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+from ripna_events.engines import RunResult
 from ripna_events.metrics import estimate
 from ripna_events.params import Params
 from ripna_events.replay import compare_incidents, exact_incidents
@@ -173,12 +174,14 @@ def run_all(densities: Sequence[int], taus: Sequence[float], dts: Sequence[float
             rows.extend(done.values())
             t0 = time.perf_counter()
             if missing:
-                run_many(p, missing, LAW, "event", workers=workers,
-                         progress=lambda k, n, r, d=d, tau=tau, key=key, record=record:
-                         keep(key, record, _row(r, d, "event", tau)))
+                def kept(k: int, n: int, r: RunResult, d: int = d, tau: float = tau,
+                         key: str = key, record: dict[str, Any] = record) -> None:
+                    keep(key, record, _row(r, d, "event", tau))
+
+                run_many(p, missing, LAW, "event", workers=workers, progress=kept)
             print(f"event   density {d} tau {tau:g}: {len(missing)} runs in "
                   f"{time.perf_counter() - t0:.0f} s ({len(done)} kept)", file=log, flush=True)
-    jobs = []
+    jobs: list[tuple[int, float, str, dict[str, Any], tuple[Params, int, bool]]] = []
     for d in densities:
         for dt in sorted(dts):  # smallest (slowest) first keeps the workers busy
             p = Params(density=d, window=window, dt=dt).validate()
@@ -242,8 +245,8 @@ def _within(x: float | None, est: dict[str, Any]) -> bool:
         return False
     slack = TIE * max(1.0, abs(est["mean"]))  # rounding: 1 - 4e-16 is 1
     if est["low"] is None:  # a single run: no interval, only the value itself
-        return abs(x - est["mean"]) <= slack
-    return est["low"] - slack <= x <= est["high"] + slack
+        return bool(abs(x - est["mean"]) <= slack)
+    return bool(est["low"] - slack <= x <= est["high"] + slack)
 
 
 def interval_failures(a: dict[str, Any], b: dict[str, Any]) -> list[str]:

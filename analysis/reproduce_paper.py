@@ -41,7 +41,7 @@ PAPER_T4 = {0.0: (1.95, 1.35, 99.45, 99.09), 5.0: (10.40, 1.80, 99.92, 99.01),
             10.0: (13.30, 1.85, 99.96, 99.08), 15.0: (14.60, 2.25, 99.99, 99.06)}
 
 # (label, law, overrides) of the columns we run
-CONFIGS = {
+CONFIGS: dict[str, tuple[str, str, dict[str, Any]]] = {
     "ripna": ("RIPNA (paper rule)", "ripna", {"rule": "paper"}),
     "ripna-gradient": ("RIPNA (gradient rule)", "ripna", {"rule": "gradient"}),
     "sgta": ("SGTA", "sgta", {}),
@@ -194,8 +194,8 @@ def noise_table(run: Runner, base: Params, field: str, levels: Sequence[float],
         for c in configs:
             res = done.get((20, c)) if lev == 0.0 else None
             if res is None:
-                res = run.cell(f"{name} {field}={lev:g}", c,
-                               replace(base, density=20, **{field: lev}))
+                over: dict[str, Any] = {field: lev}
+                res = run.cell(f"{name} {field}={lev:g}", c, replace(base, density=20, **over))
             p_nm, p_eff = _paper_pair(paper.get(lev), c)
             rows.append([f"{lev:g}", CONFIGS[c][0], p_nm, _est(res, "near_misses"),
                          _avoidable(res), p_eff, _est(res, "efficiency", 100.0)])
@@ -206,7 +206,8 @@ def noise_table(run: Runner, base: Params, field: str, levels: Sequence[float],
            f"{title}, N = 20, {len(run.seeds)} runs per cell")
 
 
-SENSITIVITY = (  # (label, column, overrides): RIPNA, one change from the SPEC defaults
+# (label, column, overrides): RIPNA, one change from the SPEC defaults
+SENSITIVITY: tuple[tuple[str, str, dict[str, Any]], ...] = (
     ("defaults (rule paper, tau 0.5 s, capture 1 mi, eps 0.05 rad)", "ripna", {}),
     ("rule gradient", "ripna-gradient", {}),
     ("tau 0.1 s", "ripna", {"tau": 0.1}),

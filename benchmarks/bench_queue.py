@@ -31,7 +31,8 @@ from ripna_events.engines import queue as queue_module
 from ripna_events.engines.event import EventEngine
 from ripna_events.params import Params
 
-Op = tuple[int, tuple | None]  # (1, event) a push, (0, None) a pop
+Key = tuple[float, queue_module.Kind, int, int, int, int]  # an Event's fields
+Op = tuple[int, Key | None]  # (1, event) a push, (0, None) a pop
 
 
 def record(window: float, seed: int) -> list[Op]:
@@ -56,19 +57,20 @@ def record(window: float, seed: int) -> list[Op]:
     return ops
 
 
-def run_heap(ops: Sequence[Op]) -> list[tuple]:
-    heap: list[tuple] = []
+def run_heap(ops: Sequence[Op]) -> list[queue_module.Event]:
+    heap: list[queue_module.Event] = []
     out = []
     event = queue_module.Event
     for push, ev in ops:
         if push:  # an Event built per push, as the queue does in plain Python
+            assert ev is not None
             heapq.heappush(heap, tuple.__new__(event, ev))
         else:
             out.append(heapq.heappop(heap))
     return out
 
 
-def run_queue(ops: Sequence[Op]) -> list[tuple]:
+def run_queue(ops: Sequence[Op]) -> list[queue_module.Event]:
     q = queue_module.EventQueue()
     out = []
     for push, ev in ops:
@@ -80,11 +82,12 @@ def run_queue(ops: Sequence[Op]) -> list[tuple]:
     return out
 
 
-def run_sorted(ops: Sequence[Op]) -> list[tuple]:
-    items = SortedList()
+def run_sorted(ops: Sequence[Op]) -> list[Key]:
+    items: SortedList[Key] = SortedList()
     out = []
     for push, ev in ops:
         if push:
+            assert ev is not None
             items.add(ev)
         else:
             out.append(items.pop(0))

@@ -97,7 +97,8 @@ def _around(rng: np.random.Generator, tc: float) -> tuple[float, float]:
 
 def random_pair(rng: np.random.Generator) -> Pair:
     """The slow test's random line/arc/wide-arc encounter."""
-    return _random_encounter(rng)
+    pair: Pair = _random_encounter(rng)  # the tests are not type-checked
+    return pair
 
 
 def _tangency(rng: np.random.Generator) -> tuple[Segment, Segment, float, float]:

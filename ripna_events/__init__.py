@@ -13,7 +13,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from .core import compiled  # first: it swaps in the sources of stale compiled modules
-from .engines.event import EventEngine, RunResult, SimulationError, simulate
+from .engines.common import RunResult, SimulationError
+from .engines.event import EventEngine, simulate
 from .laws import LAWS, Command, LawSpec, Observation, Own, get_law
 from .metrics import Estimate, FlightRecord, Incident, Metrics, estimate
 from .params import ParameterError, Params

@@ -107,8 +107,8 @@ class RunProgress:
         from tqdm import tqdm
 
         elapsed = now - self.start
-        meter = tqdm.format_meter(
-            n=self.t, total=self._total(), elapsed=elapsed, prefix=self.label, unit="sim s",
+        meter = tqdm.format_meter(  # tqdm takes total=None (unknown); its stubs say a number
+            n=self.t, total=self._total(), elapsed=elapsed, prefix=self.label, unit="sim s",  # type: ignore[arg-type]
             postfix=f"{self._rate(now):,.0f} events/s",
             bar_format="{desc}: {n:.0f}/{total:.0f} sim s ({percentage:.0f}%), "
                        "{elapsed} elapsed, ETA {remaining}, {postfix}"

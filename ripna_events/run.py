@@ -21,7 +21,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
-from .engines.event import RunResult, SimulationError
+from .engines.common import RunResult, SimulationError
 from .laws import LAWS
 from .params import MPH, RULES, ParameterError, Params
 from .progress import RunProgress, SweepProgress

@@ -12,8 +12,8 @@ import os
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any
 
-from .engines.common import Progress
-from .engines.event import EventEngine, RunResult
+from .engines.common import Progress, RunResult
+from .engines.event import EventEngine
 from .metrics import Metrics, estimate
 from .params import ParameterError, Params
 from .scenario import Flight

@@ -18,7 +18,7 @@ from typing import NamedTuple
 import cython
 from cython.cimports.libc.math import copysign, sqrt
 
-from .roots import TOUCH, Crossing
+from .roots import TOUCH, Crossing, _Flat
 from .segments import Segment, fixed_point
 
 if cython.compiled:
@@ -229,7 +229,7 @@ def min_separation(sa: Segment, sb: Segment, t_lo: float, t_hi: float,
 
 @cython.cfunc
 def _min_separation(rel: Relative, t_lo: cython.double, t_hi: cython.double,
-                    tol: cython.double) -> object:
+                    tol: cython.double) -> Approach:
     best_t: cython.double = t_lo
     best_d: cython.double = rel.distance(t_lo)
     end_d: cython.double = rel.distance(t_hi)
@@ -253,7 +253,7 @@ def _min_separation(rel: Relative, t_lo: cython.double, t_hi: cython.double,
         return Approach(best_t, best_d)
     lip: cython.double = rel.lipschitz
     scale: cython.double = lip * (best_d + lip * (t_hi - t_lo))
-    flats: list = []
+    flats: list[_Flat] = []
     for c in _isolate(_Closing(rel), t_lo, t_hi, tol, 1e-13 * scale, flats):
         if c.kind >= 0:  # h' rising through zero (or touching it): a local minimum
             d = rel.distance(c.t)

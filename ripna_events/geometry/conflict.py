@@ -33,6 +33,7 @@ else:
     from .segments import Track
     from .zem import in_conflict, relative_state
 
+_Onset = float | None  # a conflict's start (s) or None: to Cython a Python object, as the .pxd says
 _MAX_NODES = cython.declare(cython.long, MAX_NODES)
 _STACK = cython.declare(cython.int, 256)  # intervals held at once (depth ~ log2(span / tol))
 
@@ -51,7 +52,7 @@ class View:
 class _FunctionView(View):
     """A plain function t -> bool as a :class:`View`."""
 
-    fn = cython.declare(object)
+    fn: Callable[[float], bool]
 
     def __init__(self, fn: Callable[[float], bool]) -> None:
         self.fn = fn
@@ -225,7 +226,7 @@ def _first_conflict(rel: Relative, view: View, r_des: cython.double, t_lo: cytho
                     t_hi: cython.double, tol: cython.double, zem_margin: cython.double,
                     w_floor: cython.double, flat_zem: cython.double,
                     flat_w: cython.double, grid_t0: cython.double,
-                    grid_tau: cython.double) -> object:
+                    grid_tau: cython.double) -> _Onset:
     """:func:`first_conflict` with its predicate as a :class:`View`; ``grid_tau`` > 0 is
     the period of a grid t0 + k tau on which the law is sampled (see the flat case)."""
     if view.holds(t_lo):

@@ -45,6 +45,7 @@ _STACK = cython.declare(cython.int, 256)  # intervals held at once (depth ~ log2
 
 Fn = Callable[[float], tuple[float, float]]
 Bound = Callable[[float, float], float]
+_Flat = tuple[float, float]  # a run (start, end) in s on which f is flat at zero
 
 
 @cython.cclass
@@ -72,8 +73,8 @@ class Smooth:
 class _Functions(Smooth):
     """Two plain functions (fn, bound2) as a :class:`Smooth`."""
 
-    fn = cython.declare(object)
-    bound = cython.declare(object)
+    fn: Fn
+    bound: Bound
 
     def __init__(self, fn: Fn, bound2: Bound) -> None:
         self.fn = fn
@@ -170,9 +171,9 @@ def isolate_roots(fn: Fn, bound2: Bound, a: float, b: float, tol: float,
 
 @cython.cfunc
 def _isolate(fn: Smooth, a: cython.double, b: cython.double, tol: cython.double,
-             ftol: cython.double, flats: list | None) -> list:
+             ftol: cython.double, flats: list[_Flat] | None) -> list[Crossing]:
     """:func:`isolate_roots` of a :class:`Smooth`."""
-    out: list = []
+    out: list[Crossing] = []
     if not b > a:
         return out
     # stack of (lo, hi, f(lo), f(hi)); pop the earliest first so output is time-ordered
@@ -261,11 +262,11 @@ def _isolate(fn: Smooth, a: cython.double, b: cython.double, tol: cython.double,
 
 
 @cython.cfunc
-def _merge_shallow(fn: Smooth, out: list, ftol: cython.double) -> list:
+def _merge_shallow(fn: Smooth, out: list[Crossing], ftol: cython.double) -> list[Crossing]:
     """Merge each pair of opposite crossings with |f| <= ftol between them into a TOUCH."""
     if ftol <= 0.0 or len(out) < 2:
         return out
-    merged: list = []
+    merged: list[Crossing] = []
     m: cython.double
     w: cython.double
     fm: cython.double
@@ -284,7 +285,7 @@ def _merge_shallow(fn: Smooth, out: list, ftol: cython.double) -> list:
 
 @cython.cfunc
 def _flat_report(lo: cython.double, hi: cython.double, flo: cython.double,
-                 fhi: cython.double, flats: list | None) -> object:
+                 fhi: cython.double, flats: list[_Flat] | None) -> Crossing:
     """The one report of a run [lo, hi] on which f is flat at zero (noted in flats)."""
     if flats is not None:
         flats.append((lo, hi))

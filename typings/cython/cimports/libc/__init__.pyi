@@ -1,0 +1,1 @@
+# The C standard library headers that ripna_events cimports.

@@ -1,0 +1,6 @@
+# <stdlib.h>: the allocation functions of the compiled event queue (compiled code only).
+
+from cython import p_void
+
+def free(ptr: p_void, /) -> None: ...
+def realloc(ptr: p_void, size: int, /) -> p_void: ...

@@ -1,0 +1,2 @@
+from ripna_events.engines.common import Craft as Craft
+from ripna_events.engines.common import decide as decide

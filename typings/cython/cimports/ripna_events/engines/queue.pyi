@@ -1,0 +1,1 @@
+from ripna_events.engines.queue import EventQueue as EventQueue

@@ -1,0 +1,1 @@
+from ripna_events.geometry.dubins import plan as plan

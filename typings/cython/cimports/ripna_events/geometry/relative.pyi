@@ -1,0 +1,4 @@
+from ripna_events.geometry.relative import Relative as Relative
+from ripna_events.geometry.relative import hypot as hypot
+from ripna_events.geometry.relative import motion as motion
+from ripna_events.geometry.relative import separation as separation
