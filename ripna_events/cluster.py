@@ -10,6 +10,8 @@ from __future__ import annotations
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any, TypeVar
 
+__all__ = ["ClusterError", "map_on_dask"]
+
 R = TypeVar("R")
 
 

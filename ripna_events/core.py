@@ -26,6 +26,8 @@ from importlib.machinery import EXTENSION_SUFFIXES
 from pathlib import Path
 from types import ModuleType
 
+__all__ = ["COMPILED", "UNTYPED", "compiled", "source_of", "stale_modules", "use_fresh_sources"]
+
 COMPILED = (
     "ripna_events.geometry.segments",
     "ripna_events.geometry.relative",

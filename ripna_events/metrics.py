@@ -18,6 +18,11 @@ from typing import Any
 
 import numpy as np
 
+__all__ = [
+    "Estimate", "FlightRecord", "Incident", "Metrics", "estimate", "ideal_time", "summarize",
+    "t_quantile",
+]
+
 
 @dataclass(frozen=True, slots=True)
 class Incident:

@@ -11,6 +11,11 @@ import math
 from dataclasses import asdict, dataclass, fields
 from typing import Any
 
+__all__ = [
+    "IDEAL_TIMES", "MPH", "RANGES", "REACTIONS", "RULES", "SGTA_ORDERS", "ParameterError",
+    "Params",
+]
+
 MPH = 1.0 / 3600.0  # one mile per hour in miles per second
 
 RULES = ("paper", "gradient")

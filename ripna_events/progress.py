@@ -16,6 +16,8 @@ import time
 from collections.abc import Callable
 from typing import IO, Any
 
+__all__ = ["LINE_EVERY", "RunProgress", "SweepProgress", "clock_time", "is_terminal"]
+
 # tqdm is imported where a bar or a line is drawn, not here: importing it costs about
 # 4.6 MB of resident memory, which a run that never draws one should not pay.
 

@@ -29,6 +29,8 @@ from .geometry.segments import Point, Segment
 from .metrics import Incident
 from .params import Params
 
+__all__ = ["END_TOL", "REPAIR_TOL", "Chain", "Matching", "compare_incidents", "exact_incidents"]
+
 Chain = Sequence[tuple[Segment, float, float]]
 
 REPAIR_TOL = 1e-6  # mi: a state further off than this from the separation is corrected

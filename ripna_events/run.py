@@ -29,6 +29,11 @@ from .runner import ENGINES, SUMMARY_FIELDS, run_many, run_one, summarize_rows, 
 from .scenario import Flight, ScenarioError, load_flights, validate_flights
 from .store import Plan, RunStore, StoreError, json_ready, normalized, read_rows, resume_plan
 
+__all__ = [
+    "DETAIL", "RUNS_MAX", "SCHEDULER", "SEED_MAX", "WORKERS_MAX", "UsageError", "main",
+    "params_from_args", "replay_paths",
+]
+
 
 class UsageError(Exception):
     """Bad command-line input."""

@@ -17,7 +17,6 @@ from .engines.event import EventEngine
 from .metrics import Metrics, estimate
 from .params import ParameterError, Params
 from .scenario import Flight
-from .store import json_ready
 
 ENGINES = ("event", "stepped")
 
@@ -143,8 +142,10 @@ def result_from_row(row: Mapping[str, Any]) -> RunResult:
                      dict(row["event_counts"]), float(row["wall_s"]), float(row["cpu_s"]))
 
 
-__all__ = ["ENGINES", "SUMMARY_FIELDS", "default_workers", "json_ready", "run_many",
-           "result_from_row", "run_one", "summarize_rows", "summarize_runs", "validate_run"]
+__all__ = [
+    "ENGINES", "SUMMARY_FIELDS", "default_workers", "result_digest", "result_from_row",
+    "run_many", "run_one", "summarize_rows", "summarize_runs", "validate_run",
+]
 
 
 def _canon(x: Any) -> str:

@@ -296,6 +296,8 @@ def load_flights(path: str | Path) -> list[Flight]:
     return flights_from_records(records, text=False)
 
 
-__all__ = ["Flight", "ParameterError", "ScenarioError", "Traffic", "flight_stream",
-           "flights_from_records", "load_flights", "random_flight", "toward",
-           "validate_flights"]
+__all__ = [
+    "COORD_MAX", "RAMP_LIMIT", "SPAWN_MAX", "SPEED_MAX", "TURN_RATE_MAX", "Flight",
+    "ScenarioError", "Traffic", "flight_stream", "flights_from_records", "load_flights",
+    "random_flight", "ring_encounter", "toward", "validate_flights",
+]

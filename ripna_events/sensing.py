@@ -16,6 +16,8 @@ import numpy as np
 from .laws.base import Observation
 from .params import Params
 
+__all__ = ["noise_stream", "observe"]
+
 
 def noise_stream(seed: int, ident: int) -> np.random.Generator:
     """The noise generator of aircraft ``ident`` in run ``seed``."""

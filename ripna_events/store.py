@@ -22,6 +22,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
 
+__all__ = [
+    "Contents", "Plan", "RunStore", "StoreError", "differing_fields", "dump_line", "json_ready",
+    "normalized", "read_rows", "resume_plan",
+]
+
 
 class StoreError(ValueError):
     """A sweep file that cannot be written or resumed; the message says why."""

@@ -34,6 +34,11 @@ import numpy as np
 from .engines.common import RunResult
 from .geometry.segments import Arc, Line
 
+__all__ = [
+    "FORMAT", "KNOWN_MODES", "PLACEHOLDER_DATA", "PLACEHOLDER_SCRIPT", "encode_column",
+    "replay_data", "replay_html", "write_replay",
+]
+
 FORMAT = "ripna_events replay 1"
 PLACEHOLDER_DATA = "/*REPLAY_DATA*/"
 PLACEHOLDER_SCRIPT = "/*REPLAY_SCRIPT*/"

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+__all__ = ["DENSE_MAX", "close_pairs"]
+
 DENSE_MAX = 128  # up to this many aircraft all pairs are compared; beyond, a sweep on x
 
 

@@ -21,6 +21,12 @@ from ..params import Params
 from ..scenario import Flight
 from ..sensing import noise_stream, observe
 
+__all__ = [
+    "NOT_PROCESSED", "PROGRESS_EVENTS", "PROGRESS_STEPS", "Chain", "Craft", "OpenIncident",
+    "Progress", "RunResult", "SimulationError", "aircraft_limits", "ask_law", "decide",
+    "flight_record", "make_result", "record_arrival", "record_spawn",
+]
+
 Chain = tuple[tuple[Segment, float, float], ...]
 
 Progress = Callable[[float, float | None, int], None]

@@ -66,6 +66,12 @@ else:
     from .common import Craft, decide
     from .queue import EventQueue
 
+__all__ = [
+    "ARRIVAL", "BROADPHASE", "CONFLICT", "DECISION", "LINE_HORIZON", "NEAR_IN", "NEAR_OUT",
+    "NEVER", "REPAIR_TOL", "SENSOR_IN", "SENSOR_OUT", "SPAWN", "WINDOW_END", "ZENO_WINDOW",
+    "EventEngine", "simulate",
+]
+
 NEVER = math.inf
 # the kinds, looked up once
 NEAR_OUT, NEAR_IN, SENSOR_OUT, SENSOR_IN = (Kind.NEAR_OUT, Kind.NEAR_IN, Kind.SENSOR_OUT,

@@ -20,6 +20,8 @@ import cython
 if cython.compiled:
     from cython.cimports.libc.stdlib import free, realloc
 
+__all__ = ["KINDS", "KIND_NAMES", "Event", "EventQueue", "Kind"]
+
 
 class Kind(IntEnum):
     """The kinds of event. The value is the priority at equal times: lower goes first.

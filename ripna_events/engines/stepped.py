@@ -57,6 +57,8 @@ from .common import (
     record_spawn,
 )
 
+__all__ = ["NEVER", "SNAP", "SteppedEngine"]
+
 NEVER = math.inf
 SNAP = 1e-9  # s: a spawn this close to a step boundary joins that boundary's decision
 

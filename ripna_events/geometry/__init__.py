@@ -78,8 +78,8 @@ def __dir__() -> list[str]:
 __all__ = [
     "ENTRY", "EXIT", "FLAT_TOL", "FLAT_W", "FLAT_ZEM", "MAX_NODES", "PHASE_SLACK", "TOUCH",
     "TWO_PI", "W_FLOOR", "ZEM_MARGIN", "Approach", "Arc", "Crossing", "IsolationError",
-    "Kinematics", "Line", "Motion", "Point", "Prediction", "Relative", "Segment",
-    "crossings", "first_arrival", "first_conflict", "fixed_point", "in_conflict",
-    "isolate_roots", "min_separation", "motion", "predict", "relative_state",
-    "segment_from_state", "separation", "wrap_angle",
+    "Kinematics", "Line", "Motion", "Point", "Prediction", "Relative", "Segment", "crossings",
+    "first_arrival", "first_conflict", "fixed_point", "in_conflict", "isolate_roots",
+    "min_separation", "motion", "predict", "relative_state", "segment_from_state", "separation",
+    "wrap_angle",
 ]

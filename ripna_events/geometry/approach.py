@@ -30,6 +30,11 @@ else:
     from .roots import Smooth, _isolate
     from .segments import Track
 
+__all__ = [
+    "FLAT_TOL", "Approach", "arrival", "crossings", "crossings_of", "first_arrival",
+    "min_separation",
+]
+
 
 class Approach(NamedTuple):
     """The closest approach over an interval: time t (s) and distance (mi)."""

@@ -33,6 +33,8 @@ else:
     from .segments import Track
     from .zem import in_conflict, relative_state
 
+__all__ = ["LawView", "View", "first_conflict", "tick_index"]
+
 _Onset = float | None  # a conflict's start (s) or None: to Cython a Python object, as the .pxd says
 _MAX_NODES = cython.declare(cython.long, MAX_NODES)
 _STACK = cython.declare(cython.int, 256)  # intervals held at once (depth ~ log2(span / tol))

@@ -30,6 +30,8 @@ if cython.compiled:
 else:
     from .segments import wrap_angle
 
+__all__ = ["INSIDE_TOL", "DubinsPlan", "path_length", "plan"]
+
 _HALF_PI = cython.declare(cython.double, math.pi / 2)
 _hypot = cython.declare(object, math.hypot)  # CPython's, as the plain module computes it
 

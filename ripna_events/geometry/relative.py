@@ -21,6 +21,8 @@ from cython.cimports.libc.math import cos, sin, sqrt
 
 from .segments import Arc, Segment, wrap_angle
 
+__all__ = ["PHASE_SLACK", "Motion", "Relative", "motion", "separation"]
+
 PHASE_SLACK = 1e-12  # rad: allowance for rounding in a phase difference
 _py_hypot = math.hypot
 

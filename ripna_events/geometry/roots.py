@@ -26,6 +26,11 @@ from typing import NamedTuple
 
 import cython
 
+__all__ = [
+    "ENTRY", "EXIT", "MAX_NODES", "TOUCH", "Bound", "Crossing", "Fn", "IsolationError", "Smooth",
+    "isolate_roots",
+]
+
 ENTRY = -1  # separation falls below the radius
 EXIT = 1  # separation rises above the radius
 TOUCH = 0  # separation reaches the radius without crossing it (within tolerance)

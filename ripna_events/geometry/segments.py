@@ -15,6 +15,11 @@ from typing import NamedTuple
 import cython
 from cython.cimports.libc.math import cos, fmod, sin
 
+__all__ = [
+    "TWO_PI", "Arc", "Kinematics", "Line", "Point", "Segment", "Track", "fixed_point",
+    "segment_from_state", "wrap_angle",
+]
+
 TWO_PI = 2.0 * math.pi
 _PI = cython.declare(cython.double, math.pi)
 _TWO_PI = cython.declare(cython.double, 2.0 * math.pi)

@@ -27,6 +27,11 @@ from typing import NamedTuple
 import cython
 from cython.cimports.libc.math import cos, sin, sqrt
 
+__all__ = [
+    "FLAT_W", "FLAT_ZEM", "W_FLOOR", "ZEM_MARGIN", "Prediction", "in_conflict", "predict",
+    "relative_state",
+]
+
 
 class Prediction(NamedTuple):
     """Predicted closest approach: t_go (s), ZEM (mi) and LOS rate (rad/s, CCW positive)."""

@@ -24,5 +24,7 @@ def get_law(name: str) -> LawSpec:
         raise ValueError(f"unknown law {name!r}; known laws: {known}") from None
 
 
-__all__ = ["LAWS", "Command", "Decide", "LawSpec", "Observation", "Own", "Trigger",
-           "get_law", "navigate"]
+__all__ = [
+    "LAWS", "Command", "Decide", "LawSpec", "Observation", "Own", "Trigger", "get_law",
+    "navigate",
+]

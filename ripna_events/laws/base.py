@@ -12,6 +12,8 @@ from typing import Literal, NamedTuple
 from ..geometry.segments import Point
 from ..params import Params
 
+__all__ = ["Command", "Decide", "LawSpec", "Observation", "Own", "Preempt", "Trigger"]
+
 
 class Own(NamedTuple):
     """The deciding aircraft's own exact state at time t (s)."""

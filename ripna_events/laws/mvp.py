@@ -32,6 +32,11 @@ from ..params import Params
 from .base import Command, LawSpec, Observation, Own
 from .navigation import navigate, steer
 
+__all__ = [
+    "HEAD_ON", "SPEC", "STILL", "Resolution", "decide", "resolution", "velocity_change",
+    "wanted_heading",
+]
+
 HEAD_ON = 1e-3  # relative to b: a closest approach nearer than this counts as head-on
 STILL = 1e-9  # relative to V: a wanted velocity shorter than this has no direction
 

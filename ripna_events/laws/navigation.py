@@ -22,6 +22,8 @@ if cython.compiled:  # the same function, called at C level
 else:
     from ..geometry.dubins import plan as dubins_plan
 
+__all__ = ["MIN_HOLD", "navigate", "steer"]
+
 MIN_HOLD = 1e-9  # s: a Dubins phase shorter than this is taken as already finished
 
 

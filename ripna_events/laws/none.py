@@ -9,6 +9,8 @@ from ..params import Params
 from .base import Command, LawSpec, Observation, Own
 from .navigation import navigate
 
+__all__ = ["SPEC", "decide"]
+
 
 def decide(own: Own, dest: Point, observations: Sequence[Observation],
            params: Params) -> Command:

@@ -30,6 +30,8 @@ if cython.compiled:  # the same functions, called at C level
 else:
     from ..geometry.zem import in_conflict, predict, relative_state
 
+__all__ = ["SPEC", "conflict", "decide", "preempts", "threat", "turn_sense"]
+
 
 @cython.ccall  # compiled: called at C level within this module (and plain Python otherwise)
 def conflict(own: Own, obs: Observation, params: Params) -> Prediction | None:

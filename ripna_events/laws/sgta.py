@@ -43,6 +43,11 @@ from ..params import Params
 from .base import Command, LawSpec, Observation, Own
 from .navigation import navigate
 
+__all__ = [
+    "SAME_RATE", "SPEC", "TIE_TOL", "Approach", "Evaluation", "Path", "closest_approach",
+    "decide", "evaluate", "option_rates", "predicted_path", "threats",
+]
+
 TIE_TOL = 1e-12  # scores this close count as tied, so mirror-image encounters stay mirrored
 SAME_RATE = 1e-12  # relative: a grid rate this close to the navigation rate is no new option
 

@@ -36,6 +36,11 @@ from ..params import Params
 from .base import Command, LawSpec, Observation, Own
 from .navigation import navigate
 
+__all__ = [
+    "FALLBACK_HEADINGS", "SPEC", "TIE_TOL", "TWO_PI", "Choice", "Interval", "decide", "evaluate",
+    "forbidden_intervals", "obstacles", "time_to_loss", "turn_rate",
+]
+
 TWO_PI = 2.0 * math.pi
 TIE_TOL = 1e-9  # rad: interval ends this close to equally far from the preferred heading tie
 FALLBACK_HEADINGS = 72  # headings 5 deg apart from the preferred one, tried when all are blocked
