@@ -1,9 +1,15 @@
-"""The package layout: what the geometry package exports and what the laws may import."""
+"""The package layout: what the geometry package exports and what the laws may import.
+
+The import layers themselves are import-linter contracts in pyproject.toml (``lint-imports``);
+these tests check what it cannot: the modules loaded at run time, and that every module is
+in a layer.
+"""
 
 from __future__ import annotations
 
 import subprocess
 import sys
+import tomllib
 from pathlib import Path
 
 import ripna_events
@@ -64,3 +70,14 @@ def test_event_kinds_keep_their_priorities() -> None:
     q.push(1.0, queue.Kind.DECISION, 0)
     q.push(1.0, queue.Kind.NEAR_OUT, 1, 2)
     assert q.pop().kind is queue.Kind.NEAR_OUT
+
+
+def test_every_module_is_in_a_layer() -> None:
+    """Each module and subpackage of ripna_events is in the layers contract, and only they."""
+    config = tomllib.loads((PKG.parent / "pyproject.toml").read_text(encoding="utf-8"))
+    contracts = config["tool"]["importlinter"]["contracts"]
+    layers = next(c["layers"] for c in contracts if c["type"] == "layers")
+    named = {m.strip() for layer in layers for m in layer.split("|")}
+    children = {f"ripna_events.{p.stem}" for p in PKG.glob("*.py") if p.name != "__init__.py"}
+    children |= {f"ripna_events.{p.parent.name}" for p in PKG.glob("*/__init__.py")}
+    assert named - {"analysis"} == children
