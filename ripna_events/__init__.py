@@ -13,7 +13,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from .core import compiled  # first: it swaps in the sources of stale compiled modules
-from .engines.event import EventEngine, RunResult, SimulationError, simulate
+from .engines.common import RunResult, SimulationError
+from .engines.event import EventEngine, simulate
 from .laws import LAWS, Command, LawSpec, Observation, Own, get_law
 from .metrics import Estimate, FlightRecord, Incident, Metrics, estimate
 from .params import ParameterError, Params
@@ -36,9 +37,8 @@ def write_replay(result: RunResult, path: str | Path, title: str | None = None) 
 
 
 __all__ = [
-    "LAWS", "Command", "Estimate", "EventEngine", "Flight", "FlightRecord", "Incident",
-    "LawSpec", "Metrics", "Observation", "Own", "ParameterError", "Params", "RunResult",
-    "ScenarioError", "SimulationError", "estimate", "get_law", "load_flights", "run_many",
-    "compiled", "run_one", "simulate", "summarize_runs", "toward",
-    "write_replay",
+    "LAWS", "Command", "Estimate", "EventEngine", "Flight", "FlightRecord", "Incident", "LawSpec",
+    "Metrics", "Observation", "Own", "ParameterError", "Params", "RunResult", "ScenarioError",
+    "SimulationError", "compiled", "estimate", "get_law", "load_flights", "run_many", "run_one",
+    "simulate", "summarize_runs", "toward", "write_replay",
 ]

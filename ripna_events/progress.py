@@ -16,6 +16,8 @@ import time
 from collections.abc import Callable
 from typing import IO, Any
 
+__all__ = ["LINE_EVERY", "RunProgress", "SweepProgress", "clock_time", "is_terminal"]
+
 # tqdm is imported where a bar or a line is drawn, not here: importing it costs about
 # 4.6 MB of resident memory, which a run that never draws one should not pay.
 
@@ -107,8 +109,8 @@ class RunProgress:
         from tqdm import tqdm
 
         elapsed = now - self.start
-        meter = tqdm.format_meter(
-            n=self.t, total=self._total(), elapsed=elapsed, prefix=self.label, unit="sim s",
+        meter = tqdm.format_meter(  # tqdm takes total=None (unknown); its stubs say a number
+            n=self.t, total=self._total(), elapsed=elapsed, prefix=self.label, unit="sim s",  # type: ignore[arg-type]
             postfix=f"{self._rate(now):,.0f} events/s",
             bar_format="{desc}: {n:.0f}/{total:.0f} sim s ({percentage:.0f}%), "
                        "{elapsed} elapsed, ETA {remaining}, {postfix}"

@@ -21,13 +21,18 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
-from .engines.event import RunResult, SimulationError
+from .engines.common import RunResult, SimulationError
 from .laws import LAWS
 from .params import MPH, RULES, ParameterError, Params
 from .progress import RunProgress, SweepProgress
 from .runner import ENGINES, SUMMARY_FIELDS, run_many, run_one, summarize_rows, validate_run
 from .scenario import Flight, ScenarioError, load_flights, validate_flights
 from .store import Plan, RunStore, StoreError, json_ready, normalized, read_rows, resume_plan
+
+__all__ = [
+    "DETAIL", "RUNS_MAX", "SCHEDULER", "SEED_MAX", "WORKERS_MAX", "UsageError", "main",
+    "params_from_args", "replay_paths",
+]
 
 
 class UsageError(Exception):
