@@ -207,7 +207,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--configs", default=",".join(CONFIGS),
                     help="laws, of: " + ", ".join(CONFIGS) + " (default: all)")
     ap.add_argument("--window", type=float, default=None,
-                    help="measurement window, s (default: the SPEC's 3000 s)")
+                    help="measurement window, s (default: the run default, 3000 s)")
     ap.add_argument("--workers", type=int, default=None, help="worker processes")
     ap.add_argument("--out-dir", default="results/compare_laws", help="where outputs go")
     ap.add_argument("--figure", default=None,

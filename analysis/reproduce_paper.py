@@ -206,7 +206,7 @@ def noise_table(run: Runner, base: Params, field: str, levels: Sequence[float],
            f"{title}, N = 20, {len(run.seeds)} runs per cell")
 
 
-SENSITIVITY = (  # (label, column, overrides): RIPNA, one change from the SPEC defaults
+SENSITIVITY = (  # (label, column, overrides): RIPNA, one change from the defaults
     ("defaults (rule paper, tau 0.5 s, capture 1 mi, eps 0.05 rad)", "ripna", {}),
     ("rule gradient", "ripna-gradient", {}),
     ("tau 0.1 s", "ripna", {"tau": 0.1}),

@@ -58,7 +58,7 @@ from ripna_events.params import Params
 PAPER_N = (20, 40, 60)
 LARGE_N = (500, 2000)
 REFERENCE_N = 60
-FULL_WINDOW = Params().window  # s, the SPEC's measurement window
+FULL_WINDOW = Params().window  # s, the default measurement window
 
 
 def bench_params(n: int, window: float, law_params: Params | None = None) -> Params:
@@ -379,7 +379,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                     help="runs at N = 60, the reference of the ratio (default 5: one run's "
                          "cost varies by 2x from seed to seed)")
     ap.add_argument("--window", type=float, default=Params().window,
-                    help="measurement window, simulated s (default the SPEC's 3000)")
+                    help="measurement window, simulated s (default: the run default, 3000)")
     ap.add_argument("--only", type=int, action="append", default=None, metavar="N",
                     help="time only this N (repeatable); N = 60 is added for the ratio")
     ap.add_argument("--law", default="ripna", help="guidance law (default ripna)")

@@ -1,11 +1,11 @@
-"""Run metrics (SPEC §8), the same code for every engine and law.
+"""Run metrics (docs/model.md, 'Metrics'), the same code for every engine and law.
 
 Near misses are *incidents*: maximal intervals during which a pair's separation is below
 ``near_miss`` miles, counted when they overlap the measurement window. Efficiency is the
 mean of t_ideal / t_actual over the flights that arrive inside the window. With
 ``ideal_time = "capture"`` (default) t_ideal = (|D - start| - capture) / V, the time a
 straight flight needs to reach the capture circle, so an undisturbed flight scores
-exactly 1; ``"centre"`` uses |D - start| / V as SPEC §8 writes it (see docs/model.md).
+exactly 1; ``"centre"`` uses the literal |D - start| / V (see docs/model.md).
 """
 
 from __future__ import annotations
@@ -68,7 +68,7 @@ def ideal_time(distance: float, speed: float, capture: float, mode: str) -> floa
 
 @dataclass(frozen=True, slots=True)
 class Metrics:
-    """The per-run metrics of SPEC §8 (window-restricted). Units: s, mi."""
+    """The per-run metrics of docs/model.md, 'Metrics' (window-restricted). Units: s, mi."""
 
     near_misses: int
     near_misses_spawn_born: int

@@ -2,7 +2,7 @@
 
 Units: miles, seconds, radians. Both engines draw their traffic from a :class:`Traffic`,
 so the same seed gives the same sequence of flights for every law and engine (common
-random numbers, SPEC §7).
+random numbers; docs/model.md, 'The random-flights test case').
 
 File format of an explicit scenario (JSON ``{"flights": [...]}`` or a CSV with a header)::
 
@@ -148,7 +148,8 @@ RAMP_LIMIT = 10.0  # the ramp may last this many times density * spawn_interval
 
 
 class Traffic:
-    """The spawn schedule of a run (SPEC §7), shared by both engines.
+    """The spawn schedule of a run (docs/model.md, 'The random-flights test case'), shared by
+    both engines.
 
     Random flights (``flights is None``): one spawn at t = 0 and every spawn_interval
     after until ``density`` are airborne; the window starts then; afterwards every

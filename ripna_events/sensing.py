@@ -1,4 +1,4 @@
-"""What an aircraft observes of its neighbours, with the noise model of SPEC §3.
+"""What an aircraft observes of its neighbours (docs/model.md, 'Sensing and noise').
 
 Each observation adds independent N(0, pos_noise^2) miles to x and to y and
 N(0, heading_noise^2) radians to the heading, a fresh draw per observation, from a

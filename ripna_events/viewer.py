@@ -1,4 +1,4 @@
-"""A replay of one recorded run as one self-contained HTML page (SPEC §10).
+"""A replay of one recorded run as one self-contained HTML page (docs/replay.md).
 
 ``write_replay(result, "run.html")`` writes a page that holds the run's exact segment
 chains (every line and arc with its start time, as the engine flew it) and evaluates

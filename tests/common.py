@@ -18,7 +18,7 @@ from ripna_events.geometry import Arc, Line, Segment
 from ripna_events.scenario import Flight as ScenarioFlight
 
 MPH = 1.0 / 3600.0  # mi/s
-V = 500.0 * MPH  # SPEC default speed, mi/s
+V = 500.0 * MPH  # the default speed (Params().speed), mi/s
 OMEGA_MAX = math.radians(5.0)  # rad/s
 R_MIN = V / OMEGA_MAX  # = 5/pi mi
 R_DES = 6.0  # mi

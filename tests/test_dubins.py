@@ -14,7 +14,7 @@ from ripna_events.geometry import Line, Segment, dubins, segment_from_state, wra
 from ripna_events.geometry.dubins import DubinsPlan, path_length, plan
 from tests.common import R_MIN, V, canonical, sample_positions
 
-EPS = 0.05  # rad, the SPEC default handover error
+EPS = 0.05  # rad, the default handover error (Params().epsilon)
 
 
 # ---------------------------------------------------------------------------------------

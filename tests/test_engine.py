@@ -425,9 +425,9 @@ def test_trajectory_is_continuous_to_1e9_mi_at_every_joint(density, seed):
 def unanswered_conflicts(res: RunResult, p: Params) -> list[str]:
     """Sampled instants at which an aircraft not avoiding is in RIPNA conflict.
 
-    Conflict as SPEC section 4 defines it on the true states, with margins that keep
-    rounding out: ZEM below R_des (1 - 1e-5) (the engine counts a ZEM within 1e-6 of
-    R_des as R_des), 1e-3 s < t_go < 1e4 s (a longer t_go is a formation flight whose
+    Conflict as docs/model.md, 'Collision prediction' defines it on the true states, with
+    margins that keep rounding out: ZEM below R_des (1 - 1e-5) (the engine counts a ZEM
+    within 1e-6 of R_des as R_des), 1e-3 s < t_go < 1e4 s (a longer t_go is a formation flight whose
     relative velocity is all rounding), |w| above twice W_FLOOR. Modes come from the
     run's recorded (time, mode) log.
     """

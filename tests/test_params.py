@@ -14,7 +14,7 @@ DEFAULT = Params()
 
 
 def test_defaults_are_valid() -> None:
-    """The SPEC defaults pass validation, on both engines."""
+    """The default parameters pass validation, on both engines."""
     assert DEFAULT.validate() is DEFAULT
     for engine in ("event", "stepped"):
         validate_run(DEFAULT, "ripna", engine)

@@ -1,4 +1,5 @@
-"""The random-flights test case (SPEC section 7) and explicit flight lists.
+"""The random-flights test case (docs/model.md, 'The random-flights test case') and explicit
+flight lists.
 
 Units: miles, seconds. Schedules are checked against an independent reference built from
 the same random stream, using the ``none`` law, whose flights go straight to the capture
@@ -29,7 +30,7 @@ def drawn(rec: FlightRecord) -> tuple[float, float, float, float]:
 
 def reference_schedule(p: Params, seed: int) -> tuple[list[tuple[float, float, float, float,
                                                                  float]], float]:
-    """SPEC section 7 for straight flights: [(spawn, x, y, dest_x, dest_y)] and the
+    """The random-flights schedule for straight flights: [(spawn, x, y, dest_x, dest_y)] and the
     window start, built from the k-th draws of the run's stream."""
     rng = flight_stream(seed)
     spawns = []
@@ -108,7 +109,7 @@ TINY = replace(Params(), density=12, outer_radius=12.0, inner_radius=6.0, window
 
 @pytest.mark.parametrize("seed, stretched", [(0, True), (1, False), (2, True), (5, True)])
 def test_spawn_schedule_follows_the_spec(seed, stretched):
-    """Spawns, window start and replacements match an independent SPEC section 7 reference."""
+    """Spawns, window start and replacements match an independent reference of the schedule."""
     # circles of 12 / 6 mi: some flights arrive during the ramp-up, are not replaced, and
     # so stretch it beyond 5 (N - 1) s
     res = simulate(TINY, seed, None, "none")

@@ -24,7 +24,7 @@ STEP = 0.5  # s, the closed loop's synchronous step
 
 
 def own_at(x: float = 0.0, y: float = 0.0, psi: float = 0.0, ident: int = 0) -> Own:
-    """The deciding aircraft with the SPEC's speed and R_min."""
+    """The deciding aircraft with the default speed and R_min."""
     return Own(ident, 0.0, x, y, psi, V, R_MIN)
 
 

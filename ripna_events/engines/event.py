@@ -1,4 +1,4 @@
-"""The exact event-driven engine (SPEC §5).
+"""The exact event-driven engine (docs/model.md, 'The two engines').
 
 Every aircraft flies a chain of exact segments (lines and arcs). A guidance law is asked
 for a command when something it depends on changes: its own hold running out (a Dubins

@@ -1,4 +1,4 @@
-"""The time-stepped reference engine (SPEC §6).
+"""The time-stepped reference engine (docs/model.md, 'The two engines').
 
 Steps of ``params.dt`` seconds on the grid t_k = t_0 + k dt (t_0 the first spawn). At
 every boundary all airborne aircraft decide from one snapshot: each observes (through
@@ -20,10 +20,10 @@ within ``max(r_sen, near_miss)``).
 Arrival: an aircraft arrives in a step when its closest approach to the destination over
 the step is below ``capture``; its arrival time is the exact first time in the step at
 which the segment reaches the capture radius. A spawn happens at the Traffic's exact time
-(replacements at the arrival instant, SPEC §7): inside a step the new aircraft decides at
-its spawn time and holds that command to the next boundary, where it joins the
-synchronous steps; a spawn within ``SNAP`` seconds of a boundary joins that boundary's
-synchronous decision directly. Units: miles, seconds, radians.
+(replacements at the arrival instant; docs/model.md, 'The random-flights test case'):
+inside a step the new aircraft decides at its spawn time and holds that command to the
+next boundary, where it joins the synchronous steps; a spawn within ``SNAP`` seconds of a
+boundary joins that boundary's synchronous decision directly. Units: miles, seconds, radians.
 """
 
 from __future__ import annotations

@@ -188,10 +188,11 @@ def first_conflict(sa: Segment, sb: Segment, r_des: float, t_lo: float, t_hi: fl
                    holds: View | Callable[[float], bool] | None = None) -> float | None:
     """The first time in [t_lo, t_hi] at which the pair is in conflict, or None.
 
-    Conflict is the RIPNA predicate of SPEC §4 on the true states (:func:`in_conflict`):
-    f1 = (r x w)^2 - r_des^2 |w|^2 < 0, f2 = r.w < 0 and |w| >= w_floor. The interval is
-    searched in time order; a sub-interval is discarded when f1 > 0 or f2 > 0 on all of it
-    (from Taylor bounds, see :func:`_range_f1`) or |w| < w_floor on all of it. Where
+    Conflict is the RIPNA predicate (docs/model.md, 'Collision prediction') on the true
+    states (:func:`in_conflict`): f1 = (r x w)^2 - r_des^2 |w|^2 < 0, f2 = r.w < 0 and
+    |w| >= w_floor. The interval is searched in time order; a sub-interval is discarded
+    when f1 > 0 or f2 > 0 on all of it (from Taylor bounds, see :func:`_range_f1`) or
+    |w| < w_floor on all of it. Where
     |w| >= w_floor throughout, one of f1, f2 is negative throughout and the other falls
     monotonically through zero, the onset is that root, found by safeguarded Newton;
     otherwise the interval is

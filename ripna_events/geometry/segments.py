@@ -1,7 +1,8 @@
 """Exact trajectory segments: straight lines and circular arcs parametrised by absolute time.
 
 Units: miles, seconds, radians; headings counter-clockwise from +x; a positive turn rate
-is a left turn. Every aircraft trajectory is a chain of these segments (SPEC §2). A
+is a left turn. Every aircraft trajectory is a chain of these segments (docs/model.md,
+'Kinematics and segments'). A
 segment is valid from its start time ``t0`` onwards; where it ends is decided by whoever
 holds it (the engine), so the functions here accept any time ``t >= t0`` (and extrapolate
 backwards for ``t < t0``).

@@ -1,4 +1,4 @@
-"""RIPNA, the reactive inverse proportional-navigation law (Algorithm 2, SPEC §4).
+"""RIPNA, the reactive inverse proportional-navigation law (Algorithm 2; docs/model.md, 'RIPNA').
 
 For each observed neighbour j: r = p_j - p_i, w = v_j - v_i, t_go and ZEM by straight-line
 extrapolation (eqs. 2-3). The conflict set holds the neighbours with t_go > 0 and
