@@ -118,7 +118,12 @@ class _Pair:
 
 
 class EventEngine:
-    """One run of the event-driven engine. Use :func:`simulate` rather than this class."""
+    """One run of the event-driven engine: construct it, then call :meth:`run` once.
+
+    :func:`simulate` does both, with a default for every argument. The class is public
+    for callers that need the engine itself: the runner, and tools that subclass it to
+    wrap its event handlers (``run`` looks them up on the instance).
+    """
 
     name = "event"
 

@@ -5,9 +5,10 @@ every boundary all airborne aircraft decide from one snapshot: each observes (th
 :func:`ripna_events.sensing.observe`, with its own noise stream) the neighbours whose true
 distance is below ``r_sen`` and the turn rate they flew in the step just ended, and asks
 the same law code as the event engine. Every command is then held for the whole step
-(``Command.hold`` only matters for a committed command, ``Command.commit``, which is
-honoured to its end) and flown exactly, as a line or an arc. Nothing in between
-is integrated; the trajectories are chains of exact segments like the event engine's.
+and flown exactly, as a line or an arc. ``Command.hold`` matters only for a committed
+command (``Command.commit``): the law is not asked again before that hold ends, and the
+aircraft next decides at the first boundary at or after its end. Nothing in between is
+integrated; the trajectories are chains of exact segments like the event engine's.
 
 Separations are *sampled*: at every boundary, and for a new aircraft at its spawn. A
 near-miss incident is a maximal run of samples below ``near_miss``: it starts at the first
