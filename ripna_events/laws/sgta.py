@@ -49,8 +49,12 @@ SAME_RATE = 1e-12  # relative: a grid rate this close to the navigation rate is 
 Path = tuple[list[float], list[float], float, float]  # knot xs, ys (mi); end velocity (mi/s)
 
 
-class Approach(NamedTuple):
-    """Predicted closest approach: distance (mi) and its time (s) after the decision."""
+class PredictedApproach(NamedTuple):
+    """Predicted closest approach: distance (mi) and its time (s) after the decision.
+
+    Not :class:`ripna_events.geometry.Approach`, the exact closest approach of two
+    segments, whose fields come in the order (t, distance).
+    """
 
     distance: float
     t: float
@@ -138,7 +142,7 @@ def _closest2(rx: float, ry: float, wx: float, wy: float, span: float) -> tuple[
     return rx * rx + ry * ry, s
 
 
-def closest_approach(a: Path, b: Path, dt: float, tail: float) -> Approach:
+def closest_approach(a: Path, b: Path, dt: float, tail: float) -> PredictedApproach:
     """Closest approach of two predicted paths with knots ``dt`` s apart: chords between
     the knots, then straight on the end velocities for ``tail`` s.
 
@@ -162,7 +166,7 @@ def closest_approach(a: Path, b: Path, dt: float, tail: float) -> Approach:
     d2, s = _closest2(rx, ry, bvx - avx, bvy - avy, tail)
     if d2 < best:
         best, when = d2, t0 + s
-    return Approach(math.sqrt(best), when)
+    return PredictedApproach(math.sqrt(best), when)
 
 
 def evaluate(own: Own, dest: Point, observations: Sequence[Observation],
