@@ -1,9 +1,10 @@
 """Canonical encounters and sampling helpers shared by every test module.
 
 Units: miles, seconds, radians; headings counter-clockwise from +x. Each encounter is a
-list of flights that start at t = 0 heading straight at their destinations, so the same
-values serve the geometry tests (fly them straight with :func:`straight_segment`) and the
-engine tests (spawn them and let a law steer).
+list of the package's :class:`~ripna_events.scenario.Flight` values that start at t = 0
+heading straight at their destinations, so the same values serve the geometry tests (fly
+them straight with :func:`straight_segment`) and the engine tests (pass them to the
+engines as they are, and let a law steer).
 """
 
 from __future__ import annotations
@@ -13,9 +14,10 @@ from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
+from hypothesis import strategies as st
 
-from ripna_events.geometry import Arc, Line, Segment
-from ripna_events.scenario import Flight as ScenarioFlight
+from ripna_events.geometry import Arc, Line, Segment, fixed_point, segment_from_state
+from ripna_events.scenario import Flight
 
 MPH = 1.0 / 3600.0  # mi/s
 V = 500.0 * MPH  # the default speed (Params().speed), mi/s
@@ -24,19 +26,6 @@ R_MIN = V / OMEGA_MAX  # = 5/pi mi
 R_DES = 6.0  # mi
 NEAR_MISS = 5.0  # mi
 R_SEN = 10.0  # mi
-
-
-class Flight(NamedTuple):
-    """One aircraft: start (x, y) in mi, heading psi (rad), destination, speed (mi/s), R_min."""
-
-    x: float
-    y: float
-    psi: float
-    dest_x: float
-    dest_y: float
-    speed: float = V
-    r_min: float = R_MIN
-    t_spawn: float = 0.0
 
 
 class Encounter(NamedTuple):
@@ -49,13 +38,17 @@ class Encounter(NamedTuple):
 
 def flight_to(x: float, y: float, dest_x: float, dest_y: float, speed: float = V,
               r_min: float = R_MIN) -> Flight:
-    """A flight starting at (x, y) heading straight at (dest_x, dest_y)."""
-    return Flight(x, y, math.atan2(dest_y - y, dest_x - x), dest_x, dest_y, speed, r_min)
+    """A flight spawning at t = 0 at (x, y), heading straight at (dest_x, dest_y), with its
+    speed (mi/s) and R_min (mi) given, so that geometry tests can read them."""
+    return Flight(x, y, math.atan2(dest_y - y, dest_x - x), dest_x, dest_y, 0.0, speed,
+                  r_min)
 
 
 def straight_segment(f: Flight, t0: float | None = None) -> Line:
-    """The line flight ``f`` follows if it never turns, starting at its spawn time."""
-    return Line(f.t_spawn if t0 is None else t0, f.x, f.y, f.psi, f.speed)
+    """The line flight ``f`` follows if it never turns, starting at its spawn time (a flight
+    without its own speed flies the default V)."""
+    speed = V if f.speed is None else f.speed
+    return Line(f.spawn_time if t0 is None else t0, f.x, f.y, f.psi, speed)
 
 
 def straight_segments(enc: Encounter) -> list[Line]:
@@ -136,6 +129,37 @@ def canonical() -> list[Encounter]:
 
 
 # ---------------------------------------------------------------------------------------
+# the hypothesis strategy for segments (every test module draws its segments here)
+# ---------------------------------------------------------------------------------------
+
+@st.composite
+def segments(draw: st.DrawFn, kinds: tuple[str, ...] = ("line", "arc", "arc", "wide"),
+             span: float = 30.0, extent: float = 15.0, turns: float = 1.0) -> Segment:
+    """A segment of the kinds the simulator flies, from a random state.
+
+    The kind is drawn from ``kinds`` (repeat one to weight it): "line"; "arc", turning at
+    5-100 % of omega_max either way (the Dubins and RIPNA turns); "wide", a very wide arc
+    of 1e-6 to 1e-3 rad/s (the proportional tail); "point", a fixed point. The start time
+    lies within +-``span`` s, the start within +-``extent`` mi of the origin in x and y,
+    the heading within +-``turns`` pi rad, the speed in 300-700 mph.
+    """
+    kind = draw(st.sampled_from(kinds))
+    if kind == "point":
+        return fixed_point(draw(st.floats(-extent, extent)), draw(st.floats(-extent, extent)))
+    t0 = draw(st.floats(-span, span))
+    x, y = draw(st.floats(-extent, extent)), draw(st.floats(-extent, extent))
+    psi = draw(st.floats(-turns * math.pi, turns * math.pi))
+    v = draw(st.floats(300.0, 700.0)) * MPH
+    if kind == "line":
+        u = 0.0
+    elif kind == "arc":
+        u = draw(st.floats(0.05, 1.0)) * OMEGA_MAX * draw(st.sampled_from([1, -1]))
+    else:
+        u = draw(st.floats(1e-6, 1e-3)) * draw(st.sampled_from([1, -1]))
+    return segment_from_state(t0, x, y, psi, v, u)
+
+
+# ---------------------------------------------------------------------------------------
 # dense time-synchronous sampling (the oracle the exact solvers are checked against)
 # ---------------------------------------------------------------------------------------
 
@@ -156,14 +180,8 @@ def sample_separation(sa: Segment, sb: Segment, ts: np.ndarray) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------------------------
-# engine runs: encounters as scenario flights, recorded chains sampled densely
+# engine runs: recorded chains sampled densely
 # ---------------------------------------------------------------------------------------
-
-def as_flights(enc: Encounter) -> list[ScenarioFlight]:
-    """The flights of an encounter as the engines take them (speeds in mi/s)."""
-    return [ScenarioFlight(f.x, f.y, f.psi, f.dest_x, f.dest_y, f.t_spawn, f.speed, f.r_min)
-            for f in enc.flights]
-
 
 def sample_chain(chain: Sequence[tuple[Segment, float, float]],
                  ts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

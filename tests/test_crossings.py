@@ -53,6 +53,7 @@ from tests.common import (
     overtaking,
     sample_positions,
     sample_separation,
+    segments,
     shallow_crossing,
     straight_segments,
 )
@@ -63,27 +64,9 @@ SLACK = 1e-7  # s: how far outside its sample cell a crossing may be reported
 
 
 # ---------------------------------------------------------------------------------------
-# strategies: the segments the simulator flies (lines, arcs up to 5 deg/s, long tails)
+# strategies: pairs of the segments the simulator flies (tests.common.segments), near the
+# origin and with t0 anywhere around the test interval
 # ---------------------------------------------------------------------------------------
-
-@st.composite
-def segments(draw, kinds: tuple[str, ...] = ("line", "arc", "arc", "wide")) -> Segment:
-    """A line or an arc near the origin, with t0 anywhere around the test interval."""
-    kind = draw(st.sampled_from(kinds))
-    if kind == "point":
-        return fixed_point(draw(st.floats(-15.0, 15.0)), draw(st.floats(-15.0, 15.0)))
-    t0 = draw(st.floats(-30.0, 30.0))
-    x, y = draw(st.floats(-15.0, 15.0)), draw(st.floats(-15.0, 15.0))
-    psi = draw(st.floats(-math.pi, math.pi))
-    v = draw(st.floats(300.0, 700.0)) * MPH
-    if kind == "line":
-        u = 0.0
-    elif kind == "arc":  # the Dubins and RIPNA turns: up to 5 deg/s
-        u = draw(st.floats(0.05, 1.0)) * OMEGA_MAX * draw(st.sampled_from([1, -1]))
-    else:  # the proportional tail: very wide arcs
-        u = draw(st.floats(1e-6, 1e-3)) * draw(st.sampled_from([1, -1]))
-    return segment_from_state(t0, x, y, psi, v, u)
-
 
 @st.composite
 def encounters(draw, kinds=("line", "arc", "arc", "wide", "point")):

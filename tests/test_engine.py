@@ -40,7 +40,6 @@ from .common import (
     R_DES,
     R_MIN,
     V,
-    as_flights,
     canonical,
     circle,
     crossing_90,
@@ -90,7 +89,7 @@ def chain_at(chain: tuple[tuple[Segment, float, float], ...], t: float) -> Segme
 
 def test_none_law_flies_the_head_on_pair_through_each_other():
     """Without avoidance the head-on pair meets at ~0 mi and both efficiencies are 1."""
-    res = fly(as_flights(head_on()), "none")
+    res = fly(list(head_on().flights), "none")
     assert res.metrics.min_separation < 1e-9
     assert [(i.a, i.b, i.spawn_born) for i in res.incidents] == [(0, 1, False)]
     inc = res.incidents[0]
@@ -104,7 +103,7 @@ def test_none_law_flies_the_head_on_pair_through_each_other():
 @pytest.mark.parametrize("enc", canonical(), ids=lambda e: e.name)
 def test_none_law_keeps_every_efficiency_at_one(enc):
     """With the none law every flight of every canonical encounter has efficiency 1."""
-    res = fly(as_flights(enc), "none")
+    res = fly(list(enc.flights), "none")
     assert res.metrics.airborne_at_end == 0
     assert [f.efficiency for f in res.flights] == pytest.approx([1.0] * len(enc.flights),
                                                                  abs=1e-9)
@@ -119,7 +118,7 @@ def test_ripna_head_on_separation_converges_to_r_des_as_tau_shrinks():
     tends to it with tau."""
     seps = []
     for tau in HEAD_ON_TAUS:
-        res = fly(as_flights(head_on()), "ripna", tau=tau, reaction="onset")
+        res = fly(list(head_on().flights), "ripna", tau=tau, reaction="onset")
         assert res.incidents == ()
         assert res.metrics.airborne_at_end == 0
         seps.append(res.metrics.min_separation)
@@ -137,7 +136,7 @@ def test_ripna_head_on_on_the_tau_grid_converges_to_r_des():
     and the miss shrinks with tau."""
     errors = []
     for tau in HEAD_ON_TAUS:
-        res = fly(as_flights(head_on()), "ripna", tau=tau)
+        res = fly(list(head_on().flights), "ripna", tau=tau)
         assert res.incidents == ()
         errors.append(res.metrics.min_separation - R_DES)
     assert all(abs(e) < 0.02 * tau for e, tau in zip(errors, HEAD_ON_TAUS, strict=True)), errors
@@ -146,8 +145,8 @@ def test_ripna_head_on_on_the_tau_grid_converges_to_r_des():
 
 def test_ripna_resolves_the_90_degree_crossing():
     """RIPNA takes the 90-degree crossing from a collision to about R_des, and both arrive."""
-    without = fly(as_flights(crossing_90()), "none")
-    with_ripna = fly(as_flights(crossing_90()), "ripna")
+    without = fly(list(crossing_90().flights), "none")
+    with_ripna = fly(list(crossing_90().flights), "ripna")
     assert without.metrics.min_separation < 1e-9
     assert with_ripna.metrics.min_separation == pytest.approx(R_DES, abs=0.01)
     assert with_ripna.incidents == ()
@@ -161,7 +160,7 @@ def test_ripna_resolves_the_90_degree_crossing():
 def test_ripna_keeps_every_canonical_pair_apart(enc, reaction, margin):
     """RIPNA keeps every two-aircraft canonical encounter out of near miss, within a
     margin of R_des (the grid answers up to tau late); both arrive."""
-    res = fly(as_flights(enc), "ripna", reaction=reaction)
+    res = fly(list(enc.flights), "ripna", reaction=reaction)
     assert res.incidents == ()
     assert res.metrics.min_separation > R_DES - margin
     assert res.metrics.airborne_at_end == 0
@@ -169,7 +168,7 @@ def test_ripna_keeps_every_canonical_pair_apart(enc, reaction, margin):
 
 def test_ripna_circle_of_eight_has_no_near_miss():
     """RIPNA keeps the circle of eight above 5 mi; at least six of the eight arrive."""
-    res = fly(as_flights(circle()), "ripna", window=1200.0)
+    res = fly(list(circle().flights), "ripna", window=1200.0)
     assert res.incidents == ()
     assert res.metrics.min_separation > NEAR_MISS
     # two of them end up flying away side by side, chattering on ZEM = R_des: the law
@@ -486,7 +485,7 @@ def _sample_states(chain: tuple[tuple[Segment, float, float], ...], ts: np.ndarr
 def test_ripna_head_on_never_leaves_a_conflict_unanswered(tau):
     """Answered at the onset, an aircraft of the head-on pair in conflict is avoiding."""
     p = replace(Params(), tau=tau, reaction="onset")
-    res = fly(as_flights(head_on()), "ripna", record=True, tau=tau, reaction="onset")
+    res = fly(list(head_on().flights), "ripna", record=True, tau=tau, reaction="onset")
     assert unanswered_conflicts(res, p) == []
 
 
@@ -523,7 +522,7 @@ def test_noisy_runs_are_reproducible():
 
 def test_noise_differs_across_seeds_and_only_noise_does():
     """With explicit flights the seed changes a noisy run but not a noiseless one."""
-    flights = as_flights(head_on())
+    flights = list(head_on().flights)
     quiet = [fly(flights, "ripna", seed=s).to_dict(detail=True) for s in (0, 1)]
     assert without_timing(quiet[0]) | {"seed": 0} == without_timing(quiet[1]) | {"seed": 0}
     noisy = [fly(flights, "ripna", seed=s, pos_noise=0.2, heading_noise_deg=2.0)
@@ -602,7 +601,7 @@ def test_a_law_that_ignores_its_conflicts_ends_the_run():
     # regression: a conflict left standing was re-asked every 1e-8 s, ~1e8 decisions per
     # simulated second of the head-on pair from t = 324 s
     try:
-        res = fly(as_flights(head_on()), _deaf(), max_events_per_instant=50)
+        res = fly(list(head_on().flights), _deaf(), max_events_per_instant=50)
     except SimulationError:
         return
     assert res.metrics.airborne_at_end == 0

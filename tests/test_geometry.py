@@ -18,7 +18,16 @@ from ripna_events.geometry import (
     wrap_angle,
 )
 from ripna_events.geometry import segments as segments_module
-from tests.common import MPH, OMEGA_MAX, R_MIN, V, canonical, circle, straight_segment
+from tests.common import (
+    MPH,
+    OMEGA_MAX,
+    R_MIN,
+    V,
+    canonical,
+    circle,
+    segments,
+    straight_segment,
+)
 
 H = 1e-3  # s, finite-difference step
 
@@ -32,12 +41,8 @@ turn_rates = st.one_of(
     st.floats(-1.0, -0.05).map(lambda s: s * OMEGA_MAX),
 )
 
-
-@st.composite
-def segments(draw):
-    """A line or an arc from a random state, turning at up to 5 deg/s."""
-    return segment_from_state(draw(times), draw(coords), draw(coords), draw(headings),
-                              draw(speeds), draw(turn_rates))
+# lines and arcs turning at up to 5 deg/s, anywhere in the times and coordinates above
+any_segment = segments(("line", "arc", "arc"), span=200.0, extent=100.0, turns=4.0)
 
 
 def _diff(f, t: float) -> tuple[float, float]:
@@ -60,7 +65,7 @@ def test_wrap_angle_lands_in_the_half_open_circle(a):
 
 
 @settings(max_examples=200)
-@given(segments(), times)
+@given(any_segment, times)
 def test_arc_position_stays_on_its_circle(seg, t):
     """An arc's position is always at distance r from its centre."""
     if isinstance(seg, Arc):
@@ -69,7 +74,7 @@ def test_arc_position_stays_on_its_circle(seg, t):
 
 
 @settings(max_examples=200)
-@given(segments(), times)
+@given(any_segment, times)
 def test_segments_move_at_their_speed(seg, t):
     """The finite-difference speed of the position equals v."""
     vx, vy = _diff(seg.position, t)
@@ -77,7 +82,7 @@ def test_segments_move_at_their_speed(seg, t):
 
 
 @settings(max_examples=200)
-@given(segments(), times)
+@given(any_segment, times)
 def test_heading_is_tangent_to_motion(seg, t):
     """The finite-difference direction of motion is the heading."""
     vx, vy = _diff(seg.position, t)
@@ -85,14 +90,14 @@ def test_heading_is_tangent_to_motion(seg, t):
 
 
 @settings(max_examples=200)
-@given(segments(), times)
+@given(any_segment, times)
 def test_pose_is_position_and_heading(seg, t):
     """pose(t), the engines' one-call state, equals position(t) and heading(t) exactly."""
     pos = seg.position(t)
     assert seg.pose(t) == (pos.x, pos.y, seg.heading(t))
 
 
-@given(segments(), times)
+@given(any_segment, times)
 def test_velocity_is_the_derivative_of_position(seg, t):
     """velocity(t) matches the finite difference of position(t)."""
     vx, vy = _diff(seg.position, t)
@@ -101,7 +106,7 @@ def test_velocity_is_the_derivative_of_position(seg, t):
 
 
 @settings(max_examples=200)
-@given(segments(), times)
+@given(any_segment, times)
 def test_turn_rate_is_the_heading_rate(seg, t):
     """The finite-difference heading rate is turn_rate, CCW positive."""
     dpsi = wrap_angle(seg.heading(t + H) - seg.heading(t - H)) / (2 * H)
@@ -109,7 +114,7 @@ def test_turn_rate_is_the_heading_rate(seg, t):
 
 
 @settings(max_examples=200)
-@given(segments(), times)
+@given(any_segment, times)
 def test_kinematics_are_successive_derivatives(seg, t):
     """kinematics() gives position and velocity as the methods do, then their derivatives."""
     k = seg.kinematics(t)
@@ -124,7 +129,7 @@ def test_kinematics_are_successive_derivatives(seg, t):
 
 
 @settings(max_examples=200)
-@given(segments(), times)
+@given(any_segment, times)
 def test_derivative_bounds_are_the_magnitudes(seg, t):
     """accel and jerk are the magnitudes of the kinematic acceleration and jerk."""
     k = seg.kinematics(t)
