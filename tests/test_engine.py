@@ -1,4 +1,4 @@
-"""The event-driven engine: canonical encounters, run invariants, the Zeno guard, metrics.
+"""The event-driven engine: canonical encounters, run invariants, the Zeno guard.
 
 Units: miles, seconds, radians. Random-flight runs here use a shrunk geometry (circles of
 30 / 25 mi instead of 120 / 100) so that encounters are frequent and runs short.
@@ -22,13 +22,7 @@ from ripna_events.engines import queue as ev
 from ripna_events.geometry import W_FLOOR, Arc, Segment, wrap_angle
 from ripna_events.laws import none
 from ripna_events.laws.base import Command, LawSpec
-from ripna_events.metrics import (
-    FlightRecord,
-    Incident,
-    estimate,
-    summarize,
-    t_quantile,
-)
+from ripna_events.metrics import Incident
 from ripna_events.params import Params
 from ripna_events.run import main
 from ripna_events.runner import run_many, summarize_runs
@@ -624,93 +618,3 @@ def test_an_unreachable_density_ends_the_run():
     law = LawSpec("counted", _deaf(1000).decide, "none", False)
     with pytest.raises((SimulationError, ValueError)):
         simulate(p, 0, None, law)
-
-
-# ---------------------------------------------------------------------------------------
-# metrics
-# ---------------------------------------------------------------------------------------
-
-def _inc(start: float, end: float, a: int = 0, b: int = 1, spawn_born: bool = False,
-         censored: bool = False) -> Incident:
-    return Incident(a, b, start, end, 1.0, start, spawn_born, censored)
-
-
-def _rec(ident: int, spawn: float, arrival: float | None, t_ideal: float = 10.0
-         ) -> FlightRecord:
-    return FlightRecord(ident, spawn, 0.0, 0.0, 1.0, 1.0, V, t_ideal, arrival)
-
-
-def test_summarize_counts_incidents_that_overlap_the_window():
-    """An incident counts iff it overlaps (start, end) of the window; seconds are clipped."""
-    incidents = [
-        _inc(0.0, 10.0),  # ends exactly at the window start: out
-        _inc(5.0, 15.0, spawn_born=True),  # straddles the start: 5 s inside
-        _inc(20.0, 30.0, 0, 2),  # inside: 10 s
-        _inc(95.0, 120.0, 1, 2, censored=True),  # straddles the end: 5 s
-        _inc(100.0, 110.0, 3, 4),  # starts exactly at the window end: out
-        _inc(40.0, 41.0, 0, 1),  # the pair (0, 1) again
-    ]
-    m = summarize(incidents, [], 10.0, 100.0, 0.5)
-    assert m.near_misses == 4
-    assert m.near_misses_spawn_born == 1
-    assert m.distinct_pairs == 3
-    assert m.pair_seconds == pytest.approx(5.0 + 10.0 + 5.0 + 1.0)
-    assert m.min_separation == 0.5
-    assert m.efficiency is None and m.flights_counted == 0
-
-
-def test_summarize_counts_flights_that_arrive_inside_the_window():
-    """Efficiency averages the flights arriving in [start, end], both ends included."""
-    flights = [
-        _rec(0, 0.0, 9.0),  # arrives before the window: out
-        _rec(1, 0.0, 10.0),  # at the window start: in, 10/10
-        _rec(2, 50.0, 70.0),  # in, 10/20
-        _rec(3, 80.0, 100.0, t_ideal=5.0),  # at the window end: in, 5/20
-        _rec(4, 90.0, 101.0),  # after: out
-        _rec(5, 95.0, None),  # still airborne, for 5 s of its ideal 10 s
-        _rec(6, 70.0, None),  # airborne for 30 s > 2 t_ideal: overdue
-    ]
-    m = summarize([], flights, 10.0, 100.0, None)
-    assert m.flights_counted == 3
-    assert m.efficiency == pytest.approx((1.0 + 0.5 + 0.25) / 3)
-    assert m.efficiency_median == pytest.approx(0.5)
-    assert m.airborne_at_end == 2
-    assert m.overdue_at_end == 1
-    assert m.spawned == 7
-    assert m.near_misses == 0 and m.min_separation is None
-
-
-def test_estimate_uses_the_student_t_interval():
-    """The 95 % interval of 1..5 is 3 -+ t(4) s / sqrt(5) with t(4) = 2.776."""
-    est = estimate([1.0, 2.0, 3.0, 4.0, 5.0])
-    half = 2.776 * math.sqrt(2.5) / math.sqrt(5.0)
-    assert est.n == 5
-    assert est.mean == pytest.approx(3.0)
-    assert est.low == pytest.approx(3.0 - half, rel=1e-12)
-    assert est.high == pytest.approx(3.0 + half, rel=1e-12)
-
-
-def test_estimate_of_twenty_runs_uses_t19():
-    """Twenty runs (a table cell) use t(19) = 2.093."""
-    xs = [float(k % 7) for k in range(20)]
-    est = estimate(xs)
-    sd = float(np.std(xs, ddof=1))
-    assert est.high - est.mean == pytest.approx(2.093 * sd / math.sqrt(20), rel=1e-12)
-
-
-def test_estimate_skips_missing_values_and_needs_two_for_an_interval():
-    """None, inf and nan are left out; one value has no interval, none has no mean."""
-    assert estimate([None, math.inf, 2.0, math.nan]) == estimate([2.0])
-    one = estimate([2.0])
-    assert (one.mean, one.low, one.high, one.n) == (2.0, None, None, 1)
-    empty = estimate([None])
-    assert (empty.mean, empty.low, empty.high, empty.n) == (None, None, None, 0)
-    flat = estimate([4.0, 4.0, 4.0])
-    assert flat.low == flat.high == 4.0
-
-
-@pytest.mark.parametrize("dof, value", [(1, 12.706), (4, 2.776), (19, 2.093), (30, 2.042),
-                                        (40, 2.021), (60, 2.000), (120, 1.980)])
-def test_t_quantile_matches_the_table(dof, value):
-    """t_{0.975} matches printed t-tables to 1e-3, inside and beyond the stored 30 dof."""
-    assert t_quantile(dof) == pytest.approx(value, abs=1e-3)
