@@ -1,4 +1,4 @@
-"""The time-stepped reference engine (engines/stepped.py) and exact replay (replay.py)."""
+"""The time-stepped reference engine (engines/stepped.py)."""
 
 from __future__ import annotations
 
@@ -19,9 +19,7 @@ from ripna_events.engines.stepped import SteppedEngine
 from ripna_events.geometry import Line, Point
 from ripna_events.laws import get_law
 from ripna_events.laws.base import Command, LawSpec, Observation, Own
-from ripna_events.metrics import Incident
 from ripna_events.params import ParameterError, Params
-from ripna_events.replay import compare_incidents, exact_incidents
 from ripna_events.run import main
 from ripna_events.runner import run_one
 from ripna_events.scenario import Flight, toward
@@ -188,68 +186,6 @@ def test_no_module_outside_laws_defines_the_ripna_turn() -> None:
 
 
 # ---------------------------------------------------------------------------------------
-# exact replay of recorded chains
-# ---------------------------------------------------------------------------------------
-
-def _in_window(r: RunResult) -> list[Incident]:
-    return [i for i in r.incidents if i.start < r.window_end and i.end > r.window_start]
-
-
-@pytest.mark.parametrize("seed", [0, 1])
-def test_replay_reproduces_the_event_engines_incidents(seed: int) -> None:
-    """Exact incidents of the event engine's own chains are its incidents, to 1e-6 s."""
-    p = Params(density=20, window=1500.0)
-    r = run_one(p, seed, "ripna", "event", record=True)
-    assert r.chains is not None
-    replayed = exact_incidents(r.chains, p, r.window_start, r.window_end)
-    mine = _in_window(r)
-    assert len(replayed) == len(mine) > 0
-    key = lambda i: (i.a, i.b, i.start)  # noqa: E731
-    for x, y in zip(sorted(replayed, key=key), sorted(mine, key=key), strict=True):
-        assert (x.a, x.b, x.spawn_born, x.censored) == (y.a, y.b, y.spawn_born, y.censored)
-        assert abs(x.start - y.start) < 1e-6 and abs(x.end - y.end) < 1e-6
-        assert abs(x.min_separation - y.min_separation) < 1e-6
-
-
-def test_replay_of_a_head_on_pass_is_exact() -> None:
-    """Two unavoided aircraft passing head-on are within 5 mi while 10 mi of closure last."""
-    flights = _flights(head_on(0.0).flights)
-    r = run_one(Params(), 0, "none", "stepped", flights, record=True)
-    assert r.chains is not None
-    (inc,) = exact_incidents(r.chains, Params(), r.window_start, r.window_end)
-    assert inc.start == pytest.approx(47.5 / V, abs=1e-9)
-    assert inc.end == pytest.approx(52.5 / V, abs=1e-9)
-    assert inc.min_separation == pytest.approx(0.0, abs=1e-9)
-
-
-def test_sampling_misses_and_merges_but_never_splits() -> None:
-    """Sampled incidents of stepped runs miss or merge exact ones, never split them."""
-    p = Params(density=20, window=900.0, dt=1.0)
-    for seed in (0, 1):
-        r = run_one(p, seed, "ripna", "stepped", record=True)
-        assert r.chains is not None
-        exact = exact_incidents(r.chains, p, r.window_start, r.window_end)
-        m = compare_incidents(r.incidents, exact, r.window_start, r.window_end)
-        assert m.split == 0 and m.spurious == 0
-        assert m.sampled == r.metrics.near_misses
-        assert m.exact - m.missed >= m.sampled + m.merged
-
-
-def test_compare_incidents_counts_misses_splits_and_merges() -> None:
-    """The matching counts by overlap within each pair."""
-    def inc(a: int, b: int, s: float, e: float) -> Incident:
-        return Incident(a, b, s, e, 4.0, s, False, False)
-
-    exact = [inc(0, 1, 0.0, 10.0), inc(0, 1, 20.0, 21.0), inc(0, 1, 30.0, 31.0),
-             inc(0, 1, 32.0, 33.0), inc(2, 3, 0.0, 5.0)]
-    sampled = [inc(0, 1, 1.0, 4.0), inc(0, 1, 6.0, 9.0), inc(0, 1, 30.5, 32.5),
-               inc(2, 4, 1.0, 2.0)]
-    m = compare_incidents(sampled, exact)
-    assert (m.exact, m.sampled) == (5, 4)
-    assert (m.missed, m.split, m.merged, m.spurious) == (2, 1, 1, 1)
-
-
-# ---------------------------------------------------------------------------------------
 # reproducibility, pair search and the command line
 # ---------------------------------------------------------------------------------------
 
@@ -295,19 +231,6 @@ def test_cli_runs_the_stepped_engine(capsys: pytest.CaptureFixture[str]) -> None
 # ---------------------------------------------------------------------------------------
 # longer checks
 # ---------------------------------------------------------------------------------------
-
-@pytest.mark.slow
-def test_replay_reproduces_event_incidents_at_density_60() -> None:
-    """Replay agrees with the event engine in dense traffic too."""
-    p = Params(density=60, window=1500.0)
-    r = run_one(p, 0, "ripna", "event", record=True)
-    assert r.chains is not None
-    replayed = exact_incidents(r.chains, p, r.window_start, r.window_end)
-    mine = _in_window(r)
-    assert len(replayed) == len(mine)
-    for x, y in zip(replayed, sorted(mine, key=lambda i: (i.start, i.a, i.b)), strict=True):
-        assert abs(x.start - y.start) < 1e-6 and abs(x.end - y.end) < 1e-6
-
 
 @pytest.mark.slow
 def test_stepped_metrics_approach_the_event_engine() -> None:
