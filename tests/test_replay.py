@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 
 import pytest
-from hypothesis import assume, given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 from ripna_events.engines.common import RunResult
@@ -48,6 +48,7 @@ def _same(xs: list[Incident], ys: list[Incident], tol: float) -> None:
 @given(st.floats(-20.0, 20.0), st.floats(-20.0, 20.0), st.floats(-math.pi, math.pi),
        st.floats(-math.pi, math.pi), st.floats(300.0, 700.0), st.floats(300.0, 700.0),
        st.floats(10.0, 300.0))
+@example(1.5, 0.0, 0.0, 0.0, 500.0, 300.0, 27.0)  # overtaken at the chain end: d_min 0
 def test_incidents_of_two_straight_flights_are_the_roots_of_their_quadratic(
         x, y, psi_a, psi_b, mph_a, mph_b, end):
     """Below near_miss exactly between the roots of |r0 + w t|^2 = near_miss^2 within
@@ -60,7 +61,7 @@ def test_incidents_of_two_straight_flights_are_the_roots_of_their_quadratic(
     ww, rw, rr = wx * wx + wy * wy, x * wx + y * wy, x * x + y * y
     assume(ww > 1e-6)
     t_min = min(max(-rw / ww, 0.0), end)
-    d_min = math.sqrt(max(rr + 2.0 * rw * t_min + ww * t_min * t_min, 0.0))
+    d_min = math.hypot(x + wx * t_min, y + wy * t_min)  # componentwise: no cancellation
     assume(abs(d_min - NEAR) > 1e-6)  # no grazing contact, whose length is rounding
     found = exact_incidents({0: ((a, 0.0, end),), 1: ((b, 0.0, end),)}, Params(), 0.0, end)
     if d_min > NEAR:
