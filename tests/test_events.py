@@ -2,8 +2,8 @@
 
 The queue is checked against Python's own ordering of the keys ``(t, kind, a, b, seq)``;
 the engine through what a run reports: ``event_counts`` per kind, stale events, and how
-the counted events account for the incidents and arrivals it returns. Test_engine.py has
-the engine's physics; test_layout.py the kinds' priorities.
+the counted events account for the incidents and arrivals it returns. The engine's
+physics is in test_engine.py, the kinds' priorities in test_layout.py.
 """
 
 from __future__ import annotations
