@@ -206,7 +206,7 @@ def noise_table(run: Runner, base: Params, field: str, levels: Sequence[float],
            f"{title}, N = 20, {len(run.seeds)} runs per cell")
 
 
-# (label, column, overrides): RIPNA, one change from the SPEC defaults
+# (label, column, overrides): RIPNA, one change from the defaults
 SENSITIVITY: tuple[tuple[str, str, dict[str, Any]], ...] = (
     ("defaults (rule paper, tau 0.5 s, capture 1 mi, eps 0.05 rad)", "ripna", {}),
     ("rule gradient", "ripna-gradient", {}),

@@ -1,4 +1,4 @@
-"""The event-driven engine: canonical encounters, run invariants, the Zeno guard, metrics.
+"""The event-driven engine: canonical encounters, run invariants, the Zeno guard.
 
 Units: miles, seconds, radians. Random-flight runs here use a shrunk geometry (circles of
 30 / 25 mi instead of 120 / 100) so that encounters are frequent and runs short.
@@ -22,13 +22,7 @@ from ripna_events.engines import queue as ev
 from ripna_events.geometry import W_FLOOR, Arc, Segment, wrap_angle
 from ripna_events.laws import none
 from ripna_events.laws.base import Command, LawSpec
-from ripna_events.metrics import (
-    FlightRecord,
-    Incident,
-    estimate,
-    summarize,
-    t_quantile,
-)
+from ripna_events.metrics import Incident
 from ripna_events.params import Params
 from ripna_events.run import main
 from ripna_events.runner import run_many, summarize_runs
@@ -40,7 +34,6 @@ from .common import (
     R_DES,
     R_MIN,
     V,
-    as_flights,
     canonical,
     circle,
     crossing_90,
@@ -90,7 +83,7 @@ def chain_at(chain: tuple[tuple[Segment, float, float], ...], t: float) -> Segme
 
 def test_none_law_flies_the_head_on_pair_through_each_other():
     """Without avoidance the head-on pair meets at ~0 mi and both efficiencies are 1."""
-    res = fly(as_flights(head_on()), "none")
+    res = fly(list(head_on().flights), "none")
     assert res.metrics.min_separation < 1e-9
     assert [(i.a, i.b, i.spawn_born) for i in res.incidents] == [(0, 1, False)]
     inc = res.incidents[0]
@@ -104,7 +97,7 @@ def test_none_law_flies_the_head_on_pair_through_each_other():
 @pytest.mark.parametrize("enc", canonical(), ids=lambda e: e.name)
 def test_none_law_keeps_every_efficiency_at_one(enc):
     """With the none law every flight of every canonical encounter has efficiency 1."""
-    res = fly(as_flights(enc), "none")
+    res = fly(list(enc.flights), "none")
     assert res.metrics.airborne_at_end == 0
     assert [f.efficiency for f in res.flights] == pytest.approx([1.0] * len(enc.flights),
                                                                  abs=1e-9)
@@ -119,7 +112,7 @@ def test_ripna_head_on_separation_converges_to_r_des_as_tau_shrinks():
     tends to it with tau."""
     seps = []
     for tau in HEAD_ON_TAUS:
-        res = fly(as_flights(head_on()), "ripna", tau=tau, reaction="onset")
+        res = fly(list(head_on().flights), "ripna", tau=tau, reaction="onset")
         assert res.incidents == ()
         assert res.metrics.airborne_at_end == 0
         seps.append(res.metrics.min_separation)
@@ -137,7 +130,7 @@ def test_ripna_head_on_on_the_tau_grid_converges_to_r_des():
     and the miss shrinks with tau."""
     errors = []
     for tau in HEAD_ON_TAUS:
-        res = fly(as_flights(head_on()), "ripna", tau=tau)
+        res = fly(list(head_on().flights), "ripna", tau=tau)
         assert res.incidents == ()
         errors.append(res.metrics.min_separation - R_DES)
     assert all(abs(e) < 0.02 * tau for e, tau in zip(errors, HEAD_ON_TAUS, strict=True)), errors
@@ -146,8 +139,8 @@ def test_ripna_head_on_on_the_tau_grid_converges_to_r_des():
 
 def test_ripna_resolves_the_90_degree_crossing():
     """RIPNA takes the 90-degree crossing from a collision to about R_des, and both arrive."""
-    without = fly(as_flights(crossing_90()), "none")
-    with_ripna = fly(as_flights(crossing_90()), "ripna")
+    without = fly(list(crossing_90().flights), "none")
+    with_ripna = fly(list(crossing_90().flights), "ripna")
     assert without.metrics.min_separation < 1e-9
     assert with_ripna.metrics.min_separation == pytest.approx(R_DES, abs=0.01)
     assert with_ripna.incidents == ()
@@ -161,7 +154,7 @@ def test_ripna_resolves_the_90_degree_crossing():
 def test_ripna_keeps_every_canonical_pair_apart(enc, reaction, margin):
     """RIPNA keeps every two-aircraft canonical encounter out of near miss, within a
     margin of R_des (the grid answers up to tau late); both arrive."""
-    res = fly(as_flights(enc), "ripna", reaction=reaction)
+    res = fly(list(enc.flights), "ripna", reaction=reaction)
     assert res.incidents == ()
     assert res.metrics.min_separation > R_DES - margin
     assert res.metrics.airborne_at_end == 0
@@ -169,7 +162,7 @@ def test_ripna_keeps_every_canonical_pair_apart(enc, reaction, margin):
 
 def test_ripna_circle_of_eight_has_no_near_miss():
     """RIPNA keeps the circle of eight above 5 mi; at least six of the eight arrive."""
-    res = fly(as_flights(circle()), "ripna", window=1200.0)
+    res = fly(list(circle().flights), "ripna", window=1200.0)
     assert res.incidents == ()
     assert res.metrics.min_separation > NEAR_MISS
     # two of them end up flying away side by side, chattering on ZEM = R_des: the law
@@ -425,9 +418,9 @@ def test_trajectory_is_continuous_to_1e9_mi_at_every_joint(density, seed):
 def unanswered_conflicts(res: RunResult, p: Params) -> list[str]:
     """Sampled instants at which an aircraft not avoiding is in RIPNA conflict.
 
-    Conflict as SPEC section 4 defines it on the true states, with margins that keep
-    rounding out: ZEM below R_des (1 - 1e-5) (the engine counts a ZEM within 1e-6 of
-    R_des as R_des), 1e-3 s < t_go < 1e4 s (a longer t_go is a formation flight whose
+    Conflict as docs/model.md, 'Collision prediction' defines it on the true states, with
+    margins that keep rounding out: ZEM below R_des (1 - 1e-5) (the engine counts a ZEM
+    within 1e-6 of R_des as R_des), 1e-3 s < t_go < 1e4 s (a longer t_go is a formation flight whose
     relative velocity is all rounding), |w| above twice W_FLOOR. Modes come from the
     run's recorded (time, mode) log.
     """
@@ -486,7 +479,7 @@ def _sample_states(chain: tuple[tuple[Segment, float, float], ...], ts: np.ndarr
 def test_ripna_head_on_never_leaves_a_conflict_unanswered(tau):
     """Answered at the onset, an aircraft of the head-on pair in conflict is avoiding."""
     p = replace(Params(), tau=tau, reaction="onset")
-    res = fly(as_flights(head_on()), "ripna", record=True, tau=tau, reaction="onset")
+    res = fly(list(head_on().flights), "ripna", record=True, tau=tau, reaction="onset")
     assert unanswered_conflicts(res, p) == []
 
 
@@ -523,7 +516,7 @@ def test_noisy_runs_are_reproducible():
 
 def test_noise_differs_across_seeds_and_only_noise_does():
     """With explicit flights the seed changes a noisy run but not a noiseless one."""
-    flights = as_flights(head_on())
+    flights = list(head_on().flights)
     quiet = [fly(flights, "ripna", seed=s).to_dict(detail=True) for s in (0, 1)]
     assert without_timing(quiet[0]) | {"seed": 0} == without_timing(quiet[1]) | {"seed": 0}
     noisy = [fly(flights, "ripna", seed=s, pos_noise=0.2, heading_noise_deg=2.0)
@@ -602,7 +595,7 @@ def test_a_law_that_ignores_its_conflicts_ends_the_run():
     # regression: a conflict left standing was re-asked every 1e-8 s, ~1e8 decisions per
     # simulated second of the head-on pair from t = 324 s
     try:
-        res = fly(as_flights(head_on()), _deaf(), max_events_per_instant=50)
+        res = fly(list(head_on().flights), _deaf(), max_events_per_instant=50)
     except SimulationError:
         return
     assert res.metrics.airborne_at_end == 0
@@ -625,93 +618,3 @@ def test_an_unreachable_density_ends_the_run():
     law = LawSpec("counted", _deaf(1000).decide, "none", False)
     with pytest.raises((SimulationError, ValueError)):
         simulate(p, 0, None, law)
-
-
-# ---------------------------------------------------------------------------------------
-# metrics
-# ---------------------------------------------------------------------------------------
-
-def _inc(start: float, end: float, a: int = 0, b: int = 1, spawn_born: bool = False,
-         censored: bool = False) -> Incident:
-    return Incident(a, b, start, end, 1.0, start, spawn_born, censored)
-
-
-def _rec(ident: int, spawn: float, arrival: float | None, t_ideal: float = 10.0
-         ) -> FlightRecord:
-    return FlightRecord(ident, spawn, 0.0, 0.0, 1.0, 1.0, V, t_ideal, arrival)
-
-
-def test_summarize_counts_incidents_that_overlap_the_window():
-    """An incident counts iff it overlaps (start, end) of the window; seconds are clipped."""
-    incidents = [
-        _inc(0.0, 10.0),  # ends exactly at the window start: out
-        _inc(5.0, 15.0, spawn_born=True),  # straddles the start: 5 s inside
-        _inc(20.0, 30.0, 0, 2),  # inside: 10 s
-        _inc(95.0, 120.0, 1, 2, censored=True),  # straddles the end: 5 s
-        _inc(100.0, 110.0, 3, 4),  # starts exactly at the window end: out
-        _inc(40.0, 41.0, 0, 1),  # the pair (0, 1) again
-    ]
-    m = summarize(incidents, [], 10.0, 100.0, 0.5)
-    assert m.near_misses == 4
-    assert m.near_misses_spawn_born == 1
-    assert m.distinct_pairs == 3
-    assert m.pair_seconds == pytest.approx(5.0 + 10.0 + 5.0 + 1.0)
-    assert m.min_separation == 0.5
-    assert m.efficiency is None and m.flights_counted == 0
-
-
-def test_summarize_counts_flights_that_arrive_inside_the_window():
-    """Efficiency averages the flights arriving in [start, end], both ends included."""
-    flights = [
-        _rec(0, 0.0, 9.0),  # arrives before the window: out
-        _rec(1, 0.0, 10.0),  # at the window start: in, 10/10
-        _rec(2, 50.0, 70.0),  # in, 10/20
-        _rec(3, 80.0, 100.0, t_ideal=5.0),  # at the window end: in, 5/20
-        _rec(4, 90.0, 101.0),  # after: out
-        _rec(5, 95.0, None),  # still airborne, for 5 s of its ideal 10 s
-        _rec(6, 70.0, None),  # airborne for 30 s > 2 t_ideal: overdue
-    ]
-    m = summarize([], flights, 10.0, 100.0, None)
-    assert m.flights_counted == 3
-    assert m.efficiency == pytest.approx((1.0 + 0.5 + 0.25) / 3)
-    assert m.efficiency_median == pytest.approx(0.5)
-    assert m.airborne_at_end == 2
-    assert m.overdue_at_end == 1
-    assert m.spawned == 7
-    assert m.near_misses == 0 and m.min_separation is None
-
-
-def test_estimate_uses_the_student_t_interval():
-    """The 95 % interval of 1..5 is 3 -+ t(4) s / sqrt(5) with t(4) = 2.776."""
-    est = estimate([1.0, 2.0, 3.0, 4.0, 5.0])
-    half = 2.776 * math.sqrt(2.5) / math.sqrt(5.0)
-    assert est.n == 5
-    assert est.mean == pytest.approx(3.0)
-    assert est.low == pytest.approx(3.0 - half, rel=1e-12)
-    assert est.high == pytest.approx(3.0 + half, rel=1e-12)
-
-
-def test_estimate_of_twenty_runs_uses_t19():
-    """Twenty runs (a table cell) use t(19) = 2.093."""
-    xs = [float(k % 7) for k in range(20)]
-    est = estimate(xs)
-    sd = float(np.std(xs, ddof=1))
-    assert est.high - est.mean == pytest.approx(2.093 * sd / math.sqrt(20), rel=1e-12)
-
-
-def test_estimate_skips_missing_values_and_needs_two_for_an_interval():
-    """None, inf and nan are left out; one value has no interval, none has no mean."""
-    assert estimate([None, math.inf, 2.0, math.nan]) == estimate([2.0])
-    one = estimate([2.0])
-    assert (one.mean, one.low, one.high, one.n) == (2.0, None, None, 1)
-    empty = estimate([None])
-    assert (empty.mean, empty.low, empty.high, empty.n) == (None, None, None, 0)
-    flat = estimate([4.0, 4.0, 4.0])
-    assert flat.low == flat.high == 4.0
-
-
-@pytest.mark.parametrize("dof, value", [(1, 12.706), (4, 2.776), (19, 2.093), (30, 2.042),
-                                        (40, 2.021), (60, 2.000), (120, 1.980)])
-def test_t_quantile_matches_the_table(dof, value):
-    """t_{0.975} matches printed t-tables to 1e-3, inside and beyond the stored 30 dof."""
-    assert t_quantile(dof) == pytest.approx(value, abs=1e-3)

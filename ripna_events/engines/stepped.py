@@ -1,13 +1,14 @@
-"""The time-stepped reference engine (SPEC §6).
+"""The time-stepped reference engine (docs/model.md, 'The two engines').
 
 Steps of ``params.dt`` seconds on the grid t_k = t_0 + k dt (t_0 the first spawn). At
 every boundary all airborne aircraft decide from one snapshot: each observes (through
 :func:`ripna_events.sensing.observe`, with its own noise stream) the neighbours whose true
 distance is below ``r_sen`` and the turn rate they flew in the step just ended, and asks
 the same law code as the event engine. Every command is then held for the whole step
-(``Command.hold`` only matters for a committed command, ``Command.commit``, which is
-honoured to its end) and flown exactly, as a line or an arc. Nothing in between
-is integrated; the trajectories are chains of exact segments like the event engine's.
+and flown exactly, as a line or an arc. ``Command.hold`` matters only for a committed
+command (``Command.commit``): the law is not asked again before that hold ends, and the
+aircraft next decides at the first boundary at or after its end. Nothing in between is
+integrated; the trajectories are chains of exact segments like the event engine's.
 
 Separations are *sampled*: at every boundary, and for a new aircraft at its spawn. A
 near-miss incident is a maximal run of samples below ``near_miss``: it starts at the first
@@ -20,10 +21,10 @@ within ``max(r_sen, near_miss)``).
 Arrival: an aircraft arrives in a step when its closest approach to the destination over
 the step is below ``capture``; its arrival time is the exact first time in the step at
 which the segment reaches the capture radius. A spawn happens at the Traffic's exact time
-(replacements at the arrival instant, SPEC §7): inside a step the new aircraft decides at
-its spawn time and holds that command to the next boundary, where it joins the
-synchronous steps; a spawn within ``SNAP`` seconds of a boundary joins that boundary's
-synchronous decision directly. Units: miles, seconds, radians.
+(replacements at the arrival instant; docs/model.md, 'The random-flights test case'):
+inside a step the new aircraft decides at its spawn time and holds that command to the
+next boundary, where it joins the synchronous steps; a spawn within ``SNAP`` seconds of a
+boundary joins that boundary's synchronous decision directly. Units: miles, seconds, radians.
 """
 
 from __future__ import annotations
