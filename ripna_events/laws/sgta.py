@@ -44,8 +44,8 @@ from .base import Command, LawSpec, Observation, Own
 from .navigation import navigate
 
 __all__ = [
-    "SAME_RATE", "SPEC", "TIE_TOL", "Approach", "Evaluation", "Path", "closest_approach",
-    "decide", "evaluate", "option_rates", "predicted_path", "threats",
+    "SAME_RATE", "SPEC", "TIE_TOL", "Evaluation", "Path", "PredictedApproach",
+    "closest_approach", "decide", "evaluate", "option_rates", "predicted_path", "threats",
 ]
 
 TIE_TOL = 1e-12  # scores this close count as tied, so mirror-image encounters stay mirrored
