@@ -25,6 +25,7 @@ from .engines.event import RunResult, SimulationError
 from .laws import LAWS
 from .params import MPH, RULES, ParameterError, Params
 from .progress import RunProgress, SweepProgress
+from .report import bounds, general
 from .runner import ENGINES, SUMMARY_FIELDS, run_many, run_one, summarize_rows, validate_run
 from .scenario import Flight, ScenarioError, load_flights, validate_flights
 from .store import Plan, RunStore, StoreError, json_ready, normalized, read_rows, resume_plan
@@ -151,14 +152,6 @@ def params_from_args(ns: argparse.Namespace) -> Params:
     return Params(**values).validate()
 
 
-def _fmt(v: Any, digits: int = 4) -> str:
-    if v is None:
-        return "-"
-    if isinstance(v, float):
-        return f"{v:.{digits}g}" if abs(v) < 1e4 else f"{v:.0f}"
-    return str(v)
-
-
 _LABELS = {
     "near_misses": "near misses (incidents < near_miss mi)",
     "near_misses_spawn_born": "  of which began at a spawn",
@@ -186,8 +179,7 @@ def _table(params: Params, law: str, engine: str, seeds: Sequence[int],
     lines = [head, f"{'metric':42s} {'mean':>10s}   95% interval"]
     for name in SUMMARY_FIELDS:
         est = summary[name]
-        ci = "" if est["low"] is None else f"[{_fmt(est['low'])}, {_fmt(est['high'])}]"
-        lines.append(f"{_LABELS[name]:42s} {_fmt(est['mean']):>10s}   {ci}")
+        lines.append(f"{_LABELS[name]:42s} {general(est['mean']):>10s}   {bounds(est)}")
     return "\n".join(lines)
 
 
@@ -282,8 +274,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (UsageError, ParameterError, ScenarioError, StoreError) as exc:
         return _error(exc)
     if store is not None and store.torn:
-        print(f"ripna_events: {store.path}: dropped a torn last line (a run cut off "
-              "mid-write); that run is done again", file=sys.stderr)
+        print(f"ripna_events: {store.torn_note}", file=sys.stderr)
     rows: dict[int, dict[str, Any]] = {s: _run_row(row) for s, row in plan.done.items()}
     # a line holds its own seed; the sweep's list of seeds would make lines grow with it
     line_params = {k: v for k, v in record.items() if k != "seeds"}

@@ -8,7 +8,7 @@ appending. Every line records its run's ``seed`` and its ``params``, so
 :func:`resume_plan` can check that stored runs belong to the sweep being resumed and say
 which seeds are still missing.
 
-The command line and both analysis scripts write through this module.
+The command line and the analysis scripts that run sweeps write through this module.
 """
 
 from __future__ import annotations
@@ -119,6 +119,13 @@ class RunStore:
         self._fh = fh
         self.rows: list[dict[str, Any]] = list(rows)
         self.torn = torn
+
+    @property
+    def torn_note(self) -> str:
+        """What to tell the user when ``torn``: the line that a kill cut short is gone,
+        and its run is done again."""
+        return (f"{self.path}: dropped a torn last line (a run cut off mid-write); that run "
+                "is done again")
 
     @classmethod
     def open(cls, path: str | Path, resume: bool = False) -> RunStore:

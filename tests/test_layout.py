@@ -1,4 +1,5 @@
-"""The package layout: what the geometry package exports and what the laws may import."""
+"""The package layout: what the geometry package exports, what the laws and the report
+formatting may import, and that the package never imports the analysis scripts."""
 
 from __future__ import annotations
 
@@ -64,3 +65,20 @@ def test_event_kinds_keep_their_priorities() -> None:
     q.push(1.0, queue.Kind.DECISION, 0)
     q.push(1.0, queue.Kind.NEAR_OUT, 1, 2)
     assert q.pop().kind is queue.Kind.NEAR_OUT
+
+
+def test_report_formatting_is_a_leaf() -> None:
+    """ripna_events.report, which the CLI and the analysis share, loads only the metrics."""
+    loaded = _loaded_after("import ripna_events.report")
+    assert loaded == {"ripna_events.report", "ripna_events.metrics"}
+
+
+def test_the_package_never_imports_analysis() -> None:
+    """No module of the package imports the analysis scripts (they build on it)."""
+    import ast
+
+    for path in sorted(PKG.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import)
+                     else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            assert not any(n == "analysis" or n.startswith("analysis.") for n in names), path
