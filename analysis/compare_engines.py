@@ -34,22 +34,36 @@ aside). Units: miles, seconds.
 from __future__ import annotations
 
 import argparse
-import csv
 import json
-import math
 import sys
 import time
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import replace
+from functools import partial
 from pathlib import Path
 from typing import Any
 
 from ripna_events.metrics import estimate
 from ripna_events.params import Params
 from ripna_events.replay import compare_incidents, exact_incidents
+from ripna_events.report import adaptive, fixed, interval
 from ripna_events.runner import run_many, run_one
 from ripna_events.store import RunStore, StoreError, resume_plan
+
+from ._report import (
+    PlotUnavailable,
+    error_bars,
+    floats,
+    group_runs,
+    ints,
+    markdown_table,
+    match_table,
+    open_runs,
+    pyplot,
+    write_dict_csv,
+    write_json,
+)
 
 METRICS = ("near_misses", "distinct_pairs", "pair_seconds", "min_separation", "efficiency",
            "efficiency_median")
@@ -58,15 +72,6 @@ LABELS = {"near_misses": "near misses", "distinct_pairs": "distinct pairs",
           "efficiency": "eff. mean", "efficiency_median": "eff. median"}
 REPLAY = ("exact", "missed", "split", "merged", "spurious")
 LAW = "ripna"
-TIE = 1e-9  # relative: values this close count as equal
-
-
-def _floats(text: str) -> list[float]:
-    return [float(v) for v in text.split(",") if v.strip()]
-
-
-def _ints(text: str) -> list[int]:
-    return [int(v) for v in text.split(",") if v.strip()]
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -76,13 +81,13 @@ def _parser() -> argparse.ArgumentParser:
                     "engine (several dt) on the random-flights case. Times in s.")
     p.add_argument("--seeds", type=int, default=20, help="runs per configuration (default 20)")
     p.add_argument("--seed0", type=int, default=0, help="first seed (default 0)")
-    p.add_argument("--densities", type=_ints, default=[20, 40, 60],
+    p.add_argument("--densities", type=ints, default=[20, 40, 60],
                    help="comma-separated densities (default 20,40,60)")
     p.add_argument("--window", type=float, default=Params().window,
                    help="measurement window, s (default 3000)")
-    p.add_argument("--taus", type=_floats, default=[0.1, 0.25, 0.5, 1.0],
+    p.add_argument("--taus", type=floats, default=[0.1, 0.25, 0.5, 1.0],
                    help="event-engine re-evaluation periods, s (default 0.1,0.25,0.5,1)")
-    p.add_argument("--dts", type=_floats, default=[0.05, 0.1, 0.2, 0.5, 1.0],
+    p.add_argument("--dts", type=floats, default=[0.05, 0.1, 0.2, 0.5, 1.0],
                    help="stepped-engine steps, s (default 0.05,0.1,0.2,0.5,1)")
     p.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
     p.add_argument("--out-dir", default="results/compare", help="output folder")
@@ -207,21 +212,14 @@ def run_all(densities: Sequence[int], taus: Sequence[float], dts: Sequence[float
 
 
 # ---------------------------------------------------------------------------------------
-# summaries and the match
+# summaries (the match statistics are in analysis/_report.py)
 # ---------------------------------------------------------------------------------------
-
-def _group(rows: Sequence[dict[str, Any]]) -> dict[tuple[int, str, float], list[dict[str, Any]]]:
-    out: dict[tuple[int, str, float], list[dict[str, Any]]] = {}
-    for r in rows:
-        out.setdefault((r["density"], r["engine"], r["setting"]), []).append(r)
-    return out
-
 
 def summarize(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     """One summary per (density, engine, setting): mean and 95 % interval of each metric,
     mean wall and CPU seconds per run, and replay totals for stepped runs."""
     out = []
-    for (d, engine, setting), group in sorted(_group(rows).items()):
+    for (d, engine, setting), group in sorted(group_runs(rows).items()):
         s: dict[str, Any] = {"density": d, "engine": engine, "setting": setting,
                              "runs": len(group)}
         for name in (*METRICS, "wall_s", "cpu_s"):
@@ -237,94 +235,6 @@ def summarize(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     return out
 
 
-def _within(x: float | None, est: dict[str, Any]) -> bool:
-    if x is None or est["mean"] is None:
-        return False
-    slack = TIE * max(1.0, abs(est["mean"]))  # rounding: 1 - 4e-16 is 1
-    if est["low"] is None:  # a single run: no interval, only the value itself
-        return abs(x - est["mean"]) <= slack
-    return est["low"] - slack <= x <= est["high"] + slack
-
-
-def interval_failures(a: dict[str, Any], b: dict[str, Any]) -> list[str]:
-    """The metrics for which one summary's mean lies outside the other's 95 % interval."""
-    return [m for m in METRICS
-            if not (_within(a[m]["mean"], b[m]) and _within(b[m]["mean"], a[m]))]
-
-
-def interval_match(a: dict[str, Any], b: dict[str, Any]) -> bool:
-    """Each summary's mean inside the other's 95 % interval, for every metric."""
-    return not interval_failures(a, b)
-
-
-def paired_match(rows_a: Sequence[dict[str, Any]], rows_b: Sequence[dict[str, Any]]) -> bool:
-    """The 95 % interval of the per-seed differences contains 0, for every metric."""
-    by_seed = {r["seed"]: r for r in rows_b}
-    for m in METRICS:
-        diffs = [ra[m] - by_seed[ra["seed"]][m] for ra in rows_a
-                 if ra["seed"] in by_seed and ra[m] is not None
-                 and by_seed[ra["seed"]][m] is not None]
-        est = estimate(diffs)
-        if est.mean is None:
-            return False
-        lo = est.low if est.low is not None else est.mean
-        hi = est.high if est.high is not None else est.mean
-        if not lo - TIE <= 0.0 <= hi + TIE:
-            return False
-    return True
-
-
-def match_table(rows: Sequence[dict[str, Any]], summaries: Sequence[dict[str, Any]],
-                densities: Sequence[int], taus: Sequence[float],
-                dts: Sequence[float]) -> dict[str, Any]:
-    """For every tau and dt, whether they match at each density (both definitions), the
-    dt each definition needs, and the equal-accuracy cost ratio."""
-    groups = _group(rows)
-    summ = {(s["density"], s["engine"], s["setting"]): s for s in summaries}
-    out: dict[str, Any] = {}
-    for tau in taus:
-        per: dict[str, Any] = {}
-        for kind in ("interval", "paired"):
-            ok = {}
-            for dt in dts:
-                flags = []
-                for d in densities:
-                    e, s = ("event", tau), ("stepped", dt)
-                    if kind == "interval":
-                        flags.append(interval_match(summ[(d, *e)], summ[(d, *s)]))
-                    else:
-                        flags.append(paired_match(groups[(d, *s)], groups[(d, *e)]))
-                ok[dt] = flags
-            needed = None
-            for dt in sorted(dts):
-                if all(ok[dt]):
-                    needed = dt
-                else:
-                    break
-            ratios = None
-            if needed is not None:
-                ratios = {d: summ[(d, "stepped", needed)]["cpu_s"]["mean"]
-                          / summ[(d, "event", tau)]["cpu_s"]["mean"] for d in densities}
-            per[kind] = {"match": {f"{dt:g}": v for dt, v in ok.items()},
-                         "dt_needed": needed, "cost_ratio": ratios}
-        # metric by metric (interval definition): which fail where, and the dt each needs
-        fails = {f"{dt:g}": {str(d): interval_failures(summ[(d, "event", tau)],
-                                                       summ[(d, "stepped", dt)])
-                             for d in densities} for dt in dts}
-        by_metric: dict[str, Any] = {}
-        for m in METRICS:
-            needed = None
-            for dt in sorted(dts):
-                if any(m in fails[f"{dt:g}"][str(d)] for d in densities):
-                    break
-                needed = dt
-            by_metric[m] = needed
-        per["interval_failures"] = fails
-        per["dt_needed_by_metric"] = by_metric
-        out[f"{tau:g}"] = per
-    return out
-
-
 def _cpu_ratio(summaries: Sequence[dict[str, Any]], d: int, dt: float, tau: float) -> float:
     summ = {(s["density"], s["engine"], s["setting"]): s for s in summaries}
     stepped, event = summ[(d, "stepped", dt)], summ[(d, "event", tau)]
@@ -335,27 +245,10 @@ def _cpu_ratio(summaries: Sequence[dict[str, Any]], d: int, dt: float, tau: floa
 # output
 # ---------------------------------------------------------------------------------------
 
-def _fmt(v: float | None, fixed: int | None = None) -> str:
-    if v is None or (isinstance(v, float) and not math.isfinite(v)):
-        return "-"
-    if fixed is not None:
-        return f"{v:.{fixed}f}"
-    a = abs(v)
-    if a >= 100:
-        return f"{v:.0f}"
-    if a >= 10:
-        return f"{v:.1f}"
-    return f"{v:.3g}"
-
-
 def _cell(est: dict[str, Any], metric: str = "") -> str:
-    fixed = 4 if metric.startswith("efficiency") else None
-    if est["mean"] is None:
-        return "-"
-    if est["low"] is None:
-        return _fmt(est["mean"], fixed)
-    return (f"{_fmt(est['mean'], fixed)} [{_fmt(est['low'], fixed)}, "
-            f"{_fmt(est['high'], fixed)}]")
+    """``mean [low, high]``: efficiencies to 4 decimals, the rest to suit their size."""
+    return interval(est, partial(fixed, digits=4) if metric.startswith("efficiency")
+                    else adaptive)
 
 
 def markdown(summaries: Sequence[dict[str, Any]], replay: bool) -> str:
@@ -367,18 +260,18 @@ def markdown(summaries: Sequence[dict[str, Any]], replay: bool) -> str:
         head += ["longest inc. (s)", "censored"]
     if replay:
         head += ["exact inc.", "missed", "split", "merged"]
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    rows = []
     for s in summaries:
         cells = [str(s["density"]), s["engine"], f"{s['setting']:g}",
-                 *[_cell(s[m], m) for m in METRICS], _fmt(s["wall_s"]["mean"]),
-                 _fmt(s["cpu_s"]["mean"])]
+                 *[_cell(s[m], m) for m in METRICS], adaptive(s["wall_s"]["mean"]),
+                 adaptive(s["cpu_s"]["mean"])]
         if extras:
-            cells += [_fmt(s["longest_incident_s"]), str(s["censored_incidents"])]
+            cells += [adaptive(s["longest_incident_s"]), str(s["censored_incidents"])]
         if replay:
             cells += [str(s.get(k, "")) if s["engine"] == "stepped" else ""
                       for k in ("exact", "missed", "split", "merged")]
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines)
+        rows.append(cells)
+    return markdown_table(head, rows)
 
 
 def match_markdown(match: dict[str, Any], densities: Sequence[int]) -> str:
@@ -390,16 +283,16 @@ def match_markdown(match: dict[str, Any], densities: Sequence[int]) -> str:
                                    "difference contains 0, every metric)")):
         lines.append(f"\n{title}; one flag per density {', '.join(map(str, densities))}:\n")
         dts = list(next(iter(match.values()))[kind]["match"])
-        lines.append("| event tau (s) | " + " | ".join(f"dt {dt}" for dt in dts)
-                     + " | dt needed | CPU ratio stepped/event |")
-        lines.append("|" + "---|" * (len(dts) + 3))
+        rows = []
         for tau, per in match.items():
             m = per[kind]
             flags = ["".join("y" if f else "n" for f in m["match"][dt]) for dt in dts]
             need = "none" if m["dt_needed"] is None else f"{m['dt_needed']:g}"
             ratio = "-" if m["cost_ratio"] is None else ", ".join(
                 f"N={d}: {r:.2f}" for d, r in m["cost_ratio"].items())
-            lines.append(f"| {tau} | " + " | ".join(flags) + f" | {need} | {ratio} |")
+            rows.append([tau, *flags, need, ratio])
+        lines.append(markdown_table(["event tau (s)", *[f"dt {dt}" for dt in dts], "dt needed",
+                                     "CPU ratio stepped/event"], rows))
     return "\n".join(lines)
 
 
@@ -408,11 +301,7 @@ def metric_markdown(match: dict[str, Any], summaries: Sequence[dict[str, Any]],
     """Metric by metric (interval definition): the dt needed for each tau, its CPU ratio,
     and every (tau, dt, density) at which a metric fails."""
     taus = list(match)
-    lines = ["\n\ninterval match metric by metric: the largest dt at and below which every "
-             "tested dt matches at every density (CPU ratio stepped/event at that dt, per "
-             "density):\n",
-             "| metric | " + " | ".join(f"tau {t}" for t in taus) + " |",
-             "|" + "---|" * (len(taus) + 1)]
+    rows = []
     for m in METRICS:
         cells = []
         for tau in taus:
@@ -423,7 +312,11 @@ def metric_markdown(match: dict[str, Any], summaries: Sequence[dict[str, Any]],
                 ratios = "/".join(f"{_cpu_ratio(summaries, d, need, float(tau)):.2f}"
                                   for d in densities)
                 cells.append(f"{need:g} ({ratios})")
-        lines.append(f"| {LABELS[m]} | " + " | ".join(cells) + " |")
+        rows.append([LABELS[m], *cells])
+    lines = ["\n\ninterval match metric by metric: the largest dt at and below which every "
+             "tested dt matches at every density (CPU ratio stepped/event at that dt, per "
+             "density):\n",
+             markdown_table(["metric", *[f"tau {t}" for t in taus]], rows)]
     failures = [f"tau {tau} dt {dt} N={d}: {', '.join(LABELS[m] for m in ms)}"
                 for tau in taus for dt, per_d in match[tau]["interval_failures"].items()
                 for d, ms in per_d.items() if ms]
@@ -438,30 +331,23 @@ def write_csv(path: Path, summaries: Sequence[dict[str, Any]], seeds: Sequence[i
     for m in (*METRICS, "wall_s", "cpu_s"):
         fields += [f"{m}_mean", f"{m}_low", f"{m}_high"]
     fields += [*REPLAY, "replay_s"]
-    with path.open("w", newline="", encoding="utf-8") as fh:
-        w = csv.DictWriter(fh, fieldnames=fields)
-        w.writeheader()
-        for s in summaries:
-            row: dict[str, Any] = {k: s[k] for k in ("density", "engine", "setting", "runs")}
-            row.update(seeds=" ".join(map(str, seeds)), window=window, law=LAW)
-            for m in (*METRICS, "wall_s", "cpu_s"):
-                for part in ("mean", "low", "high"):
-                    row[f"{m}_{part}"] = s[m][part]
-            for k in (*REPLAY, "replay_s"):
-                row[k] = s.get(k)
-            w.writerow(row)
+    rows = []
+    for s in summaries:
+        row: dict[str, Any] = {k: s[k] for k in ("density", "engine", "setting", "runs")}
+        row.update(seeds=" ".join(map(str, seeds)), window=window, law=LAW)
+        for m in (*METRICS, "wall_s", "cpu_s"):
+            for part in ("mean", "low", "high"):
+                row[f"{m}_{part}"] = s[m][part]
+        for k in (*REPLAY, "replay_s"):
+            row[k] = s.get(k)
+        rows.append(row)
+    write_dict_csv(path, fields, rows)
 
 
-def plot(path: Path, summaries: Sequence[dict[str, Any]]) -> bool:
-    """Each metric against tau (event) and dt (stepped), per density; False without
-    matplotlib."""
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        return False
+def plot(path: Path, summaries: Sequence[dict[str, Any]]) -> None:
+    """Each metric against tau (event) and dt (stepped), per density; raises
+    PlotUnavailable without matplotlib."""
+    plt = pyplot()
     fig, axes = plt.subplots(2, 3, figsize=(13, 7), constrained_layout=True)
     for ax, m in zip(axes.flat, METRICS, strict=True):
         for engine, style in (("event", "o-"), ("stepped", "s--")):
@@ -472,11 +358,8 @@ def plot(path: Path, summaries: Sequence[dict[str, Any]]) -> bool:
                     continue
                 x = [s["setting"] for s in pts]
                 y = [s[m]["mean"] for s in pts]
-                lo = [s[m]["mean"] - (s[m]["low"] if s[m]["low"] is not None else s[m]["mean"])
-                      for s in pts]
-                hi = [(s[m]["high"] if s[m]["high"] is not None else s[m]["mean"]) - s[m]["mean"]
-                      for s in pts]
-                ax.errorbar(x, y, yerr=[lo, hi], fmt=style, capsize=3,
+                yerr = error_bars((s[m]["mean"], s[m]["low"], s[m]["high"]) for s in pts)
+                ax.errorbar(x, y, yerr=yerr, fmt=style, capsize=3,
                             label=f"{engine} N={d}")
         ax.set_xscale("log")
         ax.set_xlabel("tau (event) / dt (stepped), s")
@@ -484,7 +367,6 @@ def plot(path: Path, summaries: Sequence[dict[str, Any]]) -> bool:
     axes.flat[0].legend(fontsize=7)
     fig.savefig(path, dpi=120)
     plt.close(fig)
-    return True
 
 
 # ---------------------------------------------------------------------------------------
@@ -543,13 +425,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         out = Path(ns.out_dir)
         try:
             out.mkdir(parents=True, exist_ok=True)
-            store = RunStore.open(out / "runs.jsonl", resume=ns.resume)
+            store = open_runs(out / "runs.jsonl", ns.resume, "compare_engines")
         except (OSError, StoreError) as exc:
             print(f"compare_engines: {exc}", file=sys.stderr)
             return 2
-        if store.torn:
-            print(f"compare_engines: {store.path}: dropped a torn last line (a run cut off "
-                  "mid-write); that run is done again", file=sys.stderr)
         try:
             rows, configs = run_all(ns.densities, ns.taus, ns.dts, seeds, ns.window,
                                     ns.workers, replay, store=store)
@@ -560,7 +439,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             store.close()
         elapsed = time.perf_counter() - t0
     summaries = summarize(rows)
-    match = match_table(rows, summaries, ns.densities, ns.taus, ns.dts)
+    match = match_table(rows, summaries, ns.densities, ns.taus, ns.dts, METRICS)
 
     header = (f"RIPNA (rule {Params().rule}), event engine tau {', '.join(map(str, ns.taus))} s "
               f"vs stepped engine dt {', '.join(map(str, ns.dts))} s; densities "
@@ -591,14 +470,13 @@ def main(argv: Sequence[str] | None = None) -> int:
            "params": configs, "summary": summaries, "match": match, "runs": rows,
            "elapsed_s": elapsed, "workers": ns.workers,
            **({"reanalysed_with": argv_list} if ns.from_json else {})}
-    (out / "compare_engines.json").write_text(
-        json.dumps(doc, indent=1, sort_keys=True, default=str), encoding="utf-8")
-    if ns.no_plot:
-        pass
-    elif plot(out / "compare_engines.png", summaries):
-        print(f"\nfigure: {out / 'compare_engines.png'}")
-    else:
-        print("\nmatplotlib is not installed (the 'plot' extra): no figure")
+    write_json(out / "compare_engines.json", doc)
+    if not ns.no_plot:
+        try:
+            plot(out / "compare_engines.png", summaries)
+            print(f"\nfigure: {out / 'compare_engines.png'}")
+        except PlotUnavailable as exc:
+            print(f"\n{exc}: no figure")
     print(f"outputs in {out}/")
     return 0
 

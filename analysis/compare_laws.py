@@ -20,20 +20,31 @@ intervals) needs matplotlib; without it the data are still written.
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import sys
 import time
 from collections.abc import Sequence
 from dataclasses import replace
+from functools import partial
 from pathlib import Path
 from typing import Any
 
-from ripna_events import Params, RunResult, estimate, run_many
-from ripna_events.runner import result_from_row
-from ripna_events.store import RunStore, StoreError, resume_plan
+from ripna_events import Params, RunResult, estimate
+from ripna_events.report import fixed, interval
+from ripna_events.store import StoreError
 
-from .reproduce_paper import PAPER_T1, _pyplot
+from ._report import (
+    CellRunner,
+    error_bars,
+    estimate_of,
+    ints,
+    pyplot_or_skip,
+    value,
+    write_csv,
+    write_json,
+    write_table,
+)
+from .reproduce_paper import PAPER_T1, paper_pair
 
 # (label, law, overrides) of every column
 CONFIGS: dict[str, tuple[str, str, dict[str, Any]]] = {
@@ -53,72 +64,17 @@ COLUMNS = (("near_misses", "near misses", 1.0), ("near_misses_spawn_born", "at a
            ("overdue_at_end", "overdue", 1.0), ("cpu_s", "CPU s", 1.0))
 
 
-def _value(r: RunResult, key: str) -> float | None:
-    metrics = r.metrics.to_dict()
-    v = metrics[key] if key in metrics else getattr(r, key)
-    return None if v is None else float(v)
-
-
 def _fmt(results: Sequence[RunResult], key: str, scale: float) -> str:
-    vals = [_value(r, key) for r in results]
-    e = estimate(None if v is None else v * scale for v in vals)
-    if e.mean is None:
-        return "-"
-    digits = 1 if key in ("pair_seconds", "cpu_s") and e.mean >= 100 else 2
-    if e.low is None or e.high is None:
-        return f"{e.mean:.{digits}f}"
-    return f"{e.mean:.{digits}f} [{e.low:.{digits}f}, {e.high:.{digits}f}]"
+    """``mean [low, high]`` of a metric: two decimals, one for pair-seconds and CPU
+    seconds from 100 up."""
+    e = estimate_of(results, key, scale)
+    digits = 1 if key in ("pair_seconds", "cpu_s") and e.mean is not None and e.mean >= 100 else 2
+    return interval(e, partial(fixed, digits=digits))
 
 
 def _paper(n: int, config: str) -> tuple[str, str]:
     """The paper's Table I (near misses, efficiency %) for RIPNA and SGTA columns."""
-    values = PAPER_T1.get(n)
-    if values is None or not (config.startswith("ripna") or config == "sgta"):
-        return "-", "-"
-    if config == "sgta":
-        return f"{values[0]:.2f}", f"{values[2]:.2f}"
-    return f"{values[1]:.2f}", f"{values[3]:.2f}"
-
-
-class Runner:
-    """Runs each (density, law) cell, writing every run to ``runs.jsonl`` as it finishes;
-    resuming, the runs already there are kept."""
-
-    def __init__(self, seeds: Sequence[int], workers: int | None, out: Path, quiet: bool,
-                 resume: bool):
-        self.seeds = list(seeds)
-        self.workers = workers
-        self.quiet = quiet
-        self.store = RunStore.open(out / "runs.jsonl", resume=resume)
-        if self.store.torn:
-            print(f"compare_laws: {self.store.path}: dropped a torn last line (a run cut off "
-                  "mid-write); that run is done again", file=sys.stderr)
-
-    def cell(self, density: int, config: str, base: Params) -> list[RunResult]:
-        label, law, over = CONFIGS[config]
-        p = replace(base, density=density, **over)
-        record = {**p.to_dict(), "law": law}
-        tag = f"N={density}"
-        plan = resume_plan(self.store.rows, record, self.seeds, ignore=(),
-                           belongs=lambda r: r.get("cell") == tag and r.get("config") == config)
-        rows = dict(plan.done)
-
-        def finished(done: int, total: int, r: RunResult) -> None:
-            rows[r.seed] = self.store.append({"cell": tag, "config": config, "params": record,
-                                              **r.to_dict()})
-
-        t0 = time.perf_counter()
-        if plan.missing:
-            run_many(p, plan.missing, law, "event", workers=self.workers, progress=finished)
-        if not self.quiet:
-            kept = f" ({len(plan.done)} kept)" if plan.done else ""
-            print(f"  N={density:<4d} {label:22s} {len(self.seeds)} runs{kept} "
-                  f"{time.perf_counter() - t0:7.1f} s", file=sys.stderr, flush=True)
-        return [result_from_row(rows[s]) for s in self.seeds]
-
-    def close(self) -> None:
-        """Close runs.jsonl (every row is already on disk)."""
-        self.store.close()
+    return paper_pair(PAPER_T1.get(n), config)
 
 
 def table(cells: dict[tuple[int, str], list[RunResult]], seeds: int) -> tuple[list[str],
@@ -136,34 +92,26 @@ def write_outputs(out: Path, cells: dict[tuple[int, str], list[RunResult]], seed
                   base: Params) -> str:
     """compare_laws.md / .csv (the table) and runs.csv (one row per run)."""
     header, rows = table(cells, seeds)
-    title = (f"**Guidance laws on the random-flights test case, event engine, {seeds} seeds "
-             "per cell (the same for every law), mean [95 % interval]**")
-    md = [title, "", "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    md += ["| " + " | ".join(row) + " |" for row in rows]
-    text = "\n".join(md) + "\n"
-    (out / "compare_laws.md").write_text(text, encoding="utf-8")
-    with (out / "compare_laws.csv").open("w", newline="", encoding="utf-8") as fh:
-        w = csv.writer(fh)
-        w.writerow(header)
-        w.writerows(rows)
+    text = write_table(out, "compare_laws",
+                       f"Guidance laws on the random-flights test case, event engine, {seeds} "
+                       "seeds per cell (the same for every law), mean [95 % interval]",
+                       header, rows)
     defaults = base.to_dict()
-    with (out / "runs.csv").open("w", newline="", encoding="utf-8") as fh:
-        w = csv.writer(fh)
-        w.writerow(["config", "law", "density", "seed", *[k for k, _, _ in COLUMNS],
-                    "wall_s", "params_changed"])
-        for (n, config), res in cells.items():
-            _, law, over = CONFIGS[config]
-            changed = {k: v for k, v in replace(base, density=n, **over).to_dict().items()
-                       if v != defaults[k]}
-            for r in res:
-                w.writerow([config, law, n, r.seed, *[_value(r, k) for k, _, _ in COLUMNS],
-                            r.wall_s, json.dumps(changed, sort_keys=True)])
+    runs = []
+    for (n, config), res in cells.items():
+        _, law, over = CONFIGS[config]
+        changed = {k: v for k, v in replace(base, density=n, **over).to_dict().items()
+                   if v != defaults[k]}
+        runs += [[config, law, n, r.seed, *[value(r, k) for k, _, _ in COLUMNS], r.wall_s,
+                  json.dumps(changed, sort_keys=True)] for r in res]
+    write_csv(out / "runs.csv", ["config", "law", "density", "seed",
+                                 *[k for k, _, _ in COLUMNS], "wall_s", "params_changed"], runs)
     return text
 
 
 def figure(path: Path, cells: dict[tuple[int, str], list[RunResult]], seeds: int) -> None:
     """Near misses against mean efficiency, one point per law and density (95 % intervals)."""
-    plt = _pyplot()
+    plt = pyplot_or_skip()
     if plt is None:
         return
     fig, ax = plt.subplots(figsize=(8, 5.5))
@@ -176,8 +124,8 @@ def figure(path: Path, cells: dict[tuple[int, str], list[RunResult]], seeds: int
                       for r in res)
         if nm.mean is None or ef.mean is None:
             continue
-        xerr = [[ef.mean - (ef.low or ef.mean)], [(ef.high or ef.mean) - ef.mean]]
-        yerr = [[nm.mean - (nm.low or nm.mean)], [(nm.high or nm.mean) - nm.mean]]
+        xerr = error_bars([(ef.mean, ef.low, ef.high)])
+        yerr = error_bars([(nm.mean, nm.low, nm.high)])
         label = CONFIGS[config][0] if config not in seen else None
         seen.add(config)
         ax.errorbar([ef.mean], [max(nm.mean, 0.05)], xerr=xerr, yerr=yerr,
@@ -200,7 +148,8 @@ def figure(path: Path, cells: dict[tuple[int, str], list[RunResult]], seeds: int
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the comparison; returns an exit code."""
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m analysis.compare_laws",
+                                 description=__doc__.split("\n\n")[0])
     ap.add_argument("--seeds", type=int, default=20, help="runs per cell (default 20)")
     ap.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
     ap.add_argument("--densities", default="20,40,60", help="densities (default 20,40,60)")
@@ -224,7 +173,7 @@ def main(argv: Sequence[str] | None = None) -> int:
               f"{', '.join(CONFIGS)}", file=sys.stderr)
         return 2
     try:
-        densities = [int(x) for x in ns.densities.split(",") if x.strip()]
+        densities = ints(ns.densities)
         base = Params() if ns.window is None else Params(window=ns.window)
         base.validate()
         for n in densities:
@@ -240,12 +189,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     seeds = [ns.seed + k for k in range(ns.seeds)]
     t0 = time.perf_counter()
     try:
-        run = Runner(seeds, ns.workers, out, ns.quiet, ns.resume)
+        run = CellRunner(seeds, ns.workers, out, ns.quiet, ns.resume, "compare_laws", CONFIGS,
+                         tag_width=6)
         cells: dict[tuple[int, str], list[RunResult]] = {}
         try:
             for n in densities:
                 for c in configs:
-                    cells[(n, c)] = run.cell(n, c, base)
+                    cells[(n, c)] = run.cell(f"N={n}", c, replace(base, density=n))
         finally:
             run.close()
     except StoreError as exc:
@@ -256,7 +206,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         figure(Path(ns.figure) if ns.figure else out / "compare_laws.png", cells, len(seeds))
     meta = {"seeds": seeds, "densities": densities, "configs": configs,
             "params": base.to_dict(), "elapsed_s": time.perf_counter() - t0}
-    (out / "meta.json").write_text(json.dumps(meta, indent=1, sort_keys=True), "utf-8")
+    write_json(out / "meta.json", meta)
     print(f"done in {meta['elapsed_s']:.0f} s; outputs in {out}")
     return 0
 

@@ -27,7 +27,6 @@ stepped engine has not changed since that file was written.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from collections.abc import Iterable, Sequence
@@ -39,6 +38,8 @@ from typing import Any
 from ripna_events.params import REACTIONS, Params
 from ripna_events.runner import run_one
 from ripna_events.scenario import ring_encounter
+
+from ._report import JsonLines, markdown_table, read_json_lines
 
 SEP_TOL = 0.02  # mi: minimum separations this close agree
 EFF_TOL = 0.003  # efficiencies this close agree
@@ -163,13 +164,12 @@ def run_cases(cases: Sequence[tuple[int, int, str]], workers: int = 1,
     todo = [c for c in cases if c not in rows]
     lent = {_key(r): r for r in stepped if r["radius"] == radius}
     given = [lent.get(c) for c in todo]
-    sink = out.open("a", encoding="utf-8") if out is not None else None
+    sink = JsonLines(out) if out is not None else None
 
     def keep(row: dict[str, Any]) -> None:
         rows[_key(row)] = row
         if sink is not None:
-            sink.write(json.dumps(row, sort_keys=True) + "\n")
-            sink.flush()
+            sink.append(row)
 
     try:
         if workers <= 1:
@@ -213,17 +213,19 @@ def summary(rows: Sequence[dict[str, Any]]) -> str:
     if reused:
         lines.append(f"The stepped answers of {reused} cases were taken from an earlier run "
                      "(--stepped-from); the event engine was flown anew in every case.")
-    lines += ["", f"| aircraft | seed | rule | stepped dt {COARSE_DT:g} | stepped dt {FINE_DT:g} "
-              f"| stepped check dt | event tau {EVENT_TAU:g} | converged | agrees | "
-              "efficiency gap, event vs fine |", "|---|---|---|---|---|---|---|---|---|---|"]
+    table = []
     for r in rows:
         chk = r.get("check")
         shown = f"{chk['min_separation']:.4f} ({r['check_dt']:g})" if chk else "-"
-        lines.append(f"| {r['n']} | {r['seed']} | {r['rule']} | "
-                     f"{r['coarse']['min_separation']:.4f} | {r['fine']['min_separation']:.4f} | "
-                     f"{shown} | {r['event']['min_separation']:.4f} | "
-                     f"{'yes' if r['converged'] else 'no'} | "
-                     f"{'yes' if r['agrees'] else 'no'} | {r['d_eff']:.4f} |")
+        table.append([r["n"], r["seed"], r["rule"], f"{r['coarse']['min_separation']:.4f}",
+                      f"{r['fine']['min_separation']:.4f}", shown,
+                      f"{r['event']['min_separation']:.4f}",
+                      "yes" if r["converged"] else "no", "yes" if r["agrees"] else "no",
+                      f"{r['d_eff']:.4f}"])
+    lines += ["", markdown_table(
+        ["aircraft", "seed", "rule", f"stepped dt {COARSE_DT:g}", f"stepped dt {FINE_DT:g}",
+         "stepped check dt", f"event tau {EVENT_TAU:g}", "converged", "agrees",
+         "efficiency gap, event vs fine"], table)]
     return "\n".join(lines)
 
 
@@ -233,25 +235,14 @@ def ladder(cases: Sequence[tuple[int, int, str]], dts: Sequence[float], taus: Se
     ``taus`` (event engine, both reactions)."""
     head = ([f"stepped dt {d:g}" for d in dts] + [f"grid tau {t:g}" for t in taus]
             + [f"onset tau {t:g}" for t in taus])
-    lines = ["| aircraft | seed | rule | " + " | ".join(head) + " |",
-             "|---|---|---|" + "---|" * len(head)]
+    rows = []
     for n, seed, rule in cases:
         seps = [fly(n, seed, rule, "stepped", d, radius)["min_separation"] for d in dts]
         for reaction in ("grid", "onset"):
             seps += [fly(n, seed, rule, "event", t, radius, reaction)["min_separation"]
                      for t in taus]
-        lines.append(f"| {n} | {seed} | {rule} | " + " | ".join(f"{s:.4f}" for s in seps) + " |")
-    return "\n".join(lines)
-
-
-def _read_rows(path: Path) -> list[dict[str, Any]]:
-    rows = []
-    for line in path.read_text(encoding="utf-8").splitlines():
-        try:
-            rows.append(json.loads(line))
-        except json.JSONDecodeError:  # a line torn by a kill: that case runs again
-            print(f"{path}: dropped an incomplete line", file=sys.stderr)
-    return rows
+        rows.append([n, seed, rule, *[f"{s:.4f}" for s in seps]])
+    return markdown_table(["aircraft", "seed", "rule", *head], rows)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -286,7 +277,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     out_dir = Path(ns.out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     store = out_dir / "cases.jsonl"
-    done = _read_rows(store) if ns.resume and store.exists() else []
+    done = read_json_lines(store) if ns.resume and store.exists() else []
     if not ns.resume:
         store.write_text("", encoding="utf-8")
     lent: list[dict[str, Any]] = []
@@ -295,7 +286,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if not source.is_file():
             print(f"convergence: --stepped-from {source}: no such file", file=sys.stderr)
             return 2
-        lent = _read_rows(source)
+        lent = read_json_lines(source)
     rows = run_cases(encounter_cases(ns.encounters, ns.first), ns.workers, ns.radius, store, done,
                      lent, ns.check_dt, ns.reaction)
     report = summary(rows)

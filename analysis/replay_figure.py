@@ -21,6 +21,7 @@ import argparse
 import shutil
 import sys
 import tempfile
+from collections.abc import Sequence
 from pathlib import Path
 
 import ripna_events as rp
@@ -30,8 +31,10 @@ FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-
          "--hide-scrollbars")
 
 
-def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def main(argv: Sequence[str] | None = None) -> int:
+    """Take the screenshot; returns an exit code."""
+    ap = argparse.ArgumentParser(prog="python -m analysis.replay_figure",
+                                 description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", default="docs/figures/replay.png")
     ap.add_argument("--density", type=int, default=40)
     ap.add_argument("--seed", type=int, default=3)
@@ -41,7 +44,7 @@ def main() -> int:
     ap.add_argument("--width", type=float, default=80.0,
                     help="width of the view around the pair, mi (default 80)")
     ap.add_argument("--keep", action="store_true", help="keep the replay page")
-    ns = ap.parse_args()
+    ns = ap.parse_args(argv)
 
     from selenium import webdriver
     from selenium.webdriver.chrome.service import Service

@@ -1,7 +1,7 @@
 """Reproduce George & Ghose's Tables I-IV and Figs. 4-5 with ripna_events.
 
-    python analysis/reproduce_paper.py                 # everything, 20 seeds per cell
-    python analysis/reproduce_paper.py --tables 1 --seeds 5 --densities 20,40
+    python -m analysis.reproduce_paper                 # everything, 20 seeds per cell
+    python -m analysis.reproduce_paper --tables 1 --seeds 5 --densities 20,40
 
 Every cell runs the same seeds for every law (common random numbers) on the exact event
 engine. Each table prints the paper's value beside ours (mean and 95 % interval) and is
@@ -16,8 +16,6 @@ without it their data are still written as CSV.
 from __future__ import annotations
 
 import argparse
-import csv
-import json
 import sys
 import time
 from collections.abc import Sequence
@@ -25,10 +23,22 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from ripna_events import LAWS, Params, RunResult, estimate, run_many
+from ripna_events import LAWS, Params, RunResult, estimate
 from ripna_events.engines import EventEngine
-from ripna_events.runner import result_from_row
-from ripna_events.store import RunStore, StoreError, resume_plan
+from ripna_events.report import fixed, interval
+from ripna_events.store import StoreError
+
+from ._report import (
+    CellRunner,
+    error_bars,
+    estimate_of,
+    floats,
+    ints,
+    pyplot_or_skip,
+    write_csv,
+    write_json,
+    write_table,
+)
 
 # paper values: Table I (near misses, efficiency %), Table II (s per run), III, IV
 PAPER_T1 = {  # N: (SGTA nm, RIPNA nm, SGTA eff, RIPNA eff)
@@ -49,85 +59,26 @@ CONFIGS = {
 }
 
 
-class Runner:
-    """Runs cells, writes every run to ``runs.jsonl`` as it finishes, and (resuming)
-    reuses the runs already there."""
-
-    def __init__(self, seeds: Sequence[int], workers: int | None, out: Path, quiet: bool,
-                 resume: bool = False):
-        self.seeds = list(seeds)
-        self.workers = workers
-        self.out = out
-        self.quiet = quiet
-        self.store = RunStore.open(out / "runs.jsonl", resume=resume)
-        if self.store.torn:
-            print(f"reproduce_paper: {self.store.path}: dropped a torn last line (a run cut "
-                  "off mid-write); that run is done again", file=sys.stderr)
-
-    def cell(self, tag: str, config: str, params: Params) -> list[RunResult]:
-        label, law, over = CONFIGS[config]
-        p = replace(params, **over)
-        record = {**p.to_dict(), "law": law}
-        plan = resume_plan(self.store.rows, record, self.seeds, ignore=(),
-                           belongs=lambda r: r.get("cell") == tag and r.get("config") == config)
-        rows = dict(plan.done)
-
-        def finished(done: int, total: int, r: RunResult) -> None:
-            rows[r.seed] = self.store.append({"cell": tag, "config": config, "params": record,
-                                              **r.to_dict()})
-
-        t0 = time.perf_counter()
-        if plan.missing:
-            run_many(p, plan.missing, law, "event", workers=self.workers, progress=finished)
-        if not self.quiet:
-            kept = f" ({len(plan.done)} kept)" if plan.done else ""
-            print(f"  {tag:24s} {label:22s} {len(self.seeds)} runs{kept} "
-                  f"{time.perf_counter() - t0:6.1f} s", file=sys.stderr, flush=True)
-        # every table is computed from the rows as stored, fresh or resumed alike
-        return [result_from_row(rows[s]) for s in self.seeds]
-
-    def close(self) -> None:
-        """Close runs.jsonl (each row is already on disk)."""
-        self.store.close()
-
-
 def _est(results: Sequence[RunResult], key: str, scale: float = 1.0) -> str:
-    vals = []
-    for r in results:
-        v = r.metrics.to_dict()[key] if key in r.metrics.to_dict() else getattr(r, key)
-        vals.append(None if v is None else v * scale)
-    e = estimate(vals)
-    if e.mean is None:
-        return "-"
-    if e.low is None:
-        return f"{e.mean:.2f}"
-    return f"{e.mean:.2f} [{e.low:.2f}, {e.high:.2f}]"
+    return interval(estimate_of(results, key, scale), fixed)
 
 
 def _avoidable(results: Sequence[RunResult]) -> str:
-    vals = [r.metrics.near_misses - r.metrics.near_misses_spawn_born for r in results]
-    e = estimate(vals)
+    """Near misses that did not begin at a spawn, ``mean [low, high]``."""
+    e = estimate(r.metrics.near_misses - r.metrics.near_misses_spawn_born for r in results)
     assert e.mean is not None
-    return f"{e.mean:.2f}" if e.low is None else f"{e.mean:.2f} [{e.low:.2f}, {e.high:.2f}]"
+    return interval(e, fixed)
 
 
 def _write(out: Path, name: str, header: Sequence[str], rows: Sequence[Sequence[Any]],
            title: str) -> str:
-    md = [f"**{title}**", "", "| " + " | ".join(header) + " |",
-          "|" + "---|" * len(header)]
-    md += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
-    text = "\n".join(md) + "\n"
-    (out / f"{name}.md").write_text(text, encoding="utf-8")
-    with (out / f"{name}.csv").open("w", newline="", encoding="utf-8") as fh:
-        w = csv.writer(fh)
-        w.writerow(header)
-        w.writerows(rows)
+    text = write_table(out, name, title, header, rows)
     print(text)
     return text
 
 
-def _paper_pair(values: tuple[float, float, float, float] | None,
-                config: str) -> tuple[str, str]:
+def paper_pair(values: tuple[float, float, float, float] | None,
+               config: str) -> tuple[str, str]:
     """The paper's (near misses, efficiency %) for a column, from (SGTA nm, RIPNA nm,
     SGTA eff, RIPNA eff); "-" where the paper has no such column."""
     if values is None:
@@ -139,7 +90,7 @@ def _paper_pair(values: tuple[float, float, float, float] | None,
     return "-", "-"
 
 
-def table1(run: Runner, base: Params, densities: Sequence[int], configs: Sequence[str],
+def table1(run: CellRunner, base: Params, densities: Sequence[int], configs: Sequence[str],
            ) -> dict[tuple[int, str], list[RunResult]]:
     """Table I (near misses, efficiency) and the data for Table II."""
     cells: dict[tuple[int, str], list[RunResult]] = {}
@@ -148,7 +99,7 @@ def table1(run: Runner, base: Params, densities: Sequence[int], configs: Sequenc
         for c in configs:
             res = run.cell(f"table1 N={n}", c, replace(base, density=n))
             cells[(n, c)] = res
-            p_nm, p_eff = _paper_pair(PAPER_T1.get(n), c)
+            p_nm, p_eff = paper_pair(PAPER_T1.get(n), c)
             rows.append([n, CONFIGS[c][0], p_nm, _est(res, "near_misses"), _avoidable(res),
                          p_eff, _est(res, "efficiency", 100.0),
                          _est(res, "efficiency_median", 100.0)])
@@ -159,7 +110,7 @@ def table1(run: Runner, base: Params, densities: Sequence[int], configs: Sequenc
     return cells
 
 
-def table2(run: Runner, cells: dict[tuple[int, str], list[RunResult]],
+def table2(run: CellRunner, cells: dict[tuple[int, str], list[RunResult]],
            densities: Sequence[int]) -> None:
     """Table II: computation time per run (from the Table I runs)."""
     rows = []
@@ -181,7 +132,7 @@ def table2(run: Runner, cells: dict[tuple[int, str], list[RunResult]],
            "Table II: computation time per run (wall and CPU seconds, this machine)")
 
 
-def noise_table(run: Runner, base: Params, field: str, levels: Sequence[float],
+def noise_table(run: CellRunner, base: Params, field: str, levels: Sequence[float],
                 paper: dict[float, tuple[float, float, float, float]], name: str,
                 unit: str, configs: Sequence[str],
                 done: dict[tuple[int, str], list[RunResult]]) -> None:
@@ -196,7 +147,7 @@ def noise_table(run: Runner, base: Params, field: str, levels: Sequence[float],
             if res is None:
                 res = run.cell(f"{name} {field}={lev:g}", c,
                                replace(base, density=20, **{field: lev}))
-            p_nm, p_eff = _paper_pair(paper.get(lev), c)
+            p_nm, p_eff = paper_pair(paper.get(lev), c)
             rows.append([f"{lev:g}", CONFIGS[c][0], p_nm, _est(res, "near_misses"),
                          _avoidable(res), p_eff, _est(res, "efficiency", 100.0)])
     title = {"table3": "Table III: position noise", "table4": "Table IV: heading noise"}[name]
@@ -220,7 +171,7 @@ SENSITIVITY = (  # (label, column, overrides): RIPNA, one change from the SPEC d
 )
 
 
-def sensitivity(run: Runner, base: Params, densities: Sequence[int]) -> None:
+def sensitivity(run: CellRunner, base: Params, densities: Sequence[int]) -> None:
     """RIPNA's answers under each unstated choice, one change at a time."""
     rows = []
     for n in densities:
@@ -240,7 +191,7 @@ def sensitivity(run: Runner, base: Params, densities: Sequence[int]) -> None:
            f"{len(run.seeds)} runs per cell")
 
 
-def fig4(run: Runner, base: Params, r_sens: Sequence[float], r_dess: Sequence[float],
+def fig4(run: CellRunner, base: Params, r_sens: Sequence[float], r_dess: Sequence[float],
          plot: bool) -> None:
     """Fig. 4: near misses and efficiency against R_sen and R_des (N = 20, lambda = 0.5)."""
     rows = []
@@ -254,23 +205,20 @@ def fig4(run: Runner, base: Params, r_sens: Sequence[float], r_dess: Sequence[fl
             rows.append([rs, rd, nm.mean, nm.low, nm.high, ef.mean, ef.low, ef.high])
     header = ["r_sen", "r_des", "near_misses", "nm_low", "nm_high", "efficiency_pct",
               "eff_low", "eff_high"]
-    with (run.out / "fig4.csv").open("w", newline="", encoding="utf-8") as fh:
-        w = csv.writer(fh)
-        w.writerow(header)
-        w.writerows(rows)
+    write_csv(run.out / "fig4.csv", header, rows)
     print(f"Fig. 4 data written to {run.out / 'fig4.csv'}")
     if not plot:
         return
-    plt = _pyplot()
+    plt = pyplot_or_skip()
     if plt is None:
         return
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
     for rd in r_dess:
         pts = [r for r in rows if r[1] == rd]
         xs = [r[0] for r in pts]
-        axes[0].errorbar(xs, [r[2] for r in pts], yerr=_err(pts, 2), marker="o",
+        axes[0].errorbar(xs, [r[2] for r in pts], yerr=error_bars(p[2:5] for p in pts), marker="o",
                          capsize=3, label=f"R_des = {rd:g} mi")
-        axes[1].errorbar(xs, [r[5] for r in pts], yerr=_err(pts, 5), marker="o",
+        axes[1].errorbar(xs, [r[5] for r in pts], yerr=error_bars(p[5:8] for p in pts), marker="o",
                          capsize=3, label=f"R_des = {rd:g} mi")
     axes[0].set(xlabel="R_sen (mi)", ylabel="near misses per run", title="(a) near misses")
     axes[1].set(xlabel="R_sen (mi)", ylabel="efficiency (%)", title="(b) efficiency")
@@ -281,25 +229,6 @@ def fig4(run: Runner, base: Params, r_sens: Sequence[float], r_dess: Sequence[fl
     fig.tight_layout()
     fig.savefig(run.out / "fig4.png", dpi=120)
     print(f"Fig. 4 written to {run.out / 'fig4.png'}")
-
-
-def _err(pts: Sequence[Sequence[Any]], k: int) -> list[list[float]]:
-    lo = [0.0 if p[k + 1] is None else p[k] - p[k + 1] for p in pts]
-    hi = [0.0 if p[k + 2] is None else p[k + 2] - p[k] for p in pts]
-    return [lo, hi]
-
-
-def _pyplot() -> Any:
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        print("matplotlib is not installed (pip install 'ripna_events[plot]'): "
-              "figure skipped, data written as CSV", file=sys.stderr)
-        return None
-    return plt
 
 
 def fig5(out: Path, base: Params, seed: int, at: float | None, plot: bool) -> None:
@@ -317,16 +246,13 @@ def fig5(out: Path, base: Params, seed: int, at: float | None, plot: bool) -> No
                 p = seg.position(t)
                 mode = _mode_at(modes.get(ident, ()), t)
                 rows.append((ident, p.x, p.y, seg.heading(t), mode))
-    with (out / "fig5.csv").open("w", newline="", encoding="utf-8") as fh:
-        w = csv.writer(fh)
-        w.writerow(["seed", "t", "ident", "x", "y", "heading", "mode"])
-        for r in rows:
-            w.writerow([seed, t, *r])
+    write_csv(out / "fig5.csv", ["seed", "t", "ident", "x", "y", "heading", "mode"],
+              ([seed, t, *r] for r in rows))
     print(f"Fig. 5 snapshot at t = {t:.1f} s (seed {seed}): {len(rows)} aircraft, "
           f"{sum(1 for r in rows if r[4] == 'avoid')} avoiding; data in {out / 'fig5.csv'}")
     if not plot:
         return
-    plt = _pyplot()
+    plt = pyplot_or_skip()
     if plt is None:
         return
     fig, ax = plt.subplots(figsize=(7, 7))
@@ -364,13 +290,10 @@ def _mode_at(log: Sequence[tuple[float, str, int]], t: float) -> str:
     return mode
 
 
-def _floats(text: str) -> list[float]:
-    return [float(x) for x in text.split(",") if x.strip()]
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the selected tables and figures; returns an exit code."""
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m analysis.reproduce_paper",
+                                 description=__doc__.split("\n\n")[0])
     ap.add_argument("--seeds", type=int, default=20, help="runs per cell (default 20)")
     ap.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
     ap.add_argument("--tables", default="1,2,3,4", help="which tables (default 1,2,3,4)")
@@ -402,13 +325,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     seeds = [ns.seed + k for k in range(ns.seeds)]
     base = Params()
     try:
-        run = Runner(seeds, ns.workers, out, ns.quiet, ns.resume)
+        run = CellRunner(seeds, ns.workers, out, ns.quiet, ns.resume, "reproduce_paper", CONFIGS)
     except StoreError as exc:
         print(f"reproduce_paper: {exc}", file=sys.stderr)
         return 2
     tables = set(ns.tables.split(",")) if ns.tables else set()
     figs = set(ns.figs.split(",")) if ns.figs else set()
-    densities = [int(x) for x in ns.densities.split(",")]
+    densities = ints(ns.densities)
     t0 = time.perf_counter()
     try:
         _tables(run, base, tables, densities, configs, ns)
@@ -423,12 +346,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             "sensitivity": ns.sensitivity,
             "densities": densities, "configs": configs, "params": base.to_dict(),
             "elapsed_s": time.perf_counter() - t0}
-    (out / "meta.json").write_text(json.dumps(meta, indent=1, sort_keys=True), "utf-8")
+    write_json(out / "meta.json", meta)
     print(f"done in {meta['elapsed_s']:.0f} s; outputs in {out}")
     return 0
 
 
-def _tables(run: Runner, base: Params, tables: set[str], densities: Sequence[int],
+def _tables(run: CellRunner, base: Params, tables: set[str], densities: Sequence[int],
             configs: Sequence[str], ns: argparse.Namespace) -> None:
     """Every table, the sensitivity study and Fig. 4, as the command line asks."""
     figs = set(ns.figs.split(",")) if ns.figs else set()
@@ -445,9 +368,9 @@ def _tables(run: Runner, base: Params, tables: set[str], densities: Sequence[int
         noise_table(run, base, "heading_noise_deg", [0.0, 5.0, 10.0, 15.0], PAPER_T4,
                     "table4", "deg", noisy, cells)
     if ns.sensitivity:
-        sensitivity(run, base, [int(x) for x in ns.sens_densities.split(",")])
+        sensitivity(run, base, ints(ns.sens_densities))
     if "4" in figs:
-        fig4(run, base, _floats(ns.r_sen), _floats(ns.r_des), not ns.no_plot)
+        fig4(run, base, floats(ns.r_sen), floats(ns.r_des), not ns.no_plot)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,385 @@
+"""What the analysis scripts share: option lists, figures, tables and files, stored cells
+of runs, and the engine comparison's match statistics.
+
+Number and interval formatting (``mean [low, high]``) lives in the package, in
+:mod:`ripna_events.report`, because the command line uses it too; this module builds on
+it and on :mod:`ripna_events.store`, and the package never imports it. Everything here
+but :class:`CellRunner` is pure or writes only the file it is given. Units: miles,
+seconds.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import sys
+import time
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import replace
+from pathlib import Path
+from typing import IO, Any
+
+from ripna_events import Estimate, Params, RunResult, estimate, run_many
+from ripna_events.runner import result_from_row
+from ripna_events.store import RunStore, resume_plan
+
+# ---------------------------------------------------------------------------------------
+# option lists
+# ---------------------------------------------------------------------------------------
+
+
+def floats(text: str) -> list[float]:
+    """The numbers of a comma-separated list; empty items are skipped.
+
+    >>> floats("0.1, 0.5,,1")
+    [0.1, 0.5, 1.0]
+    """
+    return [float(v) for v in text.split(",") if v.strip()]
+
+
+def ints(text: str) -> list[int]:
+    """The whole numbers of a comma-separated list; empty items are skipped.
+
+    >>> ints("20,40,")
+    [20, 40]
+    """
+    return [int(v) for v in text.split(",") if v.strip()]
+
+
+# ---------------------------------------------------------------------------------------
+# figures
+# ---------------------------------------------------------------------------------------
+
+MISSING_PLOT = "matplotlib is not installed (pip install 'ripna_events[plot]')"
+
+
+class PlotUnavailable(ImportError):
+    """matplotlib (the ``plot`` extra) is not installed; the message says how to get it."""
+
+
+def pyplot() -> Any:
+    """``matplotlib.pyplot`` on the file-only Agg backend, imported on first use so that
+    the scripts run, and write their data, without the ``plot`` extra.
+
+    Raises :class:`PlotUnavailable` when matplotlib is missing.
+    """
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError as exc:
+        raise PlotUnavailable(MISSING_PLOT) from exc
+    return plt
+
+
+def pyplot_or_skip(consequence: str = "figure skipped, data written as CSV") -> Any:
+    """:func:`pyplot`, or None after one line on stderr saying that matplotlib is missing
+    and what follows (``consequence``)."""
+    try:
+        return pyplot()
+    except PlotUnavailable as exc:
+        print(f"{exc}: {consequence}", file=sys.stderr)
+        return None
+
+
+def error_bars(estimates: Iterable[Sequence[float | None]]) -> list[list[float]]:
+    """matplotlib's ``yerr`` (or ``xerr``) for (mean, low, high) triples: the distances
+    below and above each mean, 0 where there is no interval (or no mean).
+
+    >>> error_bars([(2.0, 1.5, 3.0), (1.0, None, None)])
+    [[0.5, 0.0], [1.0, 0.0]]
+    """
+    below, above = [], []
+    for mean, low, high in estimates:
+        below.append(0.0 if mean is None or low is None else mean - low)
+        above.append(0.0 if mean is None or high is None else high - mean)
+    return [below, above]
+
+
+# ---------------------------------------------------------------------------------------
+# tables and files
+# ---------------------------------------------------------------------------------------
+
+
+def markdown_table(header: Sequence[Any], rows: Iterable[Sequence[Any]]) -> str:
+    """A markdown table (no trailing newline); every cell is written with ``str``.
+
+    >>> print(markdown_table(["N", "law"], [[20, "ripna"]]))
+    | N | law |
+    |---|---|
+    | 20 | ripna |
+    """
+    lines = ["| " + " | ".join(str(c) for c in header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+def write_csv(path: Path, header: Sequence[Any], rows: Iterable[Sequence[Any]]) -> None:
+    """A CSV file of a header line and ``rows`` (None is written as an empty field)."""
+    with path.open("w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        w.writerow(header)
+        w.writerows(rows)
+
+
+def write_dict_csv(path: Path, fields: Sequence[str],
+                   rows: Iterable[Mapping[str, Any]]) -> None:
+    """A CSV file with the columns ``fields``, one line per mapping in ``rows``."""
+    with path.open("w", newline="", encoding="utf-8") as fh:
+        w = csv.DictWriter(fh, fieldnames=fields)
+        w.writeheader()
+        w.writerows(rows)
+
+
+def write_table(out: Path, name: str, title: str, header: Sequence[Any],
+                rows: Sequence[Sequence[Any]]) -> str:
+    """``name.md`` (the bold title, a blank line, the table) and ``name.csv`` (the same
+    cells) in folder ``out``; returns the markdown text."""
+    text = f"**{title}**\n\n{markdown_table(header, rows)}\n"
+    (out / f"{name}.md").write_text(text, encoding="utf-8")
+    write_csv(out / f"{name}.csv", header, rows)
+    return text
+
+
+def write_json(path: Path, doc: Mapping[str, Any]) -> None:
+    """``doc`` as indented JSON with sorted keys; values JSON lacks are written as
+    strings. This is how every script records its seeds and parameters."""
+    path.write_text(json.dumps(doc, indent=1, sort_keys=True, default=str), encoding="utf-8")
+
+
+class JsonLines:
+    """A JSON-lines file that rows are appended to, each line flushed as it is written.
+
+    Unlike :class:`ripna_events.store.RunStore` it writes rows exactly as :mod:`json`
+    does, inf and nan included (convergence rows carry an unbounded efficiency gap), and
+    keeps what the file already holds. Use it as a context manager or call ``close``.
+    """
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self._fh: IO[str] = path.open("a", encoding="utf-8")
+
+    def append(self, row: Mapping[str, Any]) -> None:
+        """Write ``row`` as one line (keys sorted) and flush it."""
+        self._fh.write(json.dumps(row, sort_keys=True) + "\n")
+        self._fh.flush()
+
+    def close(self) -> None:
+        """Close the file."""
+        self._fh.close()
+
+    def __enter__(self) -> JsonLines:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def read_json_lines(path: Path) -> list[Any]:
+    """The rows of a JSON-lines file; a line that does not parse (torn by a kill) is
+    dropped, with a note on stderr, so that its row is made again."""
+    rows = []
+    for line in path.read_text(encoding="utf-8").splitlines():
+        try:
+            rows.append(json.loads(line))
+        except json.JSONDecodeError:
+            print(f"{path}: dropped an incomplete line", file=sys.stderr)
+    return rows
+
+
+# ---------------------------------------------------------------------------------------
+# metrics of runs, and cells of runs kept in runs.jsonl
+# ---------------------------------------------------------------------------------------
+
+
+def value(result: RunResult, key: str) -> float | None:
+    """Metric ``key`` of a run (a :class:`ripna_events.metrics.Metrics` field, or a field
+    of the result such as ``cpu_s``) as a float, None where the run has none."""
+    metrics = result.metrics.to_dict()
+    v = metrics[key] if key in metrics else getattr(result, key)
+    return None if v is None else float(v)
+
+
+def estimate_of(results: Iterable[RunResult], key: str, scale: float = 1.0) -> Estimate:
+    """Mean and 95 % interval over runs of metric ``key`` times ``scale``."""
+    vals = (value(r, key) for r in results)
+    return estimate(None if v is None else v * scale for v in vals)
+
+
+def open_runs(path: Path, resume: bool, prog: str) -> RunStore:
+    """:meth:`RunStore.open`, telling stderr (as ``prog``) when a torn line was dropped."""
+    store = RunStore.open(path, resume=resume)
+    if store.torn:
+        print(f"{prog}: {store.torn_note}", file=sys.stderr)
+    return store
+
+
+class CellRunner:
+    """Runs cells of a study on the event engine: every seed of one column at one set of
+    parameters. Each run is written to ``out/runs.jsonl`` as it finishes; resuming, the
+    runs already there (same cell, column and parameters) are kept and not run again.
+
+    ``configs`` maps each column to its (label, law, parameter overrides).
+    """
+
+    def __init__(self, seeds: Sequence[int], workers: int | None, out: Path, quiet: bool,
+                 resume: bool, prog: str, configs: Mapping[str, tuple[str, str, dict[str, Any]]],
+                 tag_width: int = 24) -> None:
+        self.seeds = list(seeds)
+        self.workers = workers
+        self.out = out
+        self.quiet = quiet
+        self.configs = configs
+        self.tag_width = tag_width
+        self.store = open_runs(out / "runs.jsonl", resume, prog)
+
+    def cell(self, tag: str, config: str, params: Params) -> list[RunResult]:
+        """Every seed of column ``config`` at ``params`` (its overrides applied), as the
+        rows read back from runs.jsonl, fresh or kept alike; ``tag`` names the cell."""
+        label, law, over = self.configs[config]
+        p = replace(params, **over)
+        record = {**p.to_dict(), "law": law}
+        plan = resume_plan(self.store.rows, record, self.seeds, ignore=(),
+                           belongs=lambda r: r.get("cell") == tag and r.get("config") == config)
+        rows = dict(plan.done)
+
+        def finished(done: int, total: int, r: RunResult) -> None:
+            rows[r.seed] = self.store.append({"cell": tag, "config": config, "params": record,
+                                              **r.to_dict()})
+
+        t0 = time.perf_counter()
+        if plan.missing:
+            run_many(p, plan.missing, law, "event", workers=self.workers, progress=finished)
+        if not self.quiet:
+            kept = f" ({len(plan.done)} kept)" if plan.done else ""
+            print(f"  {tag:{self.tag_width}s} {label:22s} {len(self.seeds)} runs{kept} "
+                  f"{time.perf_counter() - t0:6.1f} s", file=sys.stderr, flush=True)
+        return [result_from_row(rows[s]) for s in self.seeds]
+
+    def close(self) -> None:
+        """Close runs.jsonl (every row is already on disk)."""
+        self.store.close()
+
+
+# ---------------------------------------------------------------------------------------
+# the engine comparison's match statistics
+# ---------------------------------------------------------------------------------------
+# A row is one run: {"density", "engine" ("event" or "stepped"), "setting" (tau or dt, s),
+# "seed", one value per metric}. A summary is one configuration: {"density", "engine",
+# "setting", and per metric and for "cpu_s" an estimate {"mean", "low", "high"}}.
+
+TIE = 1e-9  # relative: values this close count as equal
+
+
+def inside_interval(x: float | None, est: Mapping[str, Any]) -> bool:
+    """Whether ``x`` lies in the 95 % interval of ``est`` (a single run's estimate has no
+    interval: then ``x`` must equal its mean), up to a relative ``TIE``.
+
+    >>> inside_interval(1.0, {"mean": 2.0, "low": 1.0, "high": 3.0})
+    True
+    """
+    if x is None or est["mean"] is None:
+        return False
+    slack = TIE * max(1.0, abs(est["mean"]))  # rounding: 1 - 4e-16 is 1
+    if est["low"] is None:
+        return bool(abs(x - est["mean"]) <= slack)
+    return bool(est["low"] - slack <= x <= est["high"] + slack)
+
+
+def interval_failures(a: Mapping[str, Any], b: Mapping[str, Any],
+                      metrics: Sequence[str]) -> list[str]:
+    """The metrics for which one summary's mean lies outside the other's 95 % interval."""
+    return [m for m in metrics
+            if not (inside_interval(a[m]["mean"], b[m]) and inside_interval(b[m]["mean"], a[m]))]
+
+
+def interval_match(a: Mapping[str, Any], b: Mapping[str, Any], metrics: Sequence[str]) -> bool:
+    """Each summary's mean inside the other's 95 % interval, for every metric."""
+    return not interval_failures(a, b, metrics)
+
+
+def paired_match(rows_a: Sequence[Mapping[str, Any]], rows_b: Sequence[Mapping[str, Any]],
+                 metrics: Sequence[str]) -> bool:
+    """The 95 % interval of the per-seed differences a - b contains 0 (up to an absolute
+    ``TIE``), for every metric; seeds in only one of the two, and missing values, are left
+    out, and a metric left with no difference fails."""
+    by_seed = {r["seed"]: r for r in rows_b}
+    for m in metrics:
+        diffs = [ra[m] - by_seed[ra["seed"]][m] for ra in rows_a
+                 if ra["seed"] in by_seed and ra[m] is not None
+                 and by_seed[ra["seed"]][m] is not None]
+        est = estimate(diffs)
+        if est.mean is None:
+            return False
+        lo = est.low if est.low is not None else est.mean
+        hi = est.high if est.high is not None else est.mean
+        if not lo - TIE <= 0.0 <= hi + TIE:
+            return False
+    return True
+
+
+def group_runs(rows: Iterable[Mapping[str, Any]],
+               ) -> dict[tuple[int, str, float], list[Mapping[str, Any]]]:
+    """The rows by (density, engine, setting), each group in the order of ``rows``."""
+    out: dict[tuple[int, str, float], list[Mapping[str, Any]]] = {}
+    for r in rows:
+        out.setdefault((r["density"], r["engine"], r["setting"]), []).append(r)
+    return out
+
+
+def _largest_prefix(flags: Mapping[float, bool]) -> float | None:
+    """The largest setting at and below which every setting's flag is set."""
+    needed = None
+    for setting in sorted(flags):
+        if not flags[setting]:
+            break
+        needed = setting
+    return needed
+
+
+def match_table(rows: Sequence[Mapping[str, Any]], summaries: Sequence[Mapping[str, Any]],
+                densities: Sequence[int], taus: Sequence[float], dts: Sequence[float],
+                metrics: Sequence[str]) -> dict[str, Any]:
+    """For every event period tau and stepped step dt, whether they match at each density
+    (both definitions), the dt each definition needs (the largest tested dt at and below
+    which every tested dt matches at every density), and the equal-accuracy cost ratio
+    (stepped CPU seconds per run at that dt over the event engine's at tau, per density).
+
+    Keys are ``f"{tau:g}"`` and, inside, ``f"{dt:g}"``; ``interval_failures`` lists the
+    metrics that fail the interval match for each dt and density, and
+    ``dt_needed_by_metric`` the dt that the interval match needs metric by metric.
+    """
+    groups = group_runs(rows)
+    summ = {(s["density"], s["engine"], s["setting"]): s for s in summaries}
+    out: dict[str, Any] = {}
+    for tau in taus:
+        per: dict[str, Any] = {}
+        for kind in ("interval", "paired"):
+            ok = {}
+            for dt in dts:
+                flags = []
+                for d in densities:
+                    e, s = ("event", tau), ("stepped", dt)
+                    if kind == "interval":
+                        flags.append(interval_match(summ[(d, *e)], summ[(d, *s)], metrics))
+                    else:
+                        flags.append(paired_match(groups[(d, *s)], groups[(d, *e)], metrics))
+                ok[dt] = flags
+            needed = _largest_prefix({dt: all(flags) for dt, flags in ok.items()})
+            ratios = None
+            if needed is not None:
+                ratios = {d: summ[(d, "stepped", needed)]["cpu_s"]["mean"]
+                          / summ[(d, "event", tau)]["cpu_s"]["mean"] for d in densities}
+            per[kind] = {"match": {f"{dt:g}": v for dt, v in ok.items()},
+                         "dt_needed": needed, "cost_ratio": ratios}
+        fails = {f"{dt:g}": {str(d): interval_failures(summ[(d, "event", tau)],
+                                                       summ[(d, "stepped", dt)], metrics)
+                             for d in densities} for dt in dts}
+        per["interval_failures"] = fails
+        per["dt_needed_by_metric"] = {
+            m: _largest_prefix({dt: not any(m in fails[f"{dt:g}"][str(d)] for d in densities)
+                                for dt in dts})
+            for m in metrics}
+        out[f"{tau:g}"] = per
+    return out
