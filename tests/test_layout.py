@@ -1,4 +1,5 @@
-"""The package layout: what the geometry package exports and what the laws may import.
+"""The package layout: what the geometry package exports, what the laws and the report
+formatting may import, and that the package never imports the analysis scripts.
 
 The import layers themselves are import-linter contracts in pyproject.toml (``lint-imports``);
 these tests check what it cannot: the modules loaded at run time, and that every module is
@@ -81,3 +82,20 @@ def test_every_module_is_in_a_layer() -> None:
     children = {f"ripna_events.{p.stem}" for p in PKG.glob("*.py") if p.name != "__init__.py"}
     children |= {f"ripna_events.{p.parent.name}" for p in PKG.glob("*/__init__.py")}
     assert named - {"analysis"} == children
+
+
+def test_report_formatting_is_a_leaf() -> None:
+    """ripna_events.report, which the CLI and the analysis share, loads only the metrics."""
+    loaded = _loaded_after("import ripna_events.report")
+    assert loaded == {"ripna_events.report", "ripna_events.metrics"}
+
+
+def test_the_package_never_imports_analysis() -> None:
+    """No module of the package imports the analysis scripts (they build on it)."""
+    import ast
+
+    for path in sorted(PKG.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import)
+                     else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            assert not any(n == "analysis" or n.startswith("analysis.") for n in names), path
