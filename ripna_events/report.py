@@ -16,6 +16,8 @@ from typing import Any
 
 from .metrics import Estimate
 
+__all__ = ["MISSING", "Formatter", "adaptive", "bounds", "fixed", "general", "interval"]
+
 MISSING = "-"
 
 Formatter = Callable[[Any], str]
