@@ -562,7 +562,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     summaries = summarize(rows)
     match = match_table(rows, summaries, ns.densities, ns.taus, ns.dts)
 
-    header = (f"RIPNA (rule {Params().rule}), event engine tau {', '.join(map(str, ns.taus))} s "
+    rule = Params().ripna.rule
+    header = (f"RIPNA (rule {rule}), event engine tau {', '.join(map(str, ns.taus))} s "
               f"vs stepped engine dt {', '.join(map(str, ns.dts))} s; densities "
               f"{', '.join(map(str, ns.densities))}; window {ns.window:g} s; seeds "
               f"{seeds[0]}..{seeds[-1]} ({len(seeds)} per configuration); other "

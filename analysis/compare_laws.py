@@ -30,16 +30,17 @@ from pathlib import Path
 from typing import Any
 
 from ripna_events import Params, RunResult, estimate, run_many
+from ripna_events.params import flatten
 from ripna_events.runner import result_from_row
 from ripna_events.store import RunStore, StoreError, resume_plan
 
 from .reproduce_paper import PAPER_T1, _pyplot
 
-# (label, law, overrides) of every column
+# (label, law, overrides by parameter name, as Params.updated takes them) of every column
 CONFIGS: dict[str, tuple[str, str, dict[str, Any]]] = {
     "none": ("no avoidance", "none", {}),
-    "ripna": ("RIPNA (paper rule)", "ripna", {"rule": "paper"}),
-    "ripna-gradient": ("RIPNA (gradient rule)", "ripna", {"rule": "gradient"}),
+    "ripna": ("RIPNA (paper rule)", "ripna", {"ripna.rule": "paper"}),
+    "ripna-gradient": ("RIPNA (gradient rule)", "ripna", {"ripna.rule": "gradient"}),
     "sgta": ("SGTA", "sgta", {}),
     "mvp": ("MVP", "mvp", {}),
     "vo": ("VO", "vo", {}),
@@ -96,7 +97,7 @@ class Runner:
 
     def cell(self, density: int, config: str, base: Params) -> list[RunResult]:
         label, law, over = CONFIGS[config]
-        p = replace(base, density=density, **over)
+        p = base.updated({"density": density, **over})
         record = {**p.to_dict(), "law": law}
         tag = f"N={density}"
         plan = resume_plan(self.store.rows, record, self.seeds, ignore=(),
@@ -146,15 +147,15 @@ def write_outputs(out: Path, cells: dict[tuple[int, str], list[RunResult]], seed
         w = csv.writer(fh)
         w.writerow(header)
         w.writerows(rows)
-    defaults = base.to_dict()
+    defaults = flatten(base.to_dict())  # law options by their dotted names
     with (out / "runs.csv").open("w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)
         w.writerow(["config", "law", "density", "seed", *[k for k, _, _ in COLUMNS],
                     "wall_s", "params_changed"])
         for (n, config), res in cells.items():
             _, law, over = CONFIGS[config]
-            changed = {k: v for k, v in replace(base, density=n, **over).to_dict().items()
-                       if v != defaults[k]}
+            cell = base.updated({"density": n, **over})
+            changed = {k: v for k, v in flatten(cell.to_dict()).items() if v != defaults[k]}
             for r in res:
                 w.writerow([config, law, n, r.seed, *[_value(r, k) for k, _, _ in COLUMNS],
                             r.wall_s, json.dumps(changed, sort_keys=True)])

@@ -32,7 +32,6 @@ import math
 import sys
 from collections.abc import Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -66,7 +65,8 @@ def fly(n: int, seed: int, rule: str, engine: str, step: float,
         radius: float = RADIUS, reaction: str = "grid") -> dict[str, Any]:
     """One encounter flown by ``engine`` with step (stepped: dt, event: tau) ``step`` s;
     ``reaction`` is the event engine's (Params.reaction)."""
-    params = replace(Params(capture=CAPTURE, rule=rule, reaction=reaction), dt=step, tau=step)
+    params = Params(capture=CAPTURE, reaction=reaction, dt=step, tau=step).updated(
+        {"ripna.rule": rule})
     res = run_one(params, 0, "ripna", engine, ring_encounter(n, seed, radius=radius))
     return {"min_separation": res.metrics.min_separation,
             "efficiencies": [f.efficiency for f in res.flights],

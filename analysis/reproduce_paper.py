@@ -40,10 +40,10 @@ PAPER_T3 = {0.0: (1.95, 1.35, 99.45, 99.09), 0.1: (8.65, 1.35, 99.58, 98.99),
 PAPER_T4 = {0.0: (1.95, 1.35, 99.45, 99.09), 5.0: (10.40, 1.80, 99.92, 99.01),
             10.0: (13.30, 1.85, 99.96, 99.08), 15.0: (14.60, 2.25, 99.99, 99.06)}
 
-# (label, law, overrides) of the columns we run
+# (label, law, overrides by parameter name, as Params.updated takes them) of the columns
 CONFIGS = {
-    "ripna": ("RIPNA (paper rule)", "ripna", {"rule": "paper"}),
-    "ripna-gradient": ("RIPNA (gradient rule)", "ripna", {"rule": "gradient"}),
+    "ripna": ("RIPNA (paper rule)", "ripna", {"ripna.rule": "paper"}),
+    "ripna-gradient": ("RIPNA (gradient rule)", "ripna", {"ripna.rule": "gradient"}),
     "sgta": ("SGTA", "sgta", {}),
     "none": ("no avoidance", "none", {}),
 }
@@ -66,7 +66,7 @@ class Runner:
 
     def cell(self, tag: str, config: str, params: Params) -> list[RunResult]:
         label, law, over = CONFIGS[config]
-        p = replace(params, **over)
+        p = params.updated(over)
         record = {**p.to_dict(), "law": law}
         plan = resume_plan(self.store.rows, record, self.seeds, ignore=(),
                            belongs=lambda r: r.get("cell") == tag and r.get("config") == config)
@@ -195,7 +195,7 @@ def noise_table(run: Runner, base: Params, field: str, levels: Sequence[float],
             res = done.get((20, c)) if lev == 0.0 else None
             if res is None:
                 res = run.cell(f"{name} {field}={lev:g}", c,
-                               replace(base, density=20, **{field: lev}))
+                               base.updated({"density": 20, field: lev}))
             p_nm, p_eff = _paper_pair(paper.get(lev), c)
             rows.append([f"{lev:g}", CONFIGS[c][0], p_nm, _est(res, "near_misses"),
                          _avoidable(res), p_eff, _est(res, "efficiency", 100.0)])
@@ -228,7 +228,7 @@ def sensitivity(run: Runner, base: Params, densities: Sequence[int]) -> None:
             # the column's own overrides (its rule) apply first; a row may not reset them
             assert not set(over) & set(CONFIGS[column][2]), label
             res = run.cell(f"sens N={n} {label[:14]}", column,
-                           replace(base, density=n, **over))
+                           base.updated({"density": n, **over}))
             rows.append([n, label, _est(res, "near_misses"), _avoidable(res),
                          _est(res, "efficiency", 100.0), _est(res, "efficiency_median", 100.0),
                          _est(res, "overdue_at_end"), _est(res, "min_separation"),
@@ -247,7 +247,8 @@ def fig4(run: Runner, base: Params, r_sens: Sequence[float], r_dess: Sequence[fl
     for rd in r_dess:
         for rs in r_sens:
             res = run.cell(f"fig4 Rsen={rs:g} Rdes={rd:g}", "ripna",
-                           replace(base, density=20, r_sen=rs, r_des=rd, lam=0.5))
+                           base.updated({"density": 20, "r_sen": rs, "r_des": rd,
+                                         "ripna.lam": 0.5}))
             nm = estimate(r.metrics.near_misses for r in res)
             ef = estimate(None if r.metrics.efficiency is None else 100 * r.metrics.efficiency
                           for r in res)

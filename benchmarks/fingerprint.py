@@ -40,8 +40,8 @@ def cases(quick: bool) -> Iterator[tuple[str, dict[str, Any]]]:
                 yield (f"d{density}-s{seed}-{law}",
                        {"params": replace(base, density=density), "seed": seed, "law": law})
             yield (f"d{density}-s{seed}-gradient-onset",
-                   {"params": replace(base, density=density, rule="gradient",
-                                      reaction="onset"), "seed": seed})
+                   {"params": base.updated({"density": density, "ripna.rule": "gradient",
+                                            "reaction": "onset"}), "seed": seed})
             yield (f"d{density}-s{seed}-noise",
                    {"params": replace(base, density=density, pos_noise=0.1,
                                       heading_noise_deg=1.0), "seed": seed})
@@ -54,7 +54,7 @@ def cases(quick: bool) -> Iterator[tuple[str, dict[str, Any]]]:
         n = 3 + k % 4
         flights = ring_encounter(n, seed=k)
         for rule in ("paper", "gradient"):
-            p = Params(rule=rule, capture=0.1, tau=0.05)
+            p = Params(capture=0.1, tau=0.05).updated({"ripna.rule": rule})
             yield (f"ring{n}-s{k}-{rule}", {"params": p, "seed": k, "flights": flights,
                                             "record": True})
             yield (f"ring{n}-s{k}-{rule}-stepped",

@@ -2,21 +2,34 @@
 
 Internal units are miles, seconds and radians; headings are counter-clockwise from +x.
 The one exception is ``heading_noise_deg``, which is given in degrees as in the paper's
-Table IV. A :class:`Params` is immutable; derive variants with :func:`dataclasses.replace`.
+Table IV.
+
+A :class:`Params` holds the parameters every law and engine share as plain fields, and
+one frozen options block per guidance law (a :class:`LawOptions` subclass defined in the
+law's own module): ``params.sgta.q``, ``params.ripna.rule``. This module does not know
+the laws; the law registry (:func:`ripna_events.laws.register`) tells it each law's
+block with :func:`register_options`. A parameter's name is a field name (``density``)
+or a dotted law option (``sgta.q``); the names the law options had before they moved
+into blocks (``sgta_q``, ``rule``, ``lam``, ...) are accepted as aliases.
+
+A :class:`Params` is immutable. Derive variants with :func:`dataclasses.replace` for the
+shared fields, :meth:`Params.with_options` for whole blocks, or :meth:`Params.updated`
+by name (any mix of the three kinds of name).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, fields
-from typing import Any
+from collections.abc import Mapping
+from dataclasses import MISSING, dataclass, fields, is_dataclass, replace
+from typing import TYPE_CHECKING, Any, ClassVar, Self
 
 MPH = 1.0 / 3600.0  # one mile per hour in miles per second
 
-RULES = ("paper", "gradient")
 IDEAL_TIMES = ("capture", "centre")
 REACTIONS = ("onset", "grid", "synchronous")
-SGTA_ORDERS = ("ident", "all")
+
+Range = tuple[float, float, bool]  # (low, high, whether low itself is allowed)
 
 
 class ParameterError(ValueError):
@@ -24,26 +37,118 @@ class ParameterError(ValueError):
 
 
 @dataclass(frozen=True, slots=True)
+class LawOptions:
+    """Base of a guidance law's options block: a frozen dataclass whose every field has
+    a default, defined in the law's module and registered with its law.
+
+    Subclasses declare their numeric ranges in ``RANGES`` and their named choices in
+    ``CHOICES`` (by field name), and may override :meth:`check` for combinations.
+    ``FLAT_PREFIX`` is for the laws whose options were flat fields of Params before
+    blocks existed: ``"sgta_"`` makes ``sgta_q`` an alias of ``sgta.q``. A new law leaves
+    it None.
+    """
+
+    RANGES: ClassVar[Mapping[str, Range]] = {}
+    CHOICES: ClassVar[Mapping[str, tuple[str, ...]]] = {}
+    FLAT_PREFIX: ClassVar[str | None] = None
+
+    def validate(self, law: str) -> Self:
+        """Return ``self`` or raise :class:`ParameterError` naming the first bad value by
+        its dotted name (``law.field``): its type, finiteness, range or choice, then the
+        combinations of :meth:`check`."""
+        for f in fields(self):
+            _check_value(f"{law}.{f.name}", getattr(self, f.name), type(f.default),
+                         self.RANGES.get(f.name), self.CHOICES.get(f.name))
+        self.check(law)
+        return self
+
+    def check(self, law: str) -> None:
+        """Raise :class:`ParameterError` for a combination of values that cannot be flown
+        (each value already has its type and range); messages name ``law.field``."""
+
+
+_OPTION_TYPES: dict[str, type[LawOptions]] = {}  # law name -> its options block
+
+
+def register_options(law: str, kind: type[LawOptions]) -> None:
+    """Make ``kind`` the options block of law ``law`` in every :class:`Params` built from
+    now on (``Params().<law>`` is ``kind()``). The law registry calls this; ValueError
+    for a block that is not a frozen LawOptions dataclass with defaults, or a name or
+    alias that is taken."""
+    earlier = getattr(Params, law, None)
+    if not law.isidentifier() or law in _OPTION_TYPES or not (
+            earlier is None or isinstance(earlier, _Block)):
+        raise ValueError(f"law options name {law!r} is not an identifier or is taken")
+    if not (isinstance(kind, type) and issubclass(kind, LawOptions) and is_dataclass(kind)
+            and kind.__dataclass_params__.frozen):  # type: ignore[attr-defined]
+        raise ValueError(f"the options of law {law!r} must be a frozen LawOptions dataclass")
+    for f in fields(kind):
+        if f.default is MISSING:
+            raise ValueError(f"option {law}.{f.name} has no default")
+    if kind.FLAT_PREFIX is not None:
+        taken = set(GLOBAL_FIELDS) | set(_aliases())
+        clash = sorted(taken & {kind.FLAT_PREFIX + f.name for f in fields(kind)})
+        if clash:
+            raise ValueError(f"flat names of law {law!r} are taken: {', '.join(clash)}")
+    _OPTION_TYPES[law] = kind
+    setattr(Params, law, _Block(law))
+
+
+class _Block:
+    """The attribute ``params.<law>`` of a registered law: its block in ``law_options``.
+
+    A descriptor on the class rather than ``Params.__getattr__``, which Python reaches
+    only after a failed lookup (an AttributeError built and dropped, about 20 times the
+    cost of reading a field); the laws read their block at every decision. For type
+    checkers these attributes are ``LawOptions`` (the ``__getattr__`` declared on
+    Params), so that mypy still catches a misspelt shared field; a law reads its own
+    block as ``cast(SgtaOptions, params.sgta)``.
+    """
+
+    __slots__ = ("law",)
+
+    def __init__(self, law: str) -> None:
+        self.law = law
+
+    def __get__(self, obj: Params | None, owner: type | None = None) -> Any:
+        if obj is None:
+            return self
+        for law, block in obj.law_options:
+            if law == self.law:
+                return block
+        raise AttributeError(f"these Params were built before law {self.law!r} was "
+                             "registered, or after it was removed")
+
+
+def _aliases() -> dict[str, str]:
+    """The flat names of law options from before blocks existed, to their dotted names."""
+    return {kind.FLAT_PREFIX + f.name: f"{law}.{f.name}"
+            for law, kind in _OPTION_TYPES.items() if kind.FLAT_PREFIX is not None
+            for f in fields(kind)}
+
+
+@dataclass(frozen=True, slots=True)
 class Params:
-    """Parameters of one simulation (SPEC §1). Units are in each field's comment.
+    """Parameters of one simulation (SPEC §1). Units are in each field's comment; each
+    law's options (``params.ripna``, ``params.sgta``, ...) are in its own block.
 
     >>> p = Params()
-    >>> round(p.r_min, 4)
-    1.5915
+    >>> round(p.r_min, 4), p.sgta.q, p.ripna.rule
+    (1.5915, 1.0, 'paper')
+    >>> p.updated({"sgta.q": 0.5, "density": 10}).sgta.q
+    0.5
     """
 
     # --- aircraft (defaults; a flight may carry its own speed and R_min) ---
     speed: float = 500.0 * MPH  # mi/s
     omega_max: float = math.radians(5.0)  # rad/s, maximum turn rate
-    # --- RIPNA ---
+    # --- conflict detection (RIPNA's predicate; the engine's conflict events use it) ---
     r_sen: float = 10.0  # mi, sensor range
     r_des: float = 6.0  # mi, desired separation (ZEM threshold)
-    lam: float = 0.5  # -, lambda of eq. (5)
     w_floor: float = 1e-6  # mi/s, relative speed below which a pair is never in conflict
     zem_margin: float = 1e-6  # relative: a ZEM within this of r_des counts as r_des
     flat_zem: float = 2e-7  # relative band of ZEM^2 around the threshold that is the boundary
     flat_w: float = 1e-6  # relative band of |w| around w_floor that is the boundary
-    rule: str = "paper"  # turn-direction rule: "paper" or "gradient"
     # --- Dubins to destination, epsilon handover, proportional tail ---
     epsilon: float = 0.05  # rad; 0 disables the handover (exact Dubins CS path)
     k_gain: float = 1.0  # 1/s, proportional heading gain of the tail
@@ -65,31 +170,53 @@ class Params:
     # --- sensing noise (SPEC §3) ---
     pos_noise: float = 0.0  # mi, std dev added to each observed coordinate
     heading_noise_deg: float = 0.0  # deg, std dev added to each observed heading
-    # --- SGTA (satisficing baseline), see docs/sgta.md ---
-    sgta_q: float = 1.0  # index of caution
-    sgta_options: int = 5  # heading-rate options, evenly spread over [-omega_max, omega_max]
-    sgta_period: float = 5.0  # s, decision period
-    sgta_horizon: float = 600.0  # s, look-ahead of the closest-approach prediction
-    sgta_social: bool = True  # second round with neighbours' announced choices
-    sgta_power: float = 1.0  # -, exponent of the separation shortfall in rejectability
-    sgta_chords: int = 2  # chords per decision period in the closest-approach prediction
-    sgta_floor: float = 0.001  # -, background rejectability added to every option
-    sgta_order: str = "ident"  # whose announced choices count: "ident" (lower ids) or "all"
-    sgta_right_margin: float = 0.05  # -, a right turn this close to the best score wins
-    sgta_conflict_gate: bool = True  # deliberate only about neighbours in RIPNA's conflict
-    # --- MVP (Modified Voltage Potential baseline), see docs/model.md ---
-    mvp_rpz: float = 5.0  # mi, protected-zone radius (the near-miss separation)
-    mvp_margin: float = 1.05  # -, resolution factor: the zone defended is mvp_rpz * mvp_margin
-    mvp_lookahead: float = 300.0  # s, a conflict's closest approach must come within this
-    # --- VO (velocity-obstacle heading selection), see docs/model.md ---
-    vo_lookahead: float = 120.0  # s, truncation of the collision cones
-    vo_reciprocal: bool = False  # take half the avoidance (reciprocal velocity obstacles)
-    vo_keep_right: float = 0.5  # rad: the right way out wins unless the left is this much nearer
     # --- engine numerics ---
     dt: float = 0.1  # s, step of the time-stepped reference engine
     broadphase_period: float = 30.0  # s, how often far pairs are re-screened
     root_tol: float = 1e-9  # s, time resolution of root isolation on arcs
     max_events_per_instant: int = 100_000  # Zeno guard
+    # --- each registered law's options block, by law name (filled in on construction) ---
+    law_options: tuple[tuple[str, LawOptions], ...] = ()
+
+    def __post_init__(self) -> None:
+        # every registered law gets its block, its default unless one was given; sorted
+        # by law name, so that equal parameters compare and hash equal
+        blocks = dict(self.law_options)
+        for law, kind in _OPTION_TYPES.items():
+            blocks.setdefault(law, kind())
+        object.__setattr__(self, "law_options", tuple(sorted(blocks.items())))
+
+    if TYPE_CHECKING:  # ``params.sgta``: see _Block, which register_options installs
+        def __getattr__(self, name: str) -> LawOptions: ...
+
+    def with_options(self, **blocks: LawOptions) -> Params:
+        """A copy with whole law blocks replaced, by law name.
+
+        >>> from dataclasses import replace
+        >>> p = Params()
+        >>> p.with_options(sgta=replace(p.sgta, q=0.5)).sgta.q
+        0.5
+        """
+        unknown = sorted(set(blocks) - {law for law, _ in self.law_options})
+        if unknown:
+            raise ParameterError(f"unknown law options: {', '.join(unknown)}")
+        return replace(self, law_options=tuple({**dict(self.law_options), **blocks}.items()))
+
+    def updated(self, changes: Mapping[str, Any]) -> Params:
+        """A copy with parameters changed by name: shared fields (``density``), dotted
+        law options (``sgta.q``), their flat aliases (``sgta_q``, ``rule``) or a law's
+        name with a mapping of its options (``{"sgta": {"q": 0.5}}``, as in
+        :meth:`to_dict`). Values are not checked (call :meth:`validate`); an unknown
+        name, or one given twice under two spellings, is a :class:`ParameterError`."""
+        flat = flatten(changes, strict=True)
+        shared = {k: v for k, v in flat.items() if "." not in k}
+        per_law: dict[str, dict[str, Any]] = {}
+        for name, value in flat.items():
+            if "." in name:
+                law, option = name.split(".", 1)
+                per_law.setdefault(law, {})[option] = value
+        blocks = {law: replace(getattr(self, law), **opts) for law, opts in per_law.items()}
+        return replace(self, **shared).with_options(**blocks)
 
     @property
     def r_min(self) -> float:
@@ -112,38 +239,14 @@ class Params:
         Every number must be finite, of its field's type and inside the range of
         :data:`RANGES`; combinations that cannot be flown are refused too (the capture
         circle inside the inner circle, k_gain * tau < 2, ...). R_des at or beyond R_sen
-        can be flown (the paper's Fig. 4 flies R_des = 7 mi with R_sen = 6 mi).
+        can be flown (the paper's Fig. 4 flies R_des = 7 mi with R_sen = 6 mi). Then each
+        law's block validates itself (:meth:`LawOptions.validate`), its messages naming
+        the dotted option (``sgta.q``).
         """
         for f in fields(self):
-            value = getattr(self, f.name)
-            kind = type(getattr(_DEFAULTS, f.name))
-            if kind is bool:
-                if not isinstance(value, bool):
-                    raise ParameterError(f"{f.name} must be true or false, got {value!r}")
-            elif kind is int:
-                if not isinstance(value, int) or isinstance(value, bool):
-                    raise ParameterError(f"{f.name} must be a whole number, got {value!r}")
-            elif kind is float:
-                if not isinstance(value, int | float) or isinstance(value, bool):
-                    raise ParameterError(f"{f.name} must be a number, got {value!r}")
-                if not math.isfinite(value):
-                    raise ParameterError(f"{f.name} must be a finite number, got {value!r}")
-            elif not isinstance(value, str):
-                raise ParameterError(f"{f.name} must be a name, got {value!r}")
-            if f.name in RANGES:
-                _check_range(f.name, value)
-        if self.rule not in RULES:
-            raise ParameterError(f"rule must be one of {', '.join(RULES)}, got {self.rule!r}")
-        if self.reaction not in REACTIONS:
-            raise ParameterError(
-                f"reaction must be one of {', '.join(REACTIONS)}, got {self.reaction!r}")
-        if self.ideal_time not in IDEAL_TIMES:
-            raise ParameterError(
-                f"ideal_time must be one of {', '.join(IDEAL_TIMES)}, got {self.ideal_time!r}"
-            )
-        if self.sgta_order not in SGTA_ORDERS:
-            raise ParameterError(
-                f"sgta_order must be one of {', '.join(SGTA_ORDERS)}, got {self.sgta_order!r}")
+            if f.name != "law_options":
+                _check_value(f.name, getattr(self, f.name), type(f.default),
+                             RANGES.get(f.name), CHOICES.get(f.name))
         if self.k_gain * self.tau >= 2.0:
             raise ParameterError(
                 f"k_gain * tau = {self.k_gain * self.tau:g} >= 2: the sampled proportional "
@@ -155,39 +258,157 @@ class Params:
             raise ParameterError(
                 f"capture ({self.capture:g} mi) must be smaller than inner_radius "
                 f"({self.inner_radius:g} mi)")
-        if self.sgta_options % 2 == 0:
-            raise ParameterError(
-                f"sgta_options must be an odd whole number >= 3, got {self.sgta_options!r}"
-            )
-        if self.sgta_horizon < self.sgta_period:
-            raise ParameterError("sgta_horizon must not be shorter than sgta_period")
+        for law, block in self.law_options:
+            kind = _OPTION_TYPES.get(law)
+            if kind is None or type(block) is not kind:
+                raise ParameterError(f"{law} must be the options block of a registered law, "
+                                     f"got {block!r}")
+            block.validate(law)
         return self
 
     def to_dict(self) -> dict[str, Any]:
-        """All fields as a plain dict, for recording in outputs."""
-        return asdict(self)
+        """Every parameter as a plain dict, for recording in outputs: the shared fields,
+        and each law's options as a dict under the law's name.
+
+        >>> d = Params().to_dict()
+        >>> d["density"], d["sgta"]["q"], d["ripna"]["rule"]
+        (20, 1.0, 'paper')
+        """
+        out: dict[str, Any] = {f.name: getattr(self, f.name) for f in fields(self)
+                               if f.name != "law_options"}
+        for law, block in self.law_options:
+            out[law] = {f.name: getattr(block, f.name) for f in fields(block)}
+        return out
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> Params:
-        """Build from a dict such as :meth:`to_dict` wrote; unknown keys are an error."""
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ParameterError(f"unknown parameter(s): {', '.join(unknown)}")
-        return cls(**data).validate()
+    def from_dict(cls, data: Mapping[str, Any]) -> Params:
+        """Build and validate from a dict such as :meth:`to_dict` wrote, or one with
+        dotted or old flat names (``sgta_q``); missing names keep their defaults, unknown
+        ones are an error.
+
+        >>> Params.from_dict({"sgta_q": 2.0, "lam": 1.0}).to_dict()["sgta"]["q"]
+        2.0
+        """
+        return cls().updated(data).validate()
 
 
-_DEFAULTS = Params()
+GLOBAL_FIELDS = tuple(f.name for f in fields(Params) if f.name != "law_options")
+"""The names of the parameters shared by every law (the plain fields of Params)."""
 
-# (low, high, whether low itself is allowed) of every numeric field; units as in Params.
+
+def flatten(record: Mapping[str, Any], strict: bool = False) -> dict[str, Any]:
+    """``record`` with every law option under its dotted name: a law's nested mapping
+    (as :meth:`Params.to_dict` writes it) is spread out and old flat names are renamed.
+    Other keys are kept as they are, or with ``strict`` refused as unknown parameters.
+    CSV and markdown writers and the resume check compare parameters in this form.
+
+    >>> flatten({"sgta": {"q": 1.0}, "lam": 0.5, "law": "sgta"})
+    {'sgta.q': 1.0, 'ripna.lam': 0.5, 'law': 'sgta'}
+    """
+    aliases = _aliases()
+    out: dict[str, Any] = {}
+    unknown: list[str] = []
+
+    def put(name: str, value: Any) -> None:
+        if name in out:
+            raise ParameterError(f"{name} is given twice")
+        out[name] = value
+
+    for key, value in record.items():
+        kind = _OPTION_TYPES.get(key)
+        if kind is not None and isinstance(value, Mapping):
+            names = {f.name for f in fields(kind)}
+            for option, v in value.items():
+                if option in names or not strict:
+                    put(f"{key}.{option}", v)
+                else:
+                    unknown.append(f"{key}.{option}")
+        elif key in aliases:
+            put(aliases[key], value)
+        elif key in GLOBAL_FIELDS or _is_option(key) or not strict:
+            put(key, value)
+        else:
+            unknown.append(key)
+    if unknown:
+        raise ParameterError(f"unknown parameter(s): {', '.join(sorted(unknown))}")
+    return out
+
+
+def _is_option(name: str) -> bool:
+    law, _, option = name.partition(".")
+    kind = _OPTION_TYPES.get(law)
+    return kind is not None and option in {f.name for f in fields(kind)}
+
+
+def canonical_name(name: str) -> str:
+    """The name of parameter ``name`` as :func:`flatten` writes it (``sgta_q`` ->
+    ``sgta.q``); ParameterError for a name that is no parameter.
+
+    >>> canonical_name("rule"), canonical_name("sgta.q"), canonical_name("density")
+    ('ripna.rule', 'sgta.q', 'density')
+    """
+    return next(iter(flatten({name: None}, strict=True)))
+
+
+def default_value(name: str) -> Any:
+    """The default of parameter ``name`` (any spelling :func:`canonical_name` takes)."""
+    name = canonical_name(name)
+    law, _, option = name.rpartition(".")
+    return getattr(getattr(Params(), law) if law else Params(), option)
+
+
+def parameter_names() -> list[str]:
+    """Every parameter's name: the shared fields, then each law's dotted options."""
+    return [*GLOBAL_FIELDS, *(f"{law}.{f.name}" for law, kind in sorted(_OPTION_TYPES.items())
+                              for f in fields(kind))]
+
+
+def option_ranges() -> dict[str, Range]:
+    """The ranges of every numeric parameter by name: :data:`RANGES` and each registered
+    law's ``RANGES`` under dotted names."""
+    out = dict(RANGES)
+    for law, kind in sorted(_OPTION_TYPES.items()):
+        out.update({f"{law}.{name}": r for name, r in kind.RANGES.items()})
+    return out
+
+
+def recorded_params(record: Mapping[str, Any]) -> dict[str, Any]:
+    """The parameters in ``record`` (as this or an earlier version stored them: nested,
+    dotted or flat names) in the layout of :meth:`Params.to_dict`; other keys are dropped
+    and missing parameters stay missing.
+
+    >>> recorded_params({"sgta_q": 2.0, "density": 4, "law": "sgta"})
+    {'sgta': {'q': 2.0}, 'density': 4}
+    """
+    names = set(parameter_names())
+    out: dict[str, Any] = {}
+    for name, value in flatten(record).items():
+        if name in names:
+            law, _, option = name.rpartition(".")
+            if law:
+                out.setdefault(law, {})[option] = value
+            else:
+                out[name] = value
+    return out
+
+
+def legacy_flat(record: Mapping[str, Any]) -> dict[str, Any]:
+    """``record`` with every law option under the flat name it had before law blocks
+    existed (``sgta_q``, ``rule``), or its dotted name for a law added since. Result
+    digests hash parameters in this form, so that they compare across that change."""
+    back = {dotted: flat for flat, dotted in _aliases().items()}
+    return {back.get(k, k): v for k, v in flatten(record).items()}
+
+
+# (low, high, whether low itself is allowed) of every numeric shared field; units as in
+# Params; each law's block has its own RANGES.
 # The SPEC gives defaults, not ranges: these bounds keep a run finite and meaningful
 # (docs/cli.md lists them with the reasons).
-RANGES: dict[str, tuple[float, float, bool]] = {
+RANGES: dict[str, Range] = {
     "speed": (0.0, 1.0, False),  # mi/s: up to 3600 mph
     "omega_max": (0.0, math.pi / 2, False),  # rad/s
     "r_sen": (0.0, 1000.0, False),
     "r_des": (0.0, 1000.0, False),
-    "lam": (0.0, 10.0, True),  # keeps the avoidance radius below e^10 times R_min
     "w_floor": (0.0, 1.0, True),
     "zem_margin": (0.0, 0.01, True),
     "flat_zem": (0.0, 0.01, True),
@@ -205,19 +426,6 @@ RANGES: dict[str, tuple[float, float, bool]] = {
     "window": (0.0, 1e6, False),
     "pos_noise": (0.0, 100.0, True),
     "heading_noise_deg": (0.0, 180.0, True),
-    "sgta_q": (0.0, 1000.0, True),
-    "sgta_options": (3, 101, True),
-    "sgta_period": (0.0, 600.0, False),
-    "sgta_horizon": (0.0, 1e5, False),
-    "sgta_power": (0.0, 10.0, False),
-    "sgta_chords": (1, 100, True),
-    "sgta_floor": (0.0, 1.0, True),
-    "sgta_right_margin": (0.0, 1.0, True),
-    "mvp_rpz": (0.0, 1000.0, False),
-    "mvp_margin": (1.0, 10.0, True),  # below 1 would defend less than the protected zone
-    "mvp_lookahead": (0.0, 1e5, False),
-    "vo_lookahead": (0.0, 1e5, False),
-    "vo_keep_right": (0.0, math.pi, True),
     "dt": (0.0, 60.0, False),
     "broadphase_period": (0.0, 3600.0, False),
     "root_tol": (0.0, 1e-3, False),
@@ -225,11 +433,37 @@ RANGES: dict[str, tuple[float, float, bool]] = {
 }
 
 
+# the named choices of the shared fields
+CHOICES: dict[str, tuple[str, ...]] = {"reaction": REACTIONS, "ideal_time": IDEAL_TIMES}
+
 _OPEN_TOP = {"epsilon"}  # the handover needs a heading error below a right angle
 
 
-def _check_range(name: str, value: float) -> None:
-    low, high, closed = RANGES[name]
+def _check_value(name: str, value: Any, kind: type, bounds: Range | None,
+                 choices: tuple[str, ...] | None) -> None:
+    """ParameterError naming ``name`` unless ``value`` is of ``kind`` (the type of the
+    field's default), finite, inside ``bounds`` and one of ``choices``."""
+    if kind is bool:
+        if not isinstance(value, bool):
+            raise ParameterError(f"{name} must be true or false, got {value!r}")
+    elif kind is int:
+        if not isinstance(value, int) or isinstance(value, bool):
+            raise ParameterError(f"{name} must be a whole number, got {value!r}")
+    elif kind is float:
+        if not isinstance(value, int | float) or isinstance(value, bool):
+            raise ParameterError(f"{name} must be a number, got {value!r}")
+        if not math.isfinite(value):
+            raise ParameterError(f"{name} must be a finite number, got {value!r}")
+    elif not isinstance(value, str):
+        raise ParameterError(f"{name} must be a name, got {value!r}")
+    if bounds is not None:
+        _check_range(name, value, bounds)
+    if choices is not None and value not in choices:
+        raise ParameterError(f"{name} must be one of {', '.join(choices)}, got {value!r}")
+
+
+def _check_range(name: str, value: float, bounds: Range) -> None:
+    low, high, closed = bounds
     below_top = value < high if name in _OPEN_TOP else value <= high
     if (low <= value if closed else low < value) and below_top:
         return

@@ -12,18 +12,18 @@ first run: bad input gets one line on stderr and exit code 2. Progress goes to s
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import math
 import re
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any, NoReturn, cast
 
 from .engines.event import RunResult, SimulationError
 from .laws import LAWS
-from .params import MPH, RULES, ParameterError, Params
+from .laws.ripna import RULES, RipnaOptions
+from .params import MPH, ParameterError, Params, canonical_name, default_value
 from .progress import RunProgress, SweepProgress
 from .runner import ENGINES, SUMMARY_FIELDS, run_many, run_one, summarize_rows, validate_run
 from .scenario import Flight, ScenarioError, load_flights, validate_flights
@@ -47,11 +47,13 @@ def _parser() -> argparse.ArgumentParser:
                     "degrees; speeds in mph where stated.",
     )
     d = Params()
+    ripna = cast(RipnaOptions, d.ripna)
     p.add_argument("--density", type=int, default=d.density,
                    help=f"aircraft airborne during the window (default {d.density})")
     p.add_argument("--law", default="ripna", help=f"guidance law: {', '.join(sorted(LAWS))}")
-    p.add_argument("--rule", default=d.rule,
-                   help=f"RIPNA turn-direction rule: {', '.join(RULES)} (default {d.rule})")
+    p.add_argument("--rule", default=ripna.rule,
+                   help=f"RIPNA turn-direction rule ripna.rule: {', '.join(RULES)} "
+                        f"(default {ripna.rule})")
     p.add_argument("--engine", default="event",
                    help=f"engine: {', '.join(ENGINES)} (default event)")
     p.add_argument("--dt", type=float, default=d.dt,
@@ -78,12 +80,15 @@ def _parser() -> argparse.ArgumentParser:
                    help=f"sensor range, mi (default {d.r_sen:g})")
     p.add_argument("--r-des", type=float, default=d.r_des,
                    help=f"desired separation, mi (default {d.r_des:g})")
-    p.add_argument("--lam", type=float, default=d.lam, help=f"lambda of eq. 5 (default {d.lam})")
+    p.add_argument("--lam", type=float, default=ripna.lam,
+                   help=f"RIPNA's lambda of eq. 5, ripna.lam (default {ripna.lam})")
     p.add_argument("--speed", type=float, default=None,
                    help="aircraft speed, mph (default 500)")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
-                   help="set any other parameter by its name in ripna_events.Params "
-                        "(internal units: mi, s, rad); may be repeated")
+                   help="set any other parameter by name: a shared one such as r_sen, "
+                        "or a law's option as LAW.OPTION, such as sgta.q or ripna.rule "
+                        "(the older flat names such as sgta_q work too); internal units: "
+                        "mi, s, rad; may be repeated")
     p.add_argument("--scenario", default=None, metavar="FILE",
                    help="fly the flights of a .json or .csv file instead of random flights")
     p.add_argument("--out", default=None, metavar="FILE.jsonl",
@@ -102,18 +107,19 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def _coerce(field: dataclasses.Field[Any], text: str) -> Any:
-    kind = type(getattr(Params(), field.name))
+def _coerce(name: str, text: str) -> Any:
+    """``text`` as a value of parameter ``name``'s type (the type of its default)."""
+    kind = type(default_value(name))
     if kind is bool:
         if text.lower() in ("1", "true", "yes", "on"):
             return True
         if text.lower() in ("0", "false", "no", "off"):
             return False
-        raise UsageError(f"--set {field.name}: expected true or false, got {text!r}")
+        raise UsageError(f"--set {name}: expected true or false, got {text!r}")
     try:
         return kind(text)
     except ValueError:
-        raise UsageError(f"--set {field.name}: expected a {kind.__name__}, got {text!r}") from None
+        raise UsageError(f"--set {name}: expected a {kind.__name__}, got {text!r}") from None
 
 
 def _check_types(parser: argparse.ArgumentParser, ns: argparse.Namespace) -> None:
@@ -133,22 +139,26 @@ def params_from_args(ns: argparse.Namespace) -> Params:
     if ns.density is None or ns.density < 1:
         raise UsageError(f"--density must be a whole number >= 1, got {ns.density}")
     values: dict[str, Any] = {
-        "density": ns.density, "rule": ns.rule, "dt": ns.dt, "pos_noise": ns.pos_noise,
+        "density": ns.density, "ripna.rule": ns.rule, "dt": ns.dt, "pos_noise": ns.pos_noise,
         "heading_noise_deg": ns.heading_noise, "tau": ns.tau, "capture": ns.capture,
-        "window": ns.window, "r_sen": ns.r_sen, "r_des": ns.r_des, "lam": ns.lam,
+        "window": ns.window, "r_sen": ns.r_sen, "r_des": ns.r_des, "ripna.lam": ns.lam,
     }
     if ns.speed is not None:
         if not (math.isfinite(ns.speed) and 0.0 < ns.speed <= 3600.0):
             raise UsageError(f"--speed must be in (0, 3600] mph, got {ns.speed}")
         values["speed"] = ns.speed * MPH
-    fields = {f.name: f for f in dataclasses.fields(Params)}
     for item in ns.set:
         name, sep, text = item.partition("=")
         name = name.strip()
-        if not sep or name not in fields:
-            raise UsageError(f"--set expects NAME=VALUE with a Params field name, got {item!r}")
-        values[name] = _coerce(fields[name], text.strip())
-    return Params(**values).validate()
+        try:
+            canonical = canonical_name(name) if sep else ""
+        except ParameterError:
+            canonical = ""
+        if not canonical:
+            raise UsageError("--set expects NAME=VALUE with a parameter name such as r_sen "
+                             f"or sgta.q, got {item!r}")
+        values[canonical] = _coerce(name, text.strip())  # a later setting wins
+    return Params().updated(values).validate()
 
 
 def _fmt(v: Any, digits: int = 4) -> str:
@@ -180,7 +190,8 @@ _LABELS = {
 def _table(params: Params, law: str, engine: str, seeds: Sequence[int],
            summary: dict[str, dict[str, Any]], scenario: str | None) -> str:
     what = f"scenario {scenario}" if scenario else f"random flights, density {params.density}"
-    head = (f"ripna_events: law {law} (rule {params.rule}), engine {engine}"
+    rule = cast(RipnaOptions, params.ripna).rule
+    head = (f"ripna_events: law {law} (rule {rule}), engine {engine}"
             f"{f' dt {params.dt:g} s' if engine == 'stepped' else f' tau {params.tau:g} s'}, "
             f"{what}, {len(seeds)} run(s), seeds {seeds[0]}..{seeds[-1]}")
     lines = [head, f"{'metric':42s} {'mean':>10s}   95% interval"]

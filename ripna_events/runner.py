@@ -15,7 +15,7 @@ from typing import Any
 from .engines.common import Progress
 from .engines.event import EventEngine, RunResult
 from .metrics import Metrics, estimate
-from .params import ParameterError, Params
+from .params import ParameterError, Params, legacy_flat, recorded_params
 from .scenario import Flight
 from .store import json_ready
 
@@ -134,10 +134,11 @@ def summarize_rows(rows: Iterable[Mapping[str, Any]]) -> dict[str, dict[str, Any
 def result_from_row(row: Mapping[str, Any]) -> RunResult:
     """A :class:`RunResult` rebuilt from a stored row (``RunResult.to_dict()`` as a sweep
     file holds it): seed, metrics, window, event counts and timings. Incidents and
-    flights are left empty (a row may not carry them) and chains are None."""
+    flights are left empty (a row may not carry them) and chains are None. The params
+    are those of the row in the layout of ``Params.to_dict()``, whichever names the row
+    used (``sgta_q`` or ``sgta.q`` or a nested ``sgta``)."""
     metrics = Metrics(**{f.name: row[f.name] for f in dataclasses.fields(Metrics)})
-    known = {f.name for f in dataclasses.fields(Params)}
-    params = {k: v for k, v in dict(row.get("params") or {}).items() if k in known}
+    params = recorded_params(dict(row.get("params") or {}))
     return RunResult(int(row["seed"]), str(row["engine"]), str(row["law"]), params, metrics,
                      float(row["window_start"]), float(row["window_end"]), (), (),
                      dict(row["event_counts"]), float(row["wall_s"]), float(row["cpu_s"]))
@@ -160,12 +161,16 @@ def _canon(x: Any) -> str:
 
 def result_digest(result: RunResult) -> str:
     """SHA-256 of everything in a run's result but its timings: equal digests mean
-    bit-identical results (``benchmarks/fingerprint.py`` compares revisions by it)."""
+    bit-identical results (``benchmarks/fingerprint.py`` compares revisions by it).
+
+    The parameters enter under their flat names (``sgta_q``, ``rule``: see
+    :func:`ripna_events.params.legacy_flat`), so that digests from before the laws had
+    their own options blocks still compare."""
     d = result.to_dict(detail=True)
     d.pop("wall_s")
     d.pop("cpu_s")
     d.pop("params", None)
-    parts = [_canon(d), _canon(result.params)]
+    parts = [_canon(d), _canon(legacy_flat(result.params))]
     if result.chains is not None:
         parts.append(_canon({k: [(type(s).__name__, tuple(s), a, b) for s, a, b in v]
                              for k, v in result.chains.items()}))

@@ -6,7 +6,9 @@ runs still in flight. A kill can cut the last line short; :func:`read_rows` drop
 torn line, and :meth:`RunStore.open` with ``resume=True`` truncates it away before
 appending. Every line records its run's ``seed`` and its ``params``, so
 :func:`resume_plan` can check that stored runs belong to the sweep being resumed and say
-which seeds are still missing.
+which seeds are still missing. It compares parameters by their dotted names
+(:func:`ripna_events.params.flatten`), so a file written when the law options were flat
+fields (``sgta_q``) resumes under the nested records written now (``{"sgta": {"q": ...}}``).
 
 The command line and both analysis scripts write through this module.
 """
@@ -21,6 +23,8 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
+
+from .params import ParameterError, flatten
 
 
 class StoreError(ValueError):
@@ -200,6 +204,13 @@ def differing_fields(stored: Mapping[str, Any], current: Mapping[str, Any],
     return sorted(n for n in names if stored.get(n, missing) != current.get(n, missing))
 
 
+def _flat(record: Mapping[str, Any]) -> dict[str, Any]:
+    try:
+        return flatten(record)
+    except ParameterError as exc:  # an option under two names: no version wrote that
+        raise StoreError(f"a stored run's parameters do not read: {exc}") from None
+
+
 @dataclass(frozen=True, slots=True)
 class Plan:
     """What a resumed sweep has and still needs: stored rows by seed, missing seeds."""
@@ -216,10 +227,11 @@ def resume_plan(rows: Iterable[Mapping[str, Any]], params: Mapping[str, Any],
 
     ``belongs(row)`` picks the rows of this sweep (default: all rows); each of them must
     carry parameters equal to ``params`` (fields in ``ignore`` aside), otherwise
-    :class:`StoreError` names the fields that differ. A seed stored twice keeps its first
-    row. Rows of seeds not asked for are left alone.
+    :class:`StoreError` names the fields that differ, law options by their dotted names
+    (``sgta.q``), whether the records nest them or use the old flat names. A seed stored
+    twice keeps its first row. Rows of seeds not asked for are left alone.
     """
-    current = normalized(params)
+    current = _flat(normalized(params))
     ignored = tuple(ignore)
     done: dict[int, dict[str, Any]] = {}
     for row in rows:
@@ -229,6 +241,7 @@ def resume_plan(rows: Iterable[Mapping[str, Any]], params: Mapping[str, Any],
         seed = row.get("seed")
         if not isinstance(stored, dict) or not isinstance(seed, int):
             raise StoreError("a stored run has no seed or no params; not a sweep file")
+        stored = _flat(stored)
         diff = differing_fields(stored, current, ignored)
         if diff:
             shown = ", ".join(f"{n} (stored {stored.get(n)!r}, now {current.get(n)!r})"

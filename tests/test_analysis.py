@@ -44,11 +44,11 @@ def test_paper_resume_refuses_runs_made_with_other_parameters(tmp_path, capsys):
     assert reproduce_paper.main([*PAPER, "--out-dir", str(out)]) == 0
     path = out / "runs.jsonl"
     rows = [json.loads(line) for line in path.read_text(encoding="utf-8").splitlines()]
-    rows[0]["params"]["lam"] = 0.75
+    rows[0]["params"]["ripna"]["lam"] = 0.75
     path.write_text("".join(json.dumps(r) + "\n" for r in rows), encoding="utf-8")
     capsys.readouterr()
     assert reproduce_paper.main([*PAPER, "--out-dir", str(out), "--resume"]) == 2
-    assert "lam" in capsys.readouterr().err
+    assert "ripna.lam (stored 0.75, now 0.5)" in capsys.readouterr().err
 
 
 def _untimed(summary: list[dict]) -> list[dict]:

@@ -10,7 +10,6 @@ finite, not numbers or unknown names. The default tier runs a few hundred cases;
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 import io
 import json
 import math
@@ -23,7 +22,8 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from ripna_events.laws import LAWS
-from ripna_events.params import RULES, Params
+from ripna_events.laws.ripna import RULES
+from ripna_events.params import default_value, parameter_names
 from ripna_events.run import main
 from ripna_events.runner import ENGINES
 
@@ -63,14 +63,15 @@ FLAGS: dict[str, tuple[st.SearchStrategy[str], st.SearchStrategy[str]]] = {
     "--engine": _flag_values(st.sampled_from(ENGINES), ["warp", "Event"]),
 }
 
-_DEFAULTS = Params()
-# --set: cheap valid values per field (the default, or a safe alternative)
-SAFE_SET: dict[str, list[str]] = {f.name: [str(getattr(_DEFAULTS, f.name))]
-                                  for f in dataclasses.fields(Params)}
+# --set: cheap valid values per parameter (the default, or a safe alternative); law
+# options by their dotted names, and a few by their old flat aliases
+SAFE_SET: dict[str, list[str]] = {name: [str(default_value(name))]
+                                  for name in parameter_names()}
 SAFE_SET.update({
-    "density": ["2", "3"], "lam": ["0", "1.5"], "rule": list(RULES), "sgta_social": [
+    "density": ["2", "3"], "ripna.lam": ["0", "1.5"], "rule": list(RULES), "sgta.social": [
         "true", "off"], "ideal_time": ["capture", "centre"], "epsilon": ["0", "0.1"],
-    "capture": ["0.5", "2"], "tau": ["0.25"], "near_miss": ["4"], "sgta_q": ["0", "2"]})
+    "capture": ["0.5", "2"], "tau": ["0.25"], "near_miss": ["4"], "sgta_q": ["0", "2"],
+    "sgta.q": ["0.5"], "ripna.rule": list(RULES)})
 SET_BAD = ["-1", "0", "1e308", "nan", "inf", "maybe", "1.5", "", "x=y"]
 
 

@@ -45,7 +45,7 @@ for law in ("ripna", "sgta", "none"):
 out["stepped"] = result_digest(run_one(replace(p, dt=0.5), 3, engine="stepped"))
 flights = ring_encounter(5, seed=2)
 for rule in ("paper", "gradient"):
-    q = Params(rule=rule, capture=0.1, tau=0.05, reaction="onset")
+    q = Params.from_dict({"capture": 0.1, "tau": 0.05, "reaction": "onset", "rule": rule})
     out["ring-" + rule] = result_digest(run_one(q, 2, flights=flights, record=True))
 json.dump(out, sys.stdout)
 """
@@ -95,7 +95,11 @@ def _plain_module(name: str) -> ModuleType:
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
     module.__package__ = name.rsplit(".", 1)[0]
-    spec.loader.exec_module(module)
+    sys.modules[spec.name] = module  # while it runs: dataclasses look their module up there
+    try:
+        spec.loader.exec_module(module)
+    finally:
+        del sys.modules[spec.name]
     return module
 
 
@@ -106,7 +110,7 @@ def test_a_plain_python_law_flies_exactly_as_the_compiled_one(rule: str) -> None
     plain = _plain_module("ripna_events.laws.ripna")
     assert not str(plain.__file__).endswith(".so")
     user_law = LawSpec("ripna_plain", plain.decide, "conflict", True, plain.preempts)
-    p = Params(rule=rule, capture=0.1, tau=0.05, reaction="onset")
+    p = Params(capture=0.1, tau=0.05, reaction="onset").updated({"ripna.rule": rule})
     flights = ring_encounter(5, seed=1)
     shipped = run_one(p, 1, law="ripna", flights=flights, record=True)
     own = run_one(p, 1, law=user_law, flights=flights, record=True)

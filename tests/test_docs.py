@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import re
+import sys
+import types
 from pathlib import Path
 
 import pytest
@@ -22,8 +24,14 @@ def _snippets() -> list[tuple[str, str]]:
 
 @pytest.mark.parametrize(("where", "code"), _snippets(), ids=[w for w, _ in _snippets()])
 def test_doc_snippet_runs(where: str, code: str) -> None:
-    """The snippet executes without error."""
-    exec(compile(code, where, "exec"), {"__name__": "__doc_snippet__"})
+    """The snippet executes without error, as a module of its own (a snippet that defines
+    a dataclass, such as a law's options block, needs its module in sys.modules)."""
+    module = types.ModuleType("__doc_snippet__")
+    sys.modules[module.__name__] = module
+    try:
+        exec(compile(code, where, "exec"), module.__dict__)
+    finally:
+        del sys.modules[module.__name__]
 
 
 def test_docs_have_snippets() -> None:
@@ -32,16 +40,20 @@ def test_docs_have_snippets() -> None:
 
 
 def test_cli_reference_lists_every_parameter_range() -> None:
-    """docs/cli.md's range table matches ripna_events.params.RANGES, row for row."""
+    """docs/cli.md's range tables match the ranges of the shared parameters and of every
+    law's options (by dotted name), row for row, with each default."""
     import math
 
-    from ripna_events.params import RANGES, Params
+    from ripna_events.params import default_value, option_ranges
 
     text = (ROOT / "docs" / "cli.md").read_text(encoding="utf-8")
-    rows = dict(re.findall(r"^\| `(\w+)` \| [^|]+ \| [^|]+ \| ([^|]+) \|$", text, re.M))
-    default = Params()
-    for name, (low, high, closed) in RANGES.items():
+    rows = {name: (default, bounds) for name, default, bounds in re.findall(
+        r"^\| `([\w.]+)` \| [^|]+ \| ([^|]+) \| ([^|]+) \|$", text, re.M)}
+    ranges = option_ranges()
+    assert {"ripna.lam", "sgta.q", "mvp.rpz", "vo.lookahead"} <= set(ranges)
+    for name, (low, high, closed) in ranges.items():
         top = "pi/2" if math.isclose(high, math.pi / 2) else f"{high:g}"
         want = f"{'[' if closed else '('}{low:g}, {top}{')' if name == 'epsilon' else ']'}"
-        assert rows.get(name, "").strip() == want, name
-        assert f"| `{name}` |" in text and f"| {getattr(default, name):g} |" in text
+        default, bounds = rows.get(name, ("", ""))
+        assert bounds.strip() == want, name
+        assert default.strip() == f"{default_value(name):g}", name

@@ -169,7 +169,7 @@ def test_every_conflict_onset_is_answered_in_many_encounters(reaction, n, seed, 
     (The example pinned before, 6 aircraft, seed 0, radius 14 mi, no longer fails with
     this version's engine.)
     """
-    p = Params(capture=0.1, rule=rule, reaction=reaction)
+    p = Params(capture=0.1, reaction=reaction).updated({"ripna.rule": rule})
     res = simulate(p, 0, ring_encounter(n, seed, radius=radius), "ripna", record=True)
     assert unanswered_onsets(res, p) == []
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 import contextlib
 import io
 import math
-from dataclasses import replace
+import re
 
 import pytest
 from hypothesis import assume, given, settings
@@ -35,7 +35,7 @@ from tests.baselines import (
 from tests.common import R_MIN, V
 
 P = Params()
-B = P.mvp_rpz * P.mvp_margin  # radius of the zone MVP defends
+B = P.mvp.rpz * P.mvp.margin  # radius of the zone MVP defends
 DEST = Point(100.0, 0.0)
 
 
@@ -92,7 +92,7 @@ def test_an_exact_head_on_pair_turns_right_both() -> None:
 def test_conflicts_need_a_closest_approach_ahead_within_the_lookahead() -> None:
     """A closest approach in the past, beyond the look-ahead or outside the zone is none."""
     assert mvp.velocity_change(10.0, 0.0, 0.1, 0.0, P) is None  # opening
-    assert mvp.velocity_change(10.0, 0.0, -0.1, 0.0, replace(P, mvp_lookahead=50.0)) is None
+    assert mvp.velocity_change(10.0, 0.0, -0.1, 0.0, P.updated({"mvp.lookahead": 50.0})) is None
     assert mvp.velocity_change(10.0, B + 0.01, -0.1, 0.0, P) is None
     assert mvp.velocity_change(10.0, B - 0.01, -0.1, 0.0, P) is not None
 
@@ -211,14 +211,14 @@ def test_event_and_stepped_engines_agree_as_the_step_shrinks() -> None:
 # parameters
 # ---------------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("name, value", [("mvp_rpz", 0.0), ("mvp_rpz", -1.0),
-                                         ("mvp_margin", 0.9), ("mvp_margin", math.nan),
-                                         ("mvp_lookahead", 0.0), ("mvp_lookahead", math.inf)])
+@pytest.mark.parametrize("name, value", [("mvp.rpz", 0.0), ("mvp.rpz", -1.0),
+                                         ("mvp.margin", 0.9), ("mvp.margin", math.nan),
+                                         ("mvp.lookahead", 0.0), ("mvp.lookahead", math.inf)])
 def test_bad_parameters_are_refused_by_name(name: str, value: float) -> None:
     """Out of range or not finite: a ParameterError naming the field, and exit 2 on the
     command line."""
-    with pytest.raises(ParameterError, match=name):
-        replace(P, **{name: value}).validate()
+    with pytest.raises(ParameterError, match=re.escape(name)):
+        P.updated({name: value}).validate()
     err = io.StringIO()
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
         assert main(["--law", "mvp", "--density", "2", "--window", "30",

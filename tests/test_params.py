@@ -1,16 +1,25 @@
-"""Parameter validation: every field's type, finiteness, range and the combinations."""
+"""Parameter validation: every field's and law option's type, finiteness, range and the
+combinations. Law options go by their dotted names (``sgta.q``)."""
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import re
 
 import pytest
 
-from ripna_events.params import RANGES, ParameterError, Params
+from ripna_events.params import (
+    GLOBAL_FIELDS,
+    ParameterError,
+    Params,
+    default_value,
+    option_ranges,
+)
 from ripna_events.runner import validate_run
 
 DEFAULT = Params()
+RANGES = option_ranges()
 
 
 def test_defaults_are_valid() -> None:
@@ -21,28 +30,32 @@ def test_defaults_are_valid() -> None:
 
 
 def test_every_numeric_field_has_a_range() -> None:
-    """No numeric field is left without a range."""
-    numeric = {f.name for f in dataclasses.fields(Params)
-               if type(getattr(DEFAULT, f.name)) in (int, float)}
+    """No numeric field, shared or a law's option, is left without a range."""
+    numeric = {n for n in GLOBAL_FIELDS if type(getattr(DEFAULT, n)) in (int, float)}
+    for law, block in DEFAULT.law_options:
+        numeric |= {f"{law}.{f.name}" for f in dataclasses.fields(block)
+                    if type(getattr(block, f.name)) in (int, float)}
+    assert {"sgta.q", "ripna.lam", "mvp.rpz", "vo.lookahead"} <= numeric
     assert numeric == set(RANGES)
 
 
 def _outside(name: str) -> list[float]:
     low, high, closed = RANGES[name]
-    step = 1 if isinstance(getattr(DEFAULT, name), int) else max(abs(high), 1.0) * 1e-6
+    step = 1 if isinstance(default_value(name), int) else max(abs(high), 1.0) * 1e-6
     below = low - step if closed else low
     values = [below, high + step]
-    if not isinstance(getattr(DEFAULT, name), int):
+    if not isinstance(default_value(name), int):
         values += [math.nan, math.inf, -math.inf]
     return values
 
 
 @pytest.mark.parametrize("name, value", [(n, v) for n in sorted(RANGES) for v in _outside(n)])
 def test_values_outside_a_range_are_refused_naming_the_field(name: str, value: float) -> None:
-    """Just outside its range, not finite: ParameterError naming the field."""
-    kind = type(getattr(DEFAULT, name))
-    bad = dataclasses.replace(DEFAULT, **{name: kind(value) if math.isfinite(value) else value})
-    with pytest.raises(ParameterError, match=name):
+    """Just outside its range, not finite: ParameterError naming the field (a law's
+    option by its dotted name)."""
+    kind = type(default_value(name))
+    bad = DEFAULT.updated({name: kind(value) if math.isfinite(value) else value})
+    with pytest.raises(ParameterError, match=f"^{re.escape(name)} must"):
         bad.validate()
 
 
@@ -52,7 +65,7 @@ def test_range_ends_that_are_allowed_validate(name: str) -> None:
     unless a combination check forbids them."""
     low, high, closed = RANGES[name]
     for value in ([low] if closed else []) + ([] if name == "epsilon" else [high]):
-        p = dataclasses.replace(DEFAULT, **{name: type(getattr(DEFAULT, name))(value)})
+        p = DEFAULT.updated({name: type(default_value(name))(value)})
         try:
             p.validate()
         except ParameterError as exc:  # only a combination may refuse a range end
@@ -68,15 +81,21 @@ def test_a_desired_separation_beyond_the_sensor_range_is_flown() -> None:
     ({"capture": 100.0}, "capture"),
     ({"k_gain": 5.0}, r"k_gain \* tau"),
     ({"inner_radius": 130.0}, "inner_radius"),
-    ({"sgta_options": 4}, "sgta_options"),
+    ({"sgta.options": 4}, r"sgta\.options must be an odd"),
+    ({"sgta.horizon": 1.0}, r"sgta\.horizon must not be shorter than sgta\.period"),
     ({"density": True}, "density"),
-    ({"lam": "0.5"}, "lam"),
-    ({"sgta_social": 1}, "sgta_social"),
+    ({"ripna.lam": "0.5"}, r"ripna\.lam must be a number"),
+    ({"sgta.social": 1}, r"sgta\.social must be true or false"),
+    ({"ripna.rule": "sideways"}, r"ripna\.rule must be one of paper, gradient"),
+    ({"sgta.order": "random"}, r"sgta\.order must be one of ident, all"),
+    ({"vo.reciprocal": "maybe"}, r"vo\.reciprocal must be true or false"),
+    ({"reaction": "late"}, "reaction must be one of"),
 ], ids=str)
 def test_combinations_and_types_are_refused(changes: dict, words: str) -> None:
-    """Combinations that cannot be flown and values of the wrong type are refused."""
+    """Combinations that cannot be flown and values of the wrong type are refused, the
+    message naming the field or the law's dotted option."""
     with pytest.raises(ParameterError, match=words):
-        dataclasses.replace(DEFAULT, **changes).validate()
+        DEFAULT.updated(changes).validate()
 
 
 def test_stepped_engine_dt_is_checked_before_any_run() -> None:

@@ -6,6 +6,7 @@ Units: miles, seconds, radians; headings counter-clockwise from +x, u > 0 a left
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import replace
 
 import pytest
@@ -61,13 +62,13 @@ def test_no_neighbours_flies_navigation(x: float, y: float, psi: float) -> None:
 def test_zero_caution_flies_navigation_despite_a_threat() -> None:
     """With q = 0 rejectability does not count: the command is exactly navigation."""
     own = own_at()
-    params = replace(P, sgta_q=0.0)
+    params = P.updated({"sgta.q": 0.0})
     assert sgta.decide(own, DEST, [head_on_threat()], params) == navigate(own, DEST, params)
 
 
 def test_zero_caution_selects_the_navigation_option() -> None:
     """With q = 0 the most satisficing option is the navigation command (option 0)."""
-    ev = sgta.evaluate(own_at(), DEST, [head_on_threat()], replace(P, sgta_q=0.0))
+    ev = sgta.evaluate(own_at(), DEST, [head_on_threat()], P.updated({"sgta.q": 0.0}))
     assert ev.choice == 0
 
 
@@ -85,16 +86,16 @@ def test_threat_with_nothing_to_choose_flies_navigation_for_a_period() -> None:
     """When every option is equally rejectable the aircraft navigates for one period."""
     own = own_at()
     far_ahead = Observation(1, 9.0, 0.0, math.pi, V, 0.0)
-    params = replace(P, sgta_horizon=P.sgta_period)  # no option can reach it in time
+    params = P.updated({"sgta.horizon": P.sgta.period})  # no option can reach it in time
     c = sgta.decide(own, DEST, [far_ahead], params)
     nav = navigate(own, DEST, params)
-    assert (c.u, c.mode, c.hold) == (nav.u, nav.mode, min(nav.hold, P.sgta_period))
+    assert (c.u, c.mode, c.hold) == (nav.u, nav.mode, min(nav.hold, P.sgta.period))
 
 
 def test_head_on_threat_turns_right() -> None:
     """A threat straight ahead makes the aircraft avoid with a right turn for a period."""
     c = sgta.decide(own_at(), DEST, [head_on_threat()], P)
-    assert c.u < 0.0 and c.mode == "avoid" and c.hold == P.sgta_period
+    assert c.u < 0.0 and c.mode == "avoid" and c.hold == P.sgta.period
 
 
 @pytest.mark.parametrize("offset", [-1.0, 1.0])
@@ -126,7 +127,7 @@ def test_option_rates_span_the_turn_rate_limits() -> None:
 def test_commands_stay_within_turn_rate_limits(psi: float, dist: float, bearing: float,
                                                psi_j: float, n: int) -> None:
     """Every command turns no faster than v / R_min and holds for a positive time."""
-    params = replace(P, sgta_options=n)
+    params = P.updated({"sgta.options": n})
     obs = [Observation(1, dist * math.cos(bearing), dist * math.sin(bearing), psi_j, V,
                        V / R_MIN)]
     c = sgta.decide(own_at(psi=psi), DEST, obs, params)
@@ -161,7 +162,7 @@ def test_social_round_uses_announced_turns_of_lower_idents_only() -> None:
             != sgta.evaluate(own, DEST, [low(straight)], P).p_r)
     assert (sgta.evaluate(own, DEST, [high(turning)], P).p_r
             == sgta.evaluate(own, DEST, [high(straight)], P).p_r)
-    every = replace(P, sgta_order="all")
+    every = P.with_options(sgta=replace(P.sgta, order="all"))
     assert (sgta.evaluate(own, DEST, [high(turning)], every).p_r
             != sgta.evaluate(own, DEST, [high(straight)], every).p_r)
 
@@ -173,7 +174,7 @@ def test_predicted_approach_is_within_the_chord_bound(u_frac: float, turn_frac: 
                                                       psi_j: float) -> None:
     """The chord prediction of the closest approach is within v omega dt^2 / 8 of the
     exact closest approach of the true arc-then-line path."""
-    period, m, horizon = P.sgta_period, P.sgta_chords, 120.0
+    period, m, horizon = P.sgta.period, P.sgta.chords, 120.0
     dt = period / m
     u, turn = u_frac * V / R_MIN, turn_frac * period
     ox, oy = dist * math.cos(bearing), dist * math.sin(bearing)
@@ -190,12 +191,12 @@ def test_predicted_approach_is_within_the_chord_bound(u_frac: float, turn_frac: 
 
 
 def test_new_parameters_are_validated() -> None:
-    """Bad SGTA parameter values are refused with a message naming them."""
-    for bad in ({"sgta_chords": 0}, {"sgta_power": 0.0}, {"sgta_floor": -1.0},
-                {"sgta_order": "random"}, {"sgta_right_margin": -0.1},
-                {"sgta_horizon": 1.0}):
-        with pytest.raises(ParameterError, match=next(iter(bad))):
-            replace(P, **bad).validate()
+    """Bad SGTA option values are refused with a message naming them (dotted)."""
+    for bad in ({"sgta.chords": 0}, {"sgta.power": 0.0}, {"sgta.floor": -1.0},
+                {"sgta.order": "random"}, {"sgta.right_margin": -0.1},
+                {"sgta.horizon": 1.0}):
+        with pytest.raises(ParameterError, match=re.escape(next(iter(bad)))):
+            P.updated(bad).validate()
 
 
 # ---------------------------------------------------------------------------------------

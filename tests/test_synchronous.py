@@ -52,7 +52,7 @@ def test_a_sliding_encounter_follows_the_stepped_engine_at_tau_equal_to_dt():
     tau = dt = 0.01 s the event engine takes the stepped engine's decisions, so the two
     agree to 1e-3 in every efficiency and in the minimum separation. Before the grid
     searched flat ZEM intervals tick by tick they parted by 0.005 in efficiency."""
-    p = replace(Params(capture=0.1, rule="paper"), tau=0.01, dt=0.01)
+    p = Params(capture=0.1, tau=0.01, dt=0.01).updated({"ripna.rule": "paper"})
     flights = ring_encounter(3, 48, radius=20.0)
     event = run_one(p, 0, "ripna", "event", flights)
     stepped = run_one(p, 0, "ripna", "stepped", flights)
@@ -97,7 +97,7 @@ def test_a_synchronous_event_engine_follows_the_stepped_engine_at_tau_equal_to_d
     on the grid the event engine flies the stepped engine's trajectories (to 1e-3 in
     every efficiency and in the minimum separation); with exact Dubins switches
     ("grid") it passes 0.13 mi further away."""
-    p = replace(Params(capture=0.1, rule="gradient"), tau=0.01, dt=0.01)
+    p = Params(capture=0.1, tau=0.01, dt=0.01).updated({"ripna.rule": "gradient"})
     flights = ring_encounter(4, 37, radius=20.0)
     stepped = run_one(p, 0, "ripna", "stepped", flights)
     sync = run_one(replace(p, reaction="synchronous"), 0, "ripna", "event", flights)

@@ -9,7 +9,7 @@ from __future__ import annotations
 import contextlib
 import io
 import math
-from dataclasses import replace
+import re
 
 import numpy as np
 import pytest
@@ -165,7 +165,7 @@ def test_a_free_way_navigates_and_looks_again_every_tau() -> None:
 def test_the_choice_is_the_nearest_allowed_heading() -> None:
     """The chosen heading is allowed, ends a forbidden interval, and no allowed heading is
     nearer the preferred one (with keep-right off)."""
-    params = replace(P, vo_keep_right=0.0)
+    params = P.updated({"vo.keep_right": 0.0})
     own = own_at()
     obs = [Observation(1, 9.0, 1.0, math.pi, V, 0.0), Observation(2, 7.0, -5.0, 2.0, V, 0.0)]
     ch = vo.evaluate(own, DEST, obs, params)
@@ -187,7 +187,7 @@ def test_reciprocal_takes_half_the_avoidance() -> None:
     """Head-on, each aircraft assuming the other does half turns away by less."""
     obs = [Observation(1, 9.0, 0.0, math.pi, V, 0.0)]
     full = vo.evaluate(own_at(), DEST, obs, P)
-    half = vo.evaluate(own_at(), DEST, obs, replace(P, vo_reciprocal=True))
+    half = vo.evaluate(own_at(), DEST, obs, P.updated({"vo.reciprocal": True}))
     assert 0.0 < -half.heading < -full.heading
 
 
@@ -218,7 +218,7 @@ def test_commands_stay_within_the_turn_rate(scene: Scene) -> None:
 def test_command_is_invariant_under_a_rigid_motion(scene: Scene, angle: float, dx: float,
                                                    dy: float, reciprocal: bool) -> None:
     """Rotating and moving the whole scene leaves the command unchanged."""
-    params = replace(P, vo_reciprocal=reciprocal)
+    params = P.updated({"vo.reciprocal": reciprocal})
     a, b = decide(scene, params), decide(rigid(scene, angle, dx, dy), params)
     assert (a.mode, a.avoiding, a.threat) == (b.mode, b.avoiding, b.threat)
     assert b.u == pytest.approx(a.u, abs=1e-9)
@@ -230,7 +230,7 @@ def test_command_is_invariant_under_a_rigid_motion(scene: Scene, angle: float, d
 def test_mirror_image_gives_the_mirror_command(scene: Scene, reciprocal: bool) -> None:
     """With keep-right off (the one convention that picks a side), the mirror-image scene
     gives u -> -u, away from exact ties."""
-    params = replace(P, vo_keep_right=0.0, vo_reciprocal=reciprocal)
+    params = P.updated({"vo.keep_right": 0.0, "vo.reciprocal": reciprocal})
     ch = vo.evaluate(scene.own, scene.dest, scene.observations, params)
     assume(not dead_astern(scene) and not _tied(scene, ch, params))
     a, b = decide(scene, params), decide(mirror(scene), params)
@@ -245,8 +245,8 @@ def _tied(scene: Scene, ch: vo.Choice, params: Params) -> bool:
         return False
     if ch.blocked:
         return True
-    right = vo.evaluate(*scene, replace(params, vo_keep_right=1e-6))
-    left = vo.evaluate(*scene, replace(params, vo_keep_right=-1e-6))
+    right = vo.evaluate(*scene, params.updated({"vo.keep_right": 1e-6}))
+    left = vo.evaluate(*scene, params.updated({"vo.keep_right": -1e-6}))
     return abs(wrap_angle(right.heading - left.heading)) > 1e-12
 
 
@@ -258,7 +258,7 @@ def _tied(scene: Scene, ch: vo.Choice, params: Params) -> bool:
 @pytest.mark.parametrize("name", sorted(ENCOUNTERS))
 def test_encounters_keep_the_near_miss_separation(name: str, reciprocal: bool) -> None:
     """Head-on, 90-degree crossing, overtaking: both arrive, never within 5 mi."""
-    r = fly("vo", ENCOUNTERS[name], replace(P, vo_reciprocal=reciprocal))
+    r = fly("vo", ENCOUNTERS[name], P.updated({"vo.reciprocal": reciprocal}))
     assert r.metrics.min_separation is not None and r.metrics.min_separation > P.near_miss
     assert r.metrics.near_misses == 0
     assert all(f.arrival is not None for f in r.flights)
@@ -293,14 +293,14 @@ def test_event_and_stepped_engines_agree_as_the_step_shrinks() -> None:
 # parameters
 # ---------------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("name, value", [("vo_lookahead", 0.0), ("vo_lookahead", math.nan),
-                                         ("vo_keep_right", -0.1), ("vo_keep_right", 4.0),
-                                         ("vo_reciprocal", "maybe")])
+@pytest.mark.parametrize("name, value", [("vo.lookahead", 0.0), ("vo.lookahead", math.nan),
+                                         ("vo.keep_right", -0.1), ("vo.keep_right", 4.0),
+                                         ("vo.reciprocal", "maybe")])
 def test_bad_parameters_are_refused_by_name(name: str, value: object) -> None:
     """Out of range, not finite or not a switch: a ParameterError naming the field, and
     exit 2 on the command line."""
-    with pytest.raises(ParameterError, match=name):
-        replace(P, **{name: value}).validate()
+    with pytest.raises(ParameterError, match=re.escape(name)):
+        P.updated({name: value}).validate()
     err = io.StringIO()
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
         assert main(["--law", "vo", "--density", "2", "--window", "30",

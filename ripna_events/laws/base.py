@@ -10,7 +10,7 @@ from collections.abc import Callable, Sequence
 from typing import Literal, NamedTuple
 
 from ..geometry.segments import Point
-from ..params import Params
+from ..params import LawOptions, Params
 
 
 class Own(NamedTuple):
@@ -80,6 +80,10 @@ class LawSpec(NamedTuple):
     ``new`` whose conflict with ``own`` begins can change the command of ``own`` while it
     avoids ``current`` (Command.threat). Without it the engine asks the law again at
     every conflict onset of an avoiding aircraft.
+
+    options: the law's options block (a frozen :class:`ripna_events.params.LawOptions`
+    dataclass), which every Params then carries as ``params.<name>``; None for a law
+    without options.
     """
 
     name: str
@@ -87,3 +91,4 @@ class LawSpec(NamedTuple):
     trigger: Trigger
     uses_neighbours: bool
     preempts: Preempt | None = None
+    options: type[LawOptions] | None = None

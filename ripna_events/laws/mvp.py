@@ -4,7 +4,7 @@ speed. Units: miles, seconds, radians; headings CCW from +x, u > 0 a left turn.
 For each observed neighbour j: r = p_j - p_i and w = v_j - v_i, and by straight-line
 extrapolation the time of closest approach t_c = -(r.w)/(w.w) and the neighbour's
 position relative to the aircraft there, d = r + w t_c. The zone defended has radius
-b = ``mvp_rpz`` * ``mvp_margin``. The pair is in conflict when 0 < t_c <= ``mvp_lookahead``
+b = ``rpz`` * ``margin``. The pair is in conflict when 0 < t_c <= ``lookahead``
 and |d| < b. Each conflict asks for a velocity change away from the neighbour's position
 at the closest approach,
 
@@ -16,24 +16,40 @@ without which the new relative track would cut the zone instead of touching it. 
 changes of all conflicts are summed, and the aircraft turns toward the heading of
 v_i + sum dv_j at the tail's saturated proportional rate (:func:`navigation.steer`),
 keeping its speed; the command is held for tau. With no conflict it navigates (the
-Dubins path), re-asked every tau while it has neighbours. docs/model.md gives every
-choice and where this departs from the original.
+Dubins path), re-asked every tau while it has neighbours. The options are those of
+``params.mvp`` (:class:`MvpOptions`); docs/model.md gives every choice and where this
+departs from the original.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import NamedTuple
+from dataclasses import dataclass
+from typing import NamedTuple, cast
 
 from ..geometry.segments import Point
 from ..geometry.zem import relative_state
-from ..params import Params
+from ..params import LawOptions, Params
 from .base import Command, LawSpec, Observation, Own
 from .navigation import navigate, steer
 
 HEAD_ON = 1e-3  # relative to b: a closest approach nearer than this counts as head-on
 STILL = 1e-9  # relative to V: a wanted velocity shorter than this has no direction
+
+
+@dataclass(frozen=True, slots=True)
+class MvpOptions(LawOptions):
+    """MVP's options (``params.mvp``)."""
+
+    rpz: float = 5.0  # mi, protected-zone radius (the near-miss separation)
+    margin: float = 1.05  # -, resolution factor: the zone defended is rpz * margin
+    lookahead: float = 300.0  # s, a conflict's closest approach must come within this
+
+    RANGES = {"rpz": (0.0, 1000.0, False),
+              "margin": (1.0, 10.0, True),  # below 1 would defend less than the zone
+              "lookahead": (0.0, 1e5, False)}
+    FLAT_PREFIX = "mvp_"
 
 
 class Resolution(NamedTuple):
@@ -59,10 +75,11 @@ def velocity_change(rx: float, ry: float, wx: float, wy: float,
     ww = wx * wx + wy * wy
     if ww <= params.w_floor * params.w_floor:
         return None  # no relative motion: no closest approach ahead
+    opts = cast(MvpOptions, params.mvp)
     t_c = -(rx * wx + ry * wy) / ww
-    if not 0.0 < t_c <= params.mvp_lookahead:
+    if not 0.0 < t_c <= opts.lookahead:
         return None
-    b = params.mvp_rpz * params.mvp_margin
+    b = opts.rpz * opts.margin
     dx, dy = rx + wx * t_c, ry + wy * t_c
     miss = math.hypot(dx, dy)
     if miss >= b:
@@ -129,4 +146,4 @@ def decide(own: Own, dest: Point, observations: Sequence[Observation],
     return Command(u, params.tau, "avoid", avoiding=True, threat=res.threat)
 
 
-SPEC = LawSpec("mvp", decide, "sensor", True)
+SPEC = LawSpec("mvp", decide, "sensor", True, options=MvpOptions)

@@ -10,18 +10,24 @@ Turn direction, with the LOS rate theta_dot = (r x w) / |r|^2 (eq. 4):
 - rule "paper": u = -sign(theta_dot) V / R; a right turn when theta_dot = 0;
 - rule "gradient": sign(u) = -sign(theta_dot) sign(r . d_i), d_i the own heading; it
   differs from "paper" only when the threat is behind the beam.
+
+Its options are ``params.ripna`` (:class:`RipnaOptions`: ``rule`` and ``lam``); R_des,
+R_sen and the numerical edges of the conflict predicate are shared parameters, because
+the event engine's conflict events use them too.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import cast
 
 import cython
 
 from ..geometry.segments import Point
 from ..geometry.zem import Prediction
-from ..params import Params
+from ..params import LawOptions, Params
 from .base import Command, LawSpec, Observation, Own
 from .navigation import navigate
 
@@ -29,6 +35,21 @@ if cython.compiled:  # the same functions, called at C level
     from cython.cimports.ripna_events.geometry.zem import in_conflict, predict, relative_state
 else:
     from ..geometry.zem import in_conflict, predict, relative_state
+
+
+RULES = ("paper", "gradient")
+
+
+@dataclass(frozen=True, slots=True)
+class RipnaOptions(LawOptions):
+    """RIPNA's options (``params.ripna``)."""
+
+    rule: str = "paper"  # turn-direction rule: "paper" or "gradient"
+    lam: float = 0.5  # -, lambda of eq. (5)
+
+    RANGES = {"lam": (0.0, 10.0, True)}  # keeps the avoidance radius below e^10 R_min
+    CHOICES = {"rule": RULES}
+    FLAT_PREFIX = ""  # the flat names were "rule" and "lam"
 
 
 @cython.ccall  # compiled: called at C level within this module (and plain Python otherwise)
@@ -106,10 +127,11 @@ def decide(own: Own, dest: Point, observations: Sequence[Observation],
     if found is None:
         return navigate(own, dest, params)
     obs, pred = found
-    radius = own.r_min * math.exp(params.lam * pred.zem / params.r_des)
-    sense = turn_sense(own, obs, pred.los_rate, params.rule)
+    opts = cast(RipnaOptions, params.ripna)
+    radius = own.r_min * math.exp(opts.lam * pred.zem / params.r_des)
+    sense = turn_sense(own, obs, pred.los_rate, opts.rule)
     return Command(sense * own.v / radius, params.tau, "avoid", avoiding=True,
                    threat=obs.ident)
 
 
-SPEC = LawSpec("ripna", decide, "conflict", True, preempts)
+SPEC = LawSpec("ripna", decide, "conflict", True, preempts, RipnaOptions)

@@ -1,32 +1,33 @@
 """SGTA, the satisficing baseline: a reconstruction of Archibald et al. (2008), simplified.
 
 The paper gives no formulas; this follows Stirling's satisficing decision theory and is
-documented as a reconstruction in docs/sgta.md. Units: miles, seconds, radians.
+documented as a reconstruction in docs/sgta.md. Units: miles, seconds, radians. The
+options named below are those of ``params.sgta`` (:class:`SgtaOptions`).
 
 Threats: the neighbours in conflict by RIPNA's predicate (straight-line ZEM < r_des with
 t_go > 0). With none the aircraft flies its navigation command. Otherwise it weighs these
-options: n = ``sgta_options`` turn rates evenly spread over [-omega_max, omega_max], each
-held for the decision period T = ``sgta_period`` and then flown straight, and the
+options: n = ``options`` turn rates evenly spread over [-omega_max, omega_max], each
+held for the decision period T = ``period`` and then flown straight, and the
 navigation command itself (held for its own hold, at most T, then straight).
 
 - selectability: the progress g(u) = L0 - L(u) along the shortest path, L0 the Dubins
   length to the destination now and L(u) after the period (g = V T for the navigation
   command, which flies that path); p_S = g / sum g;
 - rejectability: d_j(u) the predicted closest approach to threat j within the horizon
-  H = ``sgta_horizon`` (the threat straight, or in the social round on its announced
+  H = ``horizon`` (the threat straight, or in the social round on its announced
   turn rate for T, then straight); rho(u) = sum_j max(0, 1 - d_j(u)/r_des)^p with
-  p = ``sgta_power``; e(u) = f + rho(u) - min rho with the floor f = ``sgta_floor``;
+  p = ``power``; e(u) = f + rho(u) - min rho with the floor f = ``floor``;
   p_R = e / sum e;
-- the satisficing set S_q = {u : p_S(u) >= q p_R(u)} (q = ``sgta_q``) and the choice
+- the satisficing set S_q = {u : p_S(u) >= q p_R(u)} (q = ``q``) and the choice
   argmax over S_q of p_S - q p_R; ties go to the navigation command, then to the option
   nearest it, then to the right; an avoiding left turn gives way to the best right turn
-  whose score is within ``sgta_right_margin`` of it.
+  whose score is within ``right_margin`` of it.
 
 Holds: an avoiding option for T; navigation for min(its hold, T) after a deliberation and
 for min(its hold, tau) while neighbours are sensed but none is a threat, so that a conflict
 onset is seen within tau; with no neighbours (or q = 0) exactly ``navigate``.
 
-The approach prediction replaces each turning piece by ``sgta_chords`` chords per period,
+The approach prediction replaces each turning piece by ``chords`` chords per period,
 so d_j(u) is within v omega T^2 / (8 m^2) per turning path of the exact value.
 """
 
@@ -34,12 +35,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import NamedTuple
+from dataclasses import dataclass
+from typing import NamedTuple, cast
 
 from ..geometry import dubins
 from ..geometry.segments import Point
 from ..geometry.zem import in_conflict, relative_state
-from ..params import Params
+from ..params import LawOptions, ParameterError, Params
 from .base import Command, LawSpec, Observation, Own
 from .navigation import navigate
 
@@ -47,6 +49,41 @@ TIE_TOL = 1e-12  # scores this close count as tied, so mirror-image encounters s
 SAME_RATE = 1e-12  # relative: a grid rate this close to the navigation rate is no new option
 
 Path = tuple[list[float], list[float], float, float]  # knot xs, ys (mi); end velocity (mi/s)
+
+ORDERS = ("ident", "all")
+
+
+@dataclass(frozen=True, slots=True)
+class SgtaOptions(LawOptions):
+    """SGTA's options (``params.sgta``); docs/sgta.md gives each one's meaning."""
+
+    q: float = 1.0  # index of caution
+    options: int = 5  # heading-rate options, evenly spread over [-omega_max, omega_max]
+    period: float = 5.0  # s, decision period
+    horizon: float = 600.0  # s, look-ahead of the closest-approach prediction
+    social: bool = True  # second round with neighbours' announced choices
+    power: float = 1.0  # -, exponent of the separation shortfall in rejectability
+    chords: int = 2  # chords per decision period in the closest-approach prediction
+    floor: float = 0.001  # -, background rejectability added to every option
+    order: str = "ident"  # whose announced choices count: "ident" (lower ids) or "all"
+    right_margin: float = 0.05  # -, a right turn this close to the best score wins
+    conflict_gate: bool = True  # deliberate only about neighbours in RIPNA's conflict
+
+    RANGES = {"q": (0.0, 1000.0, True), "options": (3, 101, True),
+              "period": (0.0, 600.0, False), "horizon": (0.0, 1e5, False),
+              "power": (0.0, 10.0, False), "chords": (1, 100, True),
+              "floor": (0.0, 1.0, True), "right_margin": (0.0, 1.0, True)}
+    CHOICES = {"order": ORDERS}
+    FLAT_PREFIX = "sgta_"
+
+    def check(self, law: str) -> None:
+        """The option count is odd (so that flying straight is an option), and the
+        horizon holds at least one period."""
+        if self.options % 2 == 0:
+            raise ParameterError(
+                f"{law}.options must be an odd whole number >= 3, got {self.options!r}")
+        if self.horizon < self.period:
+            raise ParameterError(f"{law}.horizon must not be shorter than {law}.period")
 
 
 class Approach(NamedTuple):
@@ -85,8 +122,8 @@ def option_rates(omega_max: float, n: int) -> tuple[float, ...]:
 def threats(own: Own, observations: Sequence[Observation],
             params: Params) -> list[Observation]:
     """The observed neighbours SGTA deliberates about: those in conflict by RIPNA's
-    predicate (ZEM < r_des, t_go > 0), or all of them when ``sgta_conflict_gate`` is off."""
-    if not params.sgta_conflict_gate:
+    predicate (ZEM < r_des, t_go > 0), or all of them when ``conflict_gate`` is off."""
+    if not cast(SgtaOptions, params.sgta).conflict_gate:
         return list(observations)
     return [o for o in observations
             if in_conflict(*relative_state(own.x, own.y, own.psi, own.v, o.x, o.y, o.psi, o.v),
@@ -182,14 +219,15 @@ def evaluate(own: Own, dest: Point, observations: Sequence[Observation],
 
 def _deliberate(own: Own, dest: Point, found: Sequence[Observation], params: Params,
                 nav: Command) -> Evaluation:
-    period = params.sgta_period
-    m = params.sgta_chords
+    opts = cast(SgtaOptions, params.sgta)
+    period = opts.period
+    m = opts.chords
     dt = period / m
-    tail = params.sgta_horizon - period
+    tail = opts.horizon - period
     omega = own.omega_max
     rates = [nav.u]
     turns = [min(nav.hold, period)]
-    for u in option_rates(omega, params.sgta_options):
+    for u in option_rates(omega, opts.options):
         if abs(u - nav.u) <= SAME_RATE * omega and nav.hold >= period:
             continue  # the navigation command already is this option
         rates.append(u)
@@ -212,10 +250,10 @@ def _deliberate(own: Own, dest: Point, found: Sequence[Observation], params: Par
 
     # rejectability: separation shortfall below r_des, the option-independent part removed
     r_des = params.r_des
-    power = params.sgta_power
+    power = opts.power
     rho = [0.0] * n
     for o in found:
-        social = params.sgta_social and (params.sgta_order == "all" or o.ident < own.ident)
+        social = opts.social and (opts.order == "all" or o.ident < own.ident)
         theirs = predicted_path(o.x, o.y, o.psi, o.v, o.u if social else 0.0, period, dt,
                                 m)[0]
         for i in range(n):
@@ -224,12 +262,12 @@ def _deliberate(own: Own, dest: Point, found: Sequence[Observation], params: Par
                 rho[i] += (1.0 - d / r_des) ** power
     low = min(rho)
     rejectable = max(rho) > low
-    excess = [params.sgta_floor + r - low for r in rho]
+    excess = [opts.floor + r - low for r in rho]
     total = sum(excess)
     p_r = tuple(e / total for e in excess) if total > 0.0 else (1.0 / n,) * n
 
     # the satisficing set and the most satisficing option in it
-    q = params.sgta_q
+    q = opts.q
     score = [p_s[i] - q * p_r[i] for i in range(n)]
     satisficing = tuple(p_s[i] >= q * p_r[i] for i in range(n))
     pool = [i for i in range(n) if satisficing[i]] or list(range(n))
@@ -243,7 +281,7 @@ def _deliberate(own: Own, dest: Point, found: Sequence[Observation], params: Par
     if choice != 0 and rates[choice] > 0.0:
         # keep right: without a convention two aircraft in a mirror-image encounter both
         # turn away from each other and end up flying side by side
-        floor = score[choice] - params.sgta_right_margin - TIE_TOL
+        floor = score[choice] - opts.right_margin - TIE_TOL
         right = [i for i in pool if rates[i] < 0.0 and score[i] >= floor]
         if right:
             choice = preferred(right)
@@ -263,16 +301,17 @@ def decide(own: Own, dest: Point, observations: Sequence[Observation],
     (True, 5.0, 'avoid')
     """
     nav = navigate(own, dest, params)
-    if not observations or params.sgta_q == 0.0:
+    opts = cast(SgtaOptions, params.sgta)
+    if not observations or opts.q == 0.0:
         return nav
     found = threats(own, observations, params)
     if not found:  # neighbours but no threat: watch for a conflict onset every tau
         return Command(nav.u, min(nav.hold, params.tau), nav.mode)
     ev = _deliberate(own, dest, found, params, nav)
     if ev.rejectable and ev.choice != 0:
-        return Command(ev.rates[ev.choice], params.sgta_period, "avoid", commit=True,
+        return Command(ev.rates[ev.choice], opts.period, "avoid", commit=True,
                        avoiding=True)
-    return Command(nav.u, min(nav.hold, params.sgta_period), nav.mode)
+    return Command(nav.u, min(nav.hold, opts.period), nav.mode)
 
 
-SPEC = LawSpec("sgta", decide, "sensor", True)
+SPEC = LawSpec("sgta", decide, "sensor", True, options=SgtaOptions)

@@ -3,7 +3,7 @@ Units: miles, seconds, radians; headings CCW from +x, u > 0 a left turn.
 
 Every observed neighbour j (position p_j, velocity v_j, assumed straight) and R = r_des
 forbid the headings theta whose velocity V e(theta), held straight, brings j within R
-before the look-ahead T = ``vo_lookahead``. With r = p_j - p_i and the relative velocity
+before the look-ahead T = ``lookahead``. With r = p_j - p_i and the relative velocity
 u = V e(theta) - v_j at which the aircraft approaches j, that is: the relative track
 r - u t enters the disc |.| < R at a time t_in(u) < T. The set of such u is the collision
 cone of apex 0 and half-angle asin(R/|r|) about r, truncated by the disc of centre r/T
@@ -13,7 +13,7 @@ circle, two circles); between consecutive meeting points a heading is either for
 or not throughout, which one point of each arc decides. Already within R, the forbidden
 headings are those that close the range (u.r > 0), bounded by the line u.r = 0.
 
-With ``vo_reciprocal`` the aircraft takes half the avoidance, as in reciprocal velocity
+With ``reciprocal`` the aircraft takes half the avoidance, as in reciprocal velocity
 obstacles: theta is forbidden when 2 V e(theta) - v_i - v_j lies in j's obstacle (the
 circle of centre -(v_i + v_j) and radius 2V).
 
@@ -23,16 +23,18 @@ Otherwise it turns toward the allowed heading nearest it (ties: the right one) a
 tail's saturated proportional rate, the way round that does not sweep through the
 preferred heading, held for tau. When every heading is forbidden it
 turns toward the one that puts the first loss of separation latest (docs/model.md).
+The options are those of ``params.vo`` (:class:`VoOptions`).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import NamedTuple
+from dataclasses import dataclass
+from typing import NamedTuple, cast
 
 from ..geometry.segments import Point, wrap_angle
-from ..params import Params
+from ..params import LawOptions, Params
 from .base import Command, LawSpec, Observation, Own
 from .navigation import navigate
 
@@ -41,6 +43,18 @@ TIE_TOL = 1e-9  # rad: interval ends this close to equally far from the preferre
 FALLBACK_HEADINGS = 72  # headings 5 deg apart from the preferred one, tried when all are blocked
 
 Interval = tuple[float, float]  # headings (rad), from start CCW to end > start; start in [-pi, pi]
+
+
+@dataclass(frozen=True, slots=True)
+class VoOptions(LawOptions):
+    """VO's options (``params.vo``)."""
+
+    lookahead: float = 120.0  # s, truncation of the collision cones
+    reciprocal: bool = False  # take half the avoidance (reciprocal velocity obstacles)
+    keep_right: float = 0.5  # rad: the right way out wins unless the left is this much nearer
+
+    RANGES = {"lookahead": (0.0, 1e5, False), "keep_right": (0.0, math.pi, True)}
+    FLAT_PREFIX = "vo_"
 
 
 class Choice(NamedTuple):
@@ -159,11 +173,12 @@ def _circle_of(own: Own, o: Observation, reciprocal: bool) -> tuple[float, float
 def obstacles(own: Own, observations: Sequence[Observation],
               params: Params) -> list[tuple[int, list[Interval]]]:
     """Every neighbour's forbidden heading intervals (rad), with its id."""
+    opts = cast(VoOptions, params.vo)
     out = []
     for o in observations:
-        cx, cy, rho = _circle_of(own, o, params.vo_reciprocal)
+        cx, cy, rho = _circle_of(own, o, opts.reciprocal)
         ivs = forbidden_intervals(o.x - own.x, o.y - own.y, cx, cy, rho, params.r_des,
-                                  params.vo_lookahead)
+                                  opts.lookahead)
         if ivs:
             out.append((o.ident, ivs))
     return out
@@ -199,9 +214,10 @@ def _loss_time(own: Own, heading: float, observations: Sequence[Observation],
                params: Params) -> float:
     """The earliest time to loss of R_des over all neighbours flying ``heading`` (s)."""
     ex, ey = math.cos(heading), math.sin(heading)
+    reciprocal = cast(VoOptions, params.vo).reciprocal
     worst = math.inf
     for o in observations:
-        cx, cy, rho = _circle_of(own, o, params.vo_reciprocal)
+        cx, cy, rho = _circle_of(own, o, reciprocal)
         worst = min(worst, time_to_loss(o.x - own.x, o.y - own.y, cx + rho * ex, cy + rho * ey,
                                         params.r_des))
     return worst
@@ -256,7 +272,8 @@ def evaluate(own: Own, dest: Point, observations: Sequence[Observation],
         low = merged[-1][0] - TWO_PI  # the piece goes on across the back
     if high >= math.pi and k != 0 and merged[0][0] <= -math.pi:
         high = merged[0][1] + TWO_PI
-    offset = low if -low <= high + params.vo_keep_right + TIE_TOL else high  # keep right
+    keep_right = cast(VoOptions, params.vo).keep_right
+    offset = low if -low <= high + keep_right + TIE_TOL else high  # keep right
     return Choice(preferred, True, wrap_angle(preferred + offset), threat, False)
 
 
@@ -295,4 +312,4 @@ def turn_rate(own: Own, ch: Choice, params: Params) -> float:
     return max(-omega, min(omega, params.k_gain * err))
 
 
-SPEC = LawSpec("vo", decide, "sensor", True)
+SPEC = LawSpec("vo", decide, "sensor", True, options=VoOptions)
