@@ -18,10 +18,10 @@ navigation command itself (held for its own hold, at most T, then straight).
   turn rate for T, then straight); rho(u) = sum_j max(0, 1 - d_j(u)/r_des)^p with
   p = ``power``; e(u) = f + rho(u) - min rho with the floor f = ``floor``;
   p_R = e / sum e;
-- the satisficing set S_q = {u : p_S(u) >= q p_R(u)} (q = ``q``) and the choice
-  argmax over S_q of p_S - q p_R; ties go to the navigation command, then to the option
-  nearest it, then to the right; an avoiding left turn gives way to the best right turn
-  whose score is within ``right_margin`` of it.
+- the satisficing set S_q = {u : p_S(u) >= q p_R(u)} (q = ``q``, the index of caution)
+  and the choice argmax over S_q of p_S - q p_R; ties go to the navigation command, then
+  to the option nearest it, then to the right; an avoiding left turn gives way to the
+  best right turn whose score is within ``right_margin`` of it.
 
 Holds: an avoiding option for T; navigation for min(its hold, T) after a deliberation and
 for min(its hold, tau) while neighbours are sensed but none is a threat, so that a conflict
