@@ -15,7 +15,6 @@ import json
 import sys
 import time
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import replace
 from pathlib import Path
 from typing import IO, Any
 
@@ -238,7 +237,7 @@ class CellRunner:
         """Every seed of column ``config`` at ``params`` (its overrides applied), as the
         rows read back from runs.jsonl, fresh or kept alike; ``tag`` names the cell."""
         label, law, over = self.configs[config]
-        p = replace(params, **over)
+        p = params.updated(over)
         record = {**p.to_dict(), "law": law}
         plan = resume_plan(self.store.rows, record, self.seeds, ignore=(),
                            belongs=lambda r: r.get("cell") == tag and r.get("config") == config)

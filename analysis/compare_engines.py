@@ -42,9 +42,10 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import replace
 from functools import partial
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 from ripna_events.engines import RunResult
+from ripna_events.laws.ripna import RipnaOptions
 from ripna_events.metrics import estimate
 from ripna_events.params import Params
 from ripna_events.replay import compare_incidents, exact_incidents
@@ -444,7 +445,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     summaries = summarize(rows)
     match = match_table(rows, summaries, ns.densities, ns.taus, ns.dts, METRICS)
 
-    header = (f"RIPNA (rule {Params().rule}), event engine tau {', '.join(map(str, ns.taus))} s "
+    rule = cast(RipnaOptions, Params().ripna).rule
+    header = (f"RIPNA (rule {rule}), event engine tau {', '.join(map(str, ns.taus))} s "
               f"vs stepped engine dt {', '.join(map(str, ns.dts))} s; densities "
               f"{', '.join(map(str, ns.densities))}; window {ns.window:g} s; seeds "
               f"{seeds[0]}..{seeds[-1]} ({len(seeds)} per configuration); other "

@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import Any
 
 from ripna_events import Params, RunResult, estimate
+from ripna_events.params import flatten
 from ripna_events.report import fixed, interval
 from ripna_events.store import StoreError
 
@@ -46,11 +47,11 @@ from ._report import (
 )
 from .reproduce_paper import PAPER_T1, paper_pair
 
-# (label, law, overrides) of every column
+# (label, law, overrides by parameter name, as Params.updated takes them) of every column
 CONFIGS: dict[str, tuple[str, str, dict[str, Any]]] = {
     "none": ("no avoidance", "none", {}),
-    "ripna": ("RIPNA (paper rule)", "ripna", {"rule": "paper"}),
-    "ripna-gradient": ("RIPNA (gradient rule)", "ripna", {"rule": "gradient"}),
+    "ripna": ("RIPNA (paper rule)", "ripna", {"ripna.rule": "paper"}),
+    "ripna-gradient": ("RIPNA (gradient rule)", "ripna", {"ripna.rule": "gradient"}),
     "sgta": ("SGTA", "sgta", {}),
     "mvp": ("MVP", "mvp", {}),
     "vo": ("VO", "vo", {}),
@@ -96,12 +97,12 @@ def write_outputs(out: Path, cells: dict[tuple[int, str], list[RunResult]], seed
                        f"Guidance laws on the random-flights test case, event engine, {seeds} "
                        "seeds per cell (the same for every law), mean [95 % interval]",
                        header, rows)
-    defaults = base.to_dict()
+    defaults = flatten(base.to_dict())  # law options by their dotted names
     runs = []
     for (n, config), res in cells.items():
         _, law, over = CONFIGS[config]
-        changed = {k: v for k, v in replace(base, density=n, **over).to_dict().items()
-                   if v != defaults[k]}
+        cell = flatten(base.updated({"density": n, **over}).to_dict())
+        changed = {k: v for k, v in cell.items() if v != defaults[k]}
         runs += [[config, law, n, r.seed, *[value(r, k) for k, _, _ in COLUMNS], r.wall_s,
                   json.dumps(changed, sort_keys=True)] for r in res]
     write_csv(out / "runs.csv", ["config", "law", "density", "seed",
