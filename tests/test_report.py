@@ -264,7 +264,7 @@ def test_value_reads_metrics_and_result_fields():
     assert rep.estimate_of([r], "min_separation").mean is None
 
 
-CONFIGS = {"ripna": ("RIPNA", "ripna", {"rule": "paper"}), "none": ("none", "none", {})}
+CONFIGS = {"ripna": ("RIPNA", "ripna", {"ripna.rule": "paper"}), "none": ("none", "none", {})}
 
 
 def test_cell_runner_keeps_stored_runs_when_resuming(tmp_path: Path):
@@ -278,14 +278,14 @@ def test_cell_runner_keeps_stored_runs_when_resuming(tmp_path: Path):
         first.close()
     assert [r.seed for r in fresh] == [0, 1]
     rows = [json.loads(line) for line in (tmp_path / "runs.jsonl").read_text().splitlines()]
-    assert [(r["cell"], r["config"], r["params"]["rule"]) for r in rows] == [
+    assert [(r["cell"], r["config"], r["params"]["ripna"]["rule"]) for r in rows] == [
         ("N=2", "ripna", "paper")] * 2
     again = rep.CellRunner([0, 1], 1, tmp_path, True, True, "test", CONFIGS)
     try:
         kept = again.cell("N=2", "ripna", params)
         assert len(again.store.rows) == 2
         with pytest.raises(StoreError, match="lam"):
-            again.cell("N=2", "ripna", rp.Params(density=2, window=60.0, lam=0.75))
+            again.cell("N=2", "ripna", rp.Params(density=2, window=60.0).updated({"ripna.lam": 0.75}))
     finally:
         again.close()
     assert [r.to_dict() for r in kept] == [r.to_dict() for r in fresh]
