@@ -25,10 +25,12 @@ from setuptools.command.build_ext import build_ext
 
 def _core() -> ModuleType:
     """ripna_events/core.py, which lists the compiled modules (loaded on its own: the
-    package's dependencies need not be installed yet)."""
+    package's dependencies need not be installed yet).
+    """
     spec = importlib.util.spec_from_file_location(
         "_ripna_events_core", Path(__file__).parent / "ripna_events" / "core.py")
-    assert spec is not None and spec.loader is not None
+    assert spec is not None
+    assert spec.loader is not None
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module

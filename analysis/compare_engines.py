@@ -121,7 +121,8 @@ def _row(res: Any, density: int, engine: str, setting: float) -> dict[str, Any]:
 
 def _stepped_job(args: tuple[Params, int, bool]) -> tuple[Any, dict[str, Any]]:
     """One stepped run, recorded, and (optionally) its sampled incidents against the exact
-    incidents of its own trajectories. The chains stay in the worker."""
+    incidents of its own trajectories. The chains stay in the worker.
+    """
     params, seed, replay = args
     res = run_one(params, seed, LAW, "stepped", record=True)
     extra: dict[str, Any] = {}
@@ -219,7 +220,8 @@ def _group(rows: Sequence[dict[str, Any]]) -> dict[tuple[int, str, float], list[
 
 def summarize(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     """One summary per (density, engine, setting): mean and 95 % interval of each metric,
-    mean wall and CPU seconds per run, and replay totals for stepped runs."""
+    mean wall and CPU seconds per run, and replay totals for stepped runs.
+    """
     out = []
     for (d, engine, setting), group in sorted(_group(rows).items()):
         s: dict[str, Any] = {"density": d, "engine": engine, "setting": setting,
@@ -278,7 +280,8 @@ def match_table(rows: Sequence[dict[str, Any]], summaries: Sequence[dict[str, An
                 densities: Sequence[int], taus: Sequence[float],
                 dts: Sequence[float]) -> dict[str, Any]:
     """For every tau and dt, whether they match at each density (both definitions), the
-    dt each definition needs, and the equal-accuracy cost ratio."""
+    dt each definition needs, and the equal-accuracy cost ratio.
+    """
     groups = _group(rows)
     summ = {(s["density"], s["engine"], s["setting"]): s for s in summaries}
     out: dict[str, Any] = {}
@@ -406,7 +409,8 @@ def match_markdown(match: dict[str, Any], densities: Sequence[int]) -> str:
 def metric_markdown(match: dict[str, Any], summaries: Sequence[dict[str, Any]],
                     densities: Sequence[int]) -> str:
     """Metric by metric (interval definition): the dt needed for each tau, its CPU ratio,
-    and every (tau, dt, density) at which a metric fails."""
+    and every (tau, dt, density) at which a metric fails.
+    """
     taus = list(match)
     lines = ["\n\ninterval match metric by metric: the largest dt at and below which every "
              "tested dt matches at every density (CPU ratio stepped/event at that dt, per "
@@ -454,7 +458,8 @@ def write_csv(path: Path, summaries: Sequence[dict[str, Any]], seeds: Sequence[i
 
 def plot(path: Path, summaries: Sequence[dict[str, Any]]) -> bool:
     """Each metric against tau (event) and dt (stepped), per density; False without
-    matplotlib."""
+    matplotlib.
+    """
     try:
         import matplotlib
 

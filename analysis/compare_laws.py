@@ -82,7 +82,8 @@ def _paper(n: int, config: str) -> tuple[str, str]:
 
 class Runner:
     """Runs each (density, law) cell, writing every run to ``runs.jsonl`` as it finishes;
-    resuming, the runs already there are kept."""
+    resuming, the runs already there are kept.
+    """
 
     def __init__(self, seeds: Sequence[int], workers: int | None, out: Path, quiet: bool,
                  resume: bool):

@@ -65,7 +65,8 @@ def encounter_cases(count: int, first: int = 0) -> list[tuple[int, int, str]]:
 def fly(n: int, seed: int, rule: str, engine: str, step: float,
         radius: float = RADIUS, reaction: str = "grid") -> dict[str, Any]:
     """One encounter flown by ``engine`` with step (stepped: dt, event: tau) ``step`` s;
-    ``reaction`` is the event engine's (Params.reaction)."""
+    ``reaction`` is the event engine's (Params.reaction).
+    """
     params = replace(Params(capture=CAPTURE, rule=rule, reaction=reaction), dt=step, tau=step)
     res = run_one(params, 0, "ripna", engine, ring_encounter(n, seed, radius=radius))
     return {"min_separation": res.metrics.min_separation,
@@ -113,7 +114,8 @@ def compare_case(case: tuple[int, int, str], radius: float = RADIUS,
 
     ``stepped``, a row of an earlier run on the same case, gives the stepped answers
     ("coarse", "fine", and "check" when it has one at ``check_dt``) instead of flying
-    them again; the row records that."""
+    them again; the row records that.
+    """
     n, seed, rule = case
     if stepped is None:
         coarse = fly(n, seed, rule, "stepped", COARSE_DT, radius)
@@ -230,7 +232,8 @@ def summary(rows: Sequence[dict[str, Any]]) -> str:
 def ladder(cases: Sequence[tuple[int, int, str]], dts: Sequence[float], taus: Sequence[float],
            radius: float = RADIUS) -> str:
     """Minimum separation (mi) of each case over steps ``dts`` (stepped engine) and periods
-    ``taus`` (event engine, both reactions)."""
+    ``taus`` (event engine, both reactions).
+    """
     head = ([f"stepped dt {d:g}" for d in dts] + [f"grid tau {t:g}" for t in taus]
             + [f"onset tau {t:g}" for t in taus])
     lines = ["| aircraft | seed | rule | " + " | ".join(head) + " |",

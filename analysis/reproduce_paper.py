@@ -51,7 +51,8 @@ CONFIGS = {
 
 class Runner:
     """Runs cells, writes every run to ``runs.jsonl`` as it finishes, and (resuming)
-    reuses the runs already there."""
+    reuses the runs already there.
+    """
 
     def __init__(self, seeds: Sequence[int], workers: int | None, out: Path, quiet: bool,
                  resume: bool = False):
@@ -129,7 +130,8 @@ def _write(out: Path, name: str, header: Sequence[str], rows: Sequence[Sequence[
 def _paper_pair(values: tuple[float, float, float, float] | None,
                 config: str) -> tuple[str, str]:
     """The paper's (near misses, efficiency %) for a column, from (SGTA nm, RIPNA nm,
-    SGTA eff, RIPNA eff); "-" where the paper has no such column."""
+    SGTA eff, RIPNA eff); "-" where the paper has no such column.
+    """
     if values is None:
         return "-", "-"
     if config.startswith("ripna"):

@@ -91,7 +91,8 @@ class _TimedEngine(EventEngine):
 
 class _CountingEngine(_TimedEngine):
     """The timed engine, also counting at each broad phase inside the window the airborne
-    aircraft, the pairs it tracks and the pairs within sensor range."""
+    aircraft, the pairs it tracks and the pairs within sensor range.
+    """
 
     def __init__(self, params: Params, seed: int, law: str) -> None:
         super().__init__(params, seed, law)
@@ -112,7 +113,8 @@ def pair_table(sizes: Sequence[int], window: float, law: str) -> str:
     """Per N (seed 0): aircraft airborne, tracked and sensed pairs per aircraft (means over
     the window's broad phases), and the whole run's CPU microseconds per processed event:
     whether a larger fleet costs more because each aircraft has more to do or because
-    each event costs more."""
+    each event costs more.
+    """
     lines = [f"law {law}, window {window:g} s, seed 0 (counting adds a little to the CPU time)",
              "| N | airborne | tracked pairs per aircraft | sensed pairs per aircraft "
              "| events processed | CPU s | CPU µs per event |", "|---|---|---|---|---|---|---|"]
@@ -266,7 +268,8 @@ print(json.dumps({"cpu": time.process_time() - cpu0, "near_misses": r.metrics.ne
 
 def _archive(root: Path, rev: str) -> bytes:
     """The package of git revision ``rev`` of the checkout at ``root`` (with its setup.py
-    where it has one), as a tar archive."""
+    where it has one), as a tar archive.
+    """
     has_setup = subprocess.run(["git", "-C", str(root), "cat-file", "-e", f"{rev}:setup.py"],
                                capture_output=True, check=False).returncode == 0
     paths = ["ripna_events"] + (["setup.py"] if has_setup else [])
@@ -279,7 +282,8 @@ def _archive(root: Path, rev: str) -> bytes:
 
 def _build(tree: Path, rev: str) -> None:
     """Compile the core of the revision extracted in ``tree`` in place, as its editable
-    install would, if it has one (a one-time cost, printed and not counted)."""
+    install would, if it has one (a one-time cost, printed and not counted).
+    """
     if not (tree / "setup.py").exists():
         return
     t0 = time.perf_counter()
@@ -301,7 +305,8 @@ def _alternate(rev: str, keys: Sequence[int],
                measure: Callable[[Path, int], float]) -> tuple[list[float], list[float],
                                                              list[str]]:
     """``measure(tree, key)`` for each key in this tree and in git revision ``rev``,
-    alternating which goes first: (this tree's values, rev's values, one line per key)."""
+    alternating which goes first: (this tree's values, rev's values, one line per key).
+    """
     root = Path(__file__).resolve().parents[1]
     archive = _archive(root, rev)
     mine: list[float] = []
@@ -337,7 +342,8 @@ def against(rev: str, seeds: Sequence[int], window: float, law: str) -> str:
 def _process_cost(tree: Path, argv: Sequence[str]) -> tuple[float, float]:
     """Whole-process CPU seconds (user + system, interpreter start and imports included)
     and peak resident memory (MB, the kernel's max RSS) of ``python -m ripna_events.run
-    ARGV`` with the package found in ``tree``."""
+    ARGV`` with the package found in ``tree``.
+    """
     env = {**os.environ, "PYTHONPATH": str(tree)}
     child = subprocess.Popen([sys.executable, "-m", "ripna_events.run", *argv], cwd=tree,
                              env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -350,7 +356,8 @@ def _process_cost(tree: Path, argv: Sequence[str]) -> tuple[float, float]:
 
 def process_against(rev: str, repeats: int, argv: Sequence[str]) -> str:
     """Whole-process CPU and peak memory of the command line ``argv`` in this tree and in
-    revision ``rev``, alternated ``repeats`` times, and the ratios of the means."""
+    revision ``rev``, alternated ``repeats`` times, and the ratios of the means.
+    """
     peaks: dict[Path, list[float]] = {}
 
     def cpu(tree: Path, _: int) -> float:

@@ -136,7 +136,8 @@ def near_graze(rng: np.random.Generator) -> Pair:
 def osculating(rng: np.random.Generator) -> Pair:
     """Two arcs (or an arc and a line) through one point with one velocity at tc, or
     one radius (or a hair more or less) apart along the normal with one velocity:
-    contacts of higher order, and crossings just either side of them."""
+    contacts of higher order, and crossings just either side of them.
+    """
     tc = float(rng.uniform(5.0, 55.0))
     x, y = (float(c) for c in rng.uniform(-15.0, 15.0, 2))
     psi = float(rng.uniform(-math.pi, math.pi))
@@ -243,7 +244,7 @@ def shapely_misses(sa: Segment, sb: Segment, radius: float, lo: float, hi: float
         pad1 = 1e-6 if k < len(edges) - 2 else 0.0
         t0, t1 = t0 + pad, t1 - pad1
         if t1 - t0 > 1e-9:
-            m = max(2, int(math.ceil((t1 - t0) / step)) + 1)
+            m = max(2, math.ceil((t1 - t0) / step) + 1)
             ts = np.linspace(t0, t1, m)
             ax, ay = sample_positions(sa, ts)
             bx, by = sample_positions(sb, ts)
@@ -313,7 +314,8 @@ def soak(pairs: int, seed: int, samples: int,
          report: Callable[[str], None] | None = None,
          families: Sequence[str] | None = None) -> dict[str, Tally]:
     """Run ``pairs`` pairs drawn from FAMILIES (seeded; only ``families`` if given) and
-    return the tally per family."""
+    return the tally per family.
+    """
     rng = np.random.default_rng(seed)
     names = list(families or FAMILIES)
     weights = np.array([FAMILIES[n][0] for n in names])

@@ -38,7 +38,6 @@ def write_replay(result: RunResult, path: str | Path, title: str | None = None) 
 __all__ = [
     "LAWS", "Command", "Estimate", "EventEngine", "Flight", "FlightRecord", "Incident",
     "LawSpec", "Metrics", "Observation", "Own", "ParameterError", "Params", "RunResult",
-    "ScenarioError", "SimulationError", "estimate", "get_law", "load_flights", "run_many",
-    "compiled", "run_one", "simulate", "summarize_runs", "toward",
-    "write_replay",
+    "ScenarioError", "SimulationError", "compiled", "estimate", "get_law", "load_flights",
+    "run_many", "run_one", "simulate", "summarize_runs", "toward", "write_replay",
 ]

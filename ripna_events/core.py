@@ -60,7 +60,8 @@ class _Sources:
     """Finds the modules named in ``sources`` at their .py files, ahead of any compiled
     copy: a meta path finder (``find_spec`` is all the import system asks of one; not
     derived from importlib.abc.MetaPathFinder, whose import pulls in importlib.resources
-    and tempfile, about 1 MB, for nothing)."""
+    and tempfile, about 1 MB, for nothing).
+    """
 
     def __init__(self, sources: dict[str, Path]) -> None:
         self.sources = sources
@@ -78,7 +79,8 @@ def source_of(root: Path, name: str) -> Path:
 
 def stale_modules(root: Path) -> dict[str, Path]:
     """The compiled modules under package folder ``root`` whose source is newer than
-    their compiled file, with the path of that source."""
+    their compiled file, with the path of that source.
+    """
     stale = {}
     for name in COMPILED:
         source = source_of(root, name)

@@ -40,7 +40,8 @@ class Incident:
 @dataclass(frozen=True, slots=True)
 class FlightRecord:
     """One flight: id, spawn time (s), start and destination (mi), speed (mi/s), the ideal
-    time (s) and the arrival time (s, None if still airborne at the end)."""
+    time (s) and the arrival time (s, None if still airborne at the end).
+    """
 
     ident: int
     spawn_time: float

@@ -225,7 +225,8 @@ def _digest(path: str) -> str:
 
 def _t_end_guess(params: Params, flights: Sequence[Flight] | None) -> float:
     """Where a run should end (s): random flights ramp up for density x spawn interval
-    before their window; explicit flights open it at their first spawn."""
+    before their window; explicit flights open it at their first spawn.
+    """
     if flights is None:
         return params.density * params.spawn_interval + params.window
     return min(f.spawn_time for f in flights) + params.window
@@ -350,7 +351,8 @@ def _run(ns: argparse.Namespace, params: Params, plan: Plan, seeds: Sequence[int
          flights: Sequence[Flight] | None, keep: Callable[[RunResult], None],
          record: bool = False) -> None:
     """Run the missing seeds of ``plan``, handing each result to ``keep`` as it comes;
-    ``record`` keeps the segment chains (for replays)."""
+    ``record`` keeps the segment chains (for replays).
+    """
     if not plan.missing:
         return
     if len(plan.missing) == 1 and ns.scheduler is None:  # one run: progress within it

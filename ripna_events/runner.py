@@ -31,7 +31,8 @@ SUMMARY_FIELDS = ("near_misses", "near_misses_spawn_born", "distinct_pairs", "pa
 def validate_run(params: Params, law: str, engine: str) -> Params:
     """Check everything a run needs before any starts: the parameters, the law and the
     engine, and what the engine itself would refuse later (the stepped engine's
-    k_gain * dt < 2). Returns ``params``; raises :class:`ParameterError`."""
+    k_gain * dt < 2). Returns ``params``; raises :class:`ParameterError`.
+    """
     from .laws import LAWS
 
     params.validate()
@@ -50,7 +51,8 @@ def run_one(params: Params, seed: int, law: str = "ripna", engine: str = "event"
             flights: Sequence[Flight] | None = None, record: bool = False,
             progress: Progress | None = None) -> RunResult:
     """One run of ``engine`` ("event" or "stepped", the latter with ``params.dt``);
-    ``progress`` as in :data:`ripna_events.engines.common.Progress`."""
+    ``progress`` as in :data:`ripna_events.engines.common.Progress`.
+    """
     if engine == "event":
         return EventEngine(params, seed, flights, law, record, progress).run()
     if engine == "stepped":
@@ -126,7 +128,8 @@ def summarize_runs(results: Sequence[RunResult]) -> dict[str, dict[str, Any]]:
 
 def summarize_rows(rows: Iterable[Mapping[str, Any]]) -> dict[str, dict[str, Any]]:
     """Mean and 95 % interval of each per-run metric over rows such as
-    ``RunResult.to_dict()`` gives or a sweep file holds (None values are skipped)."""
+    ``RunResult.to_dict()`` gives or a sweep file holds (None values are skipped).
+    """
     rows = list(rows)
     return {name: estimate(row[name] for row in rows).to_dict() for name in SUMMARY_FIELDS}
 
@@ -134,7 +137,8 @@ def summarize_rows(rows: Iterable[Mapping[str, Any]]) -> dict[str, dict[str, Any
 def result_from_row(row: Mapping[str, Any]) -> RunResult:
     """A :class:`RunResult` rebuilt from a stored row (``RunResult.to_dict()`` as a sweep
     file holds it): seed, metrics, window, event counts and timings. Incidents and
-    flights are left empty (a row may not carry them) and chains are None."""
+    flights are left empty (a row may not carry them) and chains are None.
+    """
     metrics = Metrics(**{f.name: row[f.name] for f in dataclasses.fields(Metrics)})
     known = {f.name for f in dataclasses.fields(Params)}
     params = {k: v for k, v in dict(row.get("params") or {}).items() if k in known}
@@ -143,8 +147,8 @@ def result_from_row(row: Mapping[str, Any]) -> RunResult:
                      dict(row["event_counts"]), float(row["wall_s"]), float(row["cpu_s"]))
 
 
-__all__ = ["ENGINES", "SUMMARY_FIELDS", "default_workers", "json_ready", "run_many",
-           "result_from_row", "run_one", "summarize_rows", "summarize_runs", "validate_run"]
+__all__ = ["ENGINES", "SUMMARY_FIELDS", "default_workers", "json_ready", "result_from_row",
+           "run_many", "run_one", "summarize_rows", "summarize_runs", "validate_run"]
 
 
 def _canon(x: Any) -> str:
@@ -160,7 +164,8 @@ def _canon(x: Any) -> str:
 
 def result_digest(result: RunResult) -> str:
     """SHA-256 of everything in a run's result but its timings: equal digests mean
-    bit-identical results (``benchmarks/fingerprint.py`` compares revisions by it)."""
+    bit-identical results (``benchmarks/fingerprint.py`` compares revisions by it).
+    """
     d = result.to_dict(detail=True)
     d.pop("wall_s")
     d.pop("cpu_s")

@@ -34,7 +34,8 @@ class ScenarioError(ValueError):
 
 class Flight(NamedTuple):
     """One flight: start (mi), initial heading (rad), destination (mi), spawn time (s), and
-    optionally its own speed (mi/s) and minimum turn radius (mi)."""
+    optionally its own speed (mi/s) and minimum turn radius (mi).
+    """
 
     x: float
     y: float
@@ -55,7 +56,8 @@ def toward(x: float, y: float, dest_x: float, dest_y: float, spawn_time: float =
 
 def random_flight(rng: np.random.Generator, params: Params, spawn_time: float) -> Flight:
     """One draw of the random-flights case: start uniform on the outer circle, destination
-    uniform on the inner circle (independent angles), heading straight at it."""
+    uniform on the inner circle (independent angles), heading straight at it.
+    """
     a_start, a_dest = rng.uniform(0.0, 2.0 * math.pi, size=2)
     sx = params.outer_radius * math.cos(a_start)
     sy = params.outer_radius * math.sin(a_start)
@@ -106,7 +108,8 @@ def validate_flights(flights: Sequence[Flight], params: Params) -> None:
     """Raise ScenarioError for a flight that cannot be flown under ``params``: a value
     that is not a finite number or lies outside its range (module constants above), a
     start within the capture radius of its destination, or a flight listed twice
-    (every field equal)."""
+    (every field equal).
+    """
     if not flights:
         raise ScenarioError("the scenario has no flights")
     seen: dict[Flight, int] = {}
@@ -187,7 +190,8 @@ class Traffic:
 
     def after_spawn(self, t: float, airborne: int) -> tuple[float | None, bool]:
         """Called after a scheduled spawn at t: (next scheduled spawn time or None,
-        whether the measurement window starts now)."""
+        whether the measurement window starts now).
+        """
         starts = False
         if (self.explicit is None and self.window_start is None
                 and t > RAMP_LIMIT * self.params.spawn_interval * self.params.density):
@@ -224,7 +228,8 @@ _FIELDS = ("x", "y", "dest_x", "dest_y", "spawn_time", "heading", "speed", "r_mi
 
 def _number(k: int, key: str, value: Any, text: bool) -> float | None:
     """A field's value as a float (None when absent); ``text``: CSV cells, which are
-    strings, rather than JSON values, which must be numbers."""
+    strings, rather than JSON values, which must be numbers.
+    """
     if value is None or (text and isinstance(value, str) and not value.strip()):
         return None
     if isinstance(value, bool) or not isinstance(value, int | float | str) or (

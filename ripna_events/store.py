@@ -49,7 +49,8 @@ def dump_line(row: Mapping[str, Any]) -> str:
 
 def normalized(row: Mapping[str, Any]) -> dict[str, Any]:
     """``row`` exactly as it reads back from a file: a fresh run and a stored one compare
-    equal only after both went through JSON (tuples become lists, inf becomes None)."""
+    equal only after both went through JSON (tuples become lists, inf becomes None).
+    """
     out: dict[str, Any] = json.loads(dump_line(row))
     return out
 
@@ -57,7 +58,8 @@ def normalized(row: Mapping[str, Any]) -> dict[str, Any]:
 @dataclass(frozen=True, slots=True)
 class Contents:
     """What a sweep file holds: its complete rows, and whether a torn last line was
-    dropped (with the byte offset where the complete lines end)."""
+    dropped (with the byte offset where the complete lines end).
+    """
 
     rows: tuple[dict[str, Any], ...]
     torn: bool

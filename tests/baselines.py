@@ -92,7 +92,8 @@ def lone_flights() -> list[rp.Flight]:
 
 def dead_astern(scene: Scene) -> bool:
     """The destination (nearly) straight behind: navigation's own tie, which no mirror
-    image can keep (the heading error is pi either way)."""
+    image can keep (the heading error is pi either way).
+    """
     own, dest = scene.own, scene.dest
     err = math.atan2(dest.y - own.y, dest.x - own.x) - own.psi
     return abs(abs(math.remainder(err, 2.0 * math.pi)) - math.pi) < 1e-6

@@ -169,7 +169,8 @@ def sample_chain(chain: Sequence[tuple[Segment, float, float]],
                  ts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Positions (mi) of a recorded chain of (segment, t_start, t_end) at the sorted
     times ``ts`` (s); NaN outside [first t_start, last t_end]. A joint time belongs to
-    the later segment."""
+    the later segment.
+    """
     xs = np.full(ts.shape, np.nan)
     ys = np.full(ts.shape, np.nan)
     last = len(chain) - 1
@@ -184,7 +185,8 @@ def sample_chain(chain: Sequence[tuple[Segment, float, float]],
 def chain_poses(chains: dict[int, Sequence[tuple[Segment, float, float]]],
                 t: float) -> dict[int, tuple[float, float, float]]:
     """The engine's (x, y, heading) of every aircraft airborne at time t (s), from its
-    recorded chain: the segment whose [t_start, t_end] holds t (at a joint, the later)."""
+    recorded chain: the segment whose [t_start, t_end] holds t (at a joint, the later).
+    """
     out = {}
     for ident, chain in chains.items():
         if not chain or not chain[0][1] <= t <= chain[-1][2]:

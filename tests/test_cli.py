@@ -59,7 +59,7 @@ def run_json(capsys: pytest.CaptureFixture[str], argv: list[str]) -> dict:
 # bad input: exit code 2, one line, no traceback
 # ---------------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("argv, words", [
+@pytest.mark.parametrize(("argv", "words"), [
     (["--density", "-5"], "density"),
     (["--density", "0"], "density"),
     (["--density", "many"], "density"),
@@ -151,7 +151,8 @@ def test_simulation_failure_exits_1_with_one_line(capsys, tmp_path):
     assert out == ""
     assert "Traceback" not in err
     assert len(err.strip().splitlines()) == 1
-    assert "simulation failed" in err and "Zeno" in err
+    assert "simulation failed" in err
+    assert "Zeno" in err
 
 
 # ---------------------------------------------------------------------------------------
@@ -176,7 +177,8 @@ def test_json_output_is_one_document_with_params_runs_and_summary(capsys):
 
 def test_out_writes_one_json_line_per_run(capsys, tmp_path):
     """--out FILE.jsonl writes one line per run (in the order runs finish), each with
-    params, incidents and flights."""
+    params, incidents and flights.
+    """
     out = tmp_path / "runs.jsonl"
     assert main([*QUICK, "--runs", "3", "--quiet", "--out", str(out)]) == 0
     capsys.readouterr()
@@ -189,7 +191,7 @@ def test_out_writes_one_json_line_per_run(capsys, tmp_path):
         assert row["params"]["density"] == 4
 
 
-@pytest.mark.parametrize("name, text", [("head_on.json", json.dumps(HEAD_ON_JSON)),
+@pytest.mark.parametrize(("name", "text"), [("head_on.json", json.dumps(HEAD_ON_JSON)),
                                         ("head_on.csv", HEAD_ON_CSV)])
 def test_scenario_files_run(capsys, tmp_path, name, text):
     """A JSON and a CSV scenario of the head-on pair fly it: one near miss without RIPNA."""
@@ -197,7 +199,8 @@ def test_scenario_files_run(capsys, tmp_path, name, text):
     quiet = run_json(capsys, ["--scenario", path, "--law", "none"])
     run = quiet["runs"][0]
     assert quiet["params"]["scenario"] == path
-    assert run["near_misses"] == 1 and run["spawned"] == 2
+    assert run["near_misses"] == 1
+    assert run["spawned"] == 2
     assert run["min_separation"] == pytest.approx(0.0, abs=1e-9)
     assert run["efficiency"] == pytest.approx(1.0, abs=1e-9)
     avoided = run_json(capsys, ["--scenario", path])["runs"][0]
@@ -223,9 +226,11 @@ def test_human_table_says_its_units(capsys):
     assert main([*QUICK, "--quiet"]) == 0
     out, err = capsys.readouterr()
     assert err == ""
-    assert "(mi)" in out and "(s)" in out
+    assert "(mi)" in out
+    assert "(s)" in out
     assert "density 4" in out
-    assert "near misses" in out and "efficiency" in out
+    assert "near misses" in out
+    assert "efficiency" in out
 
 
 def test_help_says_the_units(capsys):
@@ -234,7 +239,10 @@ def test_help_says_the_units(capsys):
         main(["--help"])
     assert stop.value.code == 0
     out = capsys.readouterr().out
-    assert "miles" in out and "seconds" in out and "degrees" in out and "mph" in out
+    assert "miles" in out
+    assert "seconds" in out
+    assert "degrees" in out
+    assert "mph" in out
 
 
 def test_progress_lines_go_to_stderr_for_several_runs(capsys):
@@ -244,7 +252,8 @@ def test_progress_lines_go_to_stderr_for_several_runs(capsys):
     json.loads(out)
     lines = err.strip().splitlines()
     assert len(lines) == 2
-    assert lines[0].startswith("run 1/2 done") and lines[1].startswith("run 2/2 done")
+    assert lines[0].startswith("run 1/2 done")
+    assert lines[1].startswith("run 2/2 done")
     assert main([*QUICK, "--json"]) == 0
     assert capsys.readouterr().err == ""
     assert main([*QUICK, "--runs", "2", "--json", "--quiet", "--workers", "1"]) == 0
@@ -292,7 +301,8 @@ def test_resume_after_a_torn_line_equals_an_uninterrupted_sweep(capsys, tmp_path
                  "--json", "--quiet"])
     stdout, err = capsys.readouterr()
     assert code == 0
-    assert "torn" in err and "Traceback" not in err
+    assert "torn" in err
+    assert "Traceback" not in err
     assert untimed(json.loads(stdout)) == whole
     rows = [json.loads(line) for line in out.read_text(encoding="utf-8").splitlines()]
     assert sorted(r["seed"] for r in rows) == [0, 1, 2, 3]
@@ -322,7 +332,8 @@ def test_resume_with_other_parameters_exits_2_naming_them(capsys, tmp_path):
     before = out.read_text(encoding="utf-8")
     line = usage_error(capsys, [*QUICK, "--lam", "0.7", "--law", "none", "--out", str(out),
                                 "--resume"])
-    assert "lam" in line and "law" in line
+    assert "lam" in line
+    assert "law" in line
     assert out.read_text(encoding="utf-8") == before  # the file is left alone
 
 

@@ -77,7 +77,8 @@ SET_BAD = ["-1", "0", "1e308", "nan", "inf", "maybe", "1.5", "", "x=y"]
 @st.composite
 def set_items(draw: st.DrawFn, clean: bool) -> list[str]:
     """One ``--set NAME=VALUE`` pair: a known or unknown name, a good or bad value
-    (``clean``: a known name and a good value)."""
+    (``clean``: a known name and a good value).
+    """
     name = draw(st.sampled_from(sorted(SAFE_SET)) if clean else st.one_of(
         st.sampled_from(sorted(SAFE_SET)),
         st.sampled_from(["warp", "", "Density", "r_min", "seeds"])))
@@ -90,7 +91,8 @@ def set_items(draw: st.DrawFn, clean: bool) -> list[str]:
 @st.composite
 def command_lines(draw: st.DrawFn) -> list[str]:
     """A command line of the tiny base run plus up to five generated flags; a third of
-    them use only valid values (which may still combine into an invalid set)."""
+    them use only valid values (which may still combine into an invalid set).
+    """
     argv = list(BASE)
     clean = draw(st.integers(0, 2)) == 0
     for flag in draw(st.lists(st.sampled_from(sorted(FLAGS)), max_size=5, unique=True)):
@@ -123,7 +125,8 @@ def _refuse_constant(name: str) -> None:
 
 def check_exit(argv: list[str]) -> int:
     """Run main; exit 0 must print one finite JSON document, exit 2 exactly one
-    ``ripna_events: error:`` line on stderr and nothing on stdout. Returns the code."""
+    ``ripna_events: error:`` line on stderr and nothing on stdout. Returns the code.
+    """
     out, err = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
         code = main(argv)
@@ -136,7 +139,8 @@ def check_exit(argv: list[str]) -> int:
         assert code == 2, (code, err.getvalue())
         assert out.getvalue() == ""
         lines = err.getvalue().splitlines()
-        assert len(lines) == 1 and lines[0].startswith("ripna_events: error: "), lines
+        assert len(lines) == 1, lines
+        assert lines[0].startswith("ripna_events: error: "), lines
     return code
 
 
@@ -163,7 +167,7 @@ def test_every_command_line_exits_cleanly_at_length(argv):
     check_exit(argv)
 
 
-@pytest.mark.parametrize("argv, words", [
+@pytest.mark.parametrize(("argv", "words"), [
     (["--lam", "1e308"], "lam"),
     (["--engine", "stepped", "--dt", "2"], "k_gain * dt"),
     (["--r-des", "0"], "r_des"),
@@ -193,7 +197,8 @@ WRONG_TYPE = st.sampled_from(["west", True, False, [1, 2], {"x": 1}, "1e3"])
 @st.composite
 def flight_records(draw: st.DrawFn, clean: bool) -> dict[str, Any]:
     """One flight record with each field good, out of range, of a wrong type or absent
-    (``clean``: every field present is good)."""
+    (``clean``: every field present is good).
+    """
 
     def value(good: st.SearchStrategy[Any]) -> Any:
         if clean or draw(st.integers(0, 5)):
@@ -283,7 +288,7 @@ def test_every_scenario_file_exits_cleanly_at_length(case, law):
     check_scenario_file(case, law)
 
 
-@pytest.mark.parametrize("text, words", [
+@pytest.mark.parametrize(("text", "words"), [
     ('[{"x": true, "y": 0, "dest_x": 50, "dest_y": 0}]', "x must be a number"),
     ('[{"x": "0", "y": 0, "dest_x": 50, "dest_y": 0}]', "x must be a number"),
     ('[{"x": 1e999, "y": 0, "dest_x": 50, "dest_y": 0}]', "finite"),

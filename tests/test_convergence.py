@@ -33,7 +33,8 @@ def _differing(rows):
 @pytest.mark.validation
 def test_event_limit_is_the_stepped_limit_on_fifty_encounters(grid_rows):
     """Event engine at tau 0.01 s and stepped at dt 0.005 s agree on 50 encounters x 2 rules
-    wherever the stepped answer has converged (over dt 0.01, 0.005 and 0.0025 s)."""
+    wherever the stepped answer has converged (over dt 0.01, 0.005 and 0.0025 s).
+    """
     bad = _differing(grid_rows)
     assert not bad, summary(bad)
 
@@ -84,7 +85,8 @@ def test_the_check_step_is_flown_only_where_the_first_halving_agreed(monkeypatch
                             ("event", convergence.EVENT_TAU): (4.5, 0.9)})
     monkeypatch.setattr(convergence, "fly", fly)
     row = convergence.compare_case((3, 0, "paper"))
-    assert not row["converged"] and row["check"] is None
+    assert not row["converged"]
+    assert row["check"] is None
     assert ("stepped", convergence.CHECK_DT) not in calls
 
 
@@ -96,7 +98,8 @@ def test_a_reused_check_answer_is_not_flown_again(monkeypatch):
            "check": {"min_separation": 4.0, "efficiencies": [0.9]},
            "check_dt": convergence.CHECK_DT}
     row = convergence.compare_case((3, 0, "paper"), stepped=old)
-    assert row["converged"] and calls == [("event", convergence.EVENT_TAU)]
+    assert row["converged"]
+    assert calls == [("event", convergence.EVENT_TAU)]
 
 
 @pytest.mark.parametrize("value", ["0.005", "-1", "nan"])

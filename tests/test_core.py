@@ -53,7 +53,8 @@ json.dump(out, sys.stdout)
 
 def _digests(where: Path) -> dict[str, object]:
     """The digests of CASES run in a fresh interpreter from folder ``where`` (first on its
-    path: a copy of the package there is the one imported)."""
+    path: a copy of the package there is the one imported).
+    """
     env = dict(os.environ)
     env.pop("PYTHONPATH", None)
     done = subprocess.run([sys.executable, "-c", CASES], env=env, cwd=where,
@@ -64,7 +65,8 @@ def _digests(where: Path) -> dict[str, object]:
 
 def test_the_core_is_compiled_under_ci() -> None:
     """CI installs with a C compiler: every module of the core must have been compiled
-    (elsewhere a plain-Python install is legitimate and this test says so)."""
+    (elsewhere a plain-Python install is legitimate and this test says so).
+    """
     built = compiled()
     if not os.environ.get("CI") and not all(built.values()):
         pytest.skip("compiled core not built here (plain-Python install)")
@@ -73,7 +75,8 @@ def test_the_core_is_compiled_under_ci() -> None:
 
 def test_compiled_and_plain_core_give_identical_results(tmp_path: Path) -> None:
     """The installed (compiled) package and a copy of its Python sources alone, run by
-    the interpreter, give the same digests for cases through every compiled module."""
+    the interpreter, give the same digests for cases through every compiled module.
+    """
     if not any(compiled().values()):
         pytest.skip("compiled core not built here: nothing to compare the source with")
     source = tmp_path / "source"
@@ -92,7 +95,8 @@ def _plain_module(name: str) -> ModuleType:
     """A fresh, interpreted copy of module ``name`` of the package, from its .py source."""
     path = source_of(PACKAGE, name)
     spec = importlib.util.spec_from_file_location(f"_plain_{name.replace('.', '_')}", path)
-    assert spec is not None and spec.loader is not None
+    assert spec is not None
+    assert spec.loader is not None
     module = importlib.util.module_from_spec(spec)
     module.__package__ = name.rsplit(".", 1)[0]
     spec.loader.exec_module(module)
@@ -102,7 +106,8 @@ def _plain_module(name: str) -> ModuleType:
 @pytest.mark.parametrize("rule", ["paper", "gradient"])
 def test_a_plain_python_law_flies_exactly_as_the_compiled_one(rule: str) -> None:
     """RIPNA's decide() loaded from its source as plain Python (a user's own law, say)
-    flies a five-aircraft encounter exactly as the shipped, possibly compiled, law."""
+    flies a five-aircraft encounter exactly as the shipped, possibly compiled, law.
+    """
     plain = _plain_module("ripna_events.laws.ripna")
     assert not str(plain.__file__).endswith(".so")
     user_law = LawSpec("ripna_plain", plain.decide, "conflict", True, plain.preempts)
@@ -125,7 +130,8 @@ def test_every_compiled_module_exists() -> None:
 
 def test_a_source_edited_after_compiling_runs_the_core_from_source(tmp_path: Path) -> None:
     """In a checkout, a compiled module whose source is newer than its compiled file
-    would shadow the edit: the package then runs the whole core from source, and warns."""
+    would shadow the edit: the package then runs the whole core from source, and warns.
+    """
     if not all(compiled().values()):
         pytest.skip("compiled core not built here")
     shutil.copytree(PACKAGE, tmp_path / "ripna_events",
@@ -145,7 +151,8 @@ def test_a_source_edited_after_compiling_runs_the_core_from_source(tmp_path: Pat
 
 def test_stale_modules_compares_source_and_compiled_times(tmp_path: Path) -> None:
     """stale_modules names exactly the modules whose .py is newer than their compiled
-    file; a module with no compiled file is never stale."""
+    file; a module with no compiled file is never stale.
+    """
     from importlib.machinery import EXTENSION_SUFFIXES
 
     from ripna_events.core import stale_modules

@@ -7,6 +7,7 @@ computed from the segments' closed forms with numpy.
 from __future__ import annotations
 
 import doctest
+import itertools
 import math
 
 import numpy as np
@@ -137,7 +138,7 @@ def check_kinds_alternate(sa, sb, radius, lo, hi, cs: list[Crossing]) -> None:
     assert all(lo <= c.t <= hi for c in cs)
     assert [c.t for c in cs] == sorted(c.t for c in cs)
     kinds = [c.kind for c in cs if c.kind != TOUCH]
-    assert all(k1 != k2 for k1, k2 in zip(kinds, kinds[1:], strict=False)), cs
+    assert all(k1 != k2 for k1, k2 in itertools.pairwise(kinds)), cs
     d_lo = _distance(sa, sb, lo)
     if abs(d_lo - radius) > _rounding(sa, sb) and kinds:  # the side at lo is not noise
         assert kinds[0] == (EXIT if d_lo <= radius else ENTRY), cs
@@ -392,7 +393,7 @@ def _co_rotating_pairs() -> list[tuple[str, Segment, Segment]]:
     return out
 
 
-@pytest.mark.parametrize("name,a,b", _co_rotating_pairs(),
+@pytest.mark.parametrize(("name", "a", "b"), _co_rotating_pairs(),
                          ids=[c[0] for c in _co_rotating_pairs()])
 def test_co_rotating_arcs_are_solved_within_the_work_budget(name, a, b):
     """Turning in formation about one centre is solved, and matches dense sampling.
@@ -567,7 +568,8 @@ def test_isolate_roots_reports_a_double_root_as_touch():
 def _zoom_min(sa: Segment, sb: Segment, lo: float, hi: float) -> float:
     """Least separation on [lo, hi] by repeated sampling: 41 points, then the two steps
     around the least of them, until the bracket is below 1e-12 s (a different method
-    from the solver's)."""
+    from the solver's).
+    """
     a, b = lo, hi
     best = math.inf
     for _ in range(60):
@@ -682,7 +684,8 @@ def _predicted_conflict(rx: float, ry: float, wx: float, wy: float, r_des: float
 def _conflict_samples(sa: Segment, sb: Segment, r_des: float,
                       ts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The predicted-conflict predicate on the true states at the times ts, and where
-    it is clear: not within rounding of t_go = 0, of the ZEM threshold or of W_FLOOR."""
+    it is clear: not within rounding of t_go = 0, of the ZEM threshold or of W_FLOOR.
+    """
     out = np.empty(ts.shape, dtype=bool)
     clear = np.empty(ts.shape, dtype=bool)
     edge = r_des * (1.0 - ZEM_MARGIN)
@@ -762,7 +765,8 @@ def test_first_conflict_when_a_turn_brings_the_pair_onto_collision():
     # b starts 40 mi north-east heading north (diverging), turning left at 5 deg/s
     b = segment_from_state(0.0, 40.0, 20.0, math.pi / 2, V, OMEGA_MAX)
     t = first_conflict(a, b, R_DES, 0.0, 60.0)
-    assert t is not None and 0.0 < t < 60.0
+    assert t is not None
+    assert 0.0 < t < 60.0
     ts = np.linspace(0.0, 60.0, 6001)
     conf, _ = _conflict_samples(a, b, R_DES, ts)
     assert ts[np.nonzero(conf)[0][0]] == pytest.approx(t, abs=ts[1] - ts[0])

@@ -44,4 +44,5 @@ def test_cli_reference_lists_every_parameter_range() -> None:
         top = "pi/2" if math.isclose(high, math.pi / 2) else f"{high:g}"
         want = f"{'[' if closed else '('}{low:g}, {top}{')' if name == 'epsilon' else ']'}"
         assert rows.get(name, "").strip() == want, name
-        assert f"| `{name}` |" in text and f"| {getattr(default, name):g} |" in text
+        assert f"| `{name}` |" in text
+        assert f"| {getattr(default, name):g} |" in text

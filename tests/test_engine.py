@@ -116,7 +116,8 @@ HEAD_ON_TAUS = (1.0, 0.5, 0.25, 0.1, 0.05)
 
 def test_ripna_head_on_separation_converges_to_r_des_as_tau_shrinks():
     """Answered at the onset, RIPNA's head-on minimum separation lies just above R_des and
-    tends to it with tau."""
+    tends to it with tau.
+    """
     seps = []
     for tau in HEAD_ON_TAUS:
         res = fly(as_flights(head_on()), "ripna", tau=tau, reaction="onset")
@@ -134,7 +135,8 @@ def test_ripna_head_on_separation_converges_to_r_des_as_tau_shrinks():
 
 def test_ripna_head_on_on_the_tau_grid_converges_to_r_des():
     """Answered on the tau grid, the head-on separation misses R_des by under 0.02 tau mi,
-    and the miss shrinks with tau."""
+    and the miss shrinks with tau.
+    """
     errors = []
     for tau in HEAD_ON_TAUS:
         res = fly(as_flights(head_on()), "ripna", tau=tau)
@@ -160,7 +162,8 @@ def test_ripna_resolves_the_90_degree_crossing():
                          ids=lambda e: e.name)
 def test_ripna_keeps_every_canonical_pair_apart(enc, reaction, margin):
     """RIPNA keeps every two-aircraft canonical encounter out of near miss, within a
-    margin of R_des (the grid answers up to tau late); both arrive."""
+    margin of R_des (the grid answers up to tau late); both arrive.
+    """
     res = fly(as_flights(enc), "ripna", reaction=reaction)
     assert res.incidents == ()
     assert res.metrics.min_separation > R_DES - margin
@@ -203,8 +206,10 @@ def test_destination_inside_the_turning_circle_is_reached_by_a_cc_path():
     res = fly([flight], "none", record=True)
     chain = res.chains[0]
     arcs = [seg for seg, t0, t1 in chain if isinstance(seg, Arc)]
-    assert isinstance(chain[0][0], Arc) and chain[0][0].sense == -1  # right: away from D
-    assert isinstance(chain[1][0], Arc) and chain[1][0].sense == 1  # then left, on C+
+    assert isinstance(chain[0][0], Arc)
+    assert chain[0][0].sense == -1  # right: away from D
+    assert isinstance(chain[1][0], Arc)
+    assert chain[1][0].sense == 1  # then left, on C+
     assert all(seg.r == pytest.approx(R_MIN) for seg in arcs)
     assert res.flights[0].arrival is not None
     end = chain[-1][0].position(chain[-1][2])
@@ -413,7 +418,7 @@ def test_trajectory_is_continuous_at_every_joint(seed):
             assert chain[-1][2] == rec.arrival
 
 
-@pytest.mark.parametrize("density, seed", [(8, 0), (10, 66)])
+@pytest.mark.parametrize(("density", "seed"), [(8, 0), (10, 66)])
 def test_trajectory_is_continuous_to_1e9_mi_at_every_joint(density, seed):
     """Every joint of every recorded chain matches in position to 1e-9 mi, flat."""
     # regression: proportional-tail arcs of radius 1e6..1e8 mi (stored as centre and
@@ -574,7 +579,7 @@ def test_commands_outside_the_limits_raise(command):
         fly([toward(0.0, 0.0, 50.0, 0.0)], _constant(command))
 
 
-@pytest.mark.parametrize("spawn, hold", [(10.0, 1e-12), (0.0, 1e-300)])
+@pytest.mark.parametrize(("spawn", "hold"), [(10.0, 1e-12), (0.0, 1e-300)])
 def test_sub_resolution_holds_end_the_run(spawn, hold):
     """A law that only ever holds far below root_tol ends the run, never hangs it."""
     # regression: the guard once counted only events at exactly the same time, and such
@@ -657,7 +662,8 @@ def test_summarize_counts_incidents_that_overlap_the_window():
     assert m.distinct_pairs == 3
     assert m.pair_seconds == pytest.approx(5.0 + 10.0 + 5.0 + 1.0)
     assert m.min_separation == 0.5
-    assert m.efficiency is None and m.flights_counted == 0
+    assert m.efficiency is None
+    assert m.flights_counted == 0
 
 
 def test_summarize_counts_flights_that_arrive_inside_the_window():
@@ -678,7 +684,8 @@ def test_summarize_counts_flights_that_arrive_inside_the_window():
     assert m.airborne_at_end == 2
     assert m.overdue_at_end == 1
     assert m.spawned == 7
-    assert m.near_misses == 0 and m.min_separation is None
+    assert m.near_misses == 0
+    assert m.min_separation is None
 
 
 def test_estimate_uses_the_student_t_interval():
@@ -710,7 +717,7 @@ def test_estimate_skips_missing_values_and_needs_two_for_an_interval():
     assert flat.low == flat.high == 4.0
 
 
-@pytest.mark.parametrize("dof, value", [(1, 12.706), (4, 2.776), (19, 2.093), (30, 2.042),
+@pytest.mark.parametrize(("dof", "value"), [(1, 12.706), (4, 2.776), (19, 2.093), (30, 2.042),
                                         (40, 2.021), (60, 2.000), (120, 1.980)])
 def test_t_quantile_matches_the_table(dof, value):
     """t_{0.975} matches printed t-tables to 1e-3, inside and beyond the stored 30 dof."""

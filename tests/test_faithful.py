@@ -37,7 +37,8 @@ def _pose_at(chain: Sequence[tuple[Segment, float, float]], t: float
 def _sampled_poses(chain: Sequence[tuple[Segment, float, float]], ts: np.ndarray
                    ) -> np.ndarray:
     """(x, y, psi) of ``chain`` at every time of ``ts`` (NaN outside it), shape (3, n);
-    numpy's rounding, for scanning only (starts are refined with the scalar poses)."""
+    numpy's rounding, for scanning only (starts are refined with the scalar poses).
+    """
     out = np.full((3, ts.size), np.nan)
     for seg, t0, t1 in chain:
         i0, i1 = int(np.searchsorted(ts, t0, "left")), int(np.searchsorted(ts, t1, "right"))
@@ -83,7 +84,8 @@ def unanswered_onsets(res: RunResult, p: Params) -> list[str]:
     (``reaction = "onset"``), or at the first tick of the tau grid at or after s
     (``reaction = "grid"``).
     """
-    assert res.chains is not None and res.modes is not None
+    assert res.chains is not None
+    assert res.modes is not None
     tol = p.root_tol
     problems = []
     ids = sorted(res.chains)

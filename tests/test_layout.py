@@ -38,7 +38,8 @@ def test_laws_never_import_root_isolation() -> None:
     """The laws, and the closed-form geometry they use, load no root isolation."""
     loaded = _loaded_after("import ripna_events.laws\n"
                            "from ripna_events.geometry import Line, in_conflict, dubins")
-    assert "ripna_events.laws.ripna" in loaded and "ripna_events.geometry.zem" in loaded
+    assert "ripna_events.laws.ripna" in loaded
+    assert "ripna_events.geometry.zem" in loaded
     assert not loaded & set(ROOT_ISOLATION)
     assert not any(m.startswith("ripna_events.engines") for m in loaded)
 

@@ -54,7 +54,8 @@ def decide(scene: Scene, params: Params = P) -> rp.Command:
 def test_mvp_is_registered_as_a_sensor_law() -> None:
     """Re-asked when its neighbour set changes; it uses neighbours."""
     spec = LAWS["mvp"]
-    assert spec.decide is mvp.decide and (spec.trigger, spec.uses_neighbours) == ("sensor", True)
+    assert spec.decide is mvp.decide
+    assert (spec.trigger, spec.uses_neighbours) == ("sensor", True)
 
 
 @given(st.floats(-50.0, 50.0), st.floats(-50.0, 50.0), angles)
@@ -77,7 +78,10 @@ def test_a_neighbour_out_of_conflict_navigates_and_looks_again_every_tau() -> No
 def test_an_offset_head_on_turns_away_from_the_neighbour(offset: float) -> None:
     """A neighbour ahead and to one side makes the aircraft turn to the other side."""
     c = mvp.decide(own_at(), DEST, [Observation(1, 9.0, offset, math.pi, V, 0.0)], P)
-    assert c.mode == "avoid" and c.avoiding and c.hold == P.tau and c.threat == 1
+    assert c.mode == "avoid"
+    assert c.avoiding
+    assert c.hold == P.tau
+    assert c.threat == 1
     assert math.copysign(1.0, c.u) == -math.copysign(1.0, offset)
 
 
@@ -86,7 +90,8 @@ def test_an_exact_head_on_pair_turns_right_both() -> None:
     a, b = own_at(-4.5, 0.0, 0.0), Own(1, 0.0, 4.5, 0.0, math.pi, V, R_MIN)
     ua = mvp.decide(a, Point(100.0, 0.0), [Observation(1, b.x, b.y, b.psi, V, 0.0)], P).u
     ub = mvp.decide(b, Point(-100.0, 0.0), [Observation(0, a.x, a.y, a.psi, V, 0.0)], P).u
-    assert ua < 0.0 and ub < 0.0
+    assert ua < 0.0
+    assert ub < 0.0
 
 
 def test_conflicts_need_a_closest_approach_ahead_within_the_lookahead() -> None:
@@ -104,7 +109,8 @@ def test_a_single_change_makes_the_new_track_touch_the_zone(dist: float, bearing
                                                             frac: float, speed: float,
                                                             side: float) -> None:
     """From outside the zone, the change with the published factor makes the new relative
-    track (w - dv) exactly tangent to the zone of radius b: no more, no less."""
+    track (w - dv) exactly tangent to the zone of radius b: no more, no less.
+    """
     rx, ry = dist * math.cos(bearing), dist * math.sin(bearing)
     miss = frac * B
     # a relative velocity toward the neighbour that misses it by ``miss``
@@ -125,7 +131,8 @@ def test_changes_of_several_conflicts_are_summed() -> None:
     res = mvp.resolution(own, obs, P)
     parts = [mvp.velocity_change(*relative_state(0.0, 0.0, 0.0, V, o.x, o.y, o.psi, o.v), P)
              for o in obs]
-    assert res.conflicts == 2 and res.threat == -1
+    assert res.conflicts == 2
+    assert res.threat == -1
     assert res.dvx == pytest.approx(sum(p[0] for p in parts if p))
     assert res.dvy == pytest.approx(sum(p[1] for p in parts if p))
 
@@ -134,7 +141,8 @@ def test_changes_of_several_conflicts_are_summed() -> None:
 def test_commands_stay_within_the_turn_rate(scene: Scene) -> None:
     """Every command turns no faster than v / R_min and holds for a positive time."""
     c = decide(scene)
-    assert abs(c.u) <= scene.own.omega_max * (1.0 + 1e-12) and c.hold > 0.0
+    assert abs(c.u) <= scene.own.omega_max * (1.0 + 1e-12)
+    assert c.hold > 0.0
 
 
 @settings(max_examples=300)
@@ -176,7 +184,8 @@ def test_mirror_image_gives_the_mirror_command(scene: Scene) -> None:
 def test_encounters_keep_the_near_miss_separation(name: str) -> None:
     """Head-on, 90-degree crossing, overtaking: both arrive, never within 5 mi."""
     r = fly("mvp", ENCOUNTERS[name])
-    assert r.metrics.min_separation is not None and r.metrics.min_separation > P.near_miss
+    assert r.metrics.min_separation is not None
+    assert r.metrics.min_separation > P.near_miss
     assert r.metrics.near_misses == 0
     assert all(f.arrival is not None for f in r.flights)
 
@@ -185,42 +194,49 @@ def test_a_lone_aircraft_flies_the_none_trajectory() -> None:
     """Alone, MVP flies exactly the no-avoidance law's chain of segments."""
     a = fly("mvp", lone_flights(), record=True)
     b = fly("none", lone_flights(), record=True)
-    assert a.chains == b.chains and a.flights == b.flights
+    assert a.chains == b.chains
+    assert a.flights == b.flights
     assert none.SPEC.trigger == "none"
 
 
 def test_event_and_stepped_engines_agree_as_the_step_shrinks() -> None:
     """An offset head-on pair: event (tau = h) and stepped (dt = h) minimum separation and
     efficiencies converge. Observed gaps (mi; efficiency): 6e-4, 9e-5, 9e-7 at h = 0.5,
-    0.1, 0.02 s; 7e-4, 1e-4, 1e-5."""
+    0.1, 0.02 s; 7e-4, 1e-4, 1e-5.
+    """
     flights = [rp.toward(0.0, 0.0, 100.0, 0.0), rp.toward(100.0, 1.0, 0.0, 1.0)]
     gaps = []
     for h in (0.5, 0.1, 0.02):
         ev = fly("mvp", flights, Params(tau=h, straight_tol=1e-9))
         st_ = fly("mvp", flights, Params(dt=h, straight_tol=1e-9), engine="stepped")
-        assert ev.metrics.min_separation is not None and st_.metrics.min_separation is not None
+        assert ev.metrics.min_separation is not None
+        assert st_.metrics.min_separation is not None
         sep = abs(ev.metrics.min_separation - st_.metrics.min_separation)
         eff = max(abs((a.efficiency or 0.0) - (b.efficiency or 0.0))
                   for a, b in zip(ev.flights, st_.flights, strict=True))
         gaps.append((sep, eff))
-    assert gaps[-1][0] < 1e-4 and gaps[-1][1] < 1e-4
-    assert gaps[-1][0] < gaps[0][0] / 10 and gaps[-1][1] < gaps[0][1] / 10
+    assert gaps[-1][0] < 1e-4
+    assert gaps[-1][1] < 1e-4
+    assert gaps[-1][0] < gaps[0][0] / 10
+    assert gaps[-1][1] < gaps[0][1] / 10
 
 
 # ---------------------------------------------------------------------------------------
 # parameters
 # ---------------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("name, value", [("mvp_rpz", 0.0), ("mvp_rpz", -1.0),
+@pytest.mark.parametrize(("name", "value"), [("mvp_rpz", 0.0), ("mvp_rpz", -1.0),
                                          ("mvp_margin", 0.9), ("mvp_margin", math.nan),
                                          ("mvp_lookahead", 0.0), ("mvp_lookahead", math.inf)])
 def test_bad_parameters_are_refused_by_name(name: str, value: float) -> None:
     """Out of range or not finite: a ParameterError naming the field, and exit 2 on the
-    command line."""
+    command line.
+    """
     with pytest.raises(ParameterError, match=name):
         replace(P, **{name: value}).validate()
     err = io.StringIO()
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
         assert main(["--law", "mvp", "--density", "2", "--window", "30",
                      "--set", f"{name}={value}"]) == 2
-    assert name in err.getvalue() and len(err.getvalue().strip().splitlines()) == 1
+    assert name in err.getvalue()
+    assert len(err.getvalue().strip().splitlines()) == 1

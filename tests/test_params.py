@@ -37,7 +37,7 @@ def _outside(name: str) -> list[float]:
     return values
 
 
-@pytest.mark.parametrize("name, value", [(n, v) for n in sorted(RANGES) for v in _outside(n)])
+@pytest.mark.parametrize(("name", "value"), [(n, v) for n in sorted(RANGES) for v in _outside(n)])
 def test_values_outside_a_range_are_refused_naming_the_field(name: str, value: float) -> None:
     """Just outside its range, not finite: ParameterError naming the field."""
     kind = type(getattr(DEFAULT, name))
@@ -49,14 +49,18 @@ def test_values_outside_a_range_are_refused_naming_the_field(name: str, value: f
 @pytest.mark.parametrize("name", sorted(RANGES))
 def test_range_ends_that_are_allowed_validate(name: str) -> None:
     """A closed lower end and every upper end (epsilon's aside) are themselves valid,
-    unless a combination check forbids them."""
+    unless a combination check forbids them.
+    """
     low, high, closed = RANGES[name]
     for value in ([low] if closed else []) + ([] if name == "epsilon" else [high]):
         p = dataclasses.replace(DEFAULT, **{name: type(getattr(DEFAULT, name))(value)})
         try:
             p.validate()
         except ParameterError as exc:  # only a combination may refuse a range end
-            assert not str(exc).startswith(f"{name} must be in"), exc
+            refusal = str(exc)
+        else:
+            refusal = ""
+        assert not refusal.startswith(f"{name} must be in"), refusal
 
 
 def test_a_desired_separation_beyond_the_sensor_range_is_flown() -> None:
@@ -64,7 +68,7 @@ def test_a_desired_separation_beyond_the_sensor_range_is_flown() -> None:
     assert Params(r_sen=6.0, r_des=7.0).validate().r_des == 7.0
 
 
-@pytest.mark.parametrize("changes, words", [
+@pytest.mark.parametrize(("changes", "words"), [
     ({"capture": 100.0}, "capture"),
     ({"k_gain": 5.0}, r"k_gain \* tau"),
     ({"inner_radius": 130.0}, "inner_radius"),

@@ -45,7 +45,8 @@ def test_run_progress_writes_a_line_now_and_then_off_a_terminal() -> None:
     lines = stream.getvalue().splitlines()
     assert len(lines) == 1
     assert lines[0].startswith("seed 0: 200/400 sim s (50%)")
-    assert "ETA 00:10" in lines[0] and "2,000 events/s" in lines[0]
+    assert "ETA 00:10" in lines[0]
+    assert "2,000 events/s" in lines[0]
 
 
 def test_run_progress_draws_a_bar_on_a_terminal() -> None:
@@ -55,7 +56,9 @@ def test_run_progress_draws_a_bar_on_a_terminal() -> None:
     clock.now = 2.0
     bar(250.0, None, 4096)
     text = stream.getvalue()
-    assert "seed 3" in text and "25%" in text and "250/1000 sim s" in text
+    assert "seed 3" in text
+    assert "25%" in text
+    assert "250/1000 sim s" in text
     assert "2,048 events/s" in text
     bar.close()
     assert "100%" in stream.getvalue()
@@ -87,7 +90,8 @@ def test_long_single_run_reports_progress_on_stderr_only(capsys, monkeypatch) ->
     out, err = capsys.readouterr()
     json.loads(out)
     lines = err.strip().splitlines()
-    assert lines and all(line.startswith("seed 0: ") for line in lines)
+    assert lines
+    assert all(line.startswith("seed 0: ") for line in lines)
     assert any("events/s" in line and "ETA" in line for line in lines)
 
 

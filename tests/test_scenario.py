@@ -30,7 +30,8 @@ def drawn(rec: FlightRecord) -> tuple[float, float, float, float]:
 def reference_schedule(p: Params, seed: int) -> tuple[list[tuple[float, float, float, float,
                                                                  float]], float]:
     """SPEC section 7 for straight flights: [(spawn, x, y, dest_x, dest_y)] and the
-    window start, built from the k-th draws of the run's stream."""
+    window start, built from the k-th draws of the run's stream.
+    """
     rng = flight_stream(seed)
     spawns = []
     arrivals: list[float] = []
@@ -106,7 +107,7 @@ def test_ramp_up_spawns_every_5_s_until_density_then_the_window_starts():
 TINY = replace(Params(), density=12, outer_radius=12.0, inner_radius=6.0, window=400.0)
 
 
-@pytest.mark.parametrize("seed, stretched", [(0, True), (1, False), (2, True), (5, True)])
+@pytest.mark.parametrize(("seed", "stretched"), [(0, True), (1, False), (2, True), (5, True)])
 def test_spawn_schedule_follows_the_spec(seed, stretched):
     """Spawns, window start and replacements match an independent SPEC section 7 reference."""
     # circles of 12 / 6 mi: some flights arrive during the ramp-up, are not replaced, and
@@ -147,7 +148,8 @@ def test_explicit_flights_spawn_at_their_times_and_are_not_replaced():
     res = simulate(Params(), 0, flights, "none")
     assert [f.spawn_time for f in res.flights] == [10.0, 25.0, 40.0]
     assert res.window_start == 10.0
-    assert res.metrics.spawned == 3 and res.metrics.airborne_at_end == 0
+    assert res.metrics.spawned == 3
+    assert res.metrics.airborne_at_end == 0
     assert [f.arrival for f in res.flights] == pytest.approx(
         [t + 29.0 / V for t in (10.0, 25.0, 40.0)])
     assert res.window_end == pytest.approx(40.0 + 29.0 / V)  # ends when the last arrives

@@ -5,6 +5,7 @@ Units: miles, seconds, radians; headings counter-clockwise from +x, u > 0 a left
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import replace
 
@@ -94,14 +95,17 @@ def test_threat_with_nothing_to_choose_flies_navigation_for_a_period() -> None:
 def test_head_on_threat_turns_right() -> None:
     """A threat straight ahead makes the aircraft avoid with a right turn for a period."""
     c = sgta.decide(own_at(), DEST, [head_on_threat()], P)
-    assert c.u < 0.0 and c.mode == "avoid" and c.hold == P.sgta_period
+    assert c.u < 0.0
+    assert c.mode == "avoid"
+    assert c.hold == P.sgta_period
 
 
 @pytest.mark.parametrize("offset", [-1.0, 1.0])
 def test_head_on_with_offset_turns_away_from_the_threat(offset: float) -> None:
     """A head-on threat offset to one side makes the aircraft turn to the other side."""
     c = sgta.decide(own_at(), DEST, [head_on_threat(8.0, offset)], P)
-    assert c.mode == "avoid" and math.copysign(1.0, c.u) == -math.copysign(1.0, offset)
+    assert c.mode == "avoid"
+    assert math.copysign(1.0, c.u) == -math.copysign(1.0, offset)
 
 
 def test_head_on_pair_turns_the_same_way() -> None:
@@ -109,15 +113,18 @@ def test_head_on_pair_turns_the_same_way() -> None:
     a, b = own_at(-4.5, 0.0, 0.0, 0), own_at(4.5, 0.0, math.pi, 1)
     ua = sgta.decide(a, Point(100.0, 0.0), [Observation(1, b.x, b.y, b.psi, V, 0.0)], P).u
     ub = sgta.decide(b, Point(-100.0, 0.0), [Observation(0, a.x, a.y, a.psi, V, 0.0)], P).u
-    assert ua < 0.0 and ub < 0.0
+    assert ua < 0.0
+    assert ub < 0.0
 
 
 def test_option_rates_span_the_turn_rate_limits() -> None:
     """The options are evenly spread from -omega_max to +omega_max and include 0."""
     omega = V / R_MIN
     rates = sgta.option_rates(omega, 7)
-    assert rates[0] == -omega and rates[-1] == omega and 0.0 in rates
-    steps = [b - a for a, b in zip(rates, rates[1:], strict=False)]
+    assert rates[0] == -omega
+    assert rates[-1] == omega
+    assert 0.0 in rates
+    steps = [b - a for a, b in itertools.pairwise(rates)]
     assert max(steps) - min(steps) < 1e-15
 
 
@@ -130,7 +137,8 @@ def test_commands_stay_within_turn_rate_limits(psi: float, dist: float, bearing:
     obs = [Observation(1, dist * math.cos(bearing), dist * math.sin(bearing), psi_j, V,
                        V / R_MIN)]
     c = sgta.decide(own_at(psi=psi), DEST, obs, params)
-    assert abs(c.u) <= V / R_MIN * (1.0 + 1e-12) and c.hold > 0.0
+    assert abs(c.u) <= V / R_MIN * (1.0 + 1e-12)
+    assert c.hold > 0.0
     ev = sgta.evaluate(own_at(psi=psi), DEST, obs, params)
     assert all(abs(u) <= V / R_MIN * (1.0 + 1e-12) for u in ev.rates)
 
@@ -139,8 +147,10 @@ def test_masses_sum_to_one_and_the_choice_is_satisficing() -> None:
     """p_S and p_R are mass functions and the chosen option is in the satisficing set."""
     obs = [head_on_threat(8.0, 0.5), Observation(2, 4.0, -5.0, 1.4, V, 0.0)]
     ev = sgta.evaluate(own_at(psi=0.2), DEST, obs, P)
-    assert math.isclose(sum(ev.p_s), 1.0) and math.isclose(sum(ev.p_r), 1.0)
-    assert min(ev.p_s) >= 0.0 and min(ev.p_r) >= 0.0
+    assert math.isclose(sum(ev.p_s), 1.0)
+    assert math.isclose(sum(ev.p_r), 1.0)
+    assert min(ev.p_s) >= 0.0
+    assert min(ev.p_r) >= 0.0
     assert ev.satisficing[ev.choice]
 
 
@@ -152,7 +162,8 @@ def test_navigation_is_the_most_selectable_option() -> None:
 
 def test_social_round_uses_announced_turns_of_lower_idents_only() -> None:
     """A lower-ident neighbour's announced turn changes the deliberation; a higher one's
-    does not unless every announcement counts."""
+    does not unless every announcement counts.
+    """
     own = own_at(ident=5)
     turning, straight = head_on_threat(8.0, 0.5, V / R_MIN), head_on_threat(8.0, 0.5)
     low = lambda o: o._replace(ident=1)  # noqa: E731
@@ -172,7 +183,8 @@ def test_predicted_approach_is_within_the_chord_bound(u_frac: float, turn_frac: 
                                                       dist: float, bearing: float,
                                                       psi_j: float) -> None:
     """The chord prediction of the closest approach is within v omega dt^2 / 8 of the
-    exact closest approach of the true arc-then-line path."""
+    exact closest approach of the true arc-then-line path.
+    """
     period, m, horizon = P.sgta_period, P.sgta_chords, 120.0
     dt = period / m
     u, turn = u_frac * V / R_MIN, turn_frac * period
@@ -252,5 +264,6 @@ def test_without_avoidance_the_encounters_collide(name: str) -> None:
 def test_closed_loop_keeps_the_pair_apart(name: str, honour_hold: bool) -> None:
     """Two aircraft flying SGTA pass each other above the 5 mi near-miss distance
     (measured: head-on 5.96 / 6.00 mi, crossing 5.95 / 6.02 mi, asked every step / on
-    hold expiry)."""
+    hold expiry).
+    """
     assert fly(ENCOUNTERS[name], sgta.decide, P, 200.0, honour_hold) > 5.0

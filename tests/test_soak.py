@@ -10,7 +10,8 @@ from benchmarks import soak_crossings
 @pytest.mark.slow
 def test_no_crossing_missed_or_false_in_two_thousand_hard_pairs(capsys) -> None:
     """2,000 pairs (grazes, osculating arcs, near-parallel lines, wide arcs, random) are
-    solved with no missed and no false crossing against sampling and shapely."""
+    solved with no missed and no false crossing against sampling and shapely.
+    """
     tallies = soak_crossings.soak(2000, 7, 20001)
     assert sum(t.pairs for t in tallies.values()) == 2000
     assert all(t.pairs > 0 for t in tallies.values())  # every family is drawn

@@ -48,8 +48,10 @@ def _track(chain: Sequence[Any], ts: np.ndarray) -> tuple[np.ndarray, np.ndarray
 
 def position_gap(a: RunResult, b: RunResult, step: float = 0.05) -> float:
     """Largest distance (mi) between the same aircraft in two recorded runs, over the
-    time both fly it, sampled every ``step`` s."""
-    assert a.chains is not None and b.chains is not None
+    time both fly it, sampled every ``step`` s.
+    """
+    assert a.chains is not None
+    assert b.chains is not None
     gap = 0.0
     for ident, ca in a.chains.items():
         cb = b.chains[ident]
@@ -151,7 +153,8 @@ def _counting(spec: LawSpec, calls: Counter[str], tag: str) -> LawSpec:
 
 def test_both_engines_call_the_law_they_are_given() -> None:
     """A counting wrapper around RIPNA's decide is called by both engines, and flies as
-    RIPNA does."""
+    RIPNA does.
+    """
     calls: Counter[str] = Counter()
     flights = _flights(head_on(1.0).flights)
     ripna = get_law("ripna")
@@ -161,7 +164,8 @@ def test_both_engines_call_the_law_they_are_given() -> None:
         plain = run_one(Params(dt=0.5), 0, "ripna", engine, flights)
         assert wrapped.flights == plain.flights
         assert wrapped.incidents == plain.incidents
-    assert calls["event"] > 0 and calls["stepped"] > 0
+    assert calls["event"] > 0
+    assert calls["stepped"] > 0
     # the stepped engine asks every airborne aircraft once per step
     st = run_one(Params(dt=0.5), 0, _counting(ripna, calls, "count"), "stepped", flights)
     assert calls["count"] == st.event_counts["decisions"]
@@ -207,7 +211,8 @@ def test_replay_reproduces_the_event_engines_incidents(seed: int) -> None:
     key = lambda i: (i.a, i.b, i.start)  # noqa: E731
     for x, y in zip(sorted(replayed, key=key), sorted(mine, key=key), strict=True):
         assert (x.a, x.b, x.spawn_born, x.censored) == (y.a, y.b, y.spawn_born, y.censored)
-        assert abs(x.start - y.start) < 1e-6 and abs(x.end - y.end) < 1e-6
+        assert abs(x.start - y.start) < 1e-6
+        assert abs(x.end - y.end) < 1e-6
         assert abs(x.min_separation - y.min_separation) < 1e-6
 
 
@@ -230,7 +235,8 @@ def test_sampling_misses_and_merges_but_never_splits() -> None:
         assert r.chains is not None
         exact = exact_incidents(r.chains, p, r.window_start, r.window_end)
         m = compare_incidents(r.incidents, exact, r.window_start, r.window_end)
-        assert m.split == 0 and m.spurious == 0
+        assert m.split == 0
+        assert m.spurious == 0
         assert m.sampled == r.metrics.near_misses
         assert m.exact - m.missed >= m.sampled + m.merged
 
@@ -288,7 +294,8 @@ def test_cli_runs_the_stepped_engine(capsys: pytest.CaptureFixture[str]) -> None
     assert main(["--engine", "stepped", "--dt", "0.5", "--density", "10",
                  "--window", "300", "--json", "--quiet"]) == 0
     doc = json.loads(capsys.readouterr().out)
-    assert doc["params"]["engine"] == "stepped" and doc["params"]["dt"] == 0.5
+    assert doc["params"]["engine"] == "stepped"
+    assert doc["params"]["dt"] == 0.5
     assert doc["runs"][0]["engine"] == "stepped"
 
 
@@ -306,16 +313,19 @@ def test_replay_reproduces_event_incidents_at_density_60() -> None:
     mine = _in_window(r)
     assert len(replayed) == len(mine)
     for x, y in zip(replayed, sorted(mine, key=lambda i: (i.start, i.a, i.b)), strict=True):
-        assert abs(x.start - y.start) < 1e-6 and abs(x.end - y.end) < 1e-6
+        assert abs(x.start - y.start) < 1e-6
+        assert abs(x.end - y.end) < 1e-6
 
 
 @pytest.mark.slow
 def test_stepped_metrics_approach_the_event_engine() -> None:
     """At density 20 the near-miss count and efficiency of dt = 0.1 s are close to the
-    event engine's at tau = 0.1 s (seed by seed, few runs)."""
+    event engine's at tau = 0.1 s (seed by seed, few runs).
+    """
     for seed in range(3):
         ev = run_one(Params(tau=0.1, window=1500.0), seed, "ripna", "event")
         st = run_one(Params(dt=0.1, window=1500.0), seed, "ripna", "stepped")
         assert abs(ev.metrics.near_misses - st.metrics.near_misses) <= 2
-        assert ev.metrics.efficiency is not None and st.metrics.efficiency is not None
+        assert ev.metrics.efficiency is not None
+        assert st.metrics.efficiency is not None
         assert abs(ev.metrics.efficiency - st.metrics.efficiency) < 0.02

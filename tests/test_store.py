@@ -34,7 +34,8 @@ def test_append_writes_one_line_per_row_and_reads_back(tmp_path: Path) -> None:
         first = store.append(_row(0))
         store.append(_row(1))
     data = path.read_text(encoding="utf-8")
-    assert data.endswith("\n") and data.count("\n") == 2
+    assert data.endswith("\n")
+    assert data.count("\n") == 2
     contents = read_rows(path)
     assert not contents.torn
     assert [r["seed"] for r in contents.rows] == [0, 1]
@@ -55,7 +56,8 @@ def test_non_finite_floats_are_stored_as_null(tmp_path: Path) -> None:
     path = tmp_path / "runs.jsonl"
     with RunStore.open(path) as store:
         back = store.append({"seed": 0, "params": {}, "x": float("inf"), "y": float("nan")})
-    assert back["x"] is None and back["y"] is None
+    assert back["x"] is None
+    assert back["y"] is None
     json.loads(path.read_text(encoding="utf-8"), parse_constant=pytest.fail)
 
 
@@ -89,7 +91,8 @@ def test_a_bad_line_before_the_end_is_an_error(tmp_path: Path) -> None:
 
 def test_a_complete_bad_last_line_is_an_error(tmp_path: Path) -> None:
     """A last line with its newline was written whole: if it is not JSON, refuse the file
-    rather than cut it (it may not be a sweep file at all)."""
+    rather than cut it (it may not be a sweep file at all).
+    """
     path = tmp_path / "notes.txt"
     path.write_text("shopping list\n", encoding="utf-8")
     with pytest.raises(StoreError, match="line 1"):
@@ -162,7 +165,8 @@ def test_resume_plan_only_checks_the_rows_that_belong() -> None:
     """With ``belongs`` the rows of other cells are neither kept nor checked."""
     rows = [{**_row(0, lam=9.0), "cell": "b"}, {**_row(1), "cell": "a"}]
     plan = resume_plan(rows, PARAMS, [0, 1], belongs=lambda r: r.get("cell") == "a")
-    assert sorted(plan.done) == [1] and plan.missing == [0]
+    assert sorted(plan.done) == [1]
+    assert plan.missing == [0]
 
 
 def test_differing_fields_sees_missing_keys() -> None:

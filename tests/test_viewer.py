@@ -68,7 +68,8 @@ def column(text: str, dtype: str) -> np.ndarray:
 
 def wrap(a: float) -> float:
     """wrap: an angle to (-pi, pi] (JavaScript's % keeps the sign of the dividend, as
-    math.fmod does)."""
+    math.fmod does).
+    """
     a = math.fmod(a + math.pi, 2.0 * math.pi)
     if a <= 0.0:
         a += 2.0 * math.pi
@@ -146,7 +147,8 @@ def assert_page_matches(res: rp.RunResult, page: Page, tol: float = 1e-9) -> Non
         for ident, (x, y, psi) in want.items():
             gx, gy, gpsi = got[ident]
             assert math.hypot(gx - x, gy - y) <= tol, (t, ident)
-            assert angle_gap(gpsi, psi) <= tol and -math.pi < gpsi <= math.pi, (t, ident)
+            assert angle_gap(gpsi, psi) <= tol, (t, ident)
+            assert -math.pi < gpsi <= math.pi, (t, ident)
 
 
 def recorded(kind: str) -> rp.RunResult:
@@ -185,7 +187,8 @@ def test_page_data_holds_incidents_flights_and_the_run(tmp_path: Path) -> None:
     res = recorded("stepped-random")
     doc = Page(rp.write_replay(res, tmp_path / "run.html").read_text(encoding="utf-8")).doc
     detail = res.to_dict(detail=True)
-    assert res.incidents and doc["incidents"] == detail["incidents"]
+    assert res.incidents
+    assert doc["incidents"] == detail["incidents"]
     assert doc["flights"] == detail["flights"]
     assert (doc["engine"], doc["law"], doc["seed"], doc["dt"]) == ("stepped", "ripna", 3,
                                                                      SMALL.dt)
@@ -200,7 +203,8 @@ def test_page_is_self_contained(tmp_path: Path) -> None:
     refs = re.findall(r"""\b(?:src|href)\s*=\s*["']([^"']*)""", html)
     assert all(ref.startswith("data:") for ref in refs), refs
     assert not re.search(r"https?://|@import|url\(", html)
-    assert html.count("<script") == 2 and "/*REPLAY_" not in html
+    assert html.count("<script") == 2
+    assert "/*REPLAY_" not in html
 
 
 def test_replay_needs_a_recorded_run(tmp_path: Path) -> None:
@@ -281,7 +285,9 @@ def test_cli_replay_bad_path_exits_2_before_running(
     target = tmp_path if where == "folder" else tmp_path / "nope" / "run.html"
     code = main([*QUICK, "--replay", str(target)])
     out, err = capsys.readouterr()
-    assert code == 2 and out == ""
+    assert code == 2
+    assert out == ""
     lines = err.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("ripna_events: error: --replay")
+    assert len(lines) == 1
+    assert lines[0].startswith("ripna_events: error: --replay")
     assert list(tmp_path.iterdir()) == []

@@ -109,7 +109,8 @@ def test_browser_positions_match_the_engine(browser: Any, tmp_path: Path, kind: 
         for ident, (x, y, psi) in want.items():
             gx, gy, gpsi = got[ident]
             assert math.hypot(gx - x, gy - y) <= 1e-6, (t, ident)
-            assert angle_gap(gpsi, psi) <= 1e-6 and -math.pi < gpsi <= math.pi, (t, ident)
+            assert angle_gap(gpsi, psi) <= 1e-6, (t, ident)
+            assert -math.pi < gpsi <= math.pi, (t, ident)
     assert driver.execute_script("return performance.getEntriesByType('resource').length") == 0
     assert console_errors(driver) == []
 
@@ -168,7 +169,8 @@ def test_clicking_an_aircraft_shows_what_it_is_doing(browser: Any, tmp_path: Pat
                       f"flight time {t - flight.spawn_time:.1f} s",
                       f"threat {f'aircraft {threat}' if threat >= 0 else 'none'}"):
             assert words in panel.replace("\n", " "), (words, panel)
-    assert len(threats) == 3 and max(threats) >= 0
+    assert len(threats) == 3
+    assert max(threats) >= 0
     assert console_errors(driver) == []
 
 

@@ -89,12 +89,14 @@ def test_forbidden_intervals_agree_with_dense_sampling(dist: float, bearing: flo
                                                        radius: float, horizon: float) -> None:
     """Closed-form intervals = the headings whose sampled relative track comes within the
     radius before the horizon, at 720 headings, away from the interval ends (where the
-    sampled track's resolution decides) and from grazing tracks."""
+    sampled track's resolution decides) and from grazing tracks.
+    """
     rx, ry = dist * math.cos(bearing), dist * math.sin(bearing)
     cx, cy = c * math.cos(c_dir), c * math.sin(c_dir)
     ivs = vo.forbidden_intervals(rx, ry, cx, cy, rho, radius, horizon)
     for a, b in ivs:
-        assert -math.pi <= a <= math.pi and a < b <= a + 2.0 * math.pi
+        assert -math.pi <= a <= math.pi
+        assert a < b <= a + 2.0 * math.pi
     theta = np.linspace(-math.pi, math.pi, 720, endpoint=False) + 1e-3
     got = _inside(theta, ivs)
     want = _oracle(rx, ry, cx, cy, rho, radius, horizon, theta)
@@ -143,7 +145,8 @@ def test_within_the_radius_the_closing_headings_are_forbidden() -> None:
 def test_vo_is_registered_as_a_sensor_law() -> None:
     """Re-asked when its neighbour set changes; it uses neighbours."""
     spec = LAWS["vo"]
-    assert spec.decide is vo.decide and (spec.trigger, spec.uses_neighbours) == ("sensor", True)
+    assert spec.decide is vo.decide
+    assert (spec.trigger, spec.uses_neighbours) == ("sensor", True)
 
 
 @given(st.floats(-50.0, 50.0), st.floats(-50.0, 50.0), angles)
@@ -164,12 +167,14 @@ def test_a_free_way_navigates_and_looks_again_every_tau() -> None:
 
 def test_the_choice_is_the_nearest_allowed_heading() -> None:
     """The chosen heading is allowed, ends a forbidden interval, and no allowed heading is
-    nearer the preferred one (with keep-right off)."""
+    nearer the preferred one (with keep-right off).
+    """
     params = replace(P, vo_keep_right=0.0)
     own = own_at()
     obs = [Observation(1, 9.0, 1.0, math.pi, V, 0.0), Observation(2, 7.0, -5.0, 2.0, V, 0.0)]
     ch = vo.evaluate(own, DEST, obs, params)
-    assert ch.avoiding and not ch.blocked
+    assert ch.avoiding
+    assert not ch.blocked
     found = vo.obstacles(own, obs, params)
     theta = np.linspace(-math.pi, math.pi, 20000, endpoint=False)
     allowed = ~np.any([_inside(theta, ivs) for _, ivs in found], axis=0)
@@ -180,7 +185,11 @@ def test_the_choice_is_the_nearest_allowed_heading() -> None:
 def test_a_head_on_neighbour_makes_the_aircraft_turn_right() -> None:
     """Straight ahead, coming at us: a right turn, held for tau."""
     c = vo.decide(own_at(), DEST, [Observation(1, 9.0, 0.0, math.pi, V, 0.0)], P)
-    assert c.u < 0.0 and c.mode == "avoid" and c.avoiding and c.hold == P.tau and c.threat == 1
+    assert c.u < 0.0
+    assert c.mode == "avoid"
+    assert c.avoiding
+    assert c.hold == P.tau
+    assert c.threat == 1
 
 
 def test_reciprocal_takes_half_the_avoidance() -> None:
@@ -193,12 +202,14 @@ def test_reciprocal_takes_half_the_avoidance() -> None:
 
 def test_when_every_heading_is_forbidden_the_latest_loss_is_taken() -> None:
     """Boxed in (neighbours all round, closing), the heading chosen puts the first loss
-    of separation no earlier than any other tried."""
+    of separation no earlier than any other tried.
+    """
     own = own_at()
     obs = [Observation(k, 6.5 * math.cos(a), 6.5 * math.sin(a), a + math.pi, V, 0.0)
            for k, a in enumerate(np.linspace(0.0, 2 * math.pi, 7, endpoint=False), start=1)]
     ch = vo.evaluate(own, DEST, obs, P)
-    assert ch.blocked and ch.avoiding
+    assert ch.blocked
+    assert ch.avoiding
     best = vo._loss_time(own, ch.heading, obs, P)
     theta = np.linspace(-math.pi, math.pi, 3600, endpoint=False)
     others = max(vo._loss_time(own, float(t), obs, P) for t in theta)
@@ -209,7 +220,8 @@ def test_when_every_heading_is_forbidden_the_latest_loss_is_taken() -> None:
 def test_commands_stay_within_the_turn_rate(scene: Scene) -> None:
     """Every command turns no faster than v / R_min and holds for a positive time."""
     c = decide(scene)
-    assert abs(c.u) <= scene.own.omega_max * (1.0 + 1e-12) and c.hold > 0.0
+    assert abs(c.u) <= scene.own.omega_max * (1.0 + 1e-12)
+    assert c.hold > 0.0
 
 
 @settings(max_examples=300)
@@ -229,7 +241,8 @@ def test_command_is_invariant_under_a_rigid_motion(scene: Scene, angle: float, d
 @given(scenes(), st.booleans())
 def test_mirror_image_gives_the_mirror_command(scene: Scene, reciprocal: bool) -> None:
     """With keep-right off (the one convention that picks a side), the mirror-image scene
-    gives u -> -u, away from exact ties."""
+    gives u -> -u, away from exact ties.
+    """
     params = replace(P, vo_keep_right=0.0, vo_reciprocal=reciprocal)
     ch = vo.evaluate(scene.own, scene.dest, scene.observations, params)
     assume(not dead_astern(scene) and not _tied(scene, ch, params))
@@ -240,7 +253,8 @@ def test_mirror_image_gives_the_mirror_command(scene: Scene, reciprocal: bool) -
 
 def _tied(scene: Scene, ch: vo.Choice, params: Params) -> bool:
     """The two ways out of the forbidden piece are (nearly) equally far, or all is blocked:
-    a slight preference for the right or for the left then changes the choice."""
+    a slight preference for the right or for the left then changes the choice.
+    """
     if not ch.avoiding:
         return False
     if ch.blocked:
@@ -259,7 +273,8 @@ def _tied(scene: Scene, ch: vo.Choice, params: Params) -> bool:
 def test_encounters_keep_the_near_miss_separation(name: str, reciprocal: bool) -> None:
     """Head-on, 90-degree crossing, overtaking: both arrive, never within 5 mi."""
     r = fly("vo", ENCOUNTERS[name], replace(P, vo_reciprocal=reciprocal))
-    assert r.metrics.min_separation is not None and r.metrics.min_separation > P.near_miss
+    assert r.metrics.min_separation is not None
+    assert r.metrics.min_separation > P.near_miss
     assert r.metrics.near_misses == 0
     assert all(f.arrival is not None for f in r.flights)
 
@@ -268,41 +283,48 @@ def test_a_lone_aircraft_flies_the_none_trajectory() -> None:
     """Alone, VO flies exactly the no-avoidance law's chain of segments."""
     a = fly("vo", lone_flights(), record=True)
     b = fly("none", lone_flights(), record=True)
-    assert a.chains == b.chains and a.flights == b.flights
+    assert a.chains == b.chains
+    assert a.flights == b.flights
 
 
 def test_event_and_stepped_engines_agree_as_the_step_shrinks() -> None:
     """An asymmetric crossing: event (tau = h) and stepped (dt = h) minimum separation and
     efficiencies converge. Observed gaps (mi; efficiency): 2e-4, 4e-7, 7e-8 at h = 0.5,
-    0.1, 0.02 s; 8e-7, 2e-7, 9e-9."""
+    0.1, 0.02 s; 8e-7, 2e-7, 9e-9.
+    """
     flights = [rp.toward(-50.0, 0.0, 50.0, 0.0), rp.toward(-10.0, -40.0, 10.0, 60.0)]
     gaps = []
     for h in (0.5, 0.1, 0.02):
         ev = fly("vo", flights, Params(tau=h, straight_tol=1e-9))
         st_ = fly("vo", flights, Params(dt=h, straight_tol=1e-9), engine="stepped")
-        assert ev.metrics.min_separation is not None and st_.metrics.min_separation is not None
+        assert ev.metrics.min_separation is not None
+        assert st_.metrics.min_separation is not None
         sep = abs(ev.metrics.min_separation - st_.metrics.min_separation)
         eff = max(abs((a.efficiency or 0.0) - (b.efficiency or 0.0))
                   for a, b in zip(ev.flights, st_.flights, strict=True))
         gaps.append((sep, eff))
-    assert gaps[-1][0] < 1e-4 and gaps[-1][1] < 1e-4
-    assert gaps[-1][0] <= gaps[0][0] and gaps[-1][1] <= gaps[0][1]
+    assert gaps[-1][0] < 1e-4
+    assert gaps[-1][1] < 1e-4
+    assert gaps[-1][0] <= gaps[0][0]
+    assert gaps[-1][1] <= gaps[0][1]
 
 
 # ---------------------------------------------------------------------------------------
 # parameters
 # ---------------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("name, value", [("vo_lookahead", 0.0), ("vo_lookahead", math.nan),
+@pytest.mark.parametrize(("name", "value"), [("vo_lookahead", 0.0), ("vo_lookahead", math.nan),
                                          ("vo_keep_right", -0.1), ("vo_keep_right", 4.0),
                                          ("vo_reciprocal", "maybe")])
 def test_bad_parameters_are_refused_by_name(name: str, value: object) -> None:
     """Out of range, not finite or not a switch: a ParameterError naming the field, and
-    exit 2 on the command line."""
+    exit 2 on the command line.
+    """
     with pytest.raises(ParameterError, match=name):
         replace(P, **{name: value}).validate()
     err = io.StringIO()
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
         assert main(["--law", "vo", "--density", "2", "--window", "30",
                      "--set", f"{name}={value}"]) == 2
-    assert name in err.getvalue() and len(err.getvalue().strip().splitlines()) == 1
+    assert name in err.getvalue()
+    assert len(err.getvalue().strip().splitlines()) == 1

@@ -45,7 +45,7 @@ def _relative(a: Line, b: Line, t: float) -> tuple[float, float, float, float]:
 def test_zem_is_invariant_along_straight_motion(pair, dt):
     """While both fly straight the ZEM is constant and t_go counts down in real time."""
     a, b = pair
-    rx, ry, wx, wy = _relative(a, b, 0.0)
+    _, _, wx, wy = _relative(a, b, 0.0)
     assume(math.hypot(wx, wy) > 1e-3)
     p0 = predict(*_relative(a, b, 0.0))
     p1 = predict(*_relative(a, b, dt))
@@ -135,7 +135,8 @@ def test_behind_the_beam_threat_is_a_conflict_behind_the_beam():
     a, b = straight_segments(behind_the_beam())
     rx, ry, wx, wy = _relative(a, b, 0.0)
     p = predict(rx, ry, wx, wy)
-    assert p.t_go > 0.0 and p.zem < R_DES
+    assert p.t_go > 0.0
+    assert p.zem < R_DES
     assert in_conflict(rx, ry, wx, wy, R_DES)
     assert rx * math.cos(a.psi) + ry * math.sin(a.psi) < 0.0
     # paper rule: u = -sign(LOS rate); gradient rule multiplies by sign(r . d_A) = -1

@@ -85,7 +85,8 @@ class Craft:
     flies since ``seg_t0``, its noise stream and until when a committed command holds.
 
     Compiled, a class with C fields (``common.pxd``), which the event engine's aircraft
-    extends; plain, a class with these slots."""
+    extends; plain, a class with these slots.
+    """
 
     __slots__ = ("ident", "v", "r_min", "dest", "seg", "seg_t0", "rng", "committed_until")
 
@@ -196,7 +197,8 @@ def make_result(seed: int, engine: str, law: str, params: Params,
                 modes: Mapping[int, Sequence[tuple[float, str, int]]] | None = None) -> RunResult:
     """Assemble a RunResult: incidents in (start, a, b) order, flights by id, the metrics
     over [window_start, end] (a run that never opened its window measures [end, end]),
-    min_sep as None when no pair came near (infinite)."""
+    min_sep as None when no pair came near (infinite).
+    """
     start = window_start if window_start is not None else end
     ordered = tuple(sorted(incidents, key=lambda i: (i.start, i.a, i.b)))
     records = tuple(flights[k] for k in sorted(flights))

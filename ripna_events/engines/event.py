@@ -274,7 +274,8 @@ class EventEngine:
 
     def _tick_at_or_after(self, t: float) -> float:
         """The first tick of the grid at or after t (s): an onset found at a tick is
-        answered at that tick (:func:`~ripna_events.geometry.conflict.tick_index`)."""
+        answered at that tick (:func:`~ripna_events.geometry.conflict.tick_index`).
+        """
         return self.t0 + tick_index(self.t0, self.tau, t) * self.tau
 
     def _set_segment(self, ac: _Aircraft, t: float, seg: Segment, end: float,
@@ -382,7 +383,8 @@ class EventEngine:
     def _reacts(self, ac: _Aircraft, other: _Aircraft, t: float) -> bool:
         """Whether a conflict of ``ac`` with ``other`` beginning at t can change the command
         of ``ac``: it is not avoiding, or it avoids a threat that ``other`` preempts
-        (LawSpec.preempts; a lost threat always does)."""
+        (LawSpec.preempts; a lost threat always does).
+        """
         if not ac.avoiding:
             return True
         if ac.threat == other.ident:
@@ -579,7 +581,8 @@ class EventEngine:
 
     def _spawn(self, e: Event) -> bool:
         """Every flight due at e.t enters, then each decides (in id order): aircraft that
-        spawn at one instant see one another, as in the synchronous loop."""
+        spawn at one instant see one another, as in the synchronous loop.
+        """
         t = e.t
         born = []
         while True:

@@ -46,7 +46,8 @@ KINDS = tuple(Kind)  # the kinds by number
 
 class Event(NamedTuple):
     """One scheduled event: time (s), kind, aircraft ids (b = -1 for one aircraft),
-    sequence number and the owner's version when it was predicted."""
+    sequence number and the owner's version when it was predicted.
+    """
 
     t: float
     kind: Kind
@@ -211,7 +212,8 @@ class EventQueue:
 @cython.cfunc
 def _grown(block: cython.p_void, size: cython.size_t) -> cython.p_void:
     """``block`` reallocated to ``size`` bytes (compiled only); MemoryError leaves it as
-    it was."""
+    it was.
+    """
     grown: cython.p_void = realloc(block, size)
     if not grown:
         raise MemoryError("the event queue cannot grow")

@@ -73,7 +73,8 @@ class _Craft(Craft):
 
 class _Snapshot(NamedTuple):
     """All airborne aircraft at a boundary (by id), their (x, y, psi) in mi and rad, and
-    for each (by index) the indices of the aircraft it senses."""
+    for each (by index) the indices of the aircraft it senses.
+    """
 
     crafts: list[_Craft]
     states: list[tuple[float, float, float]]
@@ -226,7 +227,8 @@ class SteppedEngine:
     def _fly(self, ac: _Craft, t: float, state: tuple[float, float, float],
              cmd: Command) -> None:
         """Fly cmd.u from t on; the same rate keeps the same exact segment. With ``record``
-        the (t, mode, threat) of every change of command is logged."""
+        the (t, mode, threat) of every change of command is logged.
+        """
         if self.record and (cmd.mode, cmd.threat) != ac.shown:
             ac.shown = (cmd.mode, cmd.threat)
             self.modes.setdefault(ac.ident, []).append((t, cmd.mode, cmd.threat))
@@ -267,7 +269,8 @@ class SteppedEngine:
     def _arrival_time(self, ac: _Craft, lo: float, hi: float) -> float | None:
         """The first time in [lo, hi] at which ``ac`` reaches its capture radius (the rule
         of :func:`ripna_events.geometry.approach.first_arrival`, shared with the event
-        engine)."""
+        engine).
+        """
         return first_arrival(ac.seg, ac.dest.x, ac.dest.y, self.p.capture, lo, hi,
                              self.p.root_tol)
 
@@ -284,7 +287,8 @@ class SteppedEngine:
     def _spawn(self, t: float, now: bool) -> _Craft:
         """A new aircraft at t, its separations sampled. Inside a step (``now``) it asks
         its law at once and holds the command to the next boundary; at a boundary it joins
-        the synchronous decision instead."""
+        the synchronous decision instead.
+        """
         flight = self.traffic.take(t)
         ac = _Craft(self.next_id, flight, t, self.p, self.seed)
         self.next_id += 1

@@ -272,7 +272,8 @@ def _min_separation(rel: Relative, t_lo: cython.double, t_hi: cython.double,
 def _golden_min(rel: Relative, lo: cython.double, hi: cython.double,
                 tol: cython.double) -> tuple[cython.double, cython.double]:
     """A local minimum of the separation on [lo, hi] by golden-section search, to ``tol``
-    s: (t, distance)."""
+    s: (t, distance).
+    """
     g: cython.double = 0.5 * (sqrt(5.0) - 1.0)
     x1: cython.double = hi - g * (hi - lo)
     x2: cython.double = lo + g * (hi - lo)

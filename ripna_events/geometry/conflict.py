@@ -39,7 +39,8 @@ _STACK = cython.declare(cython.int, 256)  # intervals held at once (depth ~ log2
 
 class View:
     """A conflict predicate of a pair in time (:meth:`holds`), which the onset search
-    :func:`first_conflict` decides by. Subclass it, or pass a plain function."""
+    :func:`first_conflict` decides by. Subclass it, or pass a plain function.
+    """
 
     def holds(self, t: cython.double) -> cython.bint:
         """Whether the pair is in conflict at t."""
@@ -86,7 +87,8 @@ class _RelativeView(View):
 class LawView(View):
     """A pair's conflict predicate as a law computes it from the two poses: the
     :func:`in_conflict` of the :func:`relative_state` of segments ``sa`` and ``sb``
-    (speeds ``va``, ``vb``) at t, bit for bit."""
+    (speeds ``va``, ``vb``) at t, bit for bit.
+    """
 
     ta: Track
     tb: Track
@@ -113,7 +115,8 @@ def law_view(ta: Track, tb: Track, va: cython.double, vb: cython.double,
              r_des: cython.double, w_floor: cython.double,
              zem_margin: cython.double) -> LawView:
     """The :class:`LawView` of two segments from their :class:`Track` s, which a caller
-    that keeps one per segment builds only once."""
+    that keeps one per segment builds only once.
+    """
     view: LawView = LawView.__new__(LawView)
     _set_view(view, ta, tb, va, vb, r_des, w_floor, zem_margin)
     return view
@@ -168,7 +171,8 @@ class _F2(Smooth):
 def _onset(fn: Smooth, view: View, lo: cython.double, hi: cython.double,
            tol: cython.double) -> tuple[cython.bint, cython.double]:
     """(found, t): the first conflict at or just after the root of a falling fn in
-    [lo, hi]."""
+    [lo, hi].
+    """
     f_lo: cython.double = fn.value(lo)
     f_hi: cython.double = fn.value(hi)
     if f_hi >= 0.0:
@@ -227,7 +231,8 @@ def _first_conflict(rel: Relative, view: View, r_des: cython.double, t_lo: cytho
                     flat_w: cython.double, grid_t0: cython.double,
                     grid_tau: cython.double) -> object:
     """:func:`first_conflict` with its predicate as a :class:`View`; ``grid_tau`` > 0 is
-    the period of a grid t0 + k tau on which the law is sampled (see the flat case)."""
+    the period of a grid t0 + k tau on which the law is sampled (see the flat case).
+    """
     if view.holds(t_lo):
         return t_lo
     if rel.straight or not t_hi > t_lo:
@@ -346,7 +351,8 @@ def tick_index(t0: cython.double, tau: cython.double, t: cython.double) -> cytho
 def _first_tick(view: View, lo: cython.double, hi: cython.double, t0: cython.double,
                 tau: cython.double) -> tuple[cython.bint, cython.double]:
     """(True, tick) for the first tick t0 + k tau in [lo, hi] at which ``view`` holds;
-    (False, 0.0) if there is none."""
+    (False, 0.0) if there is none.
+    """
     k: cython.long = tick_index(t0, tau, lo)
     tick: cython.double = t0 + k * tau
     while tick <= hi:

@@ -28,7 +28,8 @@ _py_hypot = math.hypot
 @cython.cfunc
 def hypot(x: cython.double, y: cython.double) -> cython.double:
     """math.hypot(x, y): CPython's own algorithm, not the C library's, so that the
-    compiled and the plain module give the same bits."""
+    compiled and the plain module give the same bits.
+    """
     return _py_hypot(x, y)
 
 
@@ -121,7 +122,8 @@ def _distance(ma: Motion, mb: Motion, t: cython.double) -> cython.double:
 @cython.ccall
 def separation(ma: Motion, mb: Motion, t: cython.double) -> cython.double:
     """|r(t)| in miles from motion(a), motion(b): Relative(a, b).distance(t) bit for bit,
-    without building the Relative."""
+    without building the Relative.
+    """
     return _distance(ma, mb, t)
 
 
@@ -136,7 +138,6 @@ class Relative:
     nearly in formation.
     For two arcs, :meth:`wave_bound` bounds the derivatives of |r|^2 directly.
     """
-
 
     def __init__(self, a: Segment, b: Segment, ma: Motion | None = None,
                  mb: Motion | None = None) -> None:

@@ -51,7 +51,8 @@ Bound = Callable[[float, float], float]
 class Smooth:
     """A smooth f as root isolation sees it: f and f' at t (:meth:`value`), and a bound
     on |f''| over [m - w, m + w] (:meth:`bound2`). The searches of this module subclass
-    it; :func:`isolate_roots` wraps two plain functions in one."""
+    it; :func:`isolate_roots` wraps two plain functions in one.
+    """
 
     def __init__(self) -> None:
         self.slope = 0.0  # f' at the last t given to value()

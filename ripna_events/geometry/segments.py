@@ -241,7 +241,8 @@ def fixed_point(x: float, y: float) -> Line:
 class Track:
     """One segment's pose at t, computed as :meth:`Line.pose` and :meth:`Arc.pose` do,
     from its fields held as C doubles (``segments.pxd``): x, y are x0, y0 of a line and
-    cx, cy of an arc, angle its psi or phase0; r and sense are 0 on a line."""
+    cx, cy of an arc, angle its psi or phase0; r and sense are 0 on a line.
+    """
 
     arc: bool
     t0: float

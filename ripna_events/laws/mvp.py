@@ -38,7 +38,8 @@ STILL = 1e-9  # relative to V: a wanted velocity shorter than this has no direct
 
 class Resolution(NamedTuple):
     """The summed velocity change (mi/s) over the conflicts, how many there were and the
-    id of the neighbour when there was exactly one (-1 otherwise)."""
+    id of the neighbour when there was exactly one (-1 otherwise).
+    """
 
     dvx: float
     dvy: float

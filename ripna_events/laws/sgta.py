@@ -60,7 +60,8 @@ class Evaluation(NamedTuple):
     """One SGTA deliberation laid open. Per option (option 0 is the navigation command):
     turn rate (rad/s), how long the turn is held (s), selectability, rejectability and
     whether it is satisficing; then the chosen index, whether any option was rejectable,
-    and the navigation command."""
+    and the navigation command.
+    """
 
     rates: tuple[float, ...]
     turn_times: tuple[float, ...]
@@ -85,7 +86,8 @@ def option_rates(omega_max: float, n: int) -> tuple[float, ...]:
 def threats(own: Own, observations: Sequence[Observation],
             params: Params) -> list[Observation]:
     """The observed neighbours SGTA deliberates about: those in conflict by RIPNA's
-    predicate (ZEM < r_des, t_go > 0), or all of them when ``sgta_conflict_gate`` is off."""
+    predicate (ZEM < r_des, t_go > 0), or all of them when ``sgta_conflict_gate`` is off.
+    """
     if not params.sgta_conflict_gate:
         return list(observations)
     return [o for o in observations
@@ -96,7 +98,8 @@ def threats(own: Own, observations: Sequence[Observation],
 def predicted_path(x: float, y: float, psi: float, v: float, u: float, turn: float,
                    dt: float, m: int) -> tuple[Path, float]:
     """Knots at t = k dt (k = 0..m) flying turn rate u (rad/s) for ``turn`` s and then
-    straight; returns the path (with the velocity after m dt) and the heading there."""
+    straight; returns the path (with the velocity after m dt) and the heading there.
+    """
     xs = [x]
     ys = [y]
     if u == 0.0 or turn <= 0.0:

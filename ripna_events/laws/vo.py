@@ -27,6 +27,7 @@ turns toward the one that puts the first loss of separation latest (docs/model.m
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 from typing import NamedTuple
@@ -46,7 +47,8 @@ Interval = tuple[float, float]  # headings (rad), from start CCW to end > start;
 class Choice(NamedTuple):
     """One VO deliberation: the preferred heading (rad), whether it is forbidden
     (``avoiding``), the heading chosen (rad), the neighbour whose obstacle alone forbids
-    the preferred heading (-1: several or none), and whether every heading was forbidden."""
+    the preferred heading (-1: several or none), and whether every heading was forbidden.
+    """
 
     preferred: float
     avoiding: bool
@@ -134,7 +136,7 @@ def forbidden_intervals(rx: float, ry: float, cx: float, cy: float, rho: float,
     cuts = sorted({wrap_angle(a) for a in angles})
     cuts.append(cuts[0] + TWO_PI)
     arcs: list[Interval] = []
-    for a, b in zip(cuts, cuts[1:], strict=False):
+    for a, b in itertools.pairwise(cuts):
         if forbidden(0.5 * (a + b)):
             if arcs and arcs[-1][1] == a:
                 arcs[-1] = (arcs[-1][0], b)
@@ -211,7 +213,8 @@ def _latest_loss(own: Own, preferred: float, found: Sequence[tuple[int, list[Int
                  observations: Sequence[Observation], params: Params) -> float:
     """Every heading forbidden: the one (rad) whose first loss of separation comes latest,
     among the ends of every obstacle's intervals and FALLBACK_HEADINGS headings evenly
-    spread from the preferred one; ties go to the one nearest it, then to the right."""
+    spread from the preferred one; ties go to the one nearest it, then to the right.
+    """
     offsets = [TWO_PI * k / FALLBACK_HEADINGS for k in range(FALLBACK_HEADINGS)]
     offsets += [wrap_angle(end - preferred) for _, ivs in found for iv in ivs for end in iv]
     best_key: tuple[float, float, float] | None = None
@@ -285,7 +288,8 @@ def turn_rate(own: Own, ch: Choice, params: Params) -> float:
     """The turn rate (rad/s) toward the chosen heading: the heading error times k_gain,
     saturated at the maximum turn rate, the way round that does not sweep through the
     preferred heading (which would cross the forbidden headings around it); when every
-    heading is forbidden, the shorter way."""
+    heading is forbidden, the shorter way.
+    """
     err = wrap_angle(ch.heading - own.psi)
     if not ch.blocked:
         pref = wrap_angle(ch.preferred - own.psi)
