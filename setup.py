@@ -24,8 +24,9 @@ from setuptools.command.build_ext import build_ext
 
 
 def _core() -> ModuleType:
-    """ripna_events/core.py, which lists the compiled modules (loaded on its own: the
-    package's dependencies need not be installed yet).
+    """Load ripna_events/core.py, which lists the compiled modules.
+
+    It is loaded on its own: the package's dependencies need not be installed yet.
     """
     spec = importlib.util.spec_from_file_location(
         "_ripna_events_core", Path(__file__).parent / "ripna_events" / "core.py")
@@ -48,17 +49,20 @@ class OptionalBuildExt(build_ext):
     """build_ext that compiles in parallel and falls back to plain Python on failure."""
 
     def finalize_options(self) -> None:
+        """Compile on every core unless told how many jobs to run."""
         super().finalize_options()
         if self.parallel is None:
             self.parallel = os.cpu_count() or 1
 
     def run(self) -> None:
+        """Build the extensions; without a compiler, warn and leave plain Python."""
         try:
             super().run()
         except Exception as exc:  # no compiler at all: plain Python
             self.warn(f"compiled core not built ({exc}); the package runs as plain Python")
 
     def build_extension(self, ext: Extension) -> None:
+        """Build one extension; if it fails, warn and leave that module plain Python."""
         try:
             super().build_extension(ext)
         except Exception as exc:  # this module stays plain Python
@@ -66,7 +70,7 @@ class OptionalBuildExt(build_ext):
 
 
 def extensions() -> list[Extension]:
-    """The compiled modules, or none when asked for a plain-Python build."""
+    """Return the compiled modules, or none when asked for a plain-Python build."""
     if os.environ.get("RIPNA_EVENTS_PURE", "") not in ("", "0"):
         return []
     try:

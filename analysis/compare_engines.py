@@ -120,8 +120,10 @@ def _row(res: Any, density: int, engine: str, setting: float) -> dict[str, Any]:
 
 
 def _stepped_job(args: tuple[Params, int, bool]) -> tuple[Any, dict[str, Any]]:
-    """One stepped run, recorded, and (optionally) its sampled incidents against the exact
-    incidents of its own trajectories. The chains stay in the worker.
+    """Make one stepped run, recorded, and (optionally) check its incidents.
+
+    The check sets its sampled incidents against the exact incidents of its own
+    trajectories. The chains stay in the worker.
     """
     params, seed, replay = args
     res = run_one(params, seed, LAW, "stepped", record=True)
@@ -136,7 +138,7 @@ def _stepped_job(args: tuple[Params, int, bool]) -> tuple[Any, dict[str, Any]]:
 
 def _plan(store: RunStore, key: str, record: dict[str, Any],
           seeds: Sequence[int]) -> tuple[dict[int, dict[str, Any]], list[int]]:
-    """The stored rows of configuration ``key`` by seed, and the seeds still to run."""
+    """Return the stored rows of configuration ``key`` by seed, and the seeds still to run."""
     plan = resume_plan(store.rows, record, seeds, ignore=(),
                        belongs=lambda r: r.get("config") == key)
     return {s: _stored_row(r) for s, r in plan.done.items()}, plan.missing
@@ -219,8 +221,10 @@ def _group(rows: Sequence[dict[str, Any]]) -> dict[tuple[int, str, float], list[
 
 
 def summarize(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
-    """One summary per (density, engine, setting): mean and 95 % interval of each metric,
-    mean wall and CPU seconds per run, and replay totals for stepped runs.
+    """Summarize the runs, one summary per (density, engine, setting).
+
+    Each holds the mean and 95 % interval of each metric, mean wall and CPU seconds per
+    run, and replay totals for stepped runs.
     """
     out = []
     for (d, engine, setting), group in sorted(_group(rows).items()):
@@ -249,7 +253,7 @@ def _within(x: float | None, est: dict[str, Any]) -> bool:
 
 
 def interval_failures(a: dict[str, Any], b: dict[str, Any]) -> list[str]:
-    """The metrics for which one summary's mean lies outside the other's 95 % interval."""
+    """Return the metrics for which one summary's mean lies outside the other's 95 % interval."""
     return [m for m in METRICS
             if not (_within(a[m]["mean"], b[m]) and _within(b[m]["mean"], a[m]))]
 
@@ -260,7 +264,7 @@ def interval_match(a: dict[str, Any], b: dict[str, Any]) -> bool:
 
 
 def paired_match(rows_a: Sequence[dict[str, Any]], rows_b: Sequence[dict[str, Any]]) -> bool:
-    """The 95 % interval of the per-seed differences contains 0, for every metric."""
+    """Tell whether the 95 % interval of the per-seed differences contains 0, every metric."""
     by_seed = {r["seed"]: r for r in rows_b}
     for m in METRICS:
         diffs = [ra[m] - by_seed[ra["seed"]][m] for ra in rows_a
@@ -279,8 +283,10 @@ def paired_match(rows_a: Sequence[dict[str, Any]], rows_b: Sequence[dict[str, An
 def match_table(rows: Sequence[dict[str, Any]], summaries: Sequence[dict[str, Any]],
                 densities: Sequence[int], taus: Sequence[float],
                 dts: Sequence[float]) -> dict[str, Any]:
-    """For every tau and dt, whether they match at each density (both definitions), the
-    dt each definition needs, and the equal-accuracy cost ratio.
+    """Compare every tau with every dt.
+
+    Whether they match at each density (both definitions), the dt each definition needs,
+    and the equal-accuracy cost ratio.
     """
     groups = _group(rows)
     summ = {(s["density"], s["engine"], s["setting"]): s for s in summaries}
@@ -362,7 +368,7 @@ def _cell(est: dict[str, Any], metric: str = "") -> str:
 
 
 def markdown(summaries: Sequence[dict[str, Any]], replay: bool) -> str:
-    """The summary as a markdown table (95 % intervals in brackets)."""
+    """Return the summary as a markdown table (95 % intervals in brackets)."""
     head = ["N", "engine", "tau / dt (s)", *[LABELS[m] for m in METRICS], "wall s/run",
             "CPU s/run"]
     extras = all("longest_incident_s" in s for s in summaries)
@@ -408,8 +414,10 @@ def match_markdown(match: dict[str, Any], densities: Sequence[int]) -> str:
 
 def metric_markdown(match: dict[str, Any], summaries: Sequence[dict[str, Any]],
                     densities: Sequence[int]) -> str:
-    """Metric by metric (interval definition): the dt needed for each tau, its CPU ratio,
-    and every (tau, dt, density) at which a metric fails.
+    """Return the metric-by-metric comparison (interval definition).
+
+    The dt needed for each tau, its CPU ratio, and every (tau, dt, density) at which a
+    metric fails.
     """
     taus = list(match)
     lines = ["\n\ninterval match metric by metric: the largest dt at and below which every "
@@ -437,7 +445,7 @@ def metric_markdown(match: dict[str, Any], summaries: Sequence[dict[str, Any]],
 
 def write_csv(path: Path, summaries: Sequence[dict[str, Any]], seeds: Sequence[int],
               window: float) -> None:
-    """The summary, one row per configuration, with its seeds and window."""
+    """Return the summary, one row per configuration, with its seeds and window."""
     fields = ["density", "engine", "setting", "runs", "seeds", "window", "law"]
     for m in (*METRICS, "wall_s", "cpu_s"):
         fields += [f"{m}_mean", f"{m}_low", f"{m}_high"]
@@ -457,8 +465,9 @@ def write_csv(path: Path, summaries: Sequence[dict[str, Any]], seeds: Sequence[i
 
 
 def plot(path: Path, summaries: Sequence[dict[str, Any]]) -> bool:
-    """Each metric against tau (event) and dt (stepped), per density; False without
-    matplotlib.
+    """Plot each metric against tau (event) and dt (stepped), per density.
+
+    Return False without matplotlib.
     """
     try:
         import matplotlib

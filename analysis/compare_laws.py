@@ -71,7 +71,7 @@ def _fmt(results: Sequence[RunResult], key: str, scale: float) -> str:
 
 
 def _paper(n: int, config: str) -> tuple[str, str]:
-    """The paper's Table I (near misses, efficiency %) for RIPNA and SGTA columns."""
+    """Return the paper's Table I (near misses, efficiency %) for RIPNA and SGTA columns."""
     values = PAPER_T1.get(n)
     if values is None or not (config.startswith("ripna") or config == "sgta"):
         return "-", "-"
@@ -81,8 +81,9 @@ def _paper(n: int, config: str) -> tuple[str, str]:
 
 
 class Runner:
-    """Runs each (density, law) cell, writing every run to ``runs.jsonl`` as it finishes;
-    resuming, the runs already there are kept.
+    """Runs each (density, law) cell, writing every run to ``runs.jsonl`` as it finishes.
+
+    Resuming, the runs already there are kept.
     """
 
     def __init__(self, seeds: Sequence[int], workers: int | None, out: Path, quiet: bool,
@@ -96,6 +97,7 @@ class Runner:
                   "mid-write); that run is done again", file=sys.stderr)
 
     def cell(self, density: int, config: str, base: Params) -> list[RunResult]:
+        """Return the runs of one cell: ``config`` at ``density`` over ``base``."""
         label, law, over = CONFIGS[config]
         p = replace(base, density=density, **over)
         record = {**p.to_dict(), "law": law}
@@ -124,7 +126,7 @@ class Runner:
 
 def table(cells: dict[tuple[int, str], list[RunResult]], seeds: int) -> tuple[list[str],
                                                                              list[list[str]]]:
-    """The comparison table's header and rows."""
+    """Return the comparison table's header and rows."""
     header = ["N", "law", *[c[1] for c in COLUMNS], "paper near misses", "paper eff. %"]
     rows = []
     for (n, config), res in cells.items():

@@ -64,7 +64,8 @@ def encounter_cases(count: int, first: int = 0) -> list[tuple[int, int, str]]:
 
 def fly(n: int, seed: int, rule: str, engine: str, step: float,
         radius: float = RADIUS, reaction: str = "grid") -> dict[str, Any]:
-    """One encounter flown by ``engine`` with step (stepped: dt, event: tau) ``step`` s;
+    """Fly one encounter by ``engine`` with step (stepped: dt, event: tau) ``step`` s.
+
     ``reaction`` is the event engine's (Params.reaction).
     """
     params = replace(Params(capture=CAPTURE, rule=rule, reaction=reaction), dt=step, tau=step)
@@ -90,8 +91,9 @@ def agree(x: dict[str, Any], y: dict[str, Any]) -> tuple[float, float]:
 
 
 def within(sep: float, eff: float) -> bool:
-    """Whether gaps of ``sep`` mi in minimum separation and ``eff`` in efficiency agree
-    (SEP_TOL, EFF_TOL).
+    """Tell whether gaps of ``sep`` mi in minimum separation and ``eff`` in efficiency agree.
+
+    Within SEP_TOL and EFF_TOL.
 
     >>> within(0.01, 0.002), within(0.01, 0.004)
     (True, False)
@@ -108,7 +110,9 @@ def _gap(a: float | None, b: float | None) -> float:
 def compare_case(case: tuple[int, int, str], radius: float = RADIUS,
                  stepped: dict[str, Any] | None = None,
                  check_dt: float = CHECK_DT, reaction: str = "grid") -> dict[str, Any]:
-    """The stepped engine at COARSE_DT, FINE_DT and (where those two agree) ``check_dt``,
+    """Fly one encounter by both engines and tell whether they agree.
+
+    The stepped engine at COARSE_DT, FINE_DT and (where those two agree) ``check_dt``,
     and the event engine at EVENT_TAU with ``reaction`` (Params.reaction), on one
     encounter, with whether the stepped answer converged and the event engine agrees.
 
@@ -189,7 +193,7 @@ def run_cases(cases: Sequence[tuple[int, int, str]], workers: int = 1,
 
 
 def summary(rows: Sequence[dict[str, Any]]) -> str:
-    """A markdown report: counts, worst differences, and every case that disagrees."""
+    """Return a markdown report: counts, worst differences, and every case that disagrees."""
     conv = [r for r in rows if r["converged"]]
     bad = [r for r in conv if not r["agrees"]]
     two = [r for r in rows if within(r["stepped_moved_sep"], r["stepped_moved_eff"])]
@@ -231,8 +235,10 @@ def summary(rows: Sequence[dict[str, Any]]) -> str:
 
 def ladder(cases: Sequence[tuple[int, int, str]], dts: Sequence[float], taus: Sequence[float],
            radius: float = RADIUS) -> str:
-    """Minimum separation (mi) of each case over steps ``dts`` (stepped engine) and periods
-    ``taus`` (event engine, both reactions).
+    """Return the minimum separation (mi) of each case over steps and periods.
+
+    Over steps ``dts`` (stepped engine) and periods ``taus`` (event engine, both
+    reactions).
     """
     head = ([f"stepped dt {d:g}" for d in dts] + [f"grid tau {t:g}" for t in taus]
             + [f"onset tau {t:g}" for t in taus])

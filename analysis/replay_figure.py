@@ -1,5 +1,6 @@
-"""The README's replay screenshot: a density-40 run, seed 3, with a near miss selected,
-as headless Chromium shows the replay page.
+"""Make the README's replay screenshot, as headless Chromium shows the replay page.
+
+A density-40 run, seed 3, with a near miss selected.
 
 The incident shown is the closest one that did not begin at a spawn (else the closest
 of all), near its end by default (``--at``: a fraction of the way from its start to its
@@ -31,6 +32,7 @@ FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-
 
 
 def main() -> int:
+    """Take the screenshot that the command line asks for."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="docs/figures/replay.png")
     ap.add_argument("--density", type=int, default=40)

@@ -50,8 +50,9 @@ CONFIGS = {
 
 
 class Runner:
-    """Runs cells, writes every run to ``runs.jsonl`` as it finishes, and (resuming)
-    reuses the runs already there.
+    """Runs cells, writing every run to ``runs.jsonl`` as it finishes.
+
+    Resuming, it reuses the runs already there.
     """
 
     def __init__(self, seeds: Sequence[int], workers: int | None, out: Path, quiet: bool,
@@ -66,6 +67,7 @@ class Runner:
                   "off mid-write); that run is done again", file=sys.stderr)
 
     def cell(self, tag: str, config: str, params: Params) -> list[RunResult]:
+        """Return the runs of cell ``tag``: ``config`` over ``params``."""
         label, law, over = CONFIGS[config]
         p = replace(params, **over)
         record = {**p.to_dict(), "law": law}
@@ -129,8 +131,10 @@ def _write(out: Path, name: str, header: Sequence[str], rows: Sequence[Sequence[
 
 def _paper_pair(values: tuple[float, float, float, float] | None,
                 config: str) -> tuple[str, str]:
-    """The paper's (near misses, efficiency %) for a column, from (SGTA nm, RIPNA nm,
-    SGTA eff, RIPNA eff); "-" where the paper has no such column.
+    """Return the paper's (near misses, efficiency %) for a column.
+
+    From (SGTA nm, RIPNA nm, SGTA eff, RIPNA eff); "-" where the paper has no such
+    column.
     """
     if values is None:
         return "-", "-"

@@ -50,7 +50,7 @@ def _segment(rng: np.random.Generator, arc: bool) -> Segment:
 
 
 def encounters(rng: np.random.Generator, n: int, arcs: int) -> list[Encounter]:
-    """n random pairs with ``arcs`` (0, 1 or 2) of the two segments turning."""
+    """Draw ``n`` random pairs with ``arcs`` (0, 1 or 2) of the two segments turning."""
     out = []
     for _ in range(n):
         a = _segment(rng, arcs >= 1)
@@ -82,6 +82,7 @@ PAIRS = {"line-line": 0, "arc-line": 1, "arc-arc": 2}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Time the crossing searches and print one line per pair type."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=400, help="encounters per pair type")
     ap.add_argument("--repeats", type=int, default=5, help="timed repeats (median reported)")

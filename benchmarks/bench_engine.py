@@ -90,8 +90,10 @@ class _TimedEngine(EventEngine):
 
 
 class _CountingEngine(_TimedEngine):
-    """The timed engine, also counting at each broad phase inside the window the airborne
-    aircraft, the pairs it tracks and the pairs within sensor range.
+    """The timed engine, also counting what each broad phase inside the window sees.
+
+    It counts the airborne aircraft, the pairs it tracks and the pairs within sensor
+    range.
     """
 
     def __init__(self, params: Params, seed: int, law: str) -> None:
@@ -110,8 +112,10 @@ class _CountingEngine(_TimedEngine):
 
 
 def pair_table(sizes: Sequence[int], window: float, law: str) -> str:
-    """Per N (seed 0): aircraft airborne, tracked and sensed pairs per aircraft (means over
-    the window's broad phases), and the whole run's CPU microseconds per processed event:
+    """Return a table, per N (seed 0), of the work per aircraft and the cost per event.
+
+    Aircraft airborne, tracked and sensed pairs per aircraft (means over the window's
+    broad phases), and the whole run's CPU microseconds per processed event:
     whether a larger fleet costs more because each aircraft has more to do or because
     each event costs more.
     """
@@ -196,7 +200,7 @@ def measure(n: int, seeds: Sequence[int], window: float, law: str) -> Row:
 
 
 def table(rows: Sequence[Row], window: float, law: str) -> str:
-    """The printed table: one line per N, the ratio against N = 60."""
+    """Return the printed table: one line per N, the ratio against N = 60."""
     ref = next((r for r in rows if r.n == REFERENCE_N), None)
     lines = [
         f"event engine, law {law}, window {window:g} s (simulated), CPU seconds "
@@ -230,7 +234,7 @@ def table(rows: Sequence[Row], window: float, law: str) -> str:
 
 
 def profile(n: int, seed: int, window: float, law: str, top: int) -> str:
-    """cProfile of one run, the ``top`` functions by internal time."""
+    """Profile one run with cProfile: the ``top`` functions by internal time."""
     params = bench_params(n, window)
     prof = cProfile.Profile()
     prof.enable()
@@ -267,8 +271,9 @@ print(json.dumps({"cpu": time.process_time() - cpu0, "near_misses": r.metrics.ne
 
 
 def _archive(root: Path, rev: str) -> bytes:
-    """The package of git revision ``rev`` of the checkout at ``root`` (with its setup.py
-    where it has one), as a tar archive.
+    """Return the package of git revision ``rev`` of the checkout at ``root``, as a tar archive.
+
+    With its setup.py where it has one.
     """
     has_setup = subprocess.run(["git", "-C", str(root), "cat-file", "-e", f"{rev}:setup.py"],
                                capture_output=True, check=False).returncode == 0
@@ -281,8 +286,9 @@ def _archive(root: Path, rev: str) -> bytes:
 
 
 def _build(tree: Path, rev: str) -> None:
-    """Compile the core of the revision extracted in ``tree`` in place, as its editable
-    install would, if it has one (a one-time cost, printed and not counted).
+    """Compile the core of the revision extracted in ``tree`` in place, if it has one.
+
+    As its editable install would; a one-time cost, printed and not counted.
     """
     if not (tree / "setup.py").exists():
         return
@@ -304,8 +310,10 @@ def _timed_child(tree: Path, seed: int, window: float, law: str) -> float:
 def _alternate(rev: str, keys: Sequence[int],
                measure: Callable[[Path, int], float]) -> tuple[list[float], list[float],
                                                              list[str]]:
-    """``measure(tree, key)`` for each key in this tree and in git revision ``rev``,
-    alternating which goes first: (this tree's values, rev's values, one line per key).
+    """Call ``measure(tree, key)`` for each key in this tree and in git revision ``rev``.
+
+    Alternating which goes first; returns (this tree's values, rev's values, one line per
+    key).
     """
     root = Path(__file__).resolve().parents[1]
     archive = _archive(root, rev)
@@ -340,8 +348,10 @@ def against(rev: str, seeds: Sequence[int], window: float, law: str) -> str:
 
 
 def _process_cost(tree: Path, argv: Sequence[str]) -> tuple[float, float]:
-    """Whole-process CPU seconds (user + system, interpreter start and imports included)
-    and peak resident memory (MB, the kernel's max RSS) of ``python -m ripna_events.run
+    """Measure whole-process CPU seconds and peak memory of one command line.
+
+    CPU seconds are user + system, interpreter start and imports included; peak resident
+    memory in MB is the kernel's max RSS; the command is ``python -m ripna_events.run
     ARGV`` with the package found in ``tree``.
     """
     env = {**os.environ, "PYTHONPATH": str(tree)}
@@ -355,8 +365,10 @@ def _process_cost(tree: Path, argv: Sequence[str]) -> tuple[float, float]:
 
 
 def process_against(rev: str, repeats: int, argv: Sequence[str]) -> str:
-    """Whole-process CPU and peak memory of the command line ``argv`` in this tree and in
-    revision ``rev``, alternated ``repeats`` times, and the ratios of the means.
+    """Compare whole-process CPU and peak memory of ``argv`` in this tree and in ``rev``.
+
+    The command line ``argv`` runs in this tree and in revision ``rev``, alternated
+    ``repeats`` times; returns the ratios of the means too.
     """
     peaks: dict[Path, list[float]] = {}
 

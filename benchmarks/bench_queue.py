@@ -35,7 +35,7 @@ Op = tuple[int, tuple | None]  # (1, event) a push, (0, None) a pop
 
 
 def record(window: float, seed: int) -> list[Op]:
-    """The queue operations of one run, in order."""
+    """Return the queue operations of one run, in order."""
     ops: list[Op] = []
     pushed = 0
 
@@ -57,6 +57,7 @@ def record(window: float, seed: int) -> list[Op]:
 
 
 def run_heap(ops: Sequence[Op]) -> list[tuple]:
+    """Replay ``ops`` on a plain heapq list; return the popped events."""
     heap: list[tuple] = []
     out = []
     event = queue_module.Event
@@ -69,6 +70,7 @@ def run_heap(ops: Sequence[Op]) -> list[tuple]:
 
 
 def run_queue(ops: Sequence[Op]) -> list[tuple]:
+    """Replay ``ops`` on the package's EventQueue; return the popped events."""
     q = queue_module.EventQueue()
     out = []
     for push, ev in ops:
@@ -81,6 +83,7 @@ def run_queue(ops: Sequence[Op]) -> list[tuple]:
 
 
 def run_sorted(ops: Sequence[Op]) -> list[tuple]:
+    """Replay ``ops`` on a SortedList, the queue the heap replaced; return the popped events."""
     items = SortedList()
     out = []
     for push, ev in ops:
@@ -92,6 +95,7 @@ def run_sorted(ops: Sequence[Op]) -> list[tuple]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Time the three queues on the operations of one run and print the results."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--window", type=float, default=600.0, help="measurement window (s)")
     ap.add_argument("--seed", type=int, default=0)

@@ -63,6 +63,7 @@ def cases(quick: bool) -> Iterator[tuple[str, dict[str, Any]]]:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Print the digest of each case and, last, the digest of them all."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="fewer cases")
     ns = ap.parse_args(argv)

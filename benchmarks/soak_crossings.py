@@ -96,12 +96,12 @@ def _around(rng: np.random.Generator, tc: float) -> tuple[float, float]:
 
 
 def random_pair(rng: np.random.Generator) -> Pair:
-    """The slow test's random line/arc/wide-arc encounter."""
+    """Draw the slow test's random line/arc/wide-arc encounter."""
     return _random_encounter(rng)
 
 
 def _tangency(rng: np.random.Generator) -> tuple[Segment, Segment, float, float]:
-    """(a, b, radius, tc) with an exact double root of the separation at tc."""
+    """Draw (a, b, radius, tc) with an exact double root of the separation at tc."""
     while True:
         kind = rng.choice(["line", "arc"])
         a = _state_segment(rng, float(rng.uniform(-30.0, 30.0)),
@@ -121,22 +121,23 @@ def _tangency(rng: np.random.Generator) -> tuple[Segment, Segment, float, float]
 
 
 def graze(rng: np.random.Generator) -> Pair:
-    """An exact tangential graze of the radius."""
+    """Draw an exact tangential graze of the radius."""
     a, b, radius, tc = _tangency(rng)
     return (a, b, radius, *_around(rng, tc))
 
 
 def near_graze(rng: np.random.Generator) -> Pair:
-    """A graze whose radius is off by 1e-12..1e-4 mi: a shallow crossing or a near miss."""
+    """Draw a graze whose radius is off by 1e-12..1e-4 mi: a shallow crossing or a near miss."""
     a, b, radius, tc = _tangency(rng)
     shift = float(rng.choice([1.0, -1.0]) * 10.0 ** rng.uniform(-12.0, -4.0))
     return (a, b, radius + shift, *_around(rng, tc))
 
 
 def osculating(rng: np.random.Generator) -> Pair:
-    """Two arcs (or an arc and a line) through one point with one velocity at tc, or
-    one radius (or a hair more or less) apart along the normal with one velocity:
-    contacts of higher order, and crossings just either side of them.
+    """Draw a contact of higher order, or a crossing just either side of one.
+
+    Two arcs (or an arc and a line) through one point with one velocity at tc, or one
+    radius (or a hair more or less) apart along the normal with one velocity.
     """
     tc = float(rng.uniform(5.0, 55.0))
     x, y = (float(c) for c in rng.uniform(-15.0, 15.0, 2))
@@ -313,8 +314,9 @@ def soak_one(pair: Pair, tally: Tally, samples: int) -> None:
 def soak(pairs: int, seed: int, samples: int,
          report: Callable[[str], None] | None = None,
          families: Sequence[str] | None = None) -> dict[str, Tally]:
-    """Run ``pairs`` pairs drawn from FAMILIES (seeded; only ``families`` if given) and
-    return the tally per family.
+    """Run ``pairs`` pairs drawn from FAMILIES and return the tally per family.
+
+    The draws are seeded; only ``families`` are drawn from if given.
     """
     rng = np.random.default_rng(seed)
     names = list(families or FAMILIES)
@@ -330,6 +332,7 @@ def soak(pairs: int, seed: int, samples: int,
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run the soak that the command line asks for and print its tallies."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--pairs", type=int, default=100_000, help="segment pairs (default 100000)")
     ap.add_argument("--seed", type=int, default=20261216, help="seed of the pairs")

@@ -19,8 +19,10 @@ class ClusterError(RuntimeError):
 
 def map_on_dask(address: str, fn: Callable[[Any], R],
                 jobs: Sequence[Any]) -> Iterator[tuple[int, R]]:
-    """Yield (index, fn(job)) for every job as the cluster finishes them (callers that
-    store results do so as they arrive, so a lost cluster loses only runs in flight).
+    """Yield (index, fn(job)) for every job as the cluster finishes them.
+
+    Callers that store results do so as they arrive, so a lost cluster loses only runs
+    in flight.
     """
     try:
         from dask.distributed import Client, LocalCluster, as_completed

@@ -57,8 +57,9 @@ def compiled() -> dict[str, bool]:
 
 
 class _Sources:
-    """Finds the modules named in ``sources`` at their .py files, ahead of any compiled
-    copy: a meta path finder (``find_spec`` is all the import system asks of one; not
+    """Find the modules named in ``sources`` at their .py files, ahead of any compiled copy.
+
+    A meta path finder (``find_spec`` is all the import system asks of one; not
     derived from importlib.abc.MetaPathFinder, whose import pulls in importlib.resources
     and tempfile, about 1 MB, for nothing).
     """
@@ -73,13 +74,15 @@ class _Sources:
 
 
 def source_of(root: Path, name: str) -> Path:
-    """The .py source of module ``name`` of the package whose folder is ``root``."""
+    """Return the .py source of module ``name`` of the package whose folder is ``root``."""
     return root.joinpath(*name.split(".")[1:]).with_suffix(".py")
 
 
 def stale_modules(root: Path) -> dict[str, Path]:
-    """The compiled modules under package folder ``root`` whose source is newer than
-    their compiled file, with the path of that source.
+    """Return the compiled modules under ``root`` whose source is newer than their build.
+
+    ``root`` is the package folder; each module's name maps to the path of its source,
+    which is newer than its compiled file.
     """
     stale = {}
     for name in COMPILED:
@@ -93,8 +96,9 @@ def stale_modules(root: Path) -> dict[str, Path]:
 
 
 def use_fresh_sources(root: Path) -> None:
-    """Run the whole core from source when any compiled module under ``root`` was edited
-    since it was compiled.
+    """Run the whole core from source if a compiled module under ``root`` changed.
+
+    That is, when any compiled module under ``root`` was edited since it was compiled.
 
     All or none: the compiled modules call each other at C level, which their sources
     cannot. Only for a package outside site-packages (a checkout, or an editable

@@ -39,8 +39,10 @@ class Incident:
 
 @dataclass(frozen=True, slots=True)
 class FlightRecord:
-    """One flight: id, spawn time (s), start and destination (mi), speed (mi/s), the ideal
-    time (s) and the arrival time (s, None if still airborne at the end).
+    """One flight's record.
+
+    Its id, spawn time (s), start and destination (mi), speed (mi/s), the ideal time (s)
+    and the arrival time (s, None if still airborne at the end).
     """
 
     ident: int
@@ -137,7 +139,7 @@ _T975 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 
 
 
 def t_quantile(dof: int) -> float:
-    """The 0.975 quantile of Student's t with ``dof`` degrees of freedom."""
+    """Return the 0.975 quantile of Student's t with ``dof`` degrees of freedom."""
     if dof <= len(_T975):
         return _T975[dof - 1]
     # Cornish-Fisher expansion about the normal quantile; < 1e-3 off for dof > 30
@@ -146,7 +148,19 @@ def t_quantile(dof: int) -> float:
 
 
 def estimate(values: Iterable[float | None]) -> Estimate:
-    """Mean and 95 % interval of the non-None values (interval None with fewer than 2)."""
+    """Mean and 95 % interval of the non-None values (interval None with fewer than 2).
+
+    The interval is the mean plus or minus Student's t (:func:`t_quantile`) times the
+    standard error.
+
+    >>> e = estimate([1.0, 2.0, 3.0, None])
+    >>> e.mean, e.n
+    (2.0, 3)
+    >>> round(e.high - e.mean, 4)  # 4.303 (t, 2 degrees of freedom) x 1 / sqrt(3)
+    2.4843
+    >>> estimate([5.0]).low is None
+    True
+    """
     xs = [float(v) for v in values if v is not None and math.isfinite(v)]
     n = len(xs)
     if n == 0:

@@ -23,7 +23,7 @@ LINE_EVERY = 10.0  # s of wall time between progress lines when stderr is not a 
 
 
 def _columns(stream: IO[str]) -> int:
-    """The terminal's width, or 100 when it does not say (a pty without a size)."""
+    """Return the terminal's width, or 100 when it does not say (a pty without a size)."""
     try:
         return os.get_terminal_size(stream.fileno()).columns or 100
     except (AttributeError, ValueError, OSError, io.UnsupportedOperation):
@@ -85,6 +85,7 @@ class RunProgress:
         return self.count / elapsed if elapsed > 0.0 else 0.0
 
     def __call__(self, t: float, t_end: float | None, count: int) -> None:
+        """Report simulated time t of t_end (s, None: unchanged) after ``count`` events."""
         if t_end is not None:
             self.t_end = t_end
         self.t, self.count = t, count
@@ -103,7 +104,7 @@ class RunProgress:
             self.stream.flush()
 
     def line(self, now: float) -> str:
-        """The plain progress line: simulated time of the total, events/s and the ETA."""
+        """Return the plain progress line: simulated time of the total, events/s, the ETA."""
         from tqdm import tqdm
 
         elapsed = now - self.start
@@ -147,6 +148,7 @@ class SweepProgress:
                             desc="sweep", ncols=_columns(stream), leave=True)
 
     def __call__(self, done: int, total: int, result: Any) -> None:
+        """Report that ``done`` of ``total`` runs are finished, ``result`` the last."""
         if self.bar is not None:
             self.bar.update(1)
             return

@@ -65,7 +65,7 @@ class _Track:
 
 def exact_incidents(chains: Mapping[int, Chain], params: Params, window_start: float,
                     window_end: float, coarse: float = 10.0) -> list[Incident]:
-    """The exact near-miss incidents of recorded chains that overlap the window.
+    """Return the exact near-miss incidents of recorded chains that overlap the window.
 
     ``chains`` maps aircraft ids to contiguous chains of (segment, t_start, t_end) as a
     recorded RunResult holds them (times in s). An incident of the pair (a < b) starts

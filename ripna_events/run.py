@@ -129,7 +129,7 @@ def _check_types(parser: argparse.ArgumentParser, ns: argparse.Namespace) -> Non
 
 
 def params_from_args(ns: argparse.Namespace) -> Params:
-    """The Params that a parsed command line asks for (validated)."""
+    """Return the Params that a parsed command line asks for (validated)."""
     if ns.density is None or ns.density < 1:
         raise UsageError(f"--density must be a whole number >= 1, got {ns.density}")
     values: dict[str, Any] = {
@@ -224,8 +224,10 @@ def _digest(path: str) -> str:
 
 
 def _t_end_guess(params: Params, flights: Sequence[Flight] | None) -> float:
-    """Where a run should end (s): random flights ramp up for density x spawn interval
-    before their window; explicit flights open it at their first spawn.
+    """Return where a run should end (s).
+
+    Random flights ramp up for density x spawn interval before their window; explicit
+    flights open it at their first spawn.
     """
     if flights is None:
         return params.density * params.spawn_interval + params.window
@@ -238,9 +240,10 @@ def _error(exc: BaseException | str) -> int:
 
 
 def replay_paths(path: str, seeds: Sequence[int]) -> dict[int, Path]:
-    """Where ``--replay path`` writes each seed's page: ``path`` itself for one run, else
-    ``stem-seedN`` plus the suffix beside it. Raises UsageError for a folder or a missing
-    parent folder.
+    """Return where ``--replay path`` writes each seed's page.
+
+    ``path`` itself for one run, else ``stem-seedN`` plus the suffix beside it. Raises
+    UsageError for a folder or a missing parent folder.
 
     >>> {k: str(v) for k, v in replay_paths("run.html", [3, 4]).items()}
     {3: 'run-seed3.html', 4: 'run-seed4.html'}
@@ -329,7 +332,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _run_row(row: dict[str, Any]) -> dict[str, Any]:
-    """A stored line without the detail that ``--json``'s runs leave out."""
+    """Return a stored line without the detail that ``--json``'s runs leave out."""
     return {k: v for k, v in row.items() if k not in DETAIL}
 
 
@@ -350,7 +353,8 @@ def _write_replay(res: RunResult, path: Path, ns: argparse.Namespace, params: Pa
 def _run(ns: argparse.Namespace, params: Params, plan: Plan, seeds: Sequence[int],
          flights: Sequence[Flight] | None, keep: Callable[[RunResult], None],
          record: bool = False) -> None:
-    """Run the missing seeds of ``plan``, handing each result to ``keep`` as it comes;
+    """Run the missing seeds of ``plan``, handing each result to ``keep`` as it comes.
+
     ``record`` keeps the segment chains (for replays).
     """
     if not plan.missing:

@@ -29,9 +29,11 @@ SUMMARY_FIELDS = ("near_misses", "near_misses_spawn_born", "distinct_pairs", "pa
 
 
 def validate_run(params: Params, law: str, engine: str) -> Params:
-    """Check everything a run needs before any starts: the parameters, the law and the
-    engine, and what the engine itself would refuse later (the stepped engine's
-    k_gain * dt < 2). Returns ``params``; raises :class:`ParameterError`.
+    """Check everything a run needs before any starts.
+
+    The parameters, the law and the engine, and what the engine itself would refuse
+    later (the stepped engine's k_gain * dt < 2). Returns ``params``; raises
+    :class:`ParameterError`.
     """
     from .laws import LAWS
 
@@ -50,8 +52,15 @@ def validate_run(params: Params, law: str, engine: str) -> Params:
 def run_one(params: Params, seed: int, law: str = "ripna", engine: str = "event",
             flights: Sequence[Flight] | None = None, record: bool = False,
             progress: Progress | None = None) -> RunResult:
-    """One run of ``engine`` ("event" or "stepped", the latter with ``params.dt``);
+    """Make one run of ``engine`` ("event" or "stepped", the latter with ``params.dt``).
+
     ``progress`` as in :data:`ripna_events.engines.common.Progress`.
+
+    >>> from ripna_events.scenario import toward
+    >>> head_on = [toward(0.0, 0.0, 50.0, 0.0), toward(50.0, 1.0, 0.0, 1.0)]
+    >>> [run_one(Params(), 0, flights=head_on, engine=e).metrics.near_misses
+    ...  for e in ENGINES]
+    [0, 0]
     """
     if engine == "event":
         return EventEngine(params, seed, flights, law, record, progress).run()
@@ -68,7 +77,7 @@ def _job(args: tuple[Params, int, str, str, Sequence[Flight] | None, bool]) -> R
 
 
 def default_workers() -> int:
-    """The number of cores this process may use."""
+    """Return the number of cores this process may use."""
     try:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # not on Linux
@@ -127,17 +136,21 @@ def summarize_runs(results: Sequence[RunResult]) -> dict[str, dict[str, Any]]:
 
 
 def summarize_rows(rows: Iterable[Mapping[str, Any]]) -> dict[str, dict[str, Any]]:
-    """Mean and 95 % interval of each per-run metric over rows such as
-    ``RunResult.to_dict()`` gives or a sweep file holds (None values are skipped).
+    """Return the mean and 95 % interval of each per-run metric over rows.
+
+    Rows such as ``RunResult.to_dict()`` gives or a sweep file holds (None values are
+    skipped).
     """
     rows = list(rows)
     return {name: estimate(row[name] for row in rows).to_dict() for name in SUMMARY_FIELDS}
 
 
 def result_from_row(row: Mapping[str, Any]) -> RunResult:
-    """A :class:`RunResult` rebuilt from a stored row (``RunResult.to_dict()`` as a sweep
-    file holds it): seed, metrics, window, event counts and timings. Incidents and
-    flights are left empty (a row may not carry them) and chains are None.
+    """Rebuild a :class:`RunResult` from a stored row.
+
+    The row is ``RunResult.to_dict()`` as a sweep file holds it: seed, metrics, window,
+    event counts and timings. Incidents and flights are left empty (a row may not carry
+    them) and chains are None.
     """
     metrics = Metrics(**{f.name: row[f.name] for f in dataclasses.fields(Metrics)})
     known = {f.name for f in dataclasses.fields(Params)}
@@ -152,7 +165,7 @@ __all__ = ["ENGINES", "SUMMARY_FIELDS", "default_workers", "json_ready", "result
 
 
 def _canon(x: Any) -> str:
-    """A canonical text of x with floats by repr (exact) and dict keys sorted."""
+    """Return a canonical text of x with floats by repr (exact) and dict keys sorted."""
     if isinstance(x, float):
         return repr(x)
     if isinstance(x, dict):
@@ -163,8 +176,10 @@ def _canon(x: Any) -> str:
 
 
 def result_digest(result: RunResult) -> str:
-    """SHA-256 of everything in a run's result but its timings: equal digests mean
-    bit-identical results (``benchmarks/fingerprint.py`` compares revisions by it).
+    """Return the SHA-256 of everything in a run's result but its timings.
+
+    Equal digests mean bit-identical results (``benchmarks/fingerprint.py`` compares
+    revisions by it).
     """
     d = result.to_dict(detail=True)
     d.pop("wall_s")

@@ -33,7 +33,9 @@ class ScenarioError(ValueError):
 
 
 class Flight(NamedTuple):
-    """One flight: start (mi), initial heading (rad), destination (mi), spawn time (s), and
+    """One flight to fly.
+
+    Its start (mi), initial heading (rad), destination (mi), spawn time (s), and
     optionally its own speed (mi/s) and minimum turn radius (mi).
     """
 
@@ -49,14 +51,16 @@ class Flight(NamedTuple):
 
 def toward(x: float, y: float, dest_x: float, dest_y: float, spawn_time: float = 0.0,
            speed: float | None = None, r_min: float | None = None) -> Flight:
-    """A flight that starts heading straight at its destination."""
+    """Return a flight that starts heading straight at its destination."""
     return Flight(x, y, math.atan2(dest_y - y, dest_x - x), dest_x, dest_y, spawn_time,
                   speed, r_min)
 
 
 def random_flight(rng: np.random.Generator, params: Params, spawn_time: float) -> Flight:
-    """One draw of the random-flights case: start uniform on the outer circle, destination
-    uniform on the inner circle (independent angles), heading straight at it.
+    """Draw one flight of the random-flights case.
+
+    Start uniform on the outer circle, destination uniform on the inner circle
+    (independent angles), heading straight at it.
     """
     a_start, a_dest = rng.uniform(0.0, 2.0 * math.pi, size=2)
     sx = params.outer_radius * math.cos(a_start)
@@ -68,7 +72,7 @@ def random_flight(rng: np.random.Generator, params: Params, spawn_time: float) -
 
 def ring_encounter(n: int, seed: int, radius: float = 40.0, jitter: float = 2.0,
                    dest_jitter: float = 0.15) -> list[Flight]:
-    """n aircraft launched at t = 0 from a circle of ``radius`` mi, toward the far side.
+    """Return ``n`` aircraft launched at t = 0 from a circle of ``radius`` mi, toward the far side.
 
     Aircraft k starts at the angle 2 pi k / n plus a uniform jitter of up to half a slot,
     at ``radius`` plus up to ``jitter`` mi; its destination lies on the same circle
@@ -94,7 +98,7 @@ def ring_encounter(n: int, seed: int, radius: float = 40.0, jitter: float = 2.0,
 
 
 def flight_stream(seed: int) -> np.random.Generator:
-    """The generator whose k-th pair of draws is the k-th spawned flight of run ``seed``."""
+    """Return the generator whose k-th pair of draws is the k-th spawned flight of ``seed``."""
     return np.random.Generator(np.random.PCG64(np.random.SeedSequence([seed, 0])))
 
 
@@ -105,10 +109,11 @@ TURN_RATE_MAX = math.pi / 2  # rad/s: r_min must be at least speed / this, as Pa
 
 
 def validate_flights(flights: Sequence[Flight], params: Params) -> None:
-    """Raise ScenarioError for a flight that cannot be flown under ``params``: a value
-    that is not a finite number or lies outside its range (module constants above), a
-    start within the capture radius of its destination, or a flight listed twice
-    (every field equal).
+    """Raise ScenarioError for a flight that cannot be flown under ``params``.
+
+    That is a value that is not a finite number or lies outside its range (module
+    constants above), a start within the capture radius of its destination, or a flight
+    listed twice (every field equal).
     """
     if not flights:
         raise ScenarioError("the scenario has no flights")
@@ -180,7 +185,7 @@ class Traffic:
         return 0.0 if self.explicit is None else self.explicit[0][1].spawn_time
 
     def take(self, t: float) -> Flight:
-        """The next flight, spawning at time t."""
+        """Return the next flight, spawning at time t."""
         if self.explicit is None:
             self._next += 1
             return random_flight(self._rng, self.params, t)
@@ -189,8 +194,10 @@ class Traffic:
         return flight
 
     def after_spawn(self, t: float, airborne: int) -> tuple[float | None, bool]:
-        """Called after a scheduled spawn at t: (next scheduled spawn time or None,
-        whether the measurement window starts now).
+        """Return what follows a scheduled spawn at t.
+
+        Called after that spawn: (next scheduled spawn time or None, whether the
+        measurement window starts now).
         """
         starts = False
         if (self.explicit is None and self.window_start is None
@@ -215,7 +222,7 @@ class Traffic:
         return None, starts
 
     def finished(self) -> bool:
-        """True when no more spawns can come (explicit flights all spawned)."""
+        """Tell whether no more spawns can come (explicit flights all spawned)."""
         return self.explicit is not None and self._next >= len(self.explicit)
 
 
@@ -227,8 +234,10 @@ _FIELDS = ("x", "y", "dest_x", "dest_y", "spawn_time", "heading", "speed", "r_mi
 
 
 def _number(k: int, key: str, value: Any, text: bool) -> float | None:
-    """A field's value as a float (None when absent); ``text``: CSV cells, which are
-    strings, rather than JSON values, which must be numbers.
+    """Return a field's value as a float (None when absent).
+
+    ``text``: CSV cells, which are strings, rather than JSON values, which must be
+    numbers.
     """
     if value is None or (text and isinstance(value, str) and not value.strip()):
         return None

@@ -18,7 +18,7 @@ from .params import Params
 
 
 def noise_stream(seed: int, ident: int) -> np.random.Generator:
-    """The noise generator of aircraft ``ident`` in run ``seed``."""
+    """Return the noise generator of aircraft ``ident`` in run ``seed``."""
     return np.random.Generator(np.random.PCG64(np.random.SeedSequence([seed, 1, ident])))
 
 

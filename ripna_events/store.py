@@ -43,13 +43,15 @@ def json_ready(obj: Any) -> Any:
 
 
 def dump_line(row: Mapping[str, Any]) -> str:
-    """The JSON line (keys sorted, no trailing newline) that stores ``row``."""
+    """Return the JSON line (keys sorted, no trailing newline) that stores ``row``."""
     return json.dumps(json_ready(dict(row)), sort_keys=True, allow_nan=False)
 
 
 def normalized(row: Mapping[str, Any]) -> dict[str, Any]:
-    """``row`` exactly as it reads back from a file: a fresh run and a stored one compare
-    equal only after both went through JSON (tuples become lists, inf becomes None).
+    """Return ``row`` exactly as it reads back from a file.
+
+    A fresh run and a stored one compare equal only after both went through JSON (tuples
+    become lists, inf becomes None).
     """
     out: dict[str, Any] = json.loads(dump_line(row))
     return out
@@ -57,8 +59,10 @@ def normalized(row: Mapping[str, Any]) -> dict[str, Any]:
 
 @dataclass(frozen=True, slots=True)
 class Contents:
-    """What a sweep file holds: its complete rows, and whether a torn last line was
-    dropped (with the byte offset where the complete lines end).
+    """What a sweep file holds.
+
+    Its complete rows, and whether a torn last line was dropped (with the byte offset
+    where the complete lines end).
     """
 
     rows: tuple[dict[str, Any], ...]
@@ -67,8 +71,10 @@ class Contents:
 
 
 def read_rows(path: str | Path) -> Contents:
-    """Read a sweep file; a last line without its newline (cut off by a kill while it
-    was written) is dropped and flagged ``torn``.
+    """Read a sweep file.
+
+    A last line without its newline (cut off by a kill while it was written) is dropped
+    and flagged ``torn``.
 
     Any other line that is not a JSON object is an error: that file was not written by
     this module, and guessing would risk losing data or mixing sweeps.
@@ -124,8 +130,10 @@ class RunStore:
 
     @classmethod
     def open(cls, path: str | Path, resume: bool = False) -> RunStore:
-        """Open ``path`` for a sweep: a new (or emptied) file, or with ``resume`` the rows
-        already there, a torn last line cut off, new rows appended after them.
+        """Open ``path`` for a sweep.
+
+        A new (or emptied) file, or with ``resume`` the rows already there, a torn last
+        line cut off, new rows appended after them.
 
         Raises :class:`StoreError` at once for a folder, a missing parent folder or a
         path that cannot be written, so that no run is wasted.
@@ -191,7 +199,7 @@ class RunStore:
 
 def differing_fields(stored: Mapping[str, Any], current: Mapping[str, Any],
                      ignore: Iterable[str] = ()) -> list[str]:
-    """The names whose values differ between two parameter records (keys of either).
+    """Return the names whose values differ between two parameter records (keys of either).
 
     >>> differing_fields({"a": 1, "b": 2, "seeds": [0]}, {"a": 1, "b": 3}, ignore=["seeds"])
     ['b']

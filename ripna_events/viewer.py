@@ -41,8 +41,10 @@ KNOWN_MODES = ("straight", "dubins", "tail", "avoid")
 
 
 def encode_column(values: Any, dtype: str) -> str:
-    """A column of numbers as base64 text of the deflated, byte-shuffled little-endian
-    array of ``dtype`` ("<f8", "<i4" or "i1"); lossless.
+    """Encode a column of numbers as text, losslessly.
+
+    Base64 text of the deflated, byte-shuffled little-endian array of ``dtype`` ("<f8",
+    "<i4" or "i1").
 
     >>> list(zlib.decompress(base64.b64decode(encode_column([1, 258], "<i4"))))
     [1, 2, 0, 1, 0, 0, 0, 0]
@@ -58,8 +60,10 @@ def _finite(x: float | None) -> float | None:
 
 
 def replay_data(result: RunResult) -> dict[str, Any]:
-    """The document a replay page embeds for ``result`` (a run recorded with
-    ``record=True``): run facts, flights, incidents and the encoded segment columns.
+    """Return the document a replay page embeds for ``result``.
+
+    ``result`` is a run recorded with ``record=True``; the document holds run facts,
+    flights, incidents and the encoded segment columns.
 
     Raises ValueError when the run was not recorded or a chain is not contiguous.
     """
@@ -162,7 +166,7 @@ def _script_safe(text: str) -> str:
 
 
 def replay_html(result: RunResult, title: str | None = None) -> str:
-    """The replay page of ``result`` as one HTML string (see :func:`write_replay`)."""
+    """Return the replay page of ``result`` as one HTML string (see :func:`write_replay`)."""
     doc = replay_data(result)
     if title is None:
         title = f"ripna_events replay: {result.law}, {result.engine} engine, seed {result.seed}"

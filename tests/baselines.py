@@ -1,5 +1,7 @@
-"""What the MVP and VO tests share: random scenes, rigid motions and mirror images of them,
-and the canonical encounters flown through the engines. Units: miles, seconds, radians.
+"""What the MVP and VO tests share.
+
+Random scenes, rigid motions and mirror images of them, and the canonical encounters
+flown through the engines. Units: miles, seconds, radians.
 """
 
 from __future__ import annotations
@@ -91,8 +93,9 @@ def lone_flights() -> list[rp.Flight]:
 
 
 def dead_astern(scene: Scene) -> bool:
-    """The destination (nearly) straight behind: navigation's own tie, which no mirror
-    image can keep (the heading error is pi either way).
+    """Tell whether the destination is (nearly) straight behind: navigation's own tie.
+
+    No mirror image can keep that tie (the heading error is pi either way).
     """
     own, dest = scene.own, scene.dest
     err = math.atan2(dest.y - own.y, dest.x - own.x) - own.psi

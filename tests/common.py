@@ -167,9 +167,10 @@ def as_flights(enc: Encounter) -> list[ScenarioFlight]:
 
 def sample_chain(chain: Sequence[tuple[Segment, float, float]],
                  ts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Positions (mi) of a recorded chain of (segment, t_start, t_end) at the sorted
-    times ``ts`` (s); NaN outside [first t_start, last t_end]. A joint time belongs to
-    the later segment.
+    """Return the positions (mi) of a recorded chain at the sorted times ``ts`` (s).
+
+    The chain is of (segment, t_start, t_end); NaN outside [first t_start, last t_end].
+    A joint time belongs to the later segment.
     """
     xs = np.full(ts.shape, np.nan)
     ys = np.full(ts.shape, np.nan)
@@ -184,8 +185,10 @@ def sample_chain(chain: Sequence[tuple[Segment, float, float]],
 
 def chain_poses(chains: dict[int, Sequence[tuple[Segment, float, float]]],
                 t: float) -> dict[int, tuple[float, float, float]]:
-    """The engine's (x, y, heading) of every aircraft airborne at time t (s), from its
-    recorded chain: the segment whose [t_start, t_end] holds t (at a joint, the later).
+    """Return the engine's (x, y, heading) of every aircraft airborne at time t (s).
+
+    From its recorded chain: the segment whose [t_start, t_end] holds t (at a joint, the
+    later).
     """
     out = {}
     for ident, chain in chains.items():

@@ -79,8 +79,10 @@ LAWS_QUICK = ["--seeds", "2", "--densities", "4", "--window", "150", "--workers"
 
 
 def test_law_comparison_runs_every_law_and_resumes_to_the_same_table(tmp_path, capsys):
-    """The quick comparison runs every law on the same seeds; cut mid-line and resumed,
-    it writes the same table, and its per-run CSV records seed and parameters.
+    """The quick comparison runs every law on the same seeds, and resumes exactly.
+
+    Cut mid-line and resumed, it writes the same table, and its per-run CSV records seed
+    and parameters.
     """
     whole, cut = tmp_path / "whole", tmp_path / "cut"
     assert compare_laws.main([*LAWS_QUICK, "--out-dir", str(whole)]) == 0

@@ -176,8 +176,9 @@ def test_json_output_is_one_document_with_params_runs_and_summary(capsys):
 
 
 def test_out_writes_one_json_line_per_run(capsys, tmp_path):
-    """--out FILE.jsonl writes one line per run (in the order runs finish), each with
-    params, incidents and flights.
+    """--out FILE.jsonl writes one line per run, each with params, incidents and flights.
+
+    The lines come in the order the runs finish.
     """
     out = tmp_path / "runs.jsonl"
     assert main([*QUICK, "--runs", "3", "--quiet", "--out", str(out)]) == 0
@@ -338,7 +339,7 @@ def test_resume_with_other_parameters_exits_2_naming_them(capsys, tmp_path):
 
 
 def test_a_sweep_killed_with_sigkill_resumes_to_the_uninterrupted_result(capsys, tmp_path):
-    """kill -9 of a real sweep process part-way, then --resume, gives the same document."""
+    """Killing a real sweep process part-way (-9), then --resume, gives the same document."""
     sweep = ["--density", "16", "--window", "1500", "--runs", "4", "--workers", "1"]
     whole = untimed(run_json(capsys, [*sweep, "--quiet"]))
     out = tmp_path / "runs.jsonl"

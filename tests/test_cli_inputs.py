@@ -1,5 +1,6 @@
-"""Generated command lines and scenario files: exit 0 with finite JSON, or exit 2 with
-one line on stderr and no traceback, never anything else.
+"""Generated command lines and scenario files: exit 0 with finite JSON, or exit 2.
+
+Exit 2 comes with one line on stderr and no traceback; never anything else.
 
 Valid values are drawn from cheap ranges (two or three aircraft, windows of at most
 30 s) so that a run takes a fraction of a second; invalid ones are out of range, not
@@ -76,8 +77,9 @@ SET_BAD = ["-1", "0", "1e308", "nan", "inf", "maybe", "1.5", "", "x=y"]
 
 @st.composite
 def set_items(draw: st.DrawFn, clean: bool) -> list[str]:
-    """One ``--set NAME=VALUE`` pair: a known or unknown name, a good or bad value
-    (``clean``: a known name and a good value).
+    """Draw one ``--set NAME=VALUE`` pair: a known or unknown name, a good or bad value.
+
+    ``clean``: a known name and a good value.
     """
     name = draw(st.sampled_from(sorted(SAFE_SET)) if clean else st.one_of(
         st.sampled_from(sorted(SAFE_SET)),
@@ -90,8 +92,10 @@ def set_items(draw: st.DrawFn, clean: bool) -> list[str]:
 
 @st.composite
 def command_lines(draw: st.DrawFn) -> list[str]:
-    """A command line of the tiny base run plus up to five generated flags; a third of
-    them use only valid values (which may still combine into an invalid set).
+    """Draw a command line of the tiny base run plus up to five generated flags.
+
+    A third of them use only valid values (which may still combine into an invalid
+    set).
     """
     argv = list(BASE)
     clean = draw(st.integers(0, 2)) == 0
@@ -124,8 +128,10 @@ def _refuse_constant(name: str) -> None:
 
 
 def check_exit(argv: list[str]) -> int:
-    """Run main; exit 0 must print one finite JSON document, exit 2 exactly one
-    ``ripna_events: error:`` line on stderr and nothing on stdout. Returns the code.
+    """Run main and return its exit code, checking what it printed.
+
+    Exit 0 must print one finite JSON document, exit 2 exactly one
+    ``ripna_events: error:`` line on stderr and nothing on stdout.
     """
     out, err = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
@@ -196,8 +202,9 @@ WRONG_TYPE = st.sampled_from(["west", True, False, [1, 2], {"x": 1}, "1e3"])
 
 @st.composite
 def flight_records(draw: st.DrawFn, clean: bool) -> dict[str, Any]:
-    """One flight record with each field good, out of range, of a wrong type or absent
-    (``clean``: every field present is good).
+    """Draw one flight record with each field good, out of range, of a wrong type or absent.
+
+    ``clean``: every field present is good.
     """
 
     def value(good: st.SearchStrategy[Any]) -> Any:

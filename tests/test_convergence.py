@@ -1,5 +1,6 @@
-"""The event engine's tau -> 0 limit against the stepped engine's dt -> 0 limit on
-encounters of three to six aircraft (analysis/convergence.py). Units: miles, seconds.
+"""The event engine's tau -> 0 limit against the stepped engine's dt -> 0 limit.
+
+On encounters of three to six aircraft (analysis/convergence.py). Units: miles, seconds.
 
 The first test is the acceptance test of the faithful limit, for the default reaction
 ("grid": mode switches exact) and for "synchronous" (every decision on the grid). It
@@ -32,8 +33,10 @@ def _differing(rows):
 
 @pytest.mark.validation
 def test_event_limit_is_the_stepped_limit_on_fifty_encounters(grid_rows):
-    """Event engine at tau 0.01 s and stepped at dt 0.005 s agree on 50 encounters x 2 rules
-    wherever the stepped answer has converged (over dt 0.01, 0.005 and 0.0025 s).
+    """Event engine at tau 0.01 s and stepped at dt 0.005 s agree on 50 encounters x 2 rules.
+
+    They agree wherever the stepped answer has converged (over dt 0.01, 0.005 and
+    0.0025 s).
     """
     bad = _differing(grid_rows)
     assert not bad, summary(bad)
@@ -80,6 +83,7 @@ def test_a_converged_answer_must_survive_the_second_halving(monkeypatch, check, 
 
 
 def test_the_check_step_is_flown_only_where_the_first_halving_agreed(monkeypatch):
+    """A case whose coarse and fine steps disagree is not flown at the check step."""
     fly, calls = _fake_fly({("stepped", convergence.COARSE_DT): (4.0, 0.9),
                             ("stepped", convergence.FINE_DT): (4.5, 0.9),
                             ("event", convergence.EVENT_TAU): (4.5, 0.9)})
@@ -91,6 +95,7 @@ def test_the_check_step_is_flown_only_where_the_first_halving_agreed(monkeypatch
 
 
 def test_a_reused_check_answer_is_not_flown_again(monkeypatch):
+    """Stored stepped answers, the check step's included, are reused: only the event run flies."""
     fly, calls = _fake_fly({("event", convergence.EVENT_TAU): (4.0, 0.9)})
     monkeypatch.setattr(convergence, "fly", fly)
     old = {"coarse": {"min_separation": 4.0, "efficiencies": [0.9]},
@@ -104,6 +109,7 @@ def test_a_reused_check_answer_is_not_flown_again(monkeypatch):
 
 @pytest.mark.parametrize("value", ["0.005", "-1", "nan"])
 def test_a_check_step_not_below_the_fine_step_is_refused(tmp_path, capsys, value):
+    """A --check-dt that is not a number below the fine step exits 2, naming the flag."""
     code = convergence.main(["--encounters", "0", "--check-dt", value,
                              "--out-dir", str(tmp_path)])
     assert code == 2

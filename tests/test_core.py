@@ -52,8 +52,9 @@ json.dump(out, sys.stdout)
 
 
 def _digests(where: Path) -> dict[str, object]:
-    """The digests of CASES run in a fresh interpreter from folder ``where`` (first on its
-    path: a copy of the package there is the one imported).
+    """Return the digests of CASES run in a fresh interpreter from folder ``where``.
+
+    ``where`` comes first on its path: a copy of the package there is the one imported.
     """
     env = dict(os.environ)
     env.pop("PYTHONPATH", None)
@@ -64,8 +65,9 @@ def _digests(where: Path) -> dict[str, object]:
 
 
 def test_the_core_is_compiled_under_ci() -> None:
-    """CI installs with a C compiler: every module of the core must have been compiled
-    (elsewhere a plain-Python install is legitimate and this test says so).
+    """CI installs with a C compiler: every module of the core must have been compiled.
+
+    Elsewhere a plain-Python install is legitimate and this test says so.
     """
     built = compiled()
     if not os.environ.get("CI") and not all(built.values()):
@@ -74,8 +76,10 @@ def test_the_core_is_compiled_under_ci() -> None:
 
 
 def test_compiled_and_plain_core_give_identical_results(tmp_path: Path) -> None:
-    """The installed (compiled) package and a copy of its Python sources alone, run by
-    the interpreter, give the same digests for cases through every compiled module.
+    """The compiled package and its Python sources alone give the same digests.
+
+    The installed (compiled) package and a copy of its Python sources alone, run by the
+    interpreter, agree for cases through every compiled module.
     """
     if not any(compiled().values()):
         pytest.skip("compiled core not built here: nothing to compare the source with")
@@ -105,8 +109,10 @@ def _plain_module(name: str) -> ModuleType:
 
 @pytest.mark.parametrize("rule", ["paper", "gradient"])
 def test_a_plain_python_law_flies_exactly_as_the_compiled_one(rule: str) -> None:
-    """RIPNA's decide() loaded from its source as plain Python (a user's own law, say)
-    flies a five-aircraft encounter exactly as the shipped, possibly compiled, law.
+    """RIPNA's decide() loaded from its source as plain Python flies as the shipped law.
+
+    Loaded that way (a user's own law, say), it flies a five-aircraft encounter exactly
+    as the shipped, possibly compiled, law.
     """
     plain = _plain_module("ripna_events.laws.ripna")
     assert not str(plain.__file__).endswith(".so")
@@ -129,8 +135,10 @@ def test_every_compiled_module_exists() -> None:
 
 
 def test_a_source_edited_after_compiling_runs_the_core_from_source(tmp_path: Path) -> None:
-    """In a checkout, a compiled module whose source is newer than its compiled file
-    would shadow the edit: the package then runs the whole core from source, and warns.
+    """In a checkout, a stale compiled module makes the whole core run from source.
+
+    A compiled module whose source is newer than its compiled file would shadow the
+    edit: the package then runs the whole core from source, and warns.
     """
     if not all(compiled().values()):
         pytest.skip("compiled core not built here")
@@ -150,8 +158,9 @@ def test_a_source_edited_after_compiling_runs_the_core_from_source(tmp_path: Pat
 
 
 def test_stale_modules_compares_source_and_compiled_times(tmp_path: Path) -> None:
-    """stale_modules names exactly the modules whose .py is newer than their compiled
-    file; a module with no compiled file is never stale.
+    """stale_modules names exactly the modules whose .py is newer than their compiled file.
+
+    A module with no compiled file is never stale.
     """
     from importlib.machinery import EXTENSION_SUFFIXES
 

@@ -190,6 +190,7 @@ def check_bracket(sa, sb, radius, lo, hi, cs: list[Crossing], n: int) -> None:
 
 
 def check_all(sa, sb, radius, lo, hi, n: int = 20001) -> list[Crossing]:
+    """Return the crossings of a pair, checked: kinds alternate, each genuine, none missed."""
     cs = crossings(sa, sb, radius, lo, hi)
     check_kinds_alternate(sa, sb, radius, lo, hi, cs)
     check_genuine(sa, sb, radius, cs)
@@ -566,9 +567,10 @@ def test_isolate_roots_reports_a_double_root_as_touch():
 # ---------------------------------------------------------------------------------------
 
 def _zoom_min(sa: Segment, sb: Segment, lo: float, hi: float) -> float:
-    """Least separation on [lo, hi] by repeated sampling: 41 points, then the two steps
-    around the least of them, until the bracket is below 1e-12 s (a different method
-    from the solver's).
+    """Return the least separation on [lo, hi] by repeated sampling.
+
+    41 points, then the two steps around the least of them, until the bracket is below
+    1e-12 s (a different method from the solver's).
     """
     a, b = lo, hi
     best = math.inf
@@ -683,8 +685,10 @@ def _predicted_conflict(rx: float, ry: float, wx: float, wy: float, r_des: float
 
 def _conflict_samples(sa: Segment, sb: Segment, r_des: float,
                       ts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The predicted-conflict predicate on the true states at the times ts, and where
-    it is clear: not within rounding of t_go = 0, of the ZEM threshold or of W_FLOOR.
+    """Return the predicted-conflict predicate on the true states at the times ts.
+
+    And where it is clear: not within rounding of t_go = 0, of the ZEM threshold or of
+    W_FLOOR.
     """
     out = np.empty(ts.shape, dtype=bool)
     clear = np.empty(ts.shape, dtype=bool)

@@ -49,7 +49,7 @@ def _source_examples() -> set[str]:
 
 
 def test_every_docstring_example_is_collected_once():
-    """pytest collects one doctest per docstring with examples, compiled module or not."""
+    """The run collects one doctest per docstring with examples, compiled module or not."""
     assert Path(ripna_events.__file__).parent == PACKAGE  # the checkout under test
     out = subprocess.run(
         [sys.executable, "-m", "pytest", "--collect-only", "-q", "-o", "addopts=",

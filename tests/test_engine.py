@@ -115,8 +115,9 @@ HEAD_ON_TAUS = (1.0, 0.5, 0.25, 0.1, 0.05)
 
 
 def test_ripna_head_on_separation_converges_to_r_des_as_tau_shrinks():
-    """Answered at the onset, RIPNA's head-on minimum separation lies just above R_des and
-    tends to it with tau.
+    """Answered at the onset, RIPNA's head-on minimum separation lies just above R_des.
+
+    And it tends to R_des with tau.
     """
     seps = []
     for tau in HEAD_ON_TAUS:
@@ -134,8 +135,9 @@ def test_ripna_head_on_separation_converges_to_r_des_as_tau_shrinks():
 
 
 def test_ripna_head_on_on_the_tau_grid_converges_to_r_des():
-    """Answered on the tau grid, the head-on separation misses R_des by under 0.02 tau mi,
-    and the miss shrinks with tau.
+    """Answered on the tau grid, the head-on separation misses R_des by under 0.02 tau mi.
+
+    And the miss shrinks with tau.
     """
     errors = []
     for tau in HEAD_ON_TAUS:
@@ -161,8 +163,9 @@ def test_ripna_resolves_the_90_degree_crossing():
 @pytest.mark.parametrize("enc", [e for e in canonical() if len(e.flights) == 2],
                          ids=lambda e: e.name)
 def test_ripna_keeps_every_canonical_pair_apart(enc, reaction, margin):
-    """RIPNA keeps every two-aircraft canonical encounter out of near miss, within a
-    margin of R_des (the grid answers up to tau late); both arrive.
+    """RIPNA keeps every two-aircraft canonical encounter out of near miss; both arrive.
+
+    It keeps them within a margin of R_des (the grid answers up to tau late).
     """
     res = fly(as_flights(enc), "ripna", reaction=reaction)
     assert res.incidents == ()

@@ -56,17 +56,16 @@ def _unanswered_conflicts(seed: int, tau: float, step: float = 0.05) -> list[str
 
 @pytest.mark.parametrize("seed", range(4))
 def test_no_conflict_goes_unanswered(seed: int) -> None:
-    """Answered at the onset: while an aircraft is not avoiding, no sensed neighbour is in
-    conflict with it.
-    """
+    """Answered at the onset, no sensed neighbour is in conflict with a non-avoiding aircraft."""
     assert _unanswered_conflicts(seed, 0.5) == []
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", range(4, 24))
 def test_no_conflict_goes_unanswered_many_seeds(seed: int) -> None:
-    """The same over many more seeds, and over the first eight at tau = 0.1 s too (the
-    dearest runs of the slow tier: five times the decisions of tau = 0.5 s).
+    """The same over many more seeds, and over the first eight at tau = 0.1 s too.
+
+    Those are the dearest runs of the slow tier: five times the decisions of tau = 0.5 s.
     """
     assert _unanswered_conflicts(seed, 0.5) == []
     if seed < 12:

@@ -1,5 +1,7 @@
-"""The event engine answers RIPNA's conflicts as the law sees them, arrives by the shared
-rule, and counts what it processed. Units: miles, seconds, radians.
+"""The event engine answers RIPNA's conflicts as the law sees them.
+
+It also arrives by the shared rule, and counts what it processed. Units: miles, seconds,
+radians.
 """
 
 from __future__ import annotations
@@ -36,8 +38,9 @@ def _pose_at(chain: Sequence[tuple[Segment, float, float]], t: float
 
 def _sampled_poses(chain: Sequence[tuple[Segment, float, float]], ts: np.ndarray
                    ) -> np.ndarray:
-    """(x, y, psi) of ``chain`` at every time of ``ts`` (NaN outside it), shape (3, n);
-    numpy's rounding, for scanning only (starts are refined with the scalar poses).
+    """Return (x, y, psi) of ``chain`` at every time of ``ts`` (NaN outside it), shape (3, n).
+
+    Numpy's rounding, for scanning only (starts are refined with the scalar poses).
     """
     out = np.full((3, ts.size), np.nan)
     for seg, t0, t1 in chain:

@@ -126,7 +126,7 @@ def test_kinematics_are_successive_derivatives(seg, t):
 @settings(max_examples=200)
 @given(segments(), times)
 def test_derivative_bounds_are_the_magnitudes(seg, t):
-    """accel and jerk are the magnitudes of the kinematic acceleration and jerk."""
+    """The accel and jerk are the magnitudes of the kinematic acceleration and jerk."""
     k = seg.kinematics(t)
     assert math.hypot(k.ax, k.ay) == pytest.approx(seg.accel, rel=1e-12, abs=1e-300)
     assert math.hypot(k.jx, k.jy) == pytest.approx(seg.jerk, rel=1e-12, abs=1e-300)

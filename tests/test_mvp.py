@@ -40,10 +40,12 @@ DEST = Point(100.0, 0.0)
 
 
 def own_at(x: float = 0.0, y: float = 0.0, psi: float = 0.0) -> Own:
+    """Return aircraft 0 at (x, y) (mi) heading psi (rad), at the common speed and radius."""
     return Own(0, 0.0, x, y, psi, V, R_MIN)
 
 
 def decide(scene: Scene, params: Params = P) -> rp.Command:
+    """Return MVP's command for ``scene``."""
     return mvp.decide(scene.own, scene.dest, scene.observations, params)
 
 
@@ -108,8 +110,10 @@ def test_conflicts_need_a_closest_approach_ahead_within_the_lookahead() -> None:
 def test_a_single_change_makes_the_new_track_touch_the_zone(dist: float, bearing: float,
                                                             frac: float, speed: float,
                                                             side: float) -> None:
-    """From outside the zone, the change with the published factor makes the new relative
-    track (w - dv) exactly tangent to the zone of radius b: no more, no less.
+    """From outside the zone, the published factor makes the new track tangent to the zone.
+
+    The change makes the new relative track (w - dv) exactly tangent to the zone of
+    radius b: no more, no less.
     """
     rx, ry = dist * math.cos(bearing), dist * math.sin(bearing)
     miss = frac * B
@@ -200,9 +204,10 @@ def test_a_lone_aircraft_flies_the_none_trajectory() -> None:
 
 
 def test_event_and_stepped_engines_agree_as_the_step_shrinks() -> None:
-    """An offset head-on pair: event (tau = h) and stepped (dt = h) minimum separation and
-    efficiencies converge. Observed gaps (mi; efficiency): 6e-4, 9e-5, 9e-7 at h = 0.5,
-    0.1, 0.02 s; 7e-4, 1e-4, 1e-5.
+    """An offset head-on pair: event and stepped separation and efficiencies converge.
+
+    Event (tau = h) and stepped (dt = h) minimum separation and efficiencies. Observed
+    gaps (mi; efficiency): 6e-4, 9e-5, 9e-7 at h = 0.5, 0.1, 0.02 s; 7e-4, 1e-4, 1e-5.
     """
     flights = [rp.toward(0.0, 0.0, 100.0, 0.0), rp.toward(100.0, 1.0, 0.0, 1.0)]
     gaps = []
@@ -229,9 +234,7 @@ def test_event_and_stepped_engines_agree_as_the_step_shrinks() -> None:
                                          ("mvp_margin", 0.9), ("mvp_margin", math.nan),
                                          ("mvp_lookahead", 0.0), ("mvp_lookahead", math.inf)])
 def test_bad_parameters_are_refused_by_name(name: str, value: float) -> None:
-    """Out of range or not finite: a ParameterError naming the field, and exit 2 on the
-    command line.
-    """
+    """Out of range or not finite: a ParameterError naming the field, and exit 2 on the CLI."""
     with pytest.raises(ParameterError, match=name):
         replace(P, **{name: value}).validate()
     err = io.StringIO()

@@ -48,8 +48,9 @@ def test_values_outside_a_range_are_refused_naming_the_field(name: str, value: f
 
 @pytest.mark.parametrize("name", sorted(RANGES))
 def test_range_ends_that_are_allowed_validate(name: str) -> None:
-    """A closed lower end and every upper end (epsilon's aside) are themselves valid,
-    unless a combination check forbids them.
+    """A closed lower end and every upper end (epsilon's aside) are themselves valid.
+
+    Unless a combination check forbids them.
     """
     low, high, closed = RANGES[name]
     for value in ([low] if closed else []) + ([] if name == "epsilon" else [high]):

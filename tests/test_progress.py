@@ -17,6 +17,7 @@ class Terminal(io.StringIO):
     """A text stream that says it is a terminal."""
 
     def isatty(self) -> bool:
+        """Say that the stream is a terminal."""
         return True
 
 
@@ -27,6 +28,7 @@ class Clock:
         self.now = 0.0
 
     def __call__(self) -> float:
+        """Return the time the test set (s)."""
         return self.now
 
 

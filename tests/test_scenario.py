@@ -29,8 +29,10 @@ def drawn(rec: FlightRecord) -> tuple[float, float, float, float]:
 
 def reference_schedule(p: Params, seed: int) -> tuple[list[tuple[float, float, float, float,
                                                                  float]], float]:
-    """SPEC section 7 for straight flights: [(spawn, x, y, dest_x, dest_y)] and the
-    window start, built from the k-th draws of the run's stream.
+    """Return SPEC section 7 for straight flights: the flights and the window start.
+
+    [(spawn, x, y, dest_x, dest_y)] and the window start, built from the k-th draws of
+    the run's stream.
     """
     rng = flight_stream(seed)
     spawns = []

@@ -161,8 +161,9 @@ def test_navigation_is_the_most_selectable_option() -> None:
 
 
 def test_social_round_uses_announced_turns_of_lower_idents_only() -> None:
-    """A lower-ident neighbour's announced turn changes the deliberation; a higher one's
-    does not unless every announcement counts.
+    """A lower-ident neighbour's announced turn changes the deliberation.
+
+    A higher one's does not unless every announcement counts.
     """
     own = own_at(ident=5)
     turning, straight = head_on_threat(8.0, 0.5, V / R_MIN), head_on_threat(8.0, 0.5)
@@ -182,8 +183,9 @@ def test_social_round_uses_announced_turns_of_lower_idents_only() -> None:
 def test_predicted_approach_is_within_the_chord_bound(u_frac: float, turn_frac: float,
                                                       dist: float, bearing: float,
                                                       psi_j: float) -> None:
-    """The chord prediction of the closest approach is within v omega dt^2 / 8 of the
-    exact closest approach of the true arc-then-line path.
+    """The chord prediction of the closest approach is within v omega dt^2 / 8 of exact.
+
+    Exact: the closest approach of the true arc-then-line path.
     """
     period, m, horizon = P.sgta_period, P.sgta_chords, 120.0
     dt = period / m
@@ -262,8 +264,9 @@ def test_without_avoidance_the_encounters_collide(name: str) -> None:
 @pytest.mark.parametrize("honour_hold", [False, True])
 @pytest.mark.parametrize("name", sorted(ENCOUNTERS))
 def test_closed_loop_keeps_the_pair_apart(name: str, honour_hold: bool) -> None:
-    """Two aircraft flying SGTA pass each other above the 5 mi near-miss distance
-    (measured: head-on 5.96 / 6.00 mi, crossing 5.95 / 6.02 mi, asked every step / on
-    hold expiry).
+    """Two aircraft flying SGTA pass each other above the 5 mi near-miss distance.
+
+    Measured: head-on 5.96 / 6.00 mi, crossing 5.95 / 6.02 mi, asked every step / on
+    hold expiry.
     """
     assert fly(ENCOUNTERS[name], sgta.decide, P, 200.0, honour_hold) > 5.0

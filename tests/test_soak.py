@@ -9,8 +9,10 @@ from benchmarks import soak_crossings
 
 @pytest.mark.slow
 def test_no_crossing_missed_or_false_in_two_thousand_hard_pairs(capsys) -> None:
-    """2,000 pairs (grazes, osculating arcs, near-parallel lines, wide arcs, random) are
-    solved with no missed and no false crossing against sampling and shapely.
+    """2,000 hard pairs are solved with no missed and no false crossing.
+
+    Grazes, osculating arcs, near-parallel lines, wide arcs and random pairs, checked
+    against sampling and shapely.
     """
     tallies = soak_crossings.soak(2000, 7, 20001)
     assert sum(t.pairs for t in tallies.values()) == 2000

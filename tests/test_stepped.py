@@ -47,8 +47,9 @@ def _track(chain: Sequence[Any], ts: np.ndarray) -> tuple[np.ndarray, np.ndarray
 
 
 def position_gap(a: RunResult, b: RunResult, step: float = 0.05) -> float:
-    """Largest distance (mi) between the same aircraft in two recorded runs, over the
-    time both fly it, sampled every ``step`` s.
+    """Return the largest distance (mi) between the same aircraft in two recorded runs.
+
+    Over the time both fly it, sampled every ``step`` s.
     """
     assert a.chains is not None
     assert b.chains is not None
@@ -152,9 +153,7 @@ def _counting(spec: LawSpec, calls: Counter[str], tag: str) -> LawSpec:
 
 
 def test_both_engines_call_the_law_they_are_given() -> None:
-    """A counting wrapper around RIPNA's decide is called by both engines, and flies as
-    RIPNA does.
-    """
+    """A counting wrapper around RIPNA's decide is called by both engines, and flies as RIPNA."""
     calls: Counter[str] = Counter()
     flights = _flights(head_on(1.0).flights)
     ripna = get_law("ripna")
@@ -319,8 +318,10 @@ def test_replay_reproduces_event_incidents_at_density_60() -> None:
 
 @pytest.mark.slow
 def test_stepped_metrics_approach_the_event_engine() -> None:
-    """At density 20 the near-miss count and efficiency of dt = 0.1 s are close to the
-    event engine's at tau = 0.1 s (seed by seed, few runs).
+    """At density 20 the stepped engine's metrics are close to the event engine's.
+
+    The near-miss count and efficiency of dt = 0.1 s are close to the event engine's at
+    tau = 0.1 s (seed by seed, few runs).
     """
     for seed in range(3):
         ev = run_one(Params(tau=0.1, window=1500.0), seed, "ripna", "event")

@@ -52,7 +52,7 @@ def test_append_is_on_disk_before_close(tmp_path: Path) -> None:
 
 
 def test_non_finite_floats_are_stored_as_null(tmp_path: Path) -> None:
-    """inf and nan become null, so every line is strict JSON."""
+    """Infinities and nan become null, so every line is strict JSON."""
     path = tmp_path / "runs.jsonl"
     with RunStore.open(path) as store:
         back = store.append({"seed": 0, "params": {}, "x": float("inf"), "y": float("nan")})
@@ -90,8 +90,10 @@ def test_a_bad_line_before_the_end_is_an_error(tmp_path: Path) -> None:
 
 
 def test_a_complete_bad_last_line_is_an_error(tmp_path: Path) -> None:
-    """A last line with its newline was written whole: if it is not JSON, refuse the file
-    rather than cut it (it may not be a sweep file at all).
+    """A whole last line that is not JSON makes the file refused, not cut.
+
+    A last line with its newline was written whole; the file may not be a sweep file at
+    all.
     """
     path = tmp_path / "notes.txt"
     path.write_text("shopping list\n", encoding="utf-8")

@@ -1,6 +1,7 @@
-"""The event engine's grid clock is the synchronous loop's: ticks computed one way, spawns
-at one instant seen by one another, a sliding pair answered at the tick where the law's
-own test flips. Units: miles, seconds, radians.
+"""The event engine's grid clock is the synchronous loop's.
+
+Ticks computed one way, spawns at one instant seen by one another, a sliding pair
+answered at the tick where the law's own test flips. Units: miles, seconds, radians.
 """
 
 from __future__ import annotations
@@ -36,8 +37,9 @@ def test_the_tick_at_or_after_a_time_is_the_first_one(t0, tau, dt):
 
 @pytest.mark.parametrize("engine", ["event", "stepped"])
 def test_aircraft_spawning_together_see_one_another(engine):
-    """Two aircraft launched head-on 9 mi apart at one instant both avoid from that instant
-    (the event engine used to decide the first before the second had appeared).
+    """Two aircraft launched head-on 9 mi apart at one instant both avoid from that instant.
+
+    The event engine used to decide the first before the second had appeared.
     """
     p = replace(Params(tau=0.01, dt=0.01), capture=0.1)
     flights = [toward(-4.5, 0.0, 40.0, 0.0), toward(4.5, 0.0, -40.0, 0.0)]
@@ -49,10 +51,12 @@ def test_aircraft_spawning_together_see_one_another(engine):
 
 @pytest.mark.slow
 def test_a_sliding_encounter_follows_the_stepped_engine_at_tau_equal_to_dt():
-    """Three aircraft whose pairs slide along ZEM = R_des (encounter 48, paper rule): at
-    tau = dt = 0.01 s the event engine takes the stepped engine's decisions, so the two
-    agree to 1e-3 in every efficiency and in the minimum separation. Before the grid
-    searched flat ZEM intervals tick by tick they parted by 0.005 in efficiency.
+    """Three aircraft sliding along ZEM = R_des fly alike in both engines at tau = dt.
+
+    Encounter 48, paper rule: at tau = dt = 0.01 s the event engine takes the stepped
+    engine's decisions, so the two agree to 1e-3 in every efficiency and in the minimum
+    separation. Before the grid searched flat ZEM intervals tick by tick they parted by
+    0.005 in efficiency.
     """
     p = replace(Params(capture=0.1, rule="paper"), tau=0.01, dt=0.01)
     flights = ring_encounter(3, 48, radius=20.0)
@@ -82,8 +86,9 @@ def _off_grid(res, tau):
 
 @pytest.mark.parametrize("seed", [0, 5])
 def test_a_synchronous_law_decides_only_on_the_grid(seed):
-    """reaction = "synchronous": every decision but a spawn's falls on a tick t0 + k tau,
-    the Dubins switches and handovers included; with "grid" those stay exact.
+    """With reaction "synchronous" every decision but a spawn's falls on a tick t0 + k tau.
+
+    The Dubins switches and handovers included; with "grid" those stay exact.
     """
     flights = ring_encounter(3 + seed % 4, seed, radius=20.0)
     sync = run_one(Params(capture=0.1, reaction="synchronous"), 0, "ripna", "event", flights,
@@ -97,7 +102,9 @@ def test_a_synchronous_law_decides_only_on_the_grid(seed):
 
 @pytest.mark.slow
 def test_a_synchronous_event_engine_follows_the_stepped_engine_at_tau_equal_to_dt():
-    """Encounter 37 (4 aircraft, gradient rule) at tau = dt = 0.01 s: with every decision
+    """With every decision on the grid the event engine flies the stepped trajectories.
+
+    Encounter 37 (4 aircraft, gradient rule) at tau = dt = 0.01 s: with every decision
     on the grid the event engine flies the stepped engine's trajectories (to 1e-3 in
     every efficiency and in the minimum separation); with exact Dubins switches
     ("grid") it passes 0.13 mi further away.

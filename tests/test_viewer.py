@@ -67,8 +67,9 @@ def column(text: str, dtype: str) -> np.ndarray:
 
 
 def wrap(a: float) -> float:
-    """wrap: an angle to (-pi, pi] (JavaScript's % keeps the sign of the dividend, as
-    math.fmod does).
+    """The page's wrap takes an angle to (-pi, pi].
+
+    JavaScript's % keeps the sign of the dividend, as math.fmod does.
     """
     a = math.fmod(a + math.pi, 2.0 * math.pi)
     if a <= 0.0:

@@ -1,5 +1,7 @@
-"""The VO law: the closed-form forbidden intervals against dense sampling, the decision,
-its symmetries, and encounters through both engines.
+"""The VO law.
+
+The closed-form forbidden intervals against dense sampling, the decision, its
+symmetries, and encounters through both engines.
 
 Units: miles, seconds, radians; headings counter-clockwise from +x, u > 0 a left turn.
 """
@@ -40,10 +42,12 @@ DEST = Point(100.0, 0.0)
 
 
 def own_at(x: float = 0.0, y: float = 0.0, psi: float = 0.0, ident: int = 0) -> Own:
+    """Return aircraft ``ident`` at (x, y) (mi) heading psi (rad), common speed and radius."""
     return Own(ident, 0.0, x, y, psi, V, R_MIN)
 
 
 def decide(scene: Scene, params: Params = P) -> rp.Command:
+    """Return VO's command for ``scene``."""
     return vo.decide(scene.own, scene.dest, scene.observations, params)
 
 
@@ -87,9 +91,11 @@ def _oracle(rx: float, ry: float, cx: float, cy: float, rho: float, radius: floa
 def test_forbidden_intervals_agree_with_dense_sampling(dist: float, bearing: float,
                                                        c: float, c_dir: float, rho: float,
                                                        radius: float, horizon: float) -> None:
-    """Closed-form intervals = the headings whose sampled relative track comes within the
-    radius before the horizon, at 720 headings, away from the interval ends (where the
-    sampled track's resolution decides) and from grazing tracks.
+    """The closed-form intervals agree with sampled tracks at 720 headings.
+
+    Closed-form intervals = the headings whose sampled relative track comes within the
+    radius before the horizon, away from the interval ends (where the sampled track's
+    resolution decides) and from grazing tracks.
     """
     rx, ry = dist * math.cos(bearing), dist * math.sin(bearing)
     cx, cy = c * math.cos(c_dir), c * math.sin(c_dir)
@@ -166,8 +172,9 @@ def test_a_free_way_navigates_and_looks_again_every_tau() -> None:
 
 
 def test_the_choice_is_the_nearest_allowed_heading() -> None:
-    """The chosen heading is allowed, ends a forbidden interval, and no allowed heading is
-    nearer the preferred one (with keep-right off).
+    """The chosen heading is allowed, ends a forbidden interval, and is nearest preferred.
+
+    No allowed heading is nearer the preferred one (with keep-right off).
     """
     params = replace(P, vo_keep_right=0.0)
     own = own_at()
@@ -201,8 +208,10 @@ def test_reciprocal_takes_half_the_avoidance() -> None:
 
 
 def test_when_every_heading_is_forbidden_the_latest_loss_is_taken() -> None:
-    """Boxed in (neighbours all round, closing), the heading chosen puts the first loss
-    of separation no earlier than any other tried.
+    """Boxed in, the heading chosen puts the first loss of separation latest of those tried.
+
+    Boxed in: neighbours all round, closing. No other heading tried loses separation
+    later.
     """
     own = own_at()
     obs = [Observation(k, 6.5 * math.cos(a), 6.5 * math.sin(a), a + math.pi, V, 0.0)
@@ -240,8 +249,9 @@ def test_command_is_invariant_under_a_rigid_motion(scene: Scene, angle: float, d
 @settings(max_examples=300)
 @given(scenes(), st.booleans())
 def test_mirror_image_gives_the_mirror_command(scene: Scene, reciprocal: bool) -> None:
-    """With keep-right off (the one convention that picks a side), the mirror-image scene
-    gives u -> -u, away from exact ties.
+    """With keep-right off, the mirror-image scene gives u -> -u, away from exact ties.
+
+    Keep-right is the one convention that picks a side.
     """
     params = replace(P, vo_keep_right=0.0, vo_reciprocal=reciprocal)
     ch = vo.evaluate(scene.own, scene.dest, scene.observations, params)
@@ -252,7 +262,9 @@ def test_mirror_image_gives_the_mirror_command(scene: Scene, reciprocal: bool) -
 
 
 def _tied(scene: Scene, ch: vo.Choice, params: Params) -> bool:
-    """The two ways out of the forbidden piece are (nearly) equally far, or all is blocked:
+    """Where both ways out are alike, a slight preference for a side changes the choice.
+
+    The two ways out of the forbidden piece are (nearly) equally far, or all is blocked:
     a slight preference for the right or for the left then changes the choice.
     """
     if not ch.avoiding:
@@ -288,9 +300,10 @@ def test_a_lone_aircraft_flies_the_none_trajectory() -> None:
 
 
 def test_event_and_stepped_engines_agree_as_the_step_shrinks() -> None:
-    """An asymmetric crossing: event (tau = h) and stepped (dt = h) minimum separation and
-    efficiencies converge. Observed gaps (mi; efficiency): 2e-4, 4e-7, 7e-8 at h = 0.5,
-    0.1, 0.02 s; 8e-7, 2e-7, 9e-9.
+    """An asymmetric crossing: event and stepped separation and efficiencies converge.
+
+    Event (tau = h) and stepped (dt = h) minimum separation and efficiencies. Observed
+    gaps (mi; efficiency): 2e-4, 4e-7, 7e-8 at h = 0.5, 0.1, 0.02 s; 8e-7, 2e-7, 9e-9.
     """
     flights = [rp.toward(-50.0, 0.0, 50.0, 0.0), rp.toward(-10.0, -40.0, 10.0, 60.0)]
     gaps = []
@@ -317,8 +330,9 @@ def test_event_and_stepped_engines_agree_as_the_step_shrinks() -> None:
                                          ("vo_keep_right", -0.1), ("vo_keep_right", 4.0),
                                          ("vo_reciprocal", "maybe")])
 def test_bad_parameters_are_refused_by_name(name: str, value: object) -> None:
-    """Out of range, not finite or not a switch: a ParameterError naming the field, and
-    exit 2 on the command line.
+    """Out of range, not finite or not a switch: a ParameterError naming the field.
+
+    And exit 2 on the command line.
     """
     with pytest.raises(ParameterError, match=name):
         replace(P, **{name: value}).validate()

@@ -103,7 +103,7 @@ def test_prediction_is_invariant_under_rigid_motion(rx, ry, wx, wy, rot, tx, ty)
 @given(coords, coords)
 @example(0.0, 0.0)
 def test_zem_degenerate_cases(rx, ry):
-    """w = 0 gives t_go = 0, ZEM = |r|, LOS rate 0 and no conflict; r = 0 gives LOS rate 0."""
+    """A w of 0 gives t_go = 0, ZEM = |r|, LOS rate 0 and no conflict; r = 0 gives LOS rate 0."""
     p = predict(rx, ry, 0.0, 0.0)
     assert (p.t_go, p.los_rate) == (0.0, 0.0)
     assert p.zem == pytest.approx(math.hypot(rx, ry), rel=1e-15)

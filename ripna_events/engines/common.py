@@ -1,5 +1,6 @@
-"""What both engines share: asking a law for a command, flight records, near-miss
-incidents, the run result.
+"""What both engines share.
+
+Asking a law for a command, flight records, near-miss incidents, the run result.
 
 The event-driven engine (``engines/event.py``) and the time-stepped one
 (``engines/stepped.py``) differ only in their clock; everything an aircraft is, asks and
@@ -81,8 +82,10 @@ class RunResult:
 
 
 class Craft:
-    """What both engines keep of an airborne aircraft: limits, destination, the segment it
-    flies since ``seg_t0``, its noise stream and until when a committed command holds.
+    """What both engines keep of an airborne aircraft.
+
+    Its limits, destination, the segment it flies since ``seg_t0``, its noise stream and
+    until when a committed command holds.
 
     Compiled, a class with C fields (``common.pxd``), which the event engine's aircraft
     extends; plain, a class with these slots.
@@ -115,7 +118,7 @@ def aircraft_limits(flight: Flight, params: Params) -> tuple[float, float]:
 
 def flight_record(ident: int, t: float, flight: Flight, v: float,
                   params: Params) -> FlightRecord:
-    """The record of aircraft ``ident`` spawned at t (s), not yet arrived."""
+    """Return the record of aircraft ``ident`` spawned at t (s), not yet arrived."""
     dist = math.hypot(flight.dest_x - flight.x, flight.dest_y - flight.y)
     return FlightRecord(ident, t, flight.x, flight.y, flight.dest_x, flight.dest_y, v,
                         ideal_time(dist, v, params.capture, params.ideal_time), None)
@@ -123,7 +126,7 @@ def flight_record(ident: int, t: float, flight: Flight, v: float,
 
 def ask_law(law: LawSpec, own: Own, dest: Point, observations: Sequence[Observation],
             params: Params) -> Command:
-    """The law's command, checked: |u| within the aircraft's limit and hold > 0 s.
+    """Return the law's command, checked: |u| within the aircraft's limit and hold > 0 s.
 
     Raises SimulationError naming the law and the aircraft otherwise.
     """
@@ -169,9 +172,11 @@ def decide(law: LawSpec, ac: Craft, t: float, x: float, y: float, psi: float,
 
 
 class OpenIncident:
-    """A near-miss incident under way: its start (s), the least separation so far (mi) and
-    when (s), and whether it began at a spawn. Both engines keep one per pair inside
-    ``near_miss`` and turn it into an :class:`~ripna_events.metrics.Incident` on closing.
+    """A near-miss incident under way.
+
+    Its start (s), the least separation so far (mi) and when (s), and whether it began at
+    a spawn. Both engines keep one per pair inside ``near_miss`` and turn it into an
+    :class:`~ripna_events.metrics.Incident` on closing.
     """
 
     __slots__ = ("start", "dmin", "tmin", "spawn_born")
@@ -185,7 +190,7 @@ class OpenIncident:
             self.dmin, self.tmin = d, t
 
     def close(self, a: int, b: int, t: float, censored: bool) -> Incident:
-        """The finished incident of aircraft a < b, ending at t (s)."""
+        """Return the finished incident of aircraft a < b, ending at t (s)."""
         return Incident(a, b, self.start, t, self.dmin, self.tmin, self.spawn_born, censored)
 
 
@@ -195,9 +200,11 @@ def make_result(seed: int, engine: str, law: str, params: Params,
                 counts: dict[str, int], wall: float, cpu: float,
                 chains: Mapping[int, Chain] | None,
                 modes: Mapping[int, Sequence[tuple[float, str, int]]] | None = None) -> RunResult:
-    """Assemble a RunResult: incidents in (start, a, b) order, flights by id, the metrics
-    over [window_start, end] (a run that never opened its window measures [end, end]),
-    min_sep as None when no pair came near (infinite).
+    """Assemble a RunResult.
+
+    Incidents in (start, a, b) order, flights by id, the metrics over [window_start, end]
+    (a run that never opened its window measures [end, end]), min_sep as None when no
+    pair came near (infinite).
     """
     start = window_start if window_start is not None else end
     ordered = tuple(sorted(incidents, key=lambda i: (i.start, i.a, i.b)))

@@ -240,14 +240,14 @@ class EventEngine:
 
     # ------------------------------------------------------------------ decisions
     def _observe(self, other: _Aircraft, t: float) -> Observation:
-        """The true state of ``other`` at t, as a law observes it without noise."""
+        """Return the true state of ``other`` at t, as a law observes it without noise."""
         x, y, psi = other.track.pose(t)
         # Observation(...) without the Python-level __new__ of a NamedTuple
         return tuple.__new__(Observation,
                              (other.ident, x, y, psi, other.v, other.track.turn_rate()))
 
     def _truth(self, ac: _Aircraft, t: float) -> list[Observation]:
-        """The true states at t of the neighbours of ``ac`` (what it observes, noise aside)."""
+        """Return the true states at t of the neighbours of ``ac`` (observed, noise aside)."""
         return [self._observe(self.air[j], t) for j in ac.nbrs]
 
     def _decide(self, ac: _Aircraft, t: float) -> None:
@@ -266,15 +266,17 @@ class EventEngine:
         self._set_segment(ac, t, segment_from_state(t, x, y, psi, ac.v, cmd.u), end, cmd)
 
     def _tick_after(self, t: float) -> float:
-        """The first tick t0 + k tau of the common re-evaluation grid after t (s)."""
+        """Return the first tick t0 + k tau of the common re-evaluation grid after t (s)."""
         k: cython.long = tick_index(self.t0, self.tau, t)
         if self.t0 + k * self.tau <= t:
             k += 1
         return self.t0 + k * self.tau
 
     def _tick_at_or_after(self, t: float) -> float:
-        """The first tick of the grid at or after t (s): an onset found at a tick is
-        answered at that tick (:func:`~ripna_events.geometry.conflict.tick_index`).
+        """Return the first tick of the grid at or after t (s).
+
+        An onset found at a tick is answered at that tick
+        (:func:`~ripna_events.geometry.conflict.tick_index`).
         """
         return self.t0 + tick_index(self.t0, self.tau, t) * self.tau
 
@@ -343,8 +345,10 @@ class EventEngine:
 
     def _predict_conflict(self, pair: _Pair, t: float, hi: float,
                           rel: Relative | None = None) -> None:
-        """Schedule the pair's next conflict onset: the instant the law's own view of the
-        pair (:meth:`_law_sees`) turns from no conflict to conflict.
+        """Schedule the pair's next conflict onset.
+
+        That is the instant the law's own view of the pair (:meth:`_law_sees`) turns from
+        no conflict to conflict.
 
         A conflict under way (``pair.conflict``) is no onset, whatever segment changed:
         re-deciding there would cut short the holds of the sliding mode. An onset at t
@@ -376,13 +380,14 @@ class EventEngine:
             self.q.push(tc, CONFLICT, a.ident, b.ident, pair.version)
 
     def _law_sees(self, a: _Aircraft, b: _Aircraft) -> LawView:
-        """The conflict predicate of the pair as a law computes it from the two poses."""
+        """Return the pair's conflict predicate as a law computes it from the two poses."""
         return law_view(a.track, b.track, a.v, b.v, self.r_des, self.w_floor,
                         self.zem_margin)
 
     def _reacts(self, ac: _Aircraft, other: _Aircraft, t: float) -> bool:
-        """Whether a conflict of ``ac`` with ``other`` beginning at t can change the command
-        of ``ac``: it is not avoiding, or it avoids a threat that ``other`` preempts
+        """Tell whether a conflict with ``other`` beginning at t can change ``ac``'s command.
+
+        It can when ``ac`` is not avoiding, or avoids a threat that ``other`` preempts
         (LawSpec.preempts; a lost threat always does).
         """
         if not ac.avoiding:
@@ -580,8 +585,9 @@ class EventEngine:
         return True
 
     def _spawn(self, e: Event) -> bool:
-        """Every flight due at e.t enters, then each decides (in id order): aircraft that
-        spawn at one instant see one another, as in the synchronous loop.
+        """Let every flight due at e.t enter, then each decide (in id order).
+
+        Aircraft that spawn at one instant see one another, as in the synchronous loop.
         """
         t = e.t
         born = []
@@ -608,7 +614,7 @@ class EventEngine:
         return True
 
     def _enter(self, t: float) -> _Aircraft:
-        """The next flight enters at t, with its pairs; it has not decided yet."""
+        """Let the next flight enter at t, with its pairs; it has not decided yet."""
         flight = self.traffic.take(t)
         ac = _Aircraft(self.next_id, flight, t, self.p, self.seed)
         self.next_id += 1

@@ -45,8 +45,10 @@ KINDS = tuple(Kind)  # the kinds by number
 
 
 class Event(NamedTuple):
-    """One scheduled event: time (s), kind, aircraft ids (b = -1 for one aircraft),
-    sequence number and the owner's version when it was predicted.
+    """One scheduled event.
+
+    Its time (s), kind, aircraft ids (b = -1 for one aircraft), sequence number and the
+    owner's version when it was predicted.
     """
 
     t: float
@@ -154,7 +156,7 @@ class EventQueue:
         return ev
 
     def peek(self) -> Event | None:
-        """The earliest event without removing it, or None when empty."""
+        """Return the earliest event without removing it, or None when empty."""
         if not cython.compiled:
             return self._heap[0] if self._heap else None
         return self._event(0) if self._n else None
@@ -211,8 +213,9 @@ class EventQueue:
 
 @cython.cfunc
 def _grown(block: cython.p_void, size: cython.size_t) -> cython.p_void:
-    """``block`` reallocated to ``size`` bytes (compiled only); MemoryError leaves it as
-    it was.
+    """Return ``block`` reallocated to ``size`` bytes (compiled only).
+
+    On MemoryError ``block`` is left as it was.
     """
     grown: cython.p_void = realloc(block, size)
     if not grown:

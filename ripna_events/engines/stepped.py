@@ -72,8 +72,10 @@ class _Craft(Craft):
 
 
 class _Snapshot(NamedTuple):
-    """All airborne aircraft at a boundary (by id), their (x, y, psi) in mi and rad, and
-    for each (by index) the indices of the aircraft it senses.
+    """All airborne aircraft at a boundary, their poses and who senses whom.
+
+    The aircraft by id, their (x, y, psi) in mi and rad, and for each (by index) the
+    indices of the aircraft it senses.
     """
 
     crafts: list[_Craft]
@@ -82,7 +84,13 @@ class _Snapshot(NamedTuple):
 
 
 class SteppedEngine:
-    """One run of the time-stepped engine; the constructor is EventEngine's."""
+    """One run of the time-stepped engine; the constructor is EventEngine's.
+
+    >>> from ripna_events.scenario import toward
+    >>> r = SteppedEngine(Params(), 0, flights=[toward(0.0, 0.0, 50.0, 0.0)]).run()
+    >>> round(r.metrics.efficiency, 12), r.event_counts["arrival"]
+    (1.0, 1)
+    """
 
     name = "stepped"
 
@@ -226,8 +234,9 @@ class SteppedEngine:
 
     def _fly(self, ac: _Craft, t: float, state: tuple[float, float, float],
              cmd: Command) -> None:
-        """Fly cmd.u from t on; the same rate keeps the same exact segment. With ``record``
-        the (t, mode, threat) of every change of command is logged.
+        """Fly cmd.u from t on; the same rate keeps the same exact segment.
+
+        With ``record`` the (t, mode, threat) of every change of command is logged.
         """
         if self.record and (cmd.mode, cmd.threat) != ac.shown:
             ac.shown = (cmd.mode, cmd.threat)
@@ -267,9 +276,10 @@ class SteppedEngine:
                     heapq.heappush(arrivals, (tb, ac.ident))
 
     def _arrival_time(self, ac: _Craft, lo: float, hi: float) -> float | None:
-        """The first time in [lo, hi] at which ``ac`` reaches its capture radius (the rule
-        of :func:`ripna_events.geometry.approach.first_arrival`, shared with the event
-        engine).
+        """Return the first time in [lo, hi] at which ``ac`` reaches its capture radius.
+
+        The rule of :func:`ripna_events.geometry.approach.first_arrival`, shared with the
+        event engine.
         """
         return first_arrival(ac.seg, ac.dest.x, ac.dest.y, self.p.capture, lo, hi,
                              self.p.root_tol)
@@ -285,9 +295,10 @@ class SteppedEngine:
             heapq.heappush(self.pending, t)
 
     def _spawn(self, t: float, now: bool) -> _Craft:
-        """A new aircraft at t, its separations sampled. Inside a step (``now``) it asks
-        its law at once and holds the command to the next boundary; at a boundary it joins
-        the synchronous decision instead.
+        """Add a new aircraft at t, its separations sampled.
+
+        Inside a step (``now``) it asks its law at once and holds the command to the next
+        boundary; at a boundary it joins the synchronous decision instead.
         """
         flight = self.traffic.take(t)
         ac = _Craft(self.next_id, flight, t, self.p, self.seed)

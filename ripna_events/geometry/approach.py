@@ -124,7 +124,7 @@ class _Separation(Smooth):
 
 def crossings(sa: Segment, sb: Segment, radius: float, t_lo: float, t_hi: float,
               tol: float = 1e-9, *, rel: Relative | None = None) -> list[Crossing]:
-    """Times in [t_lo, t_hi] at which the separation of two segments equals ``radius``.
+    """Return the times in [t_lo, t_hi] at which the separation of two segments is ``radius``.
 
     Each is classified ENTRY (separation falls below ``radius``), EXIT or TOUCH (reaches
     it without crossing, to within ``tol`` seconds). Units: miles, seconds. Straight
@@ -153,8 +153,10 @@ def crossings_of(rel: Relative, radius: float, t_lo: float, t_hi: float,
 
 def first_arrival(seg: Segment, dest_x: float, dest_y: float, capture: float, t_lo: float,
                   t_hi: float, tol: float = 1e-9) -> float | None:
-    """The first time in [t_lo, t_hi] at which ``seg`` comes within ``capture`` mi of the
-    destination (dest_x, dest_y), or None. Both engines arrive by this one rule.
+    """Return the first time in [t_lo, t_hi] at which ``seg`` reaches its destination.
+
+    That is, comes within ``capture`` mi of the destination (dest_x, dest_y); None if it
+    does not. Both engines arrive by this one rule.
 
     Reaching the capture circle counts: a touch, or a dip into it shorter than ``tol``
     seconds, arrives at its time just as an entry does.
@@ -271,8 +273,9 @@ def _min_separation(rel: Relative, t_lo: cython.double, t_hi: cython.double,
 @cython.cfunc
 def _golden_min(rel: Relative, lo: cython.double, hi: cython.double,
                 tol: cython.double) -> tuple[cython.double, cython.double]:
-    """A local minimum of the separation on [lo, hi] by golden-section search, to ``tol``
-    s: (t, distance).
+    """Return a local minimum (t, distance) of the separation on [lo, hi].
+
+    Found by golden-section search, to ``tol`` s.
     """
     g: cython.double = 0.5 * (sqrt(5.0) - 1.0)
     x1: cython.double = hi - g * (hi - lo)

@@ -38,8 +38,10 @@ _STACK = cython.declare(cython.int, 256)  # intervals held at once (depth ~ log2
 
 
 class View:
-    """A conflict predicate of a pair in time (:meth:`holds`), which the onset search
-    :func:`first_conflict` decides by. Subclass it, or pass a plain function.
+    """A conflict predicate of a pair in time (:meth:`holds`).
+
+    The onset search :func:`first_conflict` decides by it. Subclass it, or pass a plain
+    function.
     """
 
     def holds(self, t: cython.double) -> cython.bint:
@@ -85,8 +87,9 @@ class _RelativeView(View):
 
 
 class LawView(View):
-    """A pair's conflict predicate as a law computes it from the two poses: the
-    :func:`in_conflict` of the :func:`relative_state` of segments ``sa`` and ``sb``
+    """A pair's conflict predicate as a law computes it from the two poses.
+
+    The :func:`in_conflict` of the :func:`relative_state` of segments ``sa`` and ``sb``
     (speeds ``va``, ``vb``) at t, bit for bit.
     """
 
@@ -103,6 +106,7 @@ class LawView(View):
         _set_view(self, Track(sa), Track(sb), va, vb, r_des, w_floor, zem_margin)
 
     def holds(self, t: cython.double) -> cython.bint:
+        """Tell whether the law sees the pair in conflict at t (s)."""
         a = self.ta.pose(t)
         b = self.tb.pose(t)
         k = relative_state(a[0], a[1], a[2], self.va, b[0], b[1], b[2], self.vb)
@@ -114,8 +118,9 @@ class LawView(View):
 def law_view(ta: Track, tb: Track, va: cython.double, vb: cython.double,
              r_des: cython.double, w_floor: cython.double,
              zem_margin: cython.double) -> LawView:
-    """The :class:`LawView` of two segments from their :class:`Track` s, which a caller
-    that keeps one per segment builds only once.
+    """Return the :class:`LawView` of two segments from their :class:`Track` s.
+
+    A caller that keeps one :class:`Track` per segment builds each only once.
     """
     view: LawView = LawView.__new__(LawView)
     _set_view(view, ta, tb, va, vb, r_des, w_floor, zem_margin)
@@ -170,8 +175,9 @@ class _F2(Smooth):
 @cython.cfunc
 def _onset(fn: Smooth, view: View, lo: cython.double, hi: cython.double,
            tol: cython.double) -> tuple[cython.bint, cython.double]:
-    """(found, t): the first conflict at or just after the root of a falling fn in
-    [lo, hi].
+    """Return (found, t): the first conflict at or just after a root of fn in [lo, hi].
+
+    The root is one at which fn falls.
     """
     f_lo: cython.double = fn.value(lo)
     f_hi: cython.double = fn.value(hi)
@@ -190,7 +196,7 @@ def first_conflict(sa: Segment, sb: Segment, r_des: float, t_lo: float, t_hi: fl
                    w_floor: float = W_FLOOR, zem_margin: float = ZEM_MARGIN,
                    flat_zem: float = FLAT_ZEM, flat_w: float = FLAT_W,
                    holds: View | Callable[[float], bool] | None = None) -> float | None:
-    """The first time in [t_lo, t_hi] at which the pair is in conflict, or None.
+    """Return the first time in [t_lo, t_hi] at which the pair is in conflict, or None.
 
     Conflict is the RIPNA predicate of SPEC §4 on the true states (:func:`in_conflict`):
     f1 = (r x w)^2 - r_des^2 |w|^2 < 0, f2 = r.w < 0 and |w| >= w_floor. The interval is
@@ -230,8 +236,10 @@ def _first_conflict(rel: Relative, view: View, r_des: cython.double, t_lo: cytho
                     w_floor: cython.double, flat_zem: cython.double,
                     flat_w: cython.double, grid_t0: cython.double,
                     grid_tau: cython.double) -> object:
-    """:func:`first_conflict` with its predicate as a :class:`View`; ``grid_tau`` > 0 is
-    the period of a grid t0 + k tau on which the law is sampled (see the flat case).
+    """Run :func:`first_conflict` with its predicate as a :class:`View`.
+
+    ``grid_tau`` > 0 is the period of a grid t0 + k tau on which the law is sampled (see
+    the flat case).
     """
     if view.holds(t_lo):
         return t_lo
@@ -330,7 +338,7 @@ def _first_conflict(rel: Relative, view: View, r_des: cython.double, t_lo: cytho
 
 @cython.ccall
 def tick_index(t0: cython.double, tau: cython.double, t: cython.double) -> cython.long:
-    """The least k with t0 + k tau >= t, the tick computed in exactly that form.
+    """Return the least k with t0 + k tau >= t, the tick computed in exactly that form.
 
     Every tick of a grid is computed as ``t0 + k * tau`` from its integer k, never as
     a neighbour tick plus or minus tau (which can round to another float), so a time
@@ -350,7 +358,8 @@ def tick_index(t0: cython.double, tau: cython.double, t: cython.double) -> cytho
 @cython.cfunc
 def _first_tick(view: View, lo: cython.double, hi: cython.double, t0: cython.double,
                 tau: cython.double) -> tuple[cython.bint, cython.double]:
-    """(True, tick) for the first tick t0 + k tau in [lo, hi] at which ``view`` holds;
+    """Return (True, tick) for the first tick t0 + k tau in [lo, hi] at which ``view`` holds.
+
     (False, 0.0) if there is none.
     """
     k: cython.long = tick_index(t0, tau, lo)

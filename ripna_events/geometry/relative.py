@@ -27,8 +27,9 @@ _py_hypot = math.hypot
 
 @cython.cfunc
 def hypot(x: cython.double, y: cython.double) -> cython.double:
-    """math.hypot(x, y): CPython's own algorithm, not the C library's, so that the
-    compiled and the plain module give the same bits.
+    """Return math.hypot(x, y) by CPython's own algorithm, not the C library's.
+
+    That way the compiled and the plain module give the same bits.
     """
     return _py_hypot(x, y)
 
@@ -86,7 +87,7 @@ def _new_motion(v: cython.double, acc: cython.double, jerk: cython.double,
 
 @cython.ccall
 def motion(seg: Segment) -> Motion:
-    """The :class:`Motion` of one segment."""
+    """Return the :class:`Motion` of one segment."""
     v: cython.double
     r: cython.double
     sense: cython.double
@@ -121,8 +122,9 @@ def _distance(ma: Motion, mb: Motion, t: cython.double) -> cython.double:
 
 @cython.ccall
 def separation(ma: Motion, mb: Motion, t: cython.double) -> cython.double:
-    """|r(t)| in miles from motion(a), motion(b): Relative(a, b).distance(t) bit for bit,
-    without building the Relative.
+    """Return |r(t)| in miles from motion(a), motion(b).
+
+    Relative(a, b).distance(t) bit for bit, without building the Relative.
     """
     return _distance(ma, mb, t)
 

@@ -49,9 +49,11 @@ Bound = Callable[[float, float], float]
 
 @cython.cclass
 class Smooth:
-    """A smooth f as root isolation sees it: f and f' at t (:meth:`value`), and a bound
-    on |f''| over [m - w, m + w] (:meth:`bound2`). The searches of this module subclass
-    it; :func:`isolate_roots` wraps two plain functions in one.
+    """A smooth f as root isolation sees it.
+
+    f and f' at t (:meth:`value`), and a bound on |f''| over [m - w, m + w]
+    (:meth:`bound2`). The searches of this module subclass it; :func:`isolate_roots`
+    wraps two plain functions in one.
     """
 
     def __init__(self) -> None:
@@ -64,7 +66,7 @@ class Smooth:
 
     @cython.ccall
     def bound2(self, m: cython.double, w: cython.double) -> cython.double:
-        """A bound on |f''| over [m - w, m + w]."""
+        """Return a bound on |f''| over [m - w, m + w]."""
         raise NotImplementedError
 
 
@@ -135,7 +137,7 @@ def _newton_bracketed(fn: Smooth, lo: cython.double, hi: cython.double,
 @cython.inline
 def _near_end(t: cython.double, lo: cython.double, hi: cython.double,
               tol: cython.double) -> cython.double:
-    """A point a quarter tol inside the end of [lo, hi] that t lies beyond (or at)."""
+    """Return a point a quarter tol inside the end of [lo, hi] that t lies beyond (or at)."""
     mid: cython.double = 0.5 * (lo + hi)
     return min(lo + 0.25 * tol, mid) if t <= lo else max(hi - 0.25 * tol, mid)
 
@@ -286,7 +288,7 @@ def _merge_shallow(fn: Smooth, out: list, ftol: cython.double) -> list:
 @cython.cfunc
 def _flat_report(lo: cython.double, hi: cython.double, flo: cython.double,
                  fhi: cython.double, flats: list | None) -> object:
-    """The one report of a run [lo, hi] on which f is flat at zero (noted in flats)."""
+    """Return the one report of a run [lo, hi] on which f is flat at zero (noted in flats)."""
     if flats is not None:
         flats.append((lo, hi))
     m: cython.double = 0.5 * (lo + hi)

@@ -215,7 +215,7 @@ Segment = Line | Arc
 
 @cython.ccall
 def segment_from_state(t: float, x: float, y: float, psi: float, v: float, u: float) -> Segment:
-    """The segment flown from state (x, y, psi) at time t with speed v and turn rate u.
+    """Return the segment flown from state (x, y, psi) at time t with speed v and turn rate u.
 
     ``u == 0`` gives a line; otherwise an arc of radius v/|u| turning with the sign of u.
 
@@ -234,13 +234,14 @@ def segment_from_state(t: float, x: float, y: float, psi: float, v: float, u: fl
 
 
 def fixed_point(x: float, y: float) -> Line:
-    """A motionless segment at (x, y), for crossing times against a destination."""
+    """Return a motionless segment at (x, y), for crossing times against a destination."""
     return Line(0.0, x, y, 0.0, 0.0)
 
 
 class Track:
-    """One segment's pose at t, computed as :meth:`Line.pose` and :meth:`Arc.pose` do,
-    from its fields held as C doubles (``segments.pxd``): x, y are x0, y0 of a line and
+    """One segment's pose at t, computed as :meth:`Line.pose` and :meth:`Arc.pose` do.
+
+    From its fields held as C doubles (``segments.pxd``): x, y are x0, y0 of a line and
     cx, cy of an arc, angle its psi or phase0; r and sense are 0 on a line.
     """
 

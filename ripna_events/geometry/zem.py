@@ -65,7 +65,7 @@ FLAT_W = 1e-6  # relative width of |w| around w_floor treated as the boundary
 def in_conflict(rx: cython.double, ry: cython.double, wx: cython.double, wy: cython.double,
                 r_des: cython.double, w_floor: cython.double = W_FLOOR,
                 zem_margin: cython.double = ZEM_MARGIN) -> cython.bint:
-    """True when straight-line extrapolation predicts ZEM < r_des with t_go > 0.
+    """Tell whether straight-line extrapolation predicts ZEM < r_des with t_go > 0.
 
     With c = r x w this is ``c^2 < r_des^2 |w|^2 and r.w < 0``. A relative speed below
     ``w_floor`` (mi/s; Params.w_floor, by default W_FLOOR = 1e-6; w = 0 always) is never a

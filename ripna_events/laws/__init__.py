@@ -16,7 +16,7 @@ LAWS: dict[str, LawSpec] = {
 
 
 def get_law(name: str) -> LawSpec:
-    """The registered law called ``name``; ValueError naming the known ones otherwise."""
+    """Return the registered law called ``name``; ValueError naming the known ones otherwise."""
     try:
         return LAWS[name]
     except KeyError:

@@ -31,8 +31,10 @@ class Own(NamedTuple):
 
 
 class Observation(NamedTuple):
-    """One sensed neighbour: position (mi), heading (rad), speed (mi/s) and the turn rate
-    (rad/s) it announces it is flying (used by cooperative laws such as SGTA).
+    """One sensed neighbour.
+
+    Its position (mi), heading (rad), speed (mi/s) and the turn rate (rad/s) it announces
+    it is flying (used by cooperative laws such as SGTA).
     """
 
     ident: int

@@ -1,5 +1,7 @@
-"""MVP, the Modified Voltage Potential baseline (Hoekstra et al.), heading-only at constant
-speed. Units: miles, seconds, radians; headings CCW from +x, u > 0 a left turn.
+"""MVP, the Modified Voltage Potential baseline (Hoekstra et al.).
+
+Heading-only, at constant speed. Units: miles, seconds, radians; headings CCW from +x,
+u > 0 a left turn.
 
 For each observed neighbour j: r = p_j - p_i and w = v_j - v_i, and by straight-line
 extrapolation the time of closest approach t_c = -(r.w)/(w.w) and the neighbour's
@@ -37,8 +39,10 @@ STILL = 1e-9  # relative to V: a wanted velocity shorter than this has no direct
 
 
 class Resolution(NamedTuple):
-    """The summed velocity change (mi/s) over the conflicts, how many there were and the
-    id of the neighbour when there was exactly one (-1 otherwise).
+    """The summed velocity change over the conflicts.
+
+    The change (mi/s), how many conflicts there were and the id of the neighbour when
+    there was exactly one (-1 otherwise).
     """
 
     dvx: float
@@ -49,8 +53,10 @@ class Resolution(NamedTuple):
 
 def velocity_change(rx: float, ry: float, wx: float, wy: float,
                     params: Params) -> tuple[float, float] | None:
-    """MVP's velocity change (mi/s) for one neighbour at relative position r (mi) and
-    relative velocity w (mi/s), or None when the pair is not in conflict.
+    """Return MVP's velocity change (mi/s) for one neighbour, or None out of conflict.
+
+    The neighbour is at relative position r (mi) with relative velocity w (mi/s); None
+    when the pair is not in conflict.
 
     >>> from ripna_events.params import Params
     >>> dv = velocity_change(20.0, 0.0, -0.2, 0.0, Params())  # head-on, 100 s to go
@@ -84,7 +90,7 @@ def velocity_change(rx: float, ry: float, wx: float, wy: float,
 
 
 def resolution(own: Own, observations: Sequence[Observation], params: Params) -> Resolution:
-    """The sum of MVP's velocity changes over every neighbour in conflict with ``own``."""
+    """Return the sum of MVP's velocity changes over every neighbour in conflict with ``own``."""
     dvx = dvy = 0.0
     count = 0
     threat = -1
@@ -101,7 +107,7 @@ def resolution(own: Own, observations: Sequence[Observation], params: Params) ->
 
 
 def wanted_heading(own: Own, res: Resolution) -> float:
-    """The heading (rad) of the velocity v + dv that the resolution asks for."""
+    """Return the heading (rad) of the velocity v + dv that the resolution asks for."""
     vx = own.v * math.cos(own.psi) + res.dvx
     vy = own.v * math.sin(own.psi) + res.dvy
     if math.hypot(vx, vy) <= STILL * own.v:  # dv cancels v: fly straight away instead

@@ -26,7 +26,7 @@ MIN_HOLD = 1e-9  # s: a Dubins phase shorter than this is taken as already finis
 
 
 def navigate(own: Own, dest: Point, params: Params) -> Command:
-    """The command that flies ``own`` to ``dest`` by the shortest free-heading path.
+    """Return the command that flies ``own`` to ``dest`` by the shortest free-heading path.
 
     >>> from ripna_events.params import Params
     >>> c = navigate(Own(0, 0.0, 0.0, 0.0, 0.0, 0.1, 1.0), Point(10.0, 0.0), Params())
@@ -61,8 +61,10 @@ def _tail(err: float, omega: float, params: Params) -> Command:
 
 
 def steer(own: Own, heading: float, params: Params) -> float:
-    """The turn rate (rad/s) that turns ``own`` toward ``heading`` (rad): the heading error
-    times ``params.k_gain``, saturated at the maximum turn rate (the tail's controller).
+    """Return the turn rate (rad/s) that turns ``own`` toward ``heading`` (rad).
+
+    The heading error times ``params.k_gain``, saturated at the maximum turn rate (the
+    tail's controller).
 
     >>> from ripna_events.params import Params
     >>> own = Own(0, 0.0, 0.0, 0.0, 0.0, 0.1, 1.0)

@@ -33,7 +33,7 @@ else:
 
 @cython.ccall  # compiled: called at C level within this module (and plain Python otherwise)
 def conflict(own: Own, obs: Observation, params: Params) -> Prediction | None:
-    """The straight-line prediction of ``obs`` if it is in conflict with ``own``, else None.
+    """Return the straight-line prediction of ``obs`` if in conflict with ``own``, else None.
 
     Conflict: t_go > 0 and ZEM < R_des (with the numerical edges of
     :func:`ripna_events.geometry.zem.in_conflict`).
@@ -48,7 +48,7 @@ def conflict(own: Own, obs: Observation, params: Params) -> Prediction | None:
 @cython.ccall
 def threat(own: Own, observations: Sequence[Observation],
            params: Params) -> tuple[Observation, Prediction] | None:
-    """The neighbour in conflict with least t_go (ties: lowest id), with its prediction."""
+    """Return the neighbour in conflict with least t_go (ties: lowest id), and its prediction."""
     best: tuple[float, int] | None = None
     found: tuple[Observation, Prediction] | None = None
     for o in observations:
@@ -62,9 +62,11 @@ def threat(own: Own, observations: Sequence[Observation],
 
 
 def preempts(own: Own, new: Observation, current: Observation, params: Params) -> bool:
-    """Whether ``new``, joining the conflict set of ``own`` while it avoids ``current``,
-    can change RIPNA's command: ``current`` is no longer in conflict, or ``new`` comes
-    first in the threat order (least t_go, ties: lowest id).
+    """Tell whether ``new``, joining ``own``'s conflict set, can change RIPNA's command.
+
+    ``own`` avoids ``current`` meanwhile. The command can change when ``current`` is no
+    longer in conflict, or ``new`` comes first in the threat order (least t_go, ties:
+    lowest id).
 
     >>> from ripna_events.params import Params
     >>> own = Own(0, 0.0, 0.0, 0.0, 0.0, 0.1, 1.5)

@@ -57,10 +57,11 @@ class Approach(NamedTuple):
 
 
 class Evaluation(NamedTuple):
-    """One SGTA deliberation laid open. Per option (option 0 is the navigation command):
-    turn rate (rad/s), how long the turn is held (s), selectability, rejectability and
-    whether it is satisficing; then the chosen index, whether any option was rejectable,
-    and the navigation command.
+    """One SGTA deliberation laid open.
+
+    Per option (option 0 is the navigation command): turn rate (rad/s), how long the
+    turn is held (s), selectability, rejectability and whether it is satisficing; then
+    the chosen index, whether any option was rejectable, and the navigation command.
     """
 
     rates: tuple[float, ...]
@@ -85,8 +86,10 @@ def option_rates(omega_max: float, n: int) -> tuple[float, ...]:
 
 def threats(own: Own, observations: Sequence[Observation],
             params: Params) -> list[Observation]:
-    """The observed neighbours SGTA deliberates about: those in conflict by RIPNA's
-    predicate (ZEM < r_des, t_go > 0), or all of them when ``sgta_conflict_gate`` is off.
+    """Return the observed neighbours SGTA deliberates about.
+
+    Those in conflict by RIPNA's predicate (ZEM < r_des, t_go > 0), or all of them when
+    ``sgta_conflict_gate`` is off.
     """
     if not params.sgta_conflict_gate:
         return list(observations)
@@ -97,8 +100,10 @@ def threats(own: Own, observations: Sequence[Observation],
 
 def predicted_path(x: float, y: float, psi: float, v: float, u: float, turn: float,
                    dt: float, m: int) -> tuple[Path, float]:
-    """Knots at t = k dt (k = 0..m) flying turn rate u (rad/s) for ``turn`` s and then
-    straight; returns the path (with the velocity after m dt) and the heading there.
+    """Return the knots at t = k dt (k = 0..m) of a turn held for ``turn`` s, then straight.
+
+    The turn is at rate u (rad/s); returns the path (with the velocity after m dt) and
+    the heading there.
     """
     xs = [x]
     ys = [y]
@@ -142,8 +147,9 @@ def _closest2(rx: float, ry: float, wx: float, wy: float, span: float) -> tuple[
 
 
 def closest_approach(a: Path, b: Path, dt: float, tail: float) -> Approach:
-    """Closest approach of two predicted paths with knots ``dt`` s apart: chords between
-    the knots, then straight on the end velocities for ``tail`` s.
+    """Return the closest approach of two predicted paths with knots ``dt`` s apart.
+
+    Chords between the knots, then straight on the end velocities for ``tail`` s.
 
     >>> a = predicted_path(0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 2)[0]
     >>> b = predicted_path(10.0, 3.0, math.pi, 1.0, 0.0, 0.0, 1.0, 2)[0]
@@ -170,7 +176,7 @@ def closest_approach(a: Path, b: Path, dt: float, tail: float) -> Approach:
 
 def evaluate(own: Own, dest: Point, observations: Sequence[Observation],
              params: Params) -> Evaluation:
-    """Selectability, rejectability and the satisficing choice over SGTA's options.
+    """Compute selectability, rejectability and the satisficing choice over SGTA's options.
 
     >>> from ripna_events.params import Params
     >>> own = Own(0, 0.0, 0.0, 0.0, 0.0, 500 / 3600, 5 / math.pi)

@@ -1,4 +1,5 @@
 """VO, velocity-obstacle heading selection at constant speed (optionally reciprocal).
+
 Units: miles, seconds, radians; headings CCW from +x, u > 0 a left turn.
 
 Every observed neighbour j (position p_j, velocity v_j, assumed straight) and R = r_des
@@ -45,9 +46,11 @@ Interval = tuple[float, float]  # headings (rad), from start CCW to end > start;
 
 
 class Choice(NamedTuple):
-    """One VO deliberation: the preferred heading (rad), whether it is forbidden
-    (``avoiding``), the heading chosen (rad), the neighbour whose obstacle alone forbids
-    the preferred heading (-1: several or none), and whether every heading was forbidden.
+    """One VO deliberation.
+
+    The preferred heading (rad), whether it is forbidden (``avoiding``), the heading
+    chosen (rad), the neighbour whose obstacle alone forbids the preferred heading (-1:
+    several or none), and whether every heading was forbidden.
     """
 
     preferred: float
@@ -58,9 +61,11 @@ class Choice(NamedTuple):
 
 
 def time_to_loss(rx: float, ry: float, ux: float, uy: float, radius: float) -> float:
-    """First time t >= 0 (s) with |r - u t| <= radius, for a neighbour at relative position
-    r (mi) approached at relative velocity u (mi/s): 0 when already within ``radius`` and
-    closing, inf when the straight tracks never come that close (or, within, open the range).
+    """Return the first time t >= 0 (s) with |r - u t| <= radius.
+
+    For a neighbour at relative position r (mi) approached at relative velocity u
+    (mi/s): 0 when already within ``radius`` and closing, inf when the straight tracks
+    never come that close (or, within, open the range).
 
     >>> time_to_loss(10.0, 0.0, 0.5, 0.0, 6.0), time_to_loss(10.0, 0.0, 0.5, 7.0, 6.0)
     (8.0, inf)
@@ -105,8 +110,10 @@ def _circle_hits(cx: float, cy: float, rho: float, ox: float, oy: float, rad: fl
 
 def forbidden_intervals(rx: float, ry: float, cx: float, cy: float, rho: float,
                         radius: float, horizon: float) -> list[Interval]:
-    """The angles theta (rad) for which the relative velocity u = c + rho e(theta) brings a
-    neighbour at relative position r within ``radius`` before ``horizon`` (s), i.e.
+    """Return the angles theta (rad) that bring a neighbour within ``radius`` too soon.
+
+    Those for which the relative velocity u = c + rho e(theta) brings a neighbour at
+    relative position r within ``radius`` before ``horizon`` (s), i.e.
     :func:`time_to_loss` < horizon, as disjoint intervals (start, end) taken CCW.
 
     >>> [tuple(round(a, 4) for a in iv)  # a neighbour 10 mi east, still; speed 1 mi/s
@@ -199,7 +206,7 @@ def _merge(pieces: list[Interval]) -> list[Interval]:
 
 def _loss_time(own: Own, heading: float, observations: Sequence[Observation],
                params: Params) -> float:
-    """The earliest time to loss of R_des over all neighbours flying ``heading`` (s)."""
+    """Return the earliest time to loss of R_des over all neighbours flying ``heading`` (s)."""
     ex, ey = math.cos(heading), math.sin(heading)
     worst = math.inf
     for o in observations:
@@ -211,9 +218,11 @@ def _loss_time(own: Own, heading: float, observations: Sequence[Observation],
 
 def _latest_loss(own: Own, preferred: float, found: Sequence[tuple[int, list[Interval]]],
                  observations: Sequence[Observation], params: Params) -> float:
-    """Every heading forbidden: the one (rad) whose first loss of separation comes latest,
-    among the ends of every obstacle's intervals and FALLBACK_HEADINGS headings evenly
-    spread from the preferred one; ties go to the one nearest it, then to the right.
+    """Choose a heading when every heading is forbidden.
+
+    The one (rad) whose first loss of separation comes latest, among the ends of every
+    obstacle's intervals and FALLBACK_HEADINGS headings evenly spread from the preferred
+    one; ties go to the one nearest it, then to the right.
     """
     offsets = [TWO_PI * k / FALLBACK_HEADINGS for k in range(FALLBACK_HEADINGS)]
     offsets += [wrap_angle(end - preferred) for _, ivs in found for iv in ivs for end in iv]
@@ -285,10 +294,11 @@ def decide(own: Own, dest: Point, observations: Sequence[Observation],
 
 
 def turn_rate(own: Own, ch: Choice, params: Params) -> float:
-    """The turn rate (rad/s) toward the chosen heading: the heading error times k_gain,
-    saturated at the maximum turn rate, the way round that does not sweep through the
-    preferred heading (which would cross the forbidden headings around it); when every
-    heading is forbidden, the shorter way.
+    """Return the turn rate (rad/s) toward the chosen heading.
+
+    The heading error times k_gain, saturated at the maximum turn rate, the way round
+    that does not sweep through the preferred heading (which would cross the forbidden
+    headings around it); when every heading is forbidden, the shorter way.
     """
     err = wrap_angle(ch.heading - own.psi)
     if not ch.blocked:
