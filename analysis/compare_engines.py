@@ -127,8 +127,11 @@ def _row(res: Any, density: int, engine: str, setting: float) -> dict[str, Any]:
 
 
 def _stepped_job(args: tuple[Params, int, bool]) -> tuple[Any, dict[str, Any]]:
-    """One stepped run, recorded, and (optionally) its sampled incidents against the exact
-    incidents of its own trajectories. The chains stay in the worker."""
+    """Make one stepped run, recorded, and (optionally) check its incidents.
+
+    The check sets its sampled incidents against the exact incidents of its own
+    trajectories. The chains stay in the worker.
+    """
     params, seed, replay = args
     res = run_one(params, seed, LAW, "stepped", record=True)
     extra: dict[str, Any] = {}
@@ -142,7 +145,7 @@ def _stepped_job(args: tuple[Params, int, bool]) -> tuple[Any, dict[str, Any]]:
 
 def _plan(store: RunStore, key: str, record: dict[str, Any],
           seeds: Sequence[int]) -> tuple[dict[int, dict[str, Any]], list[int]]:
-    """The stored rows of configuration ``key`` by seed, and the seeds still to run."""
+    """Return the stored rows of configuration ``key`` by seed, and the seeds still to run."""
     plan = resume_plan(store.rows, record, seeds, ignore=(),
                        belongs=lambda r: r.get("config") == key)
     return {s: _stored_row(r) for s, r in plan.done.items()}, plan.missing
@@ -220,8 +223,11 @@ def run_all(densities: Sequence[int], taus: Sequence[float], dts: Sequence[float
 # ---------------------------------------------------------------------------------------
 
 def summarize(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
-    """One summary per (density, engine, setting): mean and 95 % interval of each metric,
-    mean wall and CPU seconds per run, and replay totals for stepped runs."""
+    """Summarize the runs, one summary per (density, engine, setting).
+
+    Each holds the mean and 95 % interval of each metric, mean wall and CPU seconds per
+    run, and replay totals for stepped runs.
+    """
     out = []
     for (d, engine, setting), group in sorted(group_runs(rows).items()):
         s: dict[str, Any] = {"density": d, "engine": engine, "setting": setting,
@@ -256,7 +262,7 @@ def _cell(est: dict[str, Any], metric: str = "") -> str:
 
 
 def markdown(summaries: Sequence[dict[str, Any]], replay: bool) -> str:
-    """The summary as a markdown table (95 % intervals in brackets)."""
+    """Return the summary as a markdown table (95 % intervals in brackets)."""
     head = ["N", "engine", "tau / dt (s)", *[LABELS[m] for m in METRICS], "wall s/run",
             "CPU s/run"]
     extras = all("longest_incident_s" in s for s in summaries)
@@ -302,8 +308,11 @@ def match_markdown(match: dict[str, Any], densities: Sequence[int]) -> str:
 
 def metric_markdown(match: dict[str, Any], summaries: Sequence[dict[str, Any]],
                     densities: Sequence[int]) -> str:
-    """Metric by metric (interval definition): the dt needed for each tau, its CPU ratio,
-    and every (tau, dt, density) at which a metric fails."""
+    """Return the metric-by-metric comparison (interval definition).
+
+    The dt needed for each tau, its CPU ratio, and every (tau, dt, density) at which a
+    metric fails.
+    """
     taus = list(match)
     rows = []
     for m in METRICS:
@@ -330,7 +339,7 @@ def metric_markdown(match: dict[str, Any], summaries: Sequence[dict[str, Any]],
 
 def write_csv(path: Path, summaries: Sequence[dict[str, Any]], seeds: Sequence[int],
               window: float) -> None:
-    """The summary, one row per configuration, with its seeds and window."""
+    """Return the summary, one row per configuration, with its seeds and window."""
     fields = ["density", "engine", "setting", "runs", "seeds", "window", "law"]
     for m in (*METRICS, "wall_s", "cpu_s"):
         fields += [f"{m}_mean", f"{m}_low", f"{m}_high"]

@@ -80,7 +80,7 @@ def _paper(n: int, config: str) -> tuple[str, str]:
 
 def table(cells: dict[tuple[int, str], list[RunResult]], seeds: int) -> tuple[list[str],
                                                                              list[list[str]]]:
-    """The comparison table's header and rows."""
+    """Return the comparison table's header and rows."""
     header = ["N", "law", *[c[1] for c in COLUMNS], "paper near misses", "paper eff. %"]
     rows = []
     for (n, config), res in cells.items():

@@ -36,7 +36,7 @@ Op = tuple[int, Key | None]  # (1, event) a push, (0, None) a pop
 
 
 def record(window: float, seed: int) -> list[Op]:
-    """The queue operations of one run, in order."""
+    """Return the queue operations of one run, in order."""
     ops: list[Op] = []
     pushed = 0
 
@@ -95,6 +95,7 @@ def run_sorted(ops: Sequence[Op]) -> list[Key]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Time the three queues on the operations of one run and print the results."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--window", type=float, default=600.0, help="measurement window (s)")
     ap.add_argument("--seed", type=int, default=0)

@@ -28,9 +28,12 @@ SUMMARY_FIELDS = ("near_misses", "near_misses_spawn_born", "distinct_pairs", "pa
 
 
 def validate_run(params: Params, law: str, engine: str) -> Params:
-    """Check everything a run needs before any starts: the parameters, the law and the
-    engine, and what the engine itself would refuse later (the stepped engine's
-    k_gain * dt < 2). Returns ``params``; raises :class:`ParameterError`."""
+    """Check everything a run needs before any starts.
+
+    The parameters, the law and the engine, and what the engine itself would refuse
+    later (the stepped engine's k_gain * dt < 2). Returns ``params``; raises
+    :class:`ParameterError`.
+    """
     from .laws import LAWS
 
     params.validate()
@@ -48,8 +51,16 @@ def validate_run(params: Params, law: str, engine: str) -> Params:
 def run_one(params: Params, seed: int, law: str = "ripna", engine: str = "event",
             flights: Sequence[Flight] | None = None, record: bool = False,
             progress: Progress | None = None) -> RunResult:
-    """One run of ``engine`` ("event" or "stepped", the latter with ``params.dt``);
-    ``progress`` as in :data:`ripna_events.engines.common.Progress`."""
+    """Make one run of ``engine`` ("event" or "stepped", the latter with ``params.dt``).
+
+    ``progress`` as in :data:`ripna_events.engines.common.Progress`.
+
+    >>> from ripna_events.scenario import toward
+    >>> head_on = [toward(0.0, 0.0, 50.0, 0.0), toward(50.0, 1.0, 0.0, 1.0)]
+    >>> [run_one(Params(), 0, flights=head_on, engine=e).metrics.near_misses
+    ...  for e in ENGINES]
+    [0, 0]
+    """
     if engine == "event":
         return EventEngine(params, seed, flights, law, record, progress).run()
     if engine == "stepped":
@@ -65,7 +76,7 @@ def _job(args: tuple[Params, int, str, str, Sequence[Flight] | None, bool]) -> R
 
 
 def default_workers() -> int:
-    """The number of cores this process may use."""
+    """Return the number of cores this process may use."""
     try:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # not on Linux
@@ -124,8 +135,11 @@ def summarize_runs(results: Sequence[RunResult]) -> dict[str, dict[str, Any]]:
 
 
 def summarize_rows(rows: Iterable[Mapping[str, Any]]) -> dict[str, dict[str, Any]]:
-    """Mean and 95 % interval of each per-run metric over rows such as
-    ``RunResult.to_dict()`` gives or a sweep file holds (None values are skipped)."""
+    """Return the mean and 95 % interval of each per-run metric over rows.
+
+    Rows such as ``RunResult.to_dict()`` gives or a sweep file holds (None values are
+    skipped).
+    """
     rows = list(rows)
     return {name: estimate(row[name] for row in rows).to_dict() for name in SUMMARY_FIELDS}
 
@@ -150,7 +164,7 @@ __all__ = [
 
 
 def _canon(x: Any) -> str:
-    """A canonical text of x with floats by repr (exact) and dict keys sorted."""
+    """Return a canonical text of x with floats by repr (exact) and dict keys sorted."""
     if isinstance(x, float):
         return repr(x)
     if isinstance(x, dict):

@@ -108,8 +108,10 @@ HEAD_ON_TAUS = (1.0, 0.5, 0.25, 0.1, 0.05)
 
 
 def test_ripna_head_on_separation_converges_to_r_des_as_tau_shrinks():
-    """Answered at the onset, RIPNA's head-on minimum separation lies just above R_des and
-    tends to it with tau."""
+    """Answered at the onset, RIPNA's head-on minimum separation lies just above R_des.
+
+    And it tends to R_des with tau.
+    """
     seps = []
     for tau in HEAD_ON_TAUS:
         res = fly(list(head_on().flights), "ripna", tau=tau, reaction="onset")
@@ -126,8 +128,10 @@ def test_ripna_head_on_separation_converges_to_r_des_as_tau_shrinks():
 
 
 def test_ripna_head_on_on_the_tau_grid_converges_to_r_des():
-    """Answered on the tau grid, the head-on separation misses R_des by under 0.02 tau mi,
-    and the miss shrinks with tau."""
+    """Answered on the tau grid, the head-on separation misses R_des by under 0.02 tau mi.
+
+    And the miss shrinks with tau.
+    """
     errors = []
     for tau in HEAD_ON_TAUS:
         res = fly(list(head_on().flights), "ripna", tau=tau)
@@ -196,8 +200,10 @@ def test_destination_inside_the_turning_circle_is_reached_by_a_cc_path():
     res = fly([flight], "none", record=True)
     chain = res.chains[0]
     arcs = [seg for seg, t0, t1 in chain if isinstance(seg, Arc)]
-    assert isinstance(chain[0][0], Arc) and chain[0][0].sense == -1  # right: away from D
-    assert isinstance(chain[1][0], Arc) and chain[1][0].sense == 1  # then left, on C+
+    assert isinstance(chain[0][0], Arc)
+    assert chain[0][0].sense == -1  # right: away from D
+    assert isinstance(chain[1][0], Arc)
+    assert chain[1][0].sense == 1  # then left, on C+
     assert all(seg.r == pytest.approx(R_MIN) for seg in arcs)
     assert res.flights[0].arrival is not None
     end = chain[-1][0].position(chain[-1][2])
@@ -406,7 +412,7 @@ def test_trajectory_is_continuous_at_every_joint(seed):
             assert chain[-1][2] == rec.arrival
 
 
-@pytest.mark.parametrize("density, seed", [(8, 0), (10, 66)])
+@pytest.mark.parametrize(("density", "seed"), [(8, 0), (10, 66)])
 def test_trajectory_is_continuous_to_1e9_mi_at_every_joint(density, seed):
     """Every joint of every recorded chain matches in position to 1e-9 mi, flat."""
     # regression: proportional-tail arcs of radius 1e6..1e8 mi (stored as centre and
@@ -567,7 +573,7 @@ def test_commands_outside_the_limits_raise(command):
         fly([toward(0.0, 0.0, 50.0, 0.0)], _constant(command))
 
 
-@pytest.mark.parametrize("spawn, hold", [(10.0, 1e-12), (0.0, 1e-300)])
+@pytest.mark.parametrize(("spawn", "hold"), [(10.0, 1e-12), (0.0, 1e-300)])
 def test_sub_resolution_holds_end_the_run(spawn, hold):
     """A law that only ever holds far below root_tol ends the run, never hangs it."""
     # regression: the guard once counted only events at exactly the same time, and such

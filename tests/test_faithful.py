@@ -1,5 +1,7 @@
-"""The event engine answers RIPNA's conflicts as the law sees them, arrives by the shared
-rule, and counts what it processed. Units: miles, seconds, radians.
+"""The event engine answers RIPNA's conflicts as the law sees them.
+
+It also arrives by the shared rule, and counts what it processed. Units: miles, seconds,
+radians.
 """
 
 from __future__ import annotations
@@ -36,8 +38,10 @@ def _pose_at(chain: Sequence[tuple[Segment, float, float]], t: float
 
 def _sampled_poses(chain: Sequence[tuple[Segment, float, float]], ts: np.ndarray
                    ) -> np.ndarray:
-    """(x, y, psi) of ``chain`` at every time of ``ts`` (NaN outside it), shape (3, n);
-    numpy's rounding, for scanning only (starts are refined with the scalar poses)."""
+    """Return (x, y, psi) of ``chain`` at every time of ``ts`` (NaN outside it), shape (3, n).
+
+    Numpy's rounding, for scanning only (starts are refined with the scalar poses).
+    """
     out = np.full((3, ts.size), np.nan)
     for seg, t0, t1 in chain:
         i0, i1 = int(np.searchsorted(ts, t0, "left")), int(np.searchsorted(ts, t1, "right"))
@@ -83,7 +87,8 @@ def unanswered_onsets(res: RunResult, p: Params) -> list[str]:
     (``reaction = "onset"``), or at the first tick of the tau grid at or after s
     (``reaction = "grid"``).
     """
-    assert res.chains is not None and res.modes is not None
+    assert res.chains is not None
+    assert res.modes is not None
     tol = p.root_tol
     problems = []
     ids = sorted(res.chains)

@@ -1,6 +1,7 @@
-"""The event engine's grid clock is the synchronous loop's: ticks computed one way, spawns
-at one instant seen by one another, a sliding pair answered at the tick where the law's
-own test flips. Units: miles, seconds, radians.
+"""The event engine's grid clock is the synchronous loop's.
+
+Ticks computed one way, spawns at one instant seen by one another, a sliding pair
+answered at the tick where the law's own test flips. Units: miles, seconds, radians.
 """
 
 from __future__ import annotations
@@ -36,8 +37,10 @@ def test_the_tick_at_or_after_a_time_is_the_first_one(t0, tau, dt):
 
 @pytest.mark.parametrize("engine", ["event", "stepped"])
 def test_aircraft_spawning_together_see_one_another(engine):
-    """Two aircraft launched head-on 9 mi apart at one instant both avoid from that instant
-    (the event engine used to decide the first before the second had appeared)."""
+    """Two aircraft launched head-on 9 mi apart at one instant both avoid from that instant.
+
+    The event engine used to decide the first before the second had appeared.
+    """
     p = replace(Params(tau=0.01, dt=0.01), capture=0.1)
     flights = [toward(-4.5, 0.0, 40.0, 0.0), toward(4.5, 0.0, -40.0, 0.0)]
     res = run_one(p, 0, "ripna", engine, flights, record=True)
@@ -64,7 +67,8 @@ def _assert_close(event, stepped, tol):
     assert event.metrics.min_separation == pytest.approx(stepped.metrics.min_separation,
                                                          abs=tol)
     for e, s in zip(event.flights, stepped.flights, strict=True):
-        assert e.efficiency is not None and s.efficiency is not None
+        assert e.efficiency is not None
+        assert s.efficiency is not None
         assert abs(e.efficiency - s.efficiency) <= tol
 
 
@@ -79,8 +83,10 @@ def _off_grid(res, tau):
 
 @pytest.mark.parametrize("seed", [0, 5])
 def test_a_synchronous_law_decides_only_on_the_grid(seed):
-    """reaction = "synchronous": every decision but a spawn's falls on a tick t0 + k tau,
-    the Dubins switches and handovers included; with "grid" those stay exact."""
+    """With reaction "synchronous" every decision but a spawn's falls on a tick t0 + k tau.
+
+    The Dubins switches and handovers included; with "grid" those stay exact.
+    """
     flights = ring_encounter(3 + seed % 4, seed, radius=20.0)
     sync = run_one(Params(capture=0.1, reaction="synchronous"), 0, "ripna", "event", flights,
                    record=True)
@@ -93,7 +99,9 @@ def test_a_synchronous_law_decides_only_on_the_grid(seed):
 
 @pytest.mark.slow
 def test_a_synchronous_event_engine_follows_the_stepped_engine_at_tau_equal_to_dt():
-    """Encounter 37 (4 aircraft, gradient rule) at tau = dt = 0.01 s: with every decision
+    """With every decision on the grid the event engine flies the stepped trajectories.
+
+    Encounter 37 (4 aircraft, gradient rule) at tau = dt = 0.01 s: with every decision
     on the grid the event engine flies the stepped engine's trajectories (to 1e-3 in
     every efficiency and in the minimum separation); with exact Dubins switches
     ("grid") it passes 0.13 mi further away."""

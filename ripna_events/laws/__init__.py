@@ -34,7 +34,7 @@ register(vo.SPEC)
 
 
 def get_law(name: str) -> LawSpec:
-    """The registered law called ``name``; ValueError naming the known ones otherwise."""
+    """Return the registered law called ``name``; ValueError naming the known ones otherwise."""
     try:
         return LAWS[name]
     except KeyError:

@@ -104,10 +104,12 @@ class PredictedApproach(NamedTuple):
 
 
 class Evaluation(NamedTuple):
-    """One SGTA deliberation laid open. Per option (option 0 is the navigation command):
-    turn rate (rad/s), how long the turn is held (s), selectability, rejectability and
-    whether it is satisficing; then the chosen index, whether any option was rejectable,
-    and the navigation command."""
+    """One SGTA deliberation laid open.
+
+    Per option (option 0 is the navigation command): turn rate (rad/s), how long the
+    turn is held (s), selectability, rejectability and whether it is satisficing; then
+    the chosen index, whether any option was rejectable, and the navigation command.
+    """
 
     rates: tuple[float, ...]
     turn_times: tuple[float, ...]
@@ -142,8 +144,11 @@ def threats(own: Own, observations: Sequence[Observation],
 
 def predicted_path(x: float, y: float, psi: float, v: float, u: float, turn: float,
                    dt: float, m: int) -> tuple[Path, float]:
-    """Knots at t = k dt (k = 0..m) flying turn rate u (rad/s) for ``turn`` s and then
-    straight; returns the path (with the velocity after m dt) and the heading there."""
+    """Return the knots at t = k dt (k = 0..m) of a turn held for ``turn`` s, then straight.
+
+    The turn is at rate u (rad/s); returns the path (with the velocity after m dt) and
+    the heading there.
+    """
     xs = [x]
     ys = [y]
     if u == 0.0 or turn <= 0.0:
@@ -214,7 +219,7 @@ def closest_approach(a: Path, b: Path, dt: float, tail: float) -> PredictedAppro
 
 def evaluate(own: Own, dest: Point, observations: Sequence[Observation],
              params: Params) -> Evaluation:
-    """Selectability, rejectability and the satisficing choice over SGTA's options.
+    """Compute selectability, rejectability and the satisficing choice over SGTA's options.
 
     >>> from ripna_events.params import Params
     >>> own = Own(0, 0.0, 0.0, 0.0, 0.0, 500 / 3600, 5 / math.pi)

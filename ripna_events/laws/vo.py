@@ -1,4 +1,5 @@
 """VO, velocity-obstacle heading selection at constant speed (optionally reciprocal).
+
 Units: miles, seconds, radians; headings CCW from +x, u > 0 a left turn.
 
 Every observed neighbour j (position p_j, velocity v_j, assumed straight) and R = r_des
@@ -28,6 +29,7 @@ The options are those of ``params.vo`` (:class:`VoOptions`).
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -63,9 +65,12 @@ class VoOptions(LawOptions):
 
 
 class Choice(NamedTuple):
-    """One VO deliberation: the preferred heading (rad), whether it is forbidden
-    (``avoiding``), the heading chosen (rad), the neighbour whose obstacle alone forbids
-    the preferred heading (-1: several or none), and whether every heading was forbidden."""
+    """One VO deliberation.
+
+    The preferred heading (rad), whether it is forbidden (``avoiding``), the heading
+    chosen (rad), the neighbour whose obstacle alone forbids the preferred heading (-1:
+    several or none), and whether every heading was forbidden.
+    """
 
     preferred: float
     avoiding: bool
@@ -75,9 +80,11 @@ class Choice(NamedTuple):
 
 
 def time_to_loss(rx: float, ry: float, ux: float, uy: float, radius: float) -> float:
-    """First time t >= 0 (s) with |r - u t| <= radius, for a neighbour at relative position
-    r (mi) approached at relative velocity u (mi/s): 0 when already within ``radius`` and
-    closing, inf when the straight tracks never come that close (or, within, open the range).
+    """Return the first time t >= 0 (s) with |r - u t| <= radius.
+
+    For a neighbour at relative position r (mi) approached at relative velocity u
+    (mi/s): 0 when already within ``radius`` and closing, inf when the straight tracks
+    never come that close (or, within, open the range).
 
     >>> time_to_loss(10.0, 0.0, 0.5, 0.0, 6.0), time_to_loss(10.0, 0.0, 0.5, 7.0, 6.0)
     (8.0, inf)
@@ -122,8 +129,10 @@ def _circle_hits(cx: float, cy: float, rho: float, ox: float, oy: float, rad: fl
 
 def forbidden_intervals(rx: float, ry: float, cx: float, cy: float, rho: float,
                         radius: float, horizon: float) -> list[Interval]:
-    """The angles theta (rad) for which the relative velocity u = c + rho e(theta) brings a
-    neighbour at relative position r within ``radius`` before ``horizon`` (s), i.e.
+    """Return the angles theta (rad) that bring a neighbour within ``radius`` too soon.
+
+    Those for which the relative velocity u = c + rho e(theta) brings a neighbour at
+    relative position r within ``radius`` before ``horizon`` (s), i.e.
     :func:`time_to_loss` < horizon, as disjoint intervals (start, end) taken CCW.
 
     >>> [tuple(round(a, 4) for a in iv)  # a neighbour 10 mi east, still; speed 1 mi/s
@@ -153,7 +162,7 @@ def forbidden_intervals(rx: float, ry: float, cx: float, cy: float, rho: float,
     cuts = sorted({wrap_angle(a) for a in angles})
     cuts.append(cuts[0] + TWO_PI)
     arcs: list[Interval] = []
-    for a, b in zip(cuts, cuts[1:], strict=False):
+    for a, b in itertools.pairwise(cuts):
         if forbidden(0.5 * (a + b)):
             if arcs and arcs[-1][1] == a:
                 arcs[-1] = (arcs[-1][0], b)
@@ -217,7 +226,7 @@ def _merge(pieces: list[Interval]) -> list[Interval]:
 
 def _loss_time(own: Own, heading: float, observations: Sequence[Observation],
                params: Params) -> float:
-    """The earliest time to loss of R_des over all neighbours flying ``heading`` (s)."""
+    """Return the earliest time to loss of R_des over all neighbours flying ``heading`` (s)."""
     ex, ey = math.cos(heading), math.sin(heading)
     reciprocal = cast(VoOptions, params.vo).reciprocal
     worst = math.inf
@@ -230,9 +239,12 @@ def _loss_time(own: Own, heading: float, observations: Sequence[Observation],
 
 def _latest_loss(own: Own, preferred: float, found: Sequence[tuple[int, list[Interval]]],
                  observations: Sequence[Observation], params: Params) -> float:
-    """Every heading forbidden: the one (rad) whose first loss of separation comes latest,
-    among the ends of every obstacle's intervals and FALLBACK_HEADINGS headings evenly
-    spread from the preferred one; ties go to the one nearest it, then to the right."""
+    """Choose a heading when every heading is forbidden.
+
+    The one (rad) whose first loss of separation comes latest, among the ends of every
+    obstacle's intervals and FALLBACK_HEADINGS headings evenly spread from the preferred
+    one; ties go to the one nearest it, then to the right.
+    """
     offsets = [TWO_PI * k / FALLBACK_HEADINGS for k in range(FALLBACK_HEADINGS)]
     offsets += [wrap_angle(end - preferred) for _, ivs in found for iv in ivs for end in iv]
     best_key: tuple[float, float, float] | None = None
@@ -304,10 +316,12 @@ def decide(own: Own, dest: Point, observations: Sequence[Observation],
 
 
 def turn_rate(own: Own, ch: Choice, params: Params) -> float:
-    """The turn rate (rad/s) toward the chosen heading: the heading error times k_gain,
-    saturated at the maximum turn rate, the way round that does not sweep through the
-    preferred heading (which would cross the forbidden headings around it); when every
-    heading is forbidden, the shorter way."""
+    """Return the turn rate (rad/s) toward the chosen heading.
+
+    The heading error times k_gain, saturated at the maximum turn rate, the way round
+    that does not sweep through the preferred heading (which would cross the forbidden
+    headings around it); when every heading is forbidden, the shorter way.
+    """
     err = wrap_angle(ch.heading - own.psi)
     if not ch.blocked:
         pref = wrap_angle(ch.preferred - own.psi)
