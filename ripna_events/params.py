@@ -44,8 +44,10 @@ class ParameterError(ValueError):
 
 @dataclass(frozen=True, slots=True)
 class LawOptions:
-    """Base of a guidance law's options block: a frozen dataclass whose every field has
-    a default, defined in the law's module and registered with its law.
+    """Base of a guidance law's options block.
+
+    A block is a frozen dataclass whose every field has a default, defined in the law's
+    module and registered with its law.
 
     Subclasses declare their numeric ranges in ``RANGES`` and their named choices in
     ``CHOICES`` (by field name), and may override :meth:`check` for combinations.
@@ -59,9 +61,12 @@ class LawOptions:
     FLAT_PREFIX: ClassVar[str | None] = None
 
     def validate(self, law: str) -> Self:
-        """Return ``self`` or raise :class:`ParameterError` naming the first bad value by
-        its dotted name (``law.field``): its type, finiteness, range or choice, then the
-        combinations of :meth:`check`."""
+        """Return ``self`` or raise :class:`ParameterError` naming the first bad value.
+
+        The value is named by its dotted name (``law.field``). Each value's type,
+        finiteness, range or choice are checked in that order, then the combinations of
+        :meth:`check`.
+        """
         for f in fields(self):
             _check_value(f"{law}.{f.name}", getattr(self, f.name), type(f.default),
                          self.RANGES.get(f.name), self.CHOICES.get(f.name))
@@ -69,18 +74,22 @@ class LawOptions:
         return self
 
     def check(self, law: str) -> None:
-        """Raise :class:`ParameterError` for a combination of values that cannot be flown
-        (each value already has its type and range); messages name ``law.field``."""
+        """Raise :class:`ParameterError` for a combination of values that cannot be flown.
+
+        Each value already has its type and range; messages name ``law.field``.
+        """
 
 
 _OPTION_TYPES: dict[str, type[LawOptions]] = {}  # law name -> its options block
 
 
 def register_options(law: str, kind: type[LawOptions]) -> None:
-    """Make ``kind`` the options block of law ``law`` in every :class:`Params` built from
-    now on (``Params().<law>`` is ``kind()``). The law registry calls this; ValueError
+    """Make ``kind`` the options block of law ``law`` in every :class:`Params` built from now on.
+
+    After this, ``Params().<law>`` is ``kind()``. The law registry calls this; ValueError
     for a block that is not a frozen LawOptions dataclass with defaults, or a name or
-    alias that is taken."""
+    alias that is taken.
+    """
     earlier = getattr(Params, law, None)
     if not law.isidentifier() or law in _OPTION_TYPES or not (
             earlier is None or isinstance(earlier, _Block)):
@@ -127,7 +136,7 @@ class _Block:
 
 
 def _aliases() -> dict[str, str]:
-    """The flat names of law options from before blocks existed, to their dotted names."""
+    """Map the flat names of law options from before blocks existed to their dotted names."""
     return {kind.FLAT_PREFIX + f.name: f"{law}.{f.name}"
             for law, kind in _OPTION_TYPES.items() if kind.FLAT_PREFIX is not None
             for f in fields(kind)}
@@ -198,7 +207,7 @@ class Params:
         def __getattr__(self, name: str) -> LawOptions: ...
 
     def with_options(self, **blocks: LawOptions) -> Params:
-        """A copy with whole law blocks replaced, by law name.
+        """Return a copy with whole law blocks replaced, by law name.
 
         >>> from dataclasses import replace
         >>> p = Params()
@@ -211,11 +220,14 @@ class Params:
         return replace(self, law_options=tuple({**dict(self.law_options), **blocks}.items()))
 
     def updated(self, changes: Mapping[str, Any]) -> Params:
-        """A copy with parameters changed by name: shared fields (``density``), dotted
-        law options (``sgta.q``), their flat aliases (``sgta_q``, ``rule``) or a law's
-        name with a mapping of its options (``{"sgta": {"q": 0.5}}``, as in
-        :meth:`to_dict`). Values are not checked (call :meth:`validate`); an unknown
-        name, or one given twice under two spellings, is a :class:`ParameterError`."""
+        """Return a copy with parameters changed by name.
+
+        A name is a shared field (``density``), a dotted law option (``sgta.q``), its
+        flat alias (``sgta_q``, ``rule``) or a law's name with a mapping of its options
+        (``{"sgta": {"q": 0.5}}``, as in :meth:`to_dict`). Values are not checked (call
+        :meth:`validate`); an unknown name, or one given twice under two spellings, is a
+        :class:`ParameterError`.
+        """
         flat = flatten(changes, strict=True)
         shared = {k: v for k, v in flat.items() if "." not in k}
         per_law: dict[str, dict[str, Any]] = {}
@@ -275,8 +287,10 @@ class Params:
         return self
 
     def to_dict(self) -> dict[str, Any]:
-        """Every parameter as a plain dict, for recording in outputs: the shared fields,
-        and each law's options as a dict under the law's name.
+        """Return every parameter as a plain dict, for recording in outputs.
+
+        The dict holds the shared fields, and each law's options as a dict under the
+        law's name.
 
         >>> d = Params().to_dict()
         >>> d["density"], d["sgta"]["q"], d["ripna"]["rule"]
@@ -290,9 +304,10 @@ class Params:
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> Params:
-        """Build and validate from a dict such as :meth:`to_dict` wrote, or one with
-        dotted or old flat names (``sgta_q``); missing names keep their defaults, unknown
-        ones are an error.
+        """Build and validate from a dict such as :meth:`to_dict` wrote.
+
+        The dict may also use dotted or old flat names (``sgta_q``); missing names keep
+        their defaults, unknown ones are an error.
 
         >>> Params.from_dict({"sgta_q": 2.0, "lam": 1.0}).to_dict()["sgta"]["q"]
         2.0
@@ -305,10 +320,12 @@ GLOBAL_FIELDS = tuple(f.name for f in fields(Params) if f.name != "law_options")
 
 
 def flatten(record: Mapping[str, Any], strict: bool = False) -> dict[str, Any]:
-    """``record`` with every law option under its dotted name: a law's nested mapping
-    (as :meth:`Params.to_dict` writes it) is spread out and old flat names are renamed.
-    Other keys are kept as they are, or with ``strict`` refused as unknown parameters.
-    CSV and markdown writers and the resume check compare parameters in this form.
+    """Return ``record`` with every law option under its dotted name.
+
+    A law's nested mapping (as :meth:`Params.to_dict` writes it) is spread out and old
+    flat names are renamed. Other keys are kept as they are, or with ``strict`` refused
+    as unknown parameters. CSV and markdown writers and the resume check compare
+    parameters in this form.
 
     >>> flatten({"sgta": {"q": 1.0}, "lam": 0.5, "law": "sgta"})
     {'sgta.q': 1.0, 'ripna.lam': 0.5, 'law': 'sgta'}
@@ -349,8 +366,9 @@ def _is_option(name: str) -> bool:
 
 
 def canonical_name(name: str) -> str:
-    """The name of parameter ``name`` as :func:`flatten` writes it (``sgta_q`` ->
-    ``sgta.q``); ParameterError for a name that is no parameter.
+    """Return the name of parameter ``name`` as :func:`flatten` writes it.
+
+    ``sgta_q`` becomes ``sgta.q``; ParameterError for a name that is no parameter.
 
     >>> canonical_name("rule"), canonical_name("sgta.q"), canonical_name("density")
     ('ripna.rule', 'sgta.q', 'density')
@@ -359,21 +377,23 @@ def canonical_name(name: str) -> str:
 
 
 def default_value(name: str) -> Any:
-    """The default of parameter ``name`` (any spelling :func:`canonical_name` takes)."""
+    """Return the default of parameter ``name`` (any spelling :func:`canonical_name` takes)."""
     name = canonical_name(name)
     law, _, option = name.rpartition(".")
     return getattr(getattr(Params(), law) if law else Params(), option)
 
 
 def parameter_names() -> list[str]:
-    """Every parameter's name: the shared fields, then each law's dotted options."""
+    """Return every parameter's name: the shared fields, then each law's dotted options."""
     return [*GLOBAL_FIELDS, *(f"{law}.{f.name}" for law, kind in sorted(_OPTION_TYPES.items())
                               for f in fields(kind))]
 
 
 def option_ranges() -> dict[str, Range]:
-    """The ranges of every numeric parameter by name: :data:`RANGES` and each registered
-    law's ``RANGES`` under dotted names."""
+    """Return the ranges of every numeric parameter by name.
+
+    These are :data:`RANGES` and each registered law's ``RANGES`` under dotted names.
+    """
     out = dict(RANGES)
     for law, kind in sorted(_OPTION_TYPES.items()):
         out.update({f"{law}.{name}": r for name, r in kind.RANGES.items()})
@@ -381,9 +401,10 @@ def option_ranges() -> dict[str, Range]:
 
 
 def recorded_params(record: Mapping[str, Any]) -> dict[str, Any]:
-    """The parameters in ``record`` (as this or an earlier version stored them: nested,
-    dotted or flat names) in the layout of :meth:`Params.to_dict`; other keys are dropped
-    and missing parameters stay missing.
+    """Return the parameters in ``record`` in the layout of :meth:`Params.to_dict`.
+
+    ``record`` holds them as this or an earlier version stored them (nested, dotted or
+    flat names); other keys are dropped and missing parameters stay missing.
 
     >>> recorded_params({"sgta_q": 2.0, "density": 4, "law": "sgta"})
     {'sgta': {'q': 2.0}, 'density': 4}
@@ -401,9 +422,12 @@ def recorded_params(record: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def legacy_flat(record: Mapping[str, Any]) -> dict[str, Any]:
-    """``record`` with every law option under the flat name it had before law blocks
-    existed (``sgta_q``, ``rule``), or its dotted name for a law added since. Result
-    digests hash parameters in this form, so that they compare across that change."""
+    """Return ``record`` with every law option under its old flat name.
+
+    The old flat name is the one it had before law blocks existed (``sgta_q``, ``rule``);
+    a law added since keeps its dotted name. Result digests hash parameters in this form, so
+    that they compare across that change.
+    """
     back = {dotted: flat for flat, dotted in _aliases().items()}
     return {back.get(k, k): v for k, v in flatten(record).items()}
 
@@ -449,8 +473,11 @@ _OPEN_TOP = {"epsilon"}  # the handover needs a heading error below a right angl
 
 def _check_value(name: str, value: Any, kind: type, bounds: Range | None,
                  choices: tuple[str, ...] | None) -> None:
-    """ParameterError naming ``name`` unless ``value`` is of ``kind`` (the type of the
-    field's default), finite, inside ``bounds`` and one of ``choices``."""
+    """Raise ParameterError naming ``name`` unless ``value`` is valid.
+
+    Valid means of ``kind`` (the type of the field's default), finite, inside ``bounds``
+    and one of ``choices``.
+    """
     if kind is bool:
         if not isinstance(value, bool):
             raise ParameterError(f"{name} must be true or false, got {value!r}")

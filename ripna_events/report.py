@@ -29,8 +29,9 @@ def _absent(v: Any) -> bool:
 
 
 def general(v: Any, digits: int = 4) -> str:
-    """``v`` with ``digits`` significant digits, or as a whole number from 10,000 up;
-    an int or any other non-float as ``str(v)``; None or non-finite as ``-``.
+    """Format ``v`` with ``digits`` significant digits, or as a whole number from 10,000 up.
+
+    An int or any other non-float is written as ``str(v)``; None or non-finite as ``-``.
 
     >>> general(0.123456), general(12345.6), general(7), general(None)
     ('0.1235', '12346', '7', '-')
@@ -54,8 +55,10 @@ def fixed(v: Any, digits: int = 2) -> str:
 
 
 def adaptive(v: Any) -> str:
-    """``v`` to a precision that suits its size: no decimals from 100 up, one from 10 up,
-    else three significant digits; None or non-finite as ``-``.
+    """Format ``v`` to a precision that suits its size.
+
+    No decimals from 100 up, one from 10 up, else three significant digits; None or
+    non-finite as ``-``.
 
     >>> adaptive(1234.5), adaptive(12.34), adaptive(0.012345)
     ('1234', '12.3', '0.0123')
@@ -96,8 +99,9 @@ def interval(est: Estimate | Mapping[str, Any], fmt: Formatter = general) -> str
 
 
 def bounds(est: Estimate | Mapping[str, Any], fmt: Formatter = general) -> str:
-    """``[low, high]`` of an estimate, or the empty string when it has no interval (the
-    CLI's table gives the mean and the interval in separate columns).
+    """Format an estimate's interval as ``[low, high]``, or as "" when it has none.
+
+    The CLI's table gives the mean and the interval in separate columns.
 
     >>> bounds(Estimate(2.0, 1.5, 2.5, 3)), bounds(Estimate(2.0, None, None, 1))
     ('[1.5, 2.5]', '')

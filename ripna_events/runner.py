@@ -145,11 +145,14 @@ def summarize_rows(rows: Iterable[Mapping[str, Any]]) -> dict[str, dict[str, Any
 
 
 def result_from_row(row: Mapping[str, Any]) -> RunResult:
-    """A :class:`RunResult` rebuilt from a stored row (``RunResult.to_dict()`` as a sweep
-    file holds it): seed, metrics, window, event counts and timings. Incidents and
-    flights are left empty (a row may not carry them) and chains are None. The params
-    are those of the row in the layout of ``Params.to_dict()``, whichever names the row
-    used (``sgta_q`` or ``sgta.q`` or a nested ``sgta``)."""
+    """Rebuild a :class:`RunResult` from a stored row.
+
+    The row is ``RunResult.to_dict()`` as a sweep file holds it: seed, metrics, window,
+    event counts and timings. Incidents and flights are left empty (a row may not carry
+    them) and chains are None. The params are those of the row in the layout of
+    ``Params.to_dict()``, whichever names the row used (``sgta_q`` or ``sgta.q`` or a
+    nested ``sgta``).
+    """
     metrics = Metrics(**{f.name: row[f.name] for f in dataclasses.fields(Metrics)})
     params = recorded_params(dict(row.get("params") or {}))
     return RunResult(int(row["seed"]), str(row["engine"]), str(row["law"]), params, metrics,
@@ -175,12 +178,15 @@ def _canon(x: Any) -> str:
 
 
 def result_digest(result: RunResult) -> str:
-    """SHA-256 of everything in a run's result but its timings: equal digests mean
-    bit-identical results (``benchmarks/fingerprint.py`` compares revisions by it).
+    """Return the SHA-256 of everything in a run's result but its timings.
+
+    Equal digests mean bit-identical results (``benchmarks/fingerprint.py`` compares
+    revisions by it).
 
     The parameters enter under their flat names (``sgta_q``, ``rule``: see
     :func:`ripna_events.params.legacy_flat`), so that digests from before the laws had
-    their own options blocks still compare."""
+    their own options blocks still compare.
+    """
     d = result.to_dict(detail=True)
     d.pop("wall_s")
     d.pop("cpu_s")

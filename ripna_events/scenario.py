@@ -156,13 +156,12 @@ RAMP_LIMIT = 10.0  # the ramp may last this many times density * spawn_interval
 
 
 class Traffic:
-    """The spawn schedule of a run (docs/model.md, 'The random-flights test case'), shared by
-    both engines.
+    """The spawn schedule of a run (docs/model.md, 'The random-flights test case').
 
-    Random flights (``flights is None``): one spawn at t = 0 and every spawn_interval
-    after until ``density`` are airborne; the window starts then; afterwards every
-    arrival is replaced at the same instant. Explicit flights: each spawns at its own
-    time, none is replaced, and the window starts at the first spawn.
+    Both engines share it. Random flights (``flights is None``): one spawn at t = 0 and
+    every spawn_interval after until ``density`` are airborne; the window starts then;
+    afterwards every arrival is replaced at the same instant. Explicit flights: each
+    spawns at its own time, none is replaced, and the window starts at the first spawn.
     """
 
     def __init__(self, params: Params, seed: int, flights: Sequence[Flight] | None = None):

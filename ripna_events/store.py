@@ -139,8 +139,11 @@ class RunStore:
 
     @property
     def torn_note(self) -> str:
-        """What to tell the user when ``torn``: the line that a kill cut short is gone,
-        and its run is done again."""
+        """What to tell the user when ``torn``.
+
+        The note says that the line a kill cut short is gone, and that its run is done
+        again.
+        """
         return (f"{self.path}: dropped a torn last line (a run cut off mid-write); that run "
                 "is done again")
 

@@ -15,9 +15,11 @@ LAWS: dict[str, LawSpec] = {}
 
 
 def register(spec: LawSpec) -> LawSpec:
-    """Make ``spec`` a law known by its name (``--law``, ``law=``); its options block, if
-    it has one, becomes part of every Params built from then on (``params.<name>``).
-    ValueError if the name is taken."""
+    """Make ``spec`` a law known by its name (``--law``, ``law=``).
+
+    Its options block, if it has one, becomes part of every Params built from then on
+    (``params.<name>``). ValueError if the name is taken.
+    """
     if spec.name in LAWS:
         raise ValueError(f"a law called {spec.name!r} is already registered")
     if spec.options is not None:

@@ -26,13 +26,13 @@ departs from the original.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import NamedTuple, cast
+from typing import ClassVar, NamedTuple, cast
 
 from ..geometry.segments import Point
 from ..geometry.zem import relative_state
-from ..params import LawOptions, Params
+from ..params import LawOptions, Params, Range
 from .base import Command, LawSpec, Observation, Own
 from .navigation import navigate, steer
 
@@ -53,9 +53,10 @@ class MvpOptions(LawOptions):
     margin: float = 1.05  # -, resolution factor: the zone defended is rpz * margin
     lookahead: float = 300.0  # s, a conflict's closest approach must come within this
 
-    RANGES = {"rpz": (0.0, 1000.0, False),
-              "margin": (1.0, 10.0, True),  # below 1 would defend less than the zone
-              "lookahead": (0.0, 1e5, False)}
+    RANGES: ClassVar[Mapping[str, Range]] = {
+        "rpz": (0.0, 1000.0, False),
+        "margin": (1.0, 10.0, True),  # below 1 would defend less than the zone
+        "lookahead": (0.0, 1e5, False)}
     FLAT_PREFIX = "mvp_"
 
 

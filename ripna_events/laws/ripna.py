@@ -19,15 +19,15 @@ the event engine's conflict events use them too.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import cast
+from typing import ClassVar, cast
 
 import cython
 
 from ..geometry.segments import Point
 from ..geometry.zem import Prediction
-from ..params import LawOptions, Params
+from ..params import LawOptions, Params, Range
 from .base import Command, LawSpec, Observation, Own
 from .navigation import navigate
 
@@ -51,8 +51,9 @@ class RipnaOptions(LawOptions):
     rule: str = "paper"  # turn-direction rule: "paper" or "gradient"
     lam: float = 0.5  # -, lambda of eq. (5)
 
-    RANGES = {"lam": (0.0, 10.0, True)}  # keeps the avoidance radius below e^10 R_min
-    CHOICES = {"rule": RULES}
+    RANGES: ClassVar[Mapping[str, Range]] = {
+        "lam": (0.0, 10.0, True)}  # keeps the avoidance radius below e^10 R_min
+    CHOICES: ClassVar[Mapping[str, tuple[str, ...]]] = {"rule": RULES}
     FLAT_PREFIX = ""  # the flat names were "rule" and "lam"
 
 

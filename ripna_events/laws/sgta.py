@@ -34,14 +34,14 @@ so d_j(u) is within v omega T^2 / (8 m^2) per turning path of the exact value.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import NamedTuple, cast
+from typing import ClassVar, NamedTuple, cast
 
 from ..geometry import dubins
 from ..geometry.segments import Point
 from ..geometry.zem import in_conflict, relative_state
-from ..params import LawOptions, ParameterError, Params
+from ..params import LawOptions, ParameterError, Params, Range
 from .base import Command, LawSpec, Observation, Own
 from .navigation import navigate
 
@@ -75,16 +75,19 @@ class SgtaOptions(LawOptions):
     right_margin: float = 0.05  # -, a right turn this close to the best score wins
     conflict_gate: bool = True  # deliberate only about neighbours in RIPNA's conflict
 
-    RANGES = {"q": (0.0, 1000.0, True), "options": (3, 101, True),
-              "period": (0.0, 600.0, False), "horizon": (0.0, 1e5, False),
-              "power": (0.0, 10.0, False), "chords": (1, 100, True),
-              "floor": (0.0, 1.0, True), "right_margin": (0.0, 1.0, True)}
-    CHOICES = {"order": ORDERS}
+    RANGES: ClassVar[Mapping[str, Range]] = {
+        "q": (0.0, 1000.0, True), "options": (3, 101, True),
+        "period": (0.0, 600.0, False), "horizon": (0.0, 1e5, False),
+        "power": (0.0, 10.0, False), "chords": (1, 100, True),
+        "floor": (0.0, 1.0, True), "right_margin": (0.0, 1.0, True)}
+    CHOICES: ClassVar[Mapping[str, tuple[str, ...]]] = {"order": ORDERS}
     FLAT_PREFIX = "sgta_"
 
     def check(self, law: str) -> None:
-        """The option count is odd (so that flying straight is an option), and the
-        horizon holds at least one period."""
+        """Require an odd option count and a horizon of at least one period.
+
+        The option count is odd so that flying straight is an option.
+        """
         if self.options % 2 == 0:
             raise ParameterError(
                 f"{law}.options must be an odd whole number >= 3, got {self.options!r}")
@@ -133,8 +136,11 @@ def option_rates(omega_max: float, n: int) -> tuple[float, ...]:
 
 def threats(own: Own, observations: Sequence[Observation],
             params: Params) -> list[Observation]:
-    """The observed neighbours SGTA deliberates about: those in conflict by RIPNA's
-    predicate (ZEM < r_des, t_go > 0), or all of them when ``conflict_gate`` is off."""
+    """Return the observed neighbours SGTA deliberates about.
+
+    These are those in conflict by RIPNA's predicate (ZEM < r_des, t_go > 0), or all of
+    them when ``conflict_gate`` is off.
+    """
     if not cast(SgtaOptions, params.sgta).conflict_gate:
         return list(observations)
     return [o for o in observations
@@ -191,8 +197,10 @@ def _closest2(rx: float, ry: float, wx: float, wy: float, span: float) -> tuple[
 
 
 def closest_approach(a: Path, b: Path, dt: float, tail: float) -> PredictedApproach:
-    """Closest approach of two predicted paths with knots ``dt`` s apart: chords between
-    the knots, then straight on the end velocities for ``tail`` s.
+    """Return the closest approach of two predicted paths with knots ``dt`` s apart.
+
+    The paths are chords between the knots, then straight on the end velocities for
+    ``tail`` s.
 
     >>> a = predicted_path(0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 2)[0]
     >>> b = predicted_path(10.0, 3.0, math.pi, 1.0, 0.0, 0.0, 1.0, 2)[0]

@@ -31,12 +31,12 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import NamedTuple, cast
+from typing import ClassVar, NamedTuple, cast
 
 from ..geometry.segments import Point, wrap_angle
-from ..params import LawOptions, Params
+from ..params import LawOptions, Params, Range
 from .base import Command, LawSpec, Observation, Own
 from .navigation import navigate
 
@@ -60,7 +60,8 @@ class VoOptions(LawOptions):
     reciprocal: bool = False  # take half the avoidance (reciprocal velocity obstacles)
     keep_right: float = 0.5  # rad: the right way out wins unless the left is this much nearer
 
-    RANGES = {"lookahead": (0.0, 1e5, False), "keep_right": (0.0, math.pi, True)}
+    RANGES: ClassVar[Mapping[str, Range]] = {
+        "lookahead": (0.0, 1e5, False), "keep_right": (0.0, math.pi, True)}
     FLAT_PREFIX = "vo_"
 
 
