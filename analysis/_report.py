@@ -1,5 +1,7 @@
-"""What the analysis scripts share: option lists, figures, tables and files, stored cells
-of runs, and the engine comparison's match statistics.
+"""What the analysis scripts share.
+
+That is option lists, figures, tables and files, stored cells of runs, and the engine
+comparison's match statistics.
 
 Number and interval formatting (``mean [low, high]``) lives in the package, in
 :mod:`ripna_events.report`, because the command line uses it too; this module builds on
@@ -28,7 +30,7 @@ from ripna_events.store import RunStore, resume_plan
 
 
 def floats(text: str) -> list[float]:
-    """The numbers of a comma-separated list; empty items are skipped.
+    """Return the numbers of a comma-separated list; empty items are skipped.
 
     >>> floats("0.1, 0.5,,1")
     [0.1, 0.5, 1.0]
@@ -37,7 +39,7 @@ def floats(text: str) -> list[float]:
 
 
 def ints(text: str) -> list[int]:
-    """The whole numbers of a comma-separated list; empty items are skipped.
+    """Return the whole numbers of a comma-separated list; empty items are skipped.
 
     >>> ints("20,40,")
     [20, 40]
@@ -57,8 +59,10 @@ class PlotUnavailable(ImportError):
 
 
 def pyplot() -> Any:
-    """``matplotlib.pyplot`` on the file-only Agg backend, imported on first use so that
-    the scripts run, and write their data, without the ``plot`` extra.
+    """Return ``matplotlib.pyplot`` on the file-only Agg backend.
+
+    It is imported on first use so that the scripts run, and write their data, without
+    the ``plot`` extra.
 
     Raises :class:`PlotUnavailable` when matplotlib is missing.
     """
@@ -73,8 +77,10 @@ def pyplot() -> Any:
 
 
 def pyplot_or_skip(consequence: str = "figure skipped, data written as CSV") -> Any:
-    """:func:`pyplot`, or None after one line on stderr saying that matplotlib is missing
-    and what follows (``consequence``)."""
+    """Return :func:`pyplot`, or None after one line on stderr if matplotlib is missing.
+
+    The line says that matplotlib is missing and what follows (``consequence``).
+    """
     try:
         return pyplot()
     except PlotUnavailable as exc:
@@ -83,8 +89,10 @@ def pyplot_or_skip(consequence: str = "figure skipped, data written as CSV") -> 
 
 
 def error_bars(estimates: Iterable[Sequence[float | None]]) -> list[list[float]]:
-    """matplotlib's ``yerr`` (or ``xerr``) for (mean, low, high) triples: the distances
-    below and above each mean, 0 where there is no interval (or no mean).
+    """Return matplotlib's ``yerr`` (or ``xerr``) for (mean, low, high) triples.
+
+    These are the distances below and above each mean, 0 where there is no interval (or
+    no mean).
 
     >>> error_bars([(2.0, 1.5, 3.0), (1.0, None, None)])
     [[0.5, 0.0], [1.0, 0.0]]
@@ -102,7 +110,7 @@ def error_bars(estimates: Iterable[Sequence[float | None]]) -> list[list[float]]
 
 
 def markdown_table(header: Sequence[Any], rows: Iterable[Sequence[Any]]) -> str:
-    """A markdown table (no trailing newline); every cell is written with ``str``.
+    """Return a markdown table (no trailing newline); every cell is written with ``str``.
 
     >>> print(markdown_table(["N", "law"], [[20, "ripna"]]))
     | N | law |
@@ -115,7 +123,7 @@ def markdown_table(header: Sequence[Any], rows: Iterable[Sequence[Any]]) -> str:
 
 
 def write_csv(path: Path, header: Sequence[Any], rows: Iterable[Sequence[Any]]) -> None:
-    """A CSV file of a header line and ``rows`` (None is written as an empty field)."""
+    """Write a CSV file of a header line and ``rows`` (None is written as an empty field)."""
     with path.open("w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)
         w.writerow(header)
@@ -124,7 +132,7 @@ def write_csv(path: Path, header: Sequence[Any], rows: Iterable[Sequence[Any]]) 
 
 def write_dict_csv(path: Path, fields: Sequence[str],
                    rows: Iterable[Mapping[str, Any]]) -> None:
-    """A CSV file with the columns ``fields``, one line per mapping in ``rows``."""
+    """Write a CSV file with the columns ``fields``, one line per mapping in ``rows``."""
     with path.open("w", newline="", encoding="utf-8") as fh:
         w = csv.DictWriter(fh, fieldnames=fields)
         w.writeheader()
@@ -133,8 +141,11 @@ def write_dict_csv(path: Path, fields: Sequence[str],
 
 def write_table(out: Path, name: str, title: str, header: Sequence[Any],
                 rows: Sequence[Sequence[Any]]) -> str:
-    """``name.md`` (the bold title, a blank line, the table) and ``name.csv`` (the same
-    cells) in folder ``out``; returns the markdown text."""
+    """Write ``name.md`` and ``name.csv`` in folder ``out``; return the markdown text.
+
+    ``name.md`` holds the bold title, a blank line and the table; ``name.csv`` the same
+    cells.
+    """
     text = f"**{title}**\n\n{markdown_table(header, rows)}\n"
     (out / f"{name}.md").write_text(text, encoding="utf-8")
     write_csv(out / f"{name}.csv", header, rows)
@@ -142,8 +153,11 @@ def write_table(out: Path, name: str, title: str, header: Sequence[Any],
 
 
 def write_json(path: Path, doc: Mapping[str, Any]) -> None:
-    """``doc`` as indented JSON with sorted keys; values JSON lacks are written as
-    strings. This is how every script records its seeds and parameters."""
+    """Write ``doc`` as indented JSON with sorted keys.
+
+    Values JSON lacks are written as strings. This is how every script records its seeds
+    and parameters.
+    """
     path.write_text(json.dumps(doc, indent=1, sort_keys=True, default=str), encoding="utf-8")
 
 
@@ -176,8 +190,11 @@ class JsonLines:
 
 
 def read_json_lines(path: Path) -> list[Any]:
-    """The rows of a JSON-lines file; a line that does not parse (torn by a kill) is
-    dropped, with a note on stderr, so that its row is made again."""
+    """Return the rows of a JSON-lines file.
+
+    A line that does not parse (torn by a kill) is dropped, with a note on stderr, so
+    that its row is made again.
+    """
     rows = []
     for line in path.read_text(encoding="utf-8").splitlines():
         try:
@@ -193,8 +210,11 @@ def read_json_lines(path: Path) -> list[Any]:
 
 
 def value(result: RunResult, key: str) -> float | None:
-    """Metric ``key`` of a run (a :class:`ripna_events.metrics.Metrics` field, or a field
-    of the result such as ``cpu_s``) as a float, None where the run has none."""
+    """Return metric ``key`` of a run as a float, None where the run has none.
+
+    ``key`` is a :class:`ripna_events.metrics.Metrics` field, or a field of the result
+    such as ``cpu_s``.
+    """
     metrics = result.metrics.to_dict()
     v = metrics[key] if key in metrics else getattr(result, key)
     return None if v is None else float(v)
@@ -215,9 +235,11 @@ def open_runs(path: Path, resume: bool, prog: str) -> RunStore:
 
 
 class CellRunner:
-    """Runs cells of a study on the event engine: every seed of one column at one set of
-    parameters. Each run is written to ``out/runs.jsonl`` as it finishes; resuming, the
-    runs already there (same cell, column and parameters) are kept and not run again.
+    """Runs cells of a study on the event engine.
+
+    A cell is every seed of one column at one set of parameters. Each run is written to
+    ``out/runs.jsonl`` as it finishes; resuming, the runs already there (same cell,
+    column and parameters) are kept and not run again.
 
     ``configs`` maps each column to its (label, law, parameter overrides).
     """
@@ -234,8 +256,11 @@ class CellRunner:
         self.store = open_runs(out / "runs.jsonl", resume, prog)
 
     def cell(self, tag: str, config: str, params: Params) -> list[RunResult]:
-        """Every seed of column ``config`` at ``params`` (its overrides applied), as the
-        rows read back from runs.jsonl, fresh or kept alike; ``tag`` names the cell."""
+        """Return every seed of column ``config`` at ``params`` (its overrides applied).
+
+        The runs are the rows read back from runs.jsonl, fresh or kept alike; ``tag``
+        names the cell.
+        """
         label, law, over = self.configs[config]
         p = params.updated(over)
         record = {**p.to_dict(), "law": law}
@@ -272,8 +297,9 @@ TIE = 1e-9  # relative: values this close count as equal
 
 
 def inside_interval(x: float | None, est: Mapping[str, Any]) -> bool:
-    """Whether ``x`` lies in the 95 % interval of ``est`` (a single run's estimate has no
-    interval: then ``x`` must equal its mean), up to a relative ``TIE``.
+    """Return whether ``x`` lies in the 95 % interval of ``est``, up to a relative ``TIE``.
+
+    A single run's estimate has no interval: then ``x`` must equal its mean.
 
     >>> inside_interval(1.0, {"mean": 2.0, "low": 1.0, "high": 3.0})
     True
@@ -288,7 +314,7 @@ def inside_interval(x: float | None, est: Mapping[str, Any]) -> bool:
 
 def interval_failures(a: Mapping[str, Any], b: Mapping[str, Any],
                       metrics: Sequence[str]) -> list[str]:
-    """The metrics for which one summary's mean lies outside the other's 95 % interval."""
+    """Return the metrics for which one summary's mean lies outside the other's 95 % interval."""
     return [m for m in metrics
             if not (inside_interval(a[m]["mean"], b[m]) and inside_interval(b[m]["mean"], a[m]))]
 
@@ -300,9 +326,11 @@ def interval_match(a: Mapping[str, Any], b: Mapping[str, Any], metrics: Sequence
 
 def paired_match(rows_a: Sequence[Mapping[str, Any]], rows_b: Sequence[Mapping[str, Any]],
                  metrics: Sequence[str]) -> bool:
-    """The 95 % interval of the per-seed differences a - b contains 0 (up to an absolute
-    ``TIE``), for every metric; seeds in only one of the two, and missing values, are left
-    out, and a metric left with no difference fails."""
+    """Return whether the 95 % interval of the per-seed differences a - b contains 0.
+
+    That is up to an absolute ``TIE``, for every metric; seeds in only one of the two, and
+    missing values, are left out, and a metric left with no difference fails.
+    """
     by_seed = {r["seed"]: r for r in rows_b}
     for m in metrics:
         diffs = [ra[m] - by_seed[ra["seed"]][m] for ra in rows_a
@@ -320,7 +348,7 @@ def paired_match(rows_a: Sequence[Mapping[str, Any]], rows_b: Sequence[Mapping[s
 
 def group_runs(rows: Iterable[Mapping[str, Any]],
                ) -> dict[tuple[int, str, float], list[Mapping[str, Any]]]:
-    """The rows by (density, engine, setting), each group in the order of ``rows``."""
+    """Group the rows by (density, engine, setting), each group in the order of ``rows``."""
     out: dict[tuple[int, str, float], list[Mapping[str, Any]]] = {}
     for r in rows:
         out.setdefault((r["density"], r["engine"], r["setting"]), []).append(r)
@@ -328,7 +356,7 @@ def group_runs(rows: Iterable[Mapping[str, Any]],
 
 
 def _largest_prefix(flags: Mapping[float, bool]) -> float | None:
-    """The largest setting at and below which every setting's flag is set."""
+    """Return the largest setting at and below which every setting's flag is set."""
     needed = None
     for setting in sorted(flags):
         if not flags[setting]:
@@ -340,7 +368,9 @@ def _largest_prefix(flags: Mapping[float, bool]) -> float | None:
 def match_table(rows: Sequence[Mapping[str, Any]], summaries: Sequence[Mapping[str, Any]],
                 densities: Sequence[int], taus: Sequence[float], dts: Sequence[float],
                 metrics: Sequence[str]) -> dict[str, Any]:
-    """For every event period tau and stepped step dt, whether they match at each density
+    """Tabulate how the stepped engine's step dt matches the event engine's period tau.
+
+    For every event period tau and stepped step dt: whether they match at each density
     (both definitions), the dt each definition needs (the largest tested dt at and below
     which every tested dt matches at every density), and the equal-accuracy cost ratio
     (stepped CPU seconds per run at that dt over the event engine's at tau, per density).

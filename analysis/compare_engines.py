@@ -358,8 +358,10 @@ def write_csv(path: Path, summaries: Sequence[dict[str, Any]], seeds: Sequence[i
 
 
 def plot(path: Path, summaries: Sequence[dict[str, Any]]) -> None:
-    """Each metric against tau (event) and dt (stepped), per density; raises
-    PlotUnavailable without matplotlib."""
+    """Plot each metric against tau (event) and dt (stepped), per density.
+
+    Raises PlotUnavailable without matplotlib.
+    """
     plt = pyplot()
     fig, axes = plt.subplots(2, 3, figsize=(13, 7), constrained_layout=True)
     for ax, m in zip(axes.flat, METRICS, strict=True):

@@ -66,15 +66,17 @@ COLUMNS = (("near_misses", "near misses", 1.0), ("near_misses_spawn_born", "at a
 
 
 def _fmt(results: Sequence[RunResult], key: str, scale: float) -> str:
-    """``mean [low, high]`` of a metric: two decimals, one for pair-seconds and CPU
-    seconds from 100 up."""
+    """Format a metric as ``mean [low, high]``.
+
+    Two decimals, one for pair-seconds and CPU seconds from 100 up.
+    """
     e = estimate_of(results, key, scale)
     digits = 1 if key in ("pair_seconds", "cpu_s") and e.mean is not None and e.mean >= 100 else 2
     return interval(e, partial(fixed, digits=digits))
 
 
 def _paper(n: int, config: str) -> tuple[str, str]:
-    """The paper's Table I (near misses, efficiency %) for RIPNA and SGTA columns."""
+    """Return the paper's Table I (near misses, efficiency %) for RIPNA and SGTA columns."""
     return paper_pair(PAPER_T1.get(n), config)
 
 

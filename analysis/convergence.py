@@ -64,8 +64,10 @@ def encounter_cases(count: int, first: int = 0) -> list[tuple[int, int, str]]:
 
 def fly(n: int, seed: int, rule: str, engine: str, step: float,
         radius: float = RADIUS, reaction: str = "grid") -> dict[str, Any]:
-    """One encounter flown by ``engine`` with step (stepped: dt, event: tau) ``step`` s;
-    ``reaction`` is the event engine's (Params.reaction)."""
+    """Fly one encounter by ``engine`` with step (stepped: dt, event: tau) ``step`` s.
+
+    ``reaction`` is the event engine's (Params.reaction).
+    """
     params = Params(capture=CAPTURE, reaction=reaction, dt=step, tau=step).updated(
         {"ripna.rule": rule})
     res = run_one(params, 0, "ripna", engine, ring_encounter(n, seed, radius=radius))

@@ -79,8 +79,11 @@ def _write(out: Path, name: str, header: Sequence[str], rows: Sequence[Sequence[
 
 def paper_pair(values: tuple[float, float, float, float] | None,
                config: str) -> tuple[str, str]:
-    """The paper's (near misses, efficiency %) for a column, from (SGTA nm, RIPNA nm,
-    SGTA eff, RIPNA eff); "-" where the paper has no such column."""
+    """Return the paper's (near misses, efficiency %) for a column.
+
+    ``values`` is (SGTA nm, RIPNA nm, SGTA eff, RIPNA eff); "-" where the paper has no
+    such column.
+    """
     if values is None:
         return "-", "-"
     if config.startswith("ripna"):

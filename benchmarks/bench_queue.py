@@ -58,6 +58,7 @@ def record(window: float, seed: int) -> list[Op]:
 
 
 def run_heap(ops: Sequence[Op]) -> list[queue_module.Event]:
+    """Replay ``ops`` through ``heapq`` on a list of events; return the events popped."""
     heap: list[queue_module.Event] = []
     out = []
     event = queue_module.Event
@@ -71,6 +72,7 @@ def run_heap(ops: Sequence[Op]) -> list[queue_module.Event]:
 
 
 def run_queue(ops: Sequence[Op]) -> list[queue_module.Event]:
+    """Replay ``ops`` through the engine's ``EventQueue``; return the events popped."""
     q = queue_module.EventQueue()
     out = []
     for push, ev in ops:
@@ -83,6 +85,7 @@ def run_queue(ops: Sequence[Op]) -> list[queue_module.Event]:
 
 
 def run_sorted(ops: Sequence[Op]) -> list[Key]:
+    """Replay ``ops`` through a ``SortedList`` of event keys; return the keys popped."""
     items: SortedList[Key] = SortedList()
     out = []
     for push, ev in ops:

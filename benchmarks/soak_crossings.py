@@ -96,7 +96,7 @@ def _around(rng: np.random.Generator, tc: float) -> tuple[float, float]:
 
 
 def random_pair(rng: np.random.Generator) -> Pair:
-    """The slow test's random line/arc/wide-arc encounter."""
+    """Draw the slow test's random line/arc/wide-arc encounter."""
     pair: Pair = _random_encounter(rng)  # the tests are not type-checked
     return pair
 

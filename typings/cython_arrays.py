@@ -37,10 +37,14 @@ def _analyze(python_type: str) -> Callable[[AnalyzeTypeContext], Type]:
 
 
 class CythonArrays(Plugin):
+    """Types an annotation ``cython.double[n]`` (and int, long) as a list of its values."""
+
     def get_type_analyze_hook(self, fullname: str) -> Callable[[AnalyzeTypeContext], Type] | None:
+        """Return the hook that types the C scalar ``fullname`` and its arrays, else None."""
         python_type = _SCALARS.get(fullname)
         return _analyze(python_type) if python_type else None
 
 
 def plugin(version: str) -> type[Plugin]:
+    """Return the plugin class; mypy calls this entry point with its own version."""
     return CythonArrays
