@@ -38,15 +38,19 @@ class Encounter(NamedTuple):
 
 def flight_to(x: float, y: float, dest_x: float, dest_y: float, speed: float = V,
               r_min: float = R_MIN) -> Flight:
-    """A flight spawning at t = 0 at (x, y), heading straight at (dest_x, dest_y), with its
-    speed (mi/s) and R_min (mi) given, so that geometry tests can read them."""
+    """Return a flight spawning at t = 0 at (x, y), heading straight at (dest_x, dest_y).
+
+    Its speed (mi/s) and R_min (mi) are given, so that geometry tests can read them.
+    """
     return Flight(x, y, math.atan2(dest_y - y, dest_x - x), dest_x, dest_y, 0.0, speed,
                   r_min)
 
 
 def straight_segment(f: Flight, t0: float | None = None) -> Line:
-    """The line flight ``f`` follows if it never turns, starting at its spawn time (a flight
-    without its own speed flies the default V)."""
+    """Return the line flight ``f`` follows if it never turns, starting at its spawn time.
+
+    A flight without its own speed flies the default V.
+    """
     speed = V if f.speed is None else f.speed
     return Line(f.spawn_time if t0 is None else t0, f.x, f.y, f.psi, speed)
 

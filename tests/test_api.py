@@ -16,8 +16,10 @@ API_DOC = PKG.parent / "docs" / "api.md"
 
 
 def _public_modules() -> list[str]:
-    """The dotted names of the modules whose path has no part starting with ``_``
-    (``__init__`` aside: a package's own module is public when the package is)."""
+    """Return the dotted names of the modules whose path has no part starting with ``_``.
+
+    ``__init__`` is the exception: a package's own module is public when the package is.
+    """
     names = []
     for path in sorted(PKG.rglob("*.py")):
         parts = path.relative_to(PKG.parent).with_suffix("").parts
@@ -29,9 +31,12 @@ def _public_modules() -> list[str]:
 
 
 def _defined_public_names(module: str) -> set[str]:
-    """The public names a module defines at its top level: its classes, functions and
-    assigned names. Left out: type variables, and ``@cython.cfunc`` functions, which exist
-    at C level only when the module is compiled (other compiled modules cimport them)."""
+    """Return the public names a module defines at its top level.
+
+    These are its classes, functions and assigned names. Left out: type variables, and
+    ``@cython.cfunc`` functions, which exist at C level only when the module is compiled
+    (other compiled modules cimport them).
+    """
     path = PKG.parent.joinpath(*module.split(".")).with_suffix(".py")
     names = set()
     for node in ast.parse(path.read_text(encoding="utf-8")).body:

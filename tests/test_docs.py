@@ -24,8 +24,11 @@ def _snippets() -> list[tuple[str, str]]:
 
 @pytest.mark.parametrize(("where", "code"), _snippets(), ids=[w for w, _ in _snippets()])
 def test_doc_snippet_runs(where: str, code: str) -> None:
-    """The snippet executes without error, as a module of its own (a snippet that defines
-    a dataclass, such as a law's options block, needs its module in sys.modules)."""
+    """The snippet executes without error, as a module of its own.
+
+    A snippet that defines a dataclass, such as a law's options block, needs its module
+    in sys.modules.
+    """
     module = types.ModuleType("__doc_snippet__")
     sys.modules[module.__name__] = module
     try:
@@ -40,8 +43,11 @@ def test_docs_have_snippets() -> None:
 
 
 def test_cli_reference_lists_every_parameter_range() -> None:
-    """docs/cli.md's range tables match the ranges of the shared parameters and of every
-    law's options (by dotted name), row for row, with each default."""
+    """The range tables of docs/cli.md match every parameter's range and default.
+
+    That is the ranges of the shared parameters and of every law's options (by dotted
+    name), row for row, with each default.
+    """
     import math
 
     from ripna_events.params import default_value, option_ranges

@@ -156,8 +156,11 @@ def test_ripna_resolves_the_90_degree_crossing():
 @pytest.mark.parametrize("enc", [e for e in canonical() if len(e.flights) == 2],
                          ids=lambda e: e.name)
 def test_ripna_keeps_every_canonical_pair_apart(enc, reaction, margin):
-    """RIPNA keeps every two-aircraft canonical encounter out of near miss, within a
-    margin of R_des (the grid answers up to tau late); both arrive."""
+    """RIPNA keeps every two-aircraft canonical encounter out of near miss; both arrive.
+
+    The minimum separation stays above R_des less a margin (the grid answers up to tau
+    late).
+    """
     res = fly(list(enc.flights), "ripna", reaction=reaction)
     assert res.incidents == ()
     assert res.metrics.min_separation > R_DES - margin

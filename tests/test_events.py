@@ -37,11 +37,14 @@ pushes = st.lists(
 
 
 def _plain_queue_module() -> ModuleType:
-    """engines/queue.py loaded from its source under another name: the plain-Python heap,
-    whatever was compiled."""
+    """Load engines/queue.py from its source under another name.
+
+    That is the plain-Python heap, whatever was compiled.
+    """
     path = source_of(Path(ripna_events.__file__).parent, "ripna_events.engines.queue")
     spec = importlib.util.spec_from_file_location("_plain_event_queue", path)
-    assert spec is not None and spec.loader is not None
+    assert spec is not None
+    assert spec.loader is not None
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
@@ -65,8 +68,10 @@ def _drain(q: Any) -> list[Any]:
 @given(pushes)
 @example([(1.0, Kind.DECISION, 0, -1, 0)] * 70)  # equal keys, past the first allocation
 def test_queue_pops_in_the_total_order_of_its_keys(events):
-    """Pops come in sorted (t, kind, a, b, seq) order whatever the order of the pushes,
-    from the queue the engine uses and from the plain-Python one alike."""
+    """Pops come in sorted (t, kind, a, b, seq) order whatever the order of the pushes.
+
+    This holds for the queue the engine uses and for the plain-Python one alike.
+    """
     want = sorted((t, kind, a, b, seq, version)
                   for seq, (t, kind, a, b, version) in enumerate(events, start=1))
     for q in (EventQueue(), PLAIN.EventQueue()):
@@ -114,15 +119,18 @@ def test_an_event_carries_what_was_pushed():
     assert (first.t, first.kind, first.a, first.b, first.version) == (2.5, Kind.ARRIVAL, 5,
                                                                       -1, 0)
     second = q.pop()
-    assert type(second.t) is float and second.t == 4.0
-    assert second.kind is Kind.SENSOR_IN and (second.a, second.b, second.version) == (3, 8, 12)
+    assert type(second.t) is float
+    assert second.t == 4.0
+    assert second.kind is Kind.SENSOR_IN
+    assert (second.a, second.b, second.version) == (3, 8, 12)
     assert (second.seq, first.seq) == (1, 2)  # numbered in the order of the pushes
 
 
 def test_an_empty_queue_peeks_none_and_refuses_to_pop():
     """peek() of an empty queue is None; pop() raises IndexError."""
     q = EventQueue()
-    assert q.peek() is None and len(q) == 0
+    assert q.peek() is None
+    assert len(q) == 0
     with pytest.raises(IndexError):
         q.pop()
     q.push(1.0, Kind.SPAWN, 0)
@@ -169,22 +177,28 @@ def test_event_counts_name_every_kind_then_stale_and_repairs():
 @pytest.mark.parametrize("law", ["ripna", "none"])
 @pytest.mark.parametrize("seed", [0, 1])
 def test_every_popped_event_is_counted_once_or_stale(seed, law):
-    """Each event popped before the window's end is counted under its kind or as stale;
-    the window-end event, popped last, is counted under neither."""
+    """Each event popped before the window's end is counted under its kind or as stale.
+
+    The window-end event, popped last, is counted under neither.
+    """
     eng = _Watched(SMALL, seed, None, law)
     r = eng.run()
     c = r.event_counts
     handled = sum(c[k] for k in KIND_NAMES)
     assert eng.q.popped == handled + c["stale"] + 1
-    assert eng.q.last is not None and eng.q.last.kind is Kind.WINDOW_END
-    assert eng.q.last.t == r.window_end and c["window_end"] == 0
+    assert eng.q.last is not None
+    assert eng.q.last.kind is Kind.WINDOW_END
+    assert eng.q.last.t == r.window_end
+    assert c["window_end"] == 0
 
 
 @pytest.mark.parametrize("law", ["ripna", "none"])
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_incidents_open_and_close_at_their_events(seed, law):
-    """Every incident opens at a near_in event or at a spawn, and closes at a near_out
-    event, at an arrival of one of the pair, or at the end (censored)."""
+    """Every incident opens at a near_in or a spawn and closes at a near_out, arrival or end.
+
+    The arrival is one of the pair's; an incident that closes at the end is censored.
+    """
     r = simulate(SMALL, seed, None, law)
     c = r.event_counts
     arrival = {f.ident: f.arrival for f in r.flights}
@@ -217,18 +231,25 @@ def test_a_lone_straight_flight_needs_no_decision_and_no_pair_event():
 
 
 def test_a_turn_makes_the_predicted_near_miss_stale():
-    """Head-on without avoidance: the predicted near_in and near_out happen, nothing is
-    stale. With RIPNA the pair's turns invalidate them: stale events, no near_in."""
+    """Head-on, RIPNA's turns make the predicted near miss events stale.
+
+    Without avoidance the predicted near_in and near_out happen, nothing is stale. With
+    RIPNA the pair's turns invalidate them: stale events, no near_in.
+    """
     flights = list(head_on().flights)
     straight = simulate(Params(), 0, flights, "none")
     c = straight.event_counts
     assert (c["sensor_in"], c["near_in"], c["near_out"], c["sensor_out"]) == (1, 1, 1, 1)
-    assert c["stale"] == 0 and c["decision"] == 0 and len(straight.incidents) == 1
+    assert c["stale"] == 0
+    assert c["decision"] == 0
+    assert len(straight.incidents) == 1
     avoided = simulate(Params(), 0, flights, "ripna")
     c = avoided.event_counts
-    assert c["conflict"] >= 1 and c["decision"] >= 1
+    assert c["conflict"] >= 1
+    assert c["decision"] >= 1
     assert c["stale"] > 0
-    assert c["near_in"] == 0 and avoided.incidents == ()
+    assert c["near_in"] == 0
+    assert avoided.incidents == ()
 
 
 def test_event_counts_repeat_exactly_for_a_seed():

@@ -35,7 +35,8 @@ def _law_module(tmp_path: Path) -> ModuleType:
     path = tmp_path / "veer_from_docs.py"
     path.write_text(code, encoding="utf-8")
     spec = importlib.util.spec_from_file_location("veer_from_docs", path)
-    assert spec is not None and spec.loader is not None
+    assert spec is not None
+    assert spec.loader is not None
     module = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = module
     spec.loader.exec_module(module)
@@ -56,10 +57,14 @@ def veer(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[ModuleType
 
 
 def test_a_registered_law_flies_and_its_options_are_recorded(veer: ModuleType) -> None:
-    """Registered, the toy law is a law by name, every Params carries its default block,
-    and a run records the block with the other parameters."""
+    """Registered, the toy law flies by name and its options block is recorded.
+
+    The toy law is a law by name, every Params carries its default block, and a run
+    records the block with the other parameters.
+    """
     p = Params()
-    assert "veer" in LAWS and p.veer == veer.VeerOptions()
+    assert "veer" in LAWS
+    assert p.veer == veer.VeerOptions()
     close = p.updated({"veer.radius": 20.0})
     res = rp.simulate(close, flights=HEAD_ON, law="veer", record=True)
     assert res.params["veer"] == {"radius": 20.0, "side": "right"}
@@ -70,8 +75,10 @@ def test_a_registered_law_flies_and_its_options_are_recorded(veer: ModuleType) -
 
 
 def test_a_registered_law_options_round_trip_and_validate(veer: ModuleType) -> None:
-    """The new block goes through to_dict/from_dict and with_options, and its values are
-    validated with messages naming the dotted option."""
+    """The new block goes through to_dict/from_dict and with_options, and is validated.
+
+    The validation messages name the dotted option.
+    """
     p = Params().with_options(veer=veer.VeerOptions(radius=3.0, side="left"))
     assert Params.from_dict(p.to_dict()) == p
     assert Params.from_dict({"veer": {"side": "left"}}).veer.radius == 8.0
@@ -86,8 +93,10 @@ def test_a_registered_law_options_round_trip_and_validate(veer: ModuleType) -> N
 
 
 def test_the_command_line_sets_a_registered_law_options(veer: ModuleType, capsys) -> None:
-    """--law veer --set veer.radius=... runs and records the option; a bad value is exit 2
-    with one line naming it."""
+    """--law veer --set veer.radius=... runs and records the option.
+
+    A bad value is exit 2 with one line naming it.
+    """
     argv = ["--law", "veer", "--density", "2", "--window", "30", "--quiet"]
     assert main([*argv, "--set", "veer.radius=5", "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
@@ -97,7 +106,9 @@ def test_the_command_line_sets_a_registered_law_options(veer: ModuleType, capsys
                       ("veer.radius=far", "veer.radius"), ("veer.wings=2", "veer.wings")):
         assert main([*argv, "--set", bad]) == 2
         err = capsys.readouterr().err.strip().splitlines()
-        assert len(err) == 1 and name in err[0] and "Traceback" not in err[0], err
+        assert len(err) == 1, err
+        assert name in err[0], err
+        assert "Traceback" not in err[0], err
 
 
 def test_a_law_name_is_registered_once(veer: ModuleType) -> None:
@@ -122,7 +133,7 @@ class _Fine(LawOptions):
     x: float = 1.0
 
 
-@pytest.mark.parametrize("law, kind, words", [
+@pytest.mark.parametrize(("law", "kind", "words"), [
     ("mutable", _Mutable, "frozen LawOptions dataclass"),
     ("nodefault", _NoDefault, "no default"),
     ("density", _Fine, "taken"),  # a shared parameter's name
@@ -131,16 +142,21 @@ class _Fine(LawOptions):
     ("two words", _Fine, "identifier"),
 ])
 def test_options_blocks_that_would_break_params_are_refused(monkeypatch, law, kind, words):
-    """A block that is not a frozen LawOptions dataclass or lacks a default, or a name
-    that is taken, is refused at registration, before any Params is built with it."""
+    """A bad block or a taken name is refused at registration.
+
+    A block that is not a frozen LawOptions dataclass or lacks a default, or a name that
+    is taken, is refused before any Params is built with it.
+    """
     monkeypatch.setattr(params_module, "_OPTION_TYPES", dict(params_module._OPTION_TYPES))
     with pytest.raises(ValueError, match=words):
         register_options(law, kind)
 
 
 def test_params_module_names_no_law() -> None:
-    """params.py knows no law by name outside its docstrings: a new law needs no edit
-    there."""
+    """params.py knows no law by name outside its docstrings.
+
+    So a new law needs no edit there.
+    """
     tree = ast.parse((ROOT / "ripna_events" / "params.py").read_text(encoding="utf-8"))
     docstrings = {id(node.body[0].value) for node in ast.walk(tree)
                   if isinstance(node, ast.Module | ast.ClassDef | ast.FunctionDef)

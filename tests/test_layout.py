@@ -1,5 +1,7 @@
-"""The package layout: what the geometry package exports, what the laws and the report
-formatting may import, and that the package never imports the analysis scripts.
+"""The package layout.
+
+What the geometry package exports, what the laws and the report formatting may import,
+and that the package never imports the analysis scripts.
 
 The import layers themselves are import-linter contracts in pyproject.toml (``lint-imports``);
 these tests check what it cannot: the modules loaded at run time, and that every module is

@@ -6,6 +6,7 @@ laws that any correct window restriction obeys, and against the engines' own run
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import fields, replace
 
@@ -63,7 +64,8 @@ def test_summarize_counts_incidents_that_overlap_the_window():
     assert m.distinct_pairs == 3
     assert m.pair_seconds == pytest.approx(5.0 + 10.0 + 5.0 + 1.0)
     assert m.min_separation == 0.5
-    assert m.efficiency is None and m.flights_counted == 0
+    assert m.efficiency is None
+    assert m.flights_counted == 0
 
 
 def test_summarize_counts_flights_that_arrive_inside_the_window():
@@ -84,7 +86,8 @@ def test_summarize_counts_flights_that_arrive_inside_the_window():
     assert m.airborne_at_end == 2
     assert m.overdue_at_end == 1
     assert m.spawned == 7
-    assert m.near_misses == 0 and m.min_separation is None
+    assert m.near_misses == 0
+    assert m.min_separation is None
 
 
 def test_flight_efficiency_is_ideal_over_actual_time():
@@ -113,8 +116,10 @@ def test_metrics_to_dict_holds_every_field():
 
 @st.composite
 def runs(draw: st.DrawFn) -> tuple[list[Incident], list[FlightRecord]]:
-    """Incidents (disjoint within each pair, as the engines make them) and flights, in
-    [0, 200] s."""
+    """Draw incidents and flights in [0, 200] s.
+
+    The incidents are disjoint within each pair, as the engines make them.
+    """
     incidents = []
     for a, b in draw(st.lists(st.sampled_from([(0, 1), (0, 2), (1, 2), (3, 4)]),
                               min_size=1, max_size=4, unique=True)):
@@ -201,8 +206,10 @@ def test_a_runs_metrics_summarize_its_incidents_and_flights(engine, seed):
 
 
 def test_an_incident_begun_at_a_spawn_and_open_at_the_end_is_spawn_born_and_censored():
-    """Two aircraft spawned 3 mi apart on parallel tracks are in near miss for the whole
-    window: one spawn-born, censored incident of window seconds."""
+    """Two aircraft spawned 3 mi apart on parallel tracks are in near miss all the window.
+
+    That is one spawn-born, censored incident of window seconds.
+    """
     flights = [toward(0.0, 0.0, 100.0, 0.0), toward(0.0, 3.0, 100.0, 3.0)]
     r = simulate(Params(window=100.0), 0, flights, "none")
     (inc,) = r.incidents
@@ -211,7 +218,8 @@ def test_an_incident_begun_at_a_spawn_and_open_at_the_end_is_spawn_born_and_cens
     m = r.metrics
     assert (m.near_misses, m.near_misses_spawn_born, m.distinct_pairs) == (1, 1, 1)
     assert m.pair_seconds == pytest.approx(100.0, abs=1e-9)
-    assert m.airborne_at_end == 2 and m.efficiency is None
+    assert m.airborne_at_end == 2
+    assert m.efficiency is None
 
 
 def test_ideal_time_to_the_centre_scores_a_straight_flight_above_one():
@@ -263,18 +271,22 @@ def test_estimate_skips_missing_values_and_needs_two_for_an_interval():
 def test_estimate_moves_and_scales_with_its_data(xs, shift, scale):
     """The interval holds the mean, shifts with the data and scales with its spread."""
     base = estimate(xs)
-    assert base.low is not None and base.high is not None and base.mean is not None
+    assert base.low is not None
+    assert base.high is not None
+    assert base.mean is not None
     assert base.low <= base.mean <= base.high
     moved = estimate([x * scale + shift for x in xs])
-    assert moved.mean is not None and moved.low is not None and moved.high is not None
+    assert moved.mean is not None
+    assert moved.low is not None
+    assert moved.high is not None
     tol = 1e-9 * (abs(shift) + scale * max(abs(x) for x in xs) + 1.0)
     assert moved.mean == pytest.approx(base.mean * scale + shift, abs=tol)
     assert moved.high - moved.mean == pytest.approx((base.high - base.mean) * scale,
                                                     abs=tol)
 
 
-@pytest.mark.parametrize("dof, value", [(1, 12.706), (4, 2.776), (19, 2.093), (30, 2.042),
-                                        (40, 2.021), (60, 2.000), (120, 1.980)])
+@pytest.mark.parametrize(("dof", "value"), [(1, 12.706), (4, 2.776), (19, 2.093), (30, 2.042),
+                                          (40, 2.021), (60, 2.000), (120, 1.980)])
 def test_t_quantile_matches_the_table(dof, value):
     """t_{0.975} matches printed t-tables to 1e-3, inside and beyond the stored 30 dof."""
     assert t_quantile(dof) == pytest.approx(value, abs=1e-3)
@@ -283,5 +295,5 @@ def test_t_quantile_matches_the_table(dof, value):
 def test_t_quantile_falls_toward_the_normal_quantile():
     """Beyond the table the quantile keeps falling with the dof, toward 1.96."""
     qs = [t_quantile(d) for d in range(1, 400)]
-    assert all(b < a for a, b in zip(qs, qs[1:], strict=False))
+    assert all(b < a for a, b in itertools.pairwise(qs))
     assert t_quantile(10**6) == pytest.approx(1.959964, abs=1e-5)

@@ -230,12 +230,14 @@ def test_event_and_stepped_engines_agree_as_the_step_shrinks() -> None:
 # parameters
 # ---------------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("name, value", [("mvp.rpz", 0.0), ("mvp.rpz", -1.0),
-                                         ("mvp.margin", 0.9), ("mvp.margin", math.nan),
-                                         ("mvp.lookahead", 0.0), ("mvp.lookahead", math.inf)])
+@pytest.mark.parametrize(("name", "value"), [("mvp.rpz", 0.0), ("mvp.rpz", -1.0),
+                                           ("mvp.margin", 0.9), ("mvp.margin", math.nan),
+                                           ("mvp.lookahead", 0.0), ("mvp.lookahead", math.inf)])
 def test_bad_parameters_are_refused_by_name(name: str, value: float) -> None:
-    """Out of range or not finite: a ParameterError naming the field, and exit 2 on the
-    command line."""
+    """Out of range or not finite: a ParameterError naming the field.
+
+    On the command line it is exit 2.
+    """
     with pytest.raises(ParameterError, match=re.escape(name)):
         P.updated({name: value}).validate()
     err = io.StringIO()

@@ -48,22 +48,27 @@ def test_records_nest_every_option_and_read_back() -> None:
     p = Params(density=7).updated({"sgta.q": 0.5, "ripna.rule": "gradient",
                                    "vo.reciprocal": True, "mvp.margin": 1.5})
     d = p.to_dict()
-    assert d["density"] == 7 and d["sgta"]["q"] == 0.5 and d["ripna"]["rule"] == "gradient"
+    assert d["density"] == 7
+    assert d["sgta"]["q"] == 0.5
+    assert d["ripna"]["rule"] == "gradient"
     assert d["vo"] == {"lookahead": 120.0, "reciprocal": True, "keep_right": 0.5}
-    assert "law_options" not in d and "sgta_q" not in d
+    assert "law_options" not in d
+    assert "sgta_q" not in d
     assert Params.from_dict(d) == p
     assert Params.from_dict(json.loads(json.dumps(d))) == p
 
 
-@pytest.mark.parametrize("flat, dotted, value", [
+@pytest.mark.parametrize(("flat", "dotted", "value"), [
     ("sgta_q", "sgta.q", 0.5), ("sgta_conflict_gate", "sgta.conflict_gate", False),
     ("rule", "ripna.rule", "gradient"), ("lam", "ripna.lam", 1.25),
     ("mvp_rpz", "mvp.rpz", 4.0), ("vo_lookahead", "vo.lookahead", 60.0),
     ("vo_keep_right", "vo.keep_right", 0.0),
 ])
 def test_old_flat_names_are_aliases_of_the_dotted_ones(flat, dotted, value) -> None:
-    """A flat name from before the blocks sets the same option as its dotted name, in
-    from_dict and updated alike."""
+    """A flat name from before the blocks sets the same option as its dotted name.
+
+    This holds in from_dict and updated alike.
+    """
     assert canonical_name(flat) == dotted
     law, option = dotted.split(".")
     by_flat = Params.from_dict({flat: value})
@@ -83,27 +88,38 @@ def test_unknown_and_doubled_names_are_refused() -> None:
 
 
 def test_params_are_values_hashable_comparable_and_picklable() -> None:
-    """Equal parameters are equal and hash equal however they were built; they survive
-    pickling (process pools and Dask send them); a changed option makes them differ."""
+    """Equal parameters are equal and hash equal however they were built.
+
+    They survive pickling (process pools and Dask send them); a changed option makes
+    them differ.
+    """
     a = Params().updated({"sgta.q": 0.5})
     b = Params().with_options(sgta=replace(Params().sgta, q=0.5))
     c = Params.from_dict({"sgta_q": 0.5})
-    assert a == b == c and hash(a) == hash(b) == hash(c)
+    assert a == b == c
+    assert hash(a) == hash(b) == hash(c)
     assert pickle.loads(pickle.dumps(a)) == a
     assert pickle.loads(pickle.dumps(a)).sgta.q == 0.5
-    assert a != Params() and len({a, b, c, Params()}) == 2
+    assert a != Params()
+    assert len({a, b, c, Params()}) == 2
     with pytest.raises(AttributeError):
         a.sgta.q = 2.0  # type: ignore[misc]
 
 
 def test_replace_keeps_the_blocks_and_with_options_swaps_them() -> None:
-    """dataclasses.replace changes shared fields and keeps every law block;
-    with_options replaces whole blocks and refuses an unknown law."""
+    """dataclasses.replace changes shared fields and keeps every law block.
+
+    with_options replaces whole blocks and refuses an unknown law.
+    """
     p = Params().updated({"vo.reciprocal": True})
     q = replace(p, density=3)
-    assert q.density == 3 and q.vo.reciprocal is True and q.sgta == p.sgta
+    assert q.density == 3
+    assert q.vo.reciprocal is True
+    assert q.sgta == p.sgta
     r = q.with_options(mvp=MvpOptions(rpz=4.0))
-    assert r.mvp.rpz == 4.0 and r.vo == q.vo and r.density == 3
+    assert r.mvp.rpz == 4.0
+    assert r.vo == q.vo
+    assert r.density == 3
     with pytest.raises(ParameterError, match="unknown law options: warp"):
         q.with_options(warp=MvpOptions())
 
@@ -115,16 +131,21 @@ def test_a_block_of_the_wrong_law_is_refused() -> None:
 
 
 def test_every_parameter_is_recorded_under_the_old_flat_names_too() -> None:
-    """legacy_flat of a record has exactly the keys the flat Params recorded before the
-    blocks (docs/data/paper/meta.json), so result digests compare across the change."""
+    """legacy_flat of a record has exactly the keys the flat Params recorded before blocks.
+
+    Those keys are the ones of docs/data/paper/meta.json, so result digests compare
+    across the change.
+    """
     meta = json.loads((DATA / "paper" / "meta.json").read_text(encoding="utf-8"))
     assert set(legacy_flat(Params().to_dict())) == set(meta["params"])
     assert legacy_flat(Params().to_dict()) == meta["params"]  # those were the defaults
 
 
 def test_saved_records_under_docs_data_still_load() -> None:
-    """Parameters saved with the flat names (meta.json, runs.jsonl lines, the SGTA
-    sensitivity documents) load, with the values they recorded."""
+    """Parameters saved with the flat names load, with the values they recorded.
+
+    The files are meta.json, runs.jsonl lines and the SGTA sensitivity documents.
+    """
     meta = json.loads((DATA / "paper" / "meta.json").read_text(encoding="utf-8"))
     assert Params.from_dict(meta["params"]) == Params()
     with (DATA / "paper" / "runs.jsonl").open(encoding="utf-8") as fh:
@@ -142,11 +163,14 @@ def test_saved_records_under_docs_data_still_load() -> None:
 
 @pytest.mark.parametrize("setting", ["sgta.q=0.5", "sgta_q=0.5"])
 def test_the_command_line_sets_an_option_by_dotted_or_flat_name(capsys, setting) -> None:
-    """--set sgta.q=0.5 and its alias --set sgta_q=0.5 set the same option, recorded
-    nested."""
+    """--set sgta.q=0.5 and its alias --set sgta_q=0.5 set the same option.
+
+    The option is recorded nested.
+    """
     assert main([*QUICK, "--law", "sgta", "--set", setting, "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
-    assert doc["params"]["sgta"]["q"] == 0.5 and "sgta_q" not in doc["params"]
+    assert doc["params"]["sgta"]["q"] == 0.5
+    assert "sgta_q" not in doc["params"]
 
 
 def test_the_ripna_flags_and_set_agree(capsys) -> None:
@@ -159,7 +183,7 @@ def test_the_ripna_flags_and_set_agree(capsys) -> None:
     assert json.loads(capsys.readouterr().out)["params"]["ripna"]["lam"] == 1.5
 
 
-@pytest.mark.parametrize("setting, words", [
+@pytest.mark.parametrize(("setting", "words"), [
     ("sgta.q=-1", "sgta.q must be in [0, 1000]"),
     ("sgta_q=-1", "sgta.q must be in [0, 1000]"),
     ("sgta.options=4", "sgta.options must be an odd whole number"),
@@ -174,19 +198,25 @@ def test_bad_option_settings_exit_2_with_one_line(capsys, setting, words) -> Non
     assert main([*QUICK, "--set", setting]) == 2
     out, err = capsys.readouterr()
     lines = err.strip().splitlines()
-    assert out == "" and len(lines) == 1 and words in lines[0], err
+    assert out == "", err
+    assert len(lines) == 1, err
+    assert words in lines[0], err
 
 
 def test_a_sweep_file_with_flat_names_resumes(capsys, tmp_path) -> None:
-    """A --out file whose lines record the old flat names resumes under today's nested
-    records; one whose options differ is refused naming the dotted option."""
+    """A --out file whose lines record the old flat names resumes.
+
+    It resumes under today's nested records; one whose options differ is refused naming
+    the dotted option.
+    """
     out = tmp_path / "runs.jsonl"
     assert main([*QUICK, "--out", str(out)]) == 0
     capsys.readouterr()
     rows = [json.loads(line) for line in out.read_text(encoding="utf-8").splitlines()]
     for row in rows:  # as an earlier version wrote them
         row["params"] = legacy_flat(row["params"])
-    assert "sgta_q" in rows[0]["params"] and "sgta" not in rows[0]["params"]
+    assert "sgta_q" in rows[0]["params"]
+    assert "sgta" not in rows[0]["params"]
     old = "".join(json.dumps(r, sort_keys=True) + "\n" for r in rows)
     out.write_text(old, encoding="utf-8")
     assert main([*QUICK, "--runs", "2", "--out", str(out), "--resume", "--json"]) == 0

@@ -1,5 +1,8 @@
-"""Parameter validation: every field's and law option's type, finiteness, range and the
-combinations. Law options go by their dotted names (``sgta.q``)."""
+"""Parameter validation.
+
+Every field's and law option's type, finiteness, range and the combinations. Law options
+go by their dotted names (``sgta.q``).
+"""
 
 from __future__ import annotations
 
@@ -51,8 +54,10 @@ def _outside(name: str) -> list[float]:
 
 @pytest.mark.parametrize(("name", "value"), [(n, v) for n in sorted(RANGES) for v in _outside(n)])
 def test_values_outside_a_range_are_refused_naming_the_field(name: str, value: float) -> None:
-    """Just outside its range, not finite: ParameterError naming the field (a law's
-    option by its dotted name)."""
+    """Just outside its range, not finite: ParameterError naming the field.
+
+    A law's option is named by its dotted name.
+    """
     kind = type(default_value(name))
     bad = DEFAULT.updated({name: kind(value) if math.isfinite(value) else value})
     with pytest.raises(ParameterError, match=f"^{re.escape(name)} must"):
@@ -97,8 +102,10 @@ def test_a_desired_separation_beyond_the_sensor_range_is_flown() -> None:
     ({"reaction": "late"}, "reaction must be one of"),
 ], ids=str)
 def test_combinations_and_types_are_refused(changes: dict, words: str) -> None:
-    """Combinations that cannot be flown and values of the wrong type are refused, the
-    message naming the field or the law's dotted option."""
+    """Combinations that cannot be flown and values of the wrong type are refused.
+
+    The message names the field or the law's dotted option.
+    """
     with pytest.raises(ParameterError, match=words):
         DEFAULT.updated(changes).validate()
 

@@ -36,7 +36,8 @@ def _same(xs: list[Incident], ys: list[Incident], tol: float) -> None:
     assert len(xs) == len(ys)
     for x, y in zip(xs, ys, strict=True):
         assert (x.a, x.b, x.spawn_born, x.censored) == (y.a, y.b, y.spawn_born, y.censored)
-        assert abs(x.start - y.start) < tol and abs(x.end - y.end) < tol
+        assert abs(x.start - y.start) < tol
+        assert abs(x.end - y.end) < tol
         assert abs(x.min_separation - y.min_separation) < tol
 
 
@@ -51,8 +52,10 @@ def _same(xs: list[Incident], ys: list[Incident], tol: float) -> None:
 @example(1.5, 0.0, 0.0, 0.0, 500.0, 300.0, 27.0)  # overtaken at the chain end: d_min 0
 def test_incidents_of_two_straight_flights_are_the_roots_of_their_quadratic(
         x, y, psi_a, psi_b, mph_a, mph_b, end):
-    """Below near_miss exactly between the roots of |r0 + w t|^2 = near_miss^2 within
-    [0, end]; spawn-born when it starts inside, censored when it lasts to the end."""
+    """Below near_miss exactly between the roots of |r0 + w t|^2 = near_miss^2 in [0, end].
+
+    Spawn-born when it starts inside, censored when it lasts to the end.
+    """
     va, vb = mph_a * MPH, mph_b * MPH
     a = Line(0.0, 0.0, 0.0, psi_a, va)
     b = Line(0.0, x, y, psi_b, vb)
@@ -116,8 +119,10 @@ def _recorded(seed: int) -> RunResult:
 
 @pytest.mark.parametrize("seed", [0, 3])
 def test_cutting_the_chains_into_more_pieces_changes_no_incident(seed: int) -> None:
-    """Every piece of every chain cut in two (the same segment either side) gives the
-    same incidents: junctions are not events."""
+    """Every piece of every chain cut in two gives the same incidents.
+
+    The same segment lies either side of the cut: junctions are not events.
+    """
     r = _recorded(seed)
     assert r.chains is not None
     cut = {k: tuple(piece for seg, t0, t1 in chain
@@ -182,12 +187,16 @@ def test_an_incident_list_matches_itself_one_to_one() -> None:
 
 
 def test_a_near_miss_shorter_than_the_step_is_missed_by_sampling_and_found_by_replay():
-    """Head-on 4.999 mi apart the pair is below 5 mi for 0.72 s, between two samples of
-    a 1.9 s step: the stepped engine records no incident; the replay finds it."""
+    """A near miss between two samples is missed by the stepped engine, found by replay.
+
+    Head-on 4.999 mi apart the pair is below 5 mi for 0.72 s, between two samples of a
+    1.9 s step: the stepped engine records no incident; the replay finds it.
+    """
     flights = [toward(-51.0, 0.0, 51.0, 0.0), toward(51.0, 4.999, -51.0, 4.999)]
     p = Params(dt=1.9)
     r = run_one(p, 0, "none", "stepped", flights, record=True)
-    assert r.chains is not None and r.incidents == ()
+    assert r.chains is not None
+    assert r.incidents == ()
     (inc,) = exact_incidents(r.chains, p, r.window_start, r.window_end)
     assert inc.min_separation == pytest.approx(4.999, abs=1e-9)
     assert inc.end - inc.start == pytest.approx(2.0 * math.sqrt(NEAR**2 - 4.999**2) / (2 * V),
@@ -204,7 +213,8 @@ def test_sampling_misses_and_merges_but_never_splits() -> None:
         assert r.chains is not None
         exact = exact_incidents(r.chains, p, r.window_start, r.window_end)
         m = compare_incidents(r.incidents, exact, r.window_start, r.window_end)
-        assert m.split == 0 and m.spurious == 0
+        assert m.split == 0
+        assert m.spurious == 0
         assert m.sampled == r.metrics.near_misses
         assert m.exact - m.missed >= m.sampled + m.merged
 
@@ -223,4 +233,5 @@ def test_replay_reproduces_event_incidents_at_density_60() -> None:
     mine = _in_window(r)
     assert len(replayed) == len(mine)
     for x, y in zip(replayed, sorted(mine, key=lambda i: (i.start, i.a, i.b)), strict=True):
-        assert abs(x.start - y.start) < 1e-6 and abs(x.end - y.end) < 1e-6
+        assert abs(x.start - y.start) < 1e-6
+        assert abs(x.end - y.end) < 1e-6

@@ -1,6 +1,9 @@
-"""The shared report toolkit: interval formatting (ripna_events.report), the analysis
-scripts' option lists, writers and lazy matplotlib, their stored cells of runs, and the
-engine comparison's match statistics (analysis._report)."""
+"""The shared report toolkit.
+
+Interval formatting (ripna_events.report), the analysis scripts' option lists, writers
+and lazy matplotlib, their stored cells of runs, and the engine comparison's match
+statistics (analysis._report).
+"""
 
 from __future__ import annotations
 
@@ -31,7 +34,8 @@ NAN, INF = float("nan"), float("inf")
 def test_the_doctests_pass(module):
     """Every example in the two modules' docstrings runs as written."""
     result = doctest.testmod(module, raise_on_error=False)
-    assert result.attempted > 0 and result.failed == 0
+    assert result.attempted > 0
+    assert result.failed == 0
 
 # ---------------------------------------------------------------------------------------
 # numbers and intervals
@@ -58,7 +62,8 @@ def test_an_empty_estimate_reads_a_dash():
     """No value at all (every run None) is ``-``, with or without a formatter."""
     est = estimate([None, None])
     assert est.mean is None
-    assert interval(est) == "-" and interval(est, fixed) == "-"
+    assert interval(est) == "-"
+    assert interval(est, fixed) == "-"
     assert interval(estimate([])) == "-"
     assert bounds(est) == ""
 
@@ -77,18 +82,25 @@ def test_a_non_finite_bound_reads_a_dash_in_its_place():
 
 
 def test_number_formatters_by_size():
-    """general: 4 significant digits, whole from 1e4; adaptive: 0, 1 or 3 significant
-    decimals by size; fixed: the digits asked for; ints are written as they are."""
+    """Each number formatter writes the digits its size calls for.
+
+    general: 4 significant digits, whole from 1e4; adaptive: 0, 1 or 3 significant
+    decimals by size; fixed: the digits asked for; ints are written as they are.
+    """
     assert general(0.1234567) == "0.1235"
     assert general(9999.4) == "9999"
     assert general(12345.6) == "12346"
     assert general(-12345.6) == "-12346"
     assert general(7) == "7"
     assert general(0.5, 2) == "0.5"
-    assert adaptive(150.4) == "150" and adaptive(-150.4) == "-150"
-    assert adaptive(12.34) == "12.3" and adaptive(1.2345) == "1.23"
+    assert adaptive(150.4) == "150"
+    assert adaptive(-150.4) == "-150"
+    assert adaptive(12.34) == "12.3"
+    assert adaptive(1.2345) == "1.23"
     assert adaptive(0) == "0"
-    assert fixed(2.5) == "2.50" and fixed(2.55, 1) == "2.5" and fixed(3, 0) == "3"
+    assert fixed(2.5) == "2.50"
+    assert fixed(2.55, 1) == "2.5"
+    assert fixed(3, 0) == "3"
 
 
 finite = st.floats(-1e6, 1e6, allow_nan=False)
@@ -98,8 +110,10 @@ finite = st.floats(-1e6, 1e6, allow_nan=False)
 @example([0.0, 0.0])
 @example([1e6, -1e6])
 def test_interval_text_rounds_the_estimate(xs):
-    """The numbers in ``mean [low, high]`` are the estimate's, rounded to the digits shown,
-    and keep low <= mean <= high."""
+    """The numbers in ``mean [low, high]`` are the estimate's, rounded to the digits shown.
+
+    They keep low <= mean <= high.
+    """
     est = estimate(xs)
     text = interval(est, fixed)
     mean, rest = text.split(" [")
@@ -120,7 +134,7 @@ def test_option_lists_skip_empty_items():
     assert rep.floats("0.1, 0.5,,1") == [0.1, 0.5, 1.0]
     assert rep.ints("20,40,") == [20, 40]
     assert rep.ints("") == []
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="invalid literal for int"):
         rep.ints("20,x")
 
 
@@ -145,7 +159,8 @@ def test_markdown_table_lines_all_have_the_header_width(table):
     assert len(lines) == 2 + len(rows)
     assert lines[1] == "|" + "---|" * len(header)
     for line, want in zip([lines[0], *lines[2:]], [header, *rows], strict=True):
-        assert line.startswith("| ") and line.endswith(" |")
+        assert line.startswith("| ")
+        assert line.endswith(" |")
         assert line[2:-2].split(" | ") == want
 
 
@@ -256,11 +271,13 @@ def test_pyplot_draws_to_files_only():
 def test_value_reads_metrics_and_result_fields():
     """A metric comes from the run's metrics, a timing from the result, as floats."""
     r = rp.simulate(rp.Params(), flights=[rp.toward(0.0, 0.0, 30.0, 0.0)])
-    assert rep.value(r, "near_misses") == 0.0 and isinstance(rep.value(r, "near_misses"), float)
+    assert rep.value(r, "near_misses") == 0.0
+    assert isinstance(rep.value(r, "near_misses"), float)
     assert rep.value(r, "cpu_s") == r.cpu_s
     assert rep.value(r, "min_separation") is None  # a lone flight has no neighbour
     est = rep.estimate_of([r, r], "efficiency", 100.0)
-    assert est.mean == pytest.approx(100.0 * r.metrics.efficiency) and est.n == 2
+    assert est.mean == pytest.approx(100.0 * r.metrics.efficiency)
+    assert est.n == 2
     assert rep.estimate_of([r], "min_separation").mean is None
 
 
@@ -268,8 +285,10 @@ CONFIGS = {"ripna": ("RIPNA", "ripna", {"ripna.rule": "paper"}), "none": ("none"
 
 
 def test_cell_runner_keeps_stored_runs_when_resuming(tmp_path: Path):
-    """A resumed cell reads its runs back from runs.jsonl and runs none again; a cell
-    stored with other parameters is refused."""
+    """A resumed cell reads its runs back from runs.jsonl and runs none again.
+
+    A cell stored with other parameters is refused.
+    """
     params = rp.Params(density=2, window=60.0)
     first = rep.CellRunner([0, 1], 1, tmp_path, True, False, "test", CONFIGS)
     try:
@@ -285,7 +304,8 @@ def test_cell_runner_keeps_stored_runs_when_resuming(tmp_path: Path):
         kept = again.cell("N=2", "ripna", params)
         assert len(again.store.rows) == 2
         with pytest.raises(StoreError, match="lam"):
-            again.cell("N=2", "ripna", rp.Params(density=2, window=60.0).updated({"ripna.lam": 0.75}))
+            again.cell("N=2", "ripna",
+                       rp.Params(density=2, window=60.0).updated({"ripna.lam": 0.75}))
     finally:
         again.close()
     assert [r.to_dict() for r in kept] == [r.to_dict() for r in fresh]
@@ -299,11 +319,14 @@ def test_cell_runner_keeps_stored_runs_when_resuming(tmp_path: Path):
 def test_inside_interval_by_hand():
     """Inside, on and beyond the bounds; the relative tie; one run; no value."""
     est = {"mean": 2.0, "low": 1.0, "high": 3.0}
-    assert rep.inside_interval(1.0, est) and rep.inside_interval(3.0, est)
+    assert rep.inside_interval(1.0, est)
+    assert rep.inside_interval(3.0, est)
     assert rep.inside_interval(3.0 + 1e-12, est)  # rounding, not a difference
-    assert not rep.inside_interval(3.001, est) and not rep.inside_interval(0.5, est)
+    assert not rep.inside_interval(3.001, est)
+    assert not rep.inside_interval(0.5, est)
     single = {"mean": 2.0, "low": None, "high": None}
-    assert rep.inside_interval(2.0, single) and not rep.inside_interval(2.1, single)
+    assert rep.inside_interval(2.0, single)
+    assert not rep.inside_interval(2.1, single)
     assert not rep.inside_interval(None, est)
     assert not rep.inside_interval(2.0, {"mean": None, "low": None, "high": None})
 
@@ -317,8 +340,10 @@ def test_interval_match_by_hand():
     a = _summary(x=[1.0, 2.0, 3.0], y=[5.0, 5.0, 5.0])  # x: 2 [-0.48, 4.48]; y: 5 [5, 5]
     b = _summary(x=[2.0, 3.0, 4.0], y=[5.0, 6.0, 7.0])  # x: 3 [0.52, 5.48]; y: 6 [3.5, 8.5]
     assert rep.interval_failures(a, b, ["x", "y"]) == ["y"]  # 6 is outside a's [5, 5]
-    assert rep.interval_match(a, b, ["x"]) and rep.interval_match(b, a, ["x"])
-    assert not rep.interval_match(a, b, ["x", "y"]) and not rep.interval_match(b, a, ["y"])
+    assert rep.interval_match(a, b, ["x"])
+    assert rep.interval_match(b, a, ["x"])
+    assert not rep.interval_match(a, b, ["x", "y"])
+    assert not rep.interval_match(b, a, ["y"])
     assert not rep.interval_match(a, _summary(x=[None]), ["x"])
 
 
@@ -344,8 +369,11 @@ def test_paired_match_by_hand():
 
 def _study(settings_values: dict[tuple[str, float], tuple[list[float], float]],
            densities=(1,)) -> tuple[list[dict], list[dict]]:
-    """Rows and summaries of a study with metric ``x``: per (engine, setting) the values
-    of seeds 0, 1, ... and the CPU seconds of each run, the same at every density."""
+    """Return the rows and summaries of a study with metric ``x``.
+
+    Given per (engine, setting): the values of seeds 0, 1, ... and the CPU seconds of
+    each run, the same at every density.
+    """
     rows, summaries = [], []
     for d in densities:
         for (engine, setting), (xs, cpu) in settings_values.items():
@@ -359,8 +387,10 @@ def _study(settings_values: dict[tuple[str, float], tuple[list[float], float]],
 
 
 def test_match_table_by_hand():
-    """dt 0.1 matches both ways, dt 0.2 only by intervals, dt 0.5 not at all: the interval
-    match needs 0.2 (CPU ratio 2), the paired one 0.1 (ratio 4)."""
+    """The interval match needs dt 0.2 (CPU ratio 2), the paired one 0.1 (ratio 4).
+
+    Here dt 0.1 matches both ways, dt 0.2 only by intervals, dt 0.5 not at all.
+    """
     rows, summ = _study({("event", 0.5): ([1.0, 2.0, 3.0], 1.0),
                          ("stepped", 0.1): ([1.0, 2.0, 3.0], 4.0),
                          ("stepped", 0.2): ([1.1, 2.1, 3.1], 2.0),
@@ -383,7 +413,8 @@ def test_match_table_needs_every_smaller_dt_to_match():
     per = rep.match_table(rows, summ, [1], [1.0], [0.2, 0.1], ["x"])["1"]
     for kind in ("interval", "paired"):
         assert per[kind]["match"] == {"0.2": [True], "0.1": [False]}
-        assert per[kind]["dt_needed"] is None and per[kind]["cost_ratio"] is None
+        assert per[kind]["dt_needed"] is None
+        assert per[kind]["cost_ratio"] is None
     assert per["dt_needed_by_metric"] == {"x": None}
 
 
@@ -412,8 +443,10 @@ DTS = (0.05, 0.1, 0.2, 0.5)
 
 @st.composite
 def studies(draw):
-    """Two densities, two event periods, a subset of DTS, 2-4 seeds, small integer values
-    (so that equal means and zero spreads are frequent)."""
+    """Draw two densities, two event periods, a subset of DTS, 2-4 seeds.
+
+    The values are small integers, so that equal means and zero spreads are frequent.
+    """
     seeds = draw(st.integers(2, 4))
     dts = draw(st.lists(st.sampled_from(DTS), min_size=1, max_size=4, unique=True))
     values = st.lists(st.integers(0, 4).map(float), min_size=seeds, max_size=seeds)
@@ -427,9 +460,11 @@ def studies(draw):
 @settings(max_examples=150)
 @given(studies())
 def test_match_table_needs_the_largest_dt_at_and_below_which_all_match(study):
-    """Against the definitions applied by brute force: every flag, the dt each definition
-    needs (the largest tested dt such that it and every smaller one match at every
-    density) and its CPU ratio."""
+    """The match table agrees with the definitions applied by brute force.
+
+    That is every flag, the dt each definition needs (the largest tested dt such that it
+    and every smaller one match at every density) and its CPU ratio.
+    """
     dts, data = study
     rows, summaries = [], []
     for (d, engine, setting), (xs, cpu) in data.items():

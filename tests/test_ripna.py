@@ -39,8 +39,11 @@ class Built(NamedTuple):
 
 def build(x: float, y: float, psi: float, turn: float, speed_ratio: float, zem: float,
           t_go: float, side: int, ident: int = 1) -> Built:
-    """Own aircraft at (x, y) heading psi at V; a neighbour heading psi + turn at
-    speed_ratio V that straight flight brings to ``zem`` mi of it ``t_go`` s from now."""
+    """Return own aircraft at (x, y) heading psi at V, and a neighbour.
+
+    The neighbour heads psi + turn at speed_ratio V, and straight flight brings it to
+    ``zem`` mi of own ``t_go`` s from now.
+    """
     v_j = speed_ratio * V
     psi_j = psi + turn
     wx = v_j * math.cos(psi_j) - V * math.cos(psi)
@@ -152,8 +155,10 @@ def test_the_mirror_image_encounter_turns_the_other_way(enc):
 @settings(max_examples=200)
 @given(conflicts(), st.floats(1.05, 3.0), st.booleans())
 def test_without_a_conflict_ripna_navigates(enc, factor, diverging):
-    """A neighbour that passes beyond R_des, or whose closest approach is past, leaves
-    the command exactly the none law's."""
+    """A neighbour that is no conflict leaves the command exactly the none law's.
+
+    Such a neighbour passes beyond R_des, or its closest approach is past.
+    """
     own, o = enc.own, enc.other
     turn, ratio = o.psi - own.psi, o.v / V
     if diverging:  # the closest approach was t_go ago
@@ -190,7 +195,8 @@ def test_equal_times_to_go_go_to_the_lowest_id():
     right = left._replace(ident=3, y=-left.y, psi=-left.psi)
     own = Own(0, 0.0, 0.0, 0.0, 0.0, V, R_MIN)
     found = ripna.threat(own, [left, right], P)
-    assert found is not None and found[0].ident == 3
+    assert found is not None
+    assert found[0].ident == 3
     assert ripna.threat(own, [right, left], P) == found
     assert ripna.decide(own, DEST, [left, right], P).threat == 3
 

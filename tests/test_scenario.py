@@ -1,5 +1,6 @@
-"""The random-flights test case (docs/model.md, 'The random-flights test case') and explicit
-flight lists.
+"""The random-flights test case and explicit flight lists.
+
+The test case is that of docs/model.md, 'The random-flights test case'.
 
 Units: miles, seconds. Schedules are checked against an independent reference built from
 the same random stream, using the ``none`` law, whose flights go straight to the capture
@@ -30,8 +31,11 @@ def drawn(rec: FlightRecord) -> tuple[float, float, float, float]:
 
 def reference_schedule(p: Params, seed: int) -> tuple[list[tuple[float, float, float, float,
                                                                  float]], float]:
-    """The random-flights schedule for straight flights: [(spawn, x, y, dest_x, dest_y)] and the
-    window start, built from the k-th draws of the run's stream."""
+    """Return the random-flights schedule for straight flights.
+
+    That is [(spawn, x, y, dest_x, dest_y)] and the window start, built from the k-th
+    draws of the run's stream.
+    """
     rng = flight_stream(seed)
     spawns = []
     arrivals: list[float] = []

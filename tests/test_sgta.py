@@ -96,7 +96,9 @@ def test_threat_with_nothing_to_choose_flies_navigation_for_a_period() -> None:
 def test_head_on_threat_turns_right() -> None:
     """A threat straight ahead makes the aircraft avoid with a right turn for a period."""
     c = sgta.decide(own_at(), DEST, [head_on_threat()], P)
-    assert c.u < 0.0 and c.mode == "avoid" and c.hold == P.sgta.period
+    assert c.u < 0.0
+    assert c.mode == "avoid"
+    assert c.hold == P.sgta.period
 
 
 @pytest.mark.parametrize("offset", [-1.0, 1.0])
@@ -182,8 +184,10 @@ def test_social_round_uses_announced_turns_of_lower_idents_only() -> None:
 def test_predicted_approach_is_within_the_chord_bound(u_frac: float, turn_frac: float,
                                                       dist: float, bearing: float,
                                                       psi_j: float) -> None:
-    """The chord prediction of the closest approach is within v omega dt^2 / 8 of the
-    exact closest approach of the true arc-then-line path."""
+    """The chord prediction of the closest approach is within v omega dt^2 / 8 of exact.
+
+    The exact one is the closest approach of the true arc-then-line path.
+    """
     period, m, horizon = P.sgta.period, P.sgta.chords, 120.0
     dt = period / m
     u, turn = u_frac * V / R_MIN, turn_frac * period

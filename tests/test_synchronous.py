@@ -51,10 +51,13 @@ def test_aircraft_spawning_together_see_one_another(engine):
 
 @pytest.mark.slow
 def test_a_sliding_encounter_follows_the_stepped_engine_at_tau_equal_to_dt():
-    """Three aircraft whose pairs slide along ZEM = R_des (encounter 48, paper rule): at
-    tau = dt = 0.01 s the event engine takes the stepped engine's decisions, so the two
-    agree to 1e-3 in every efficiency and in the minimum separation. Before the grid
-    searched flat ZEM intervals tick by tick they parted by 0.005 in efficiency."""
+    """Three aircraft sliding along ZEM = R_des fly alike in both engines at tau = dt.
+
+    The pairs of encounter 48 (paper rule) slide along ZEM = R_des: at tau = dt = 0.01 s
+    the event engine takes the stepped engine's decisions, so the two agree to 1e-3 in
+    every efficiency and in the minimum separation. Before the grid searched flat ZEM
+    intervals tick by tick they parted by 0.005 in efficiency.
+    """
     p = Params(capture=0.1, tau=0.01, dt=0.01).updated({"ripna.rule": "paper"})
     flights = ring_encounter(3, 48, radius=20.0)
     event = run_one(p, 0, "ripna", "event", flights)
@@ -104,7 +107,8 @@ def test_a_synchronous_event_engine_follows_the_stepped_engine_at_tau_equal_to_d
     Encounter 37 (4 aircraft, gradient rule) at tau = dt = 0.01 s: with every decision
     on the grid the event engine flies the stepped engine's trajectories (to 1e-3 in
     every efficiency and in the minimum separation); with exact Dubins switches
-    ("grid") it passes 0.13 mi further away."""
+    ("grid") it passes 0.13 mi further away.
+    """
     p = Params(capture=0.1, tau=0.01, dt=0.01).updated({"ripna.rule": "gradient"})
     flights = ring_encounter(4, 37, radius=20.0)
     stepped = run_one(p, 0, "ripna", "stepped", flights)

@@ -172,8 +172,10 @@ def test_a_free_way_navigates_and_looks_again_every_tau() -> None:
 
 
 def test_the_choice_is_the_nearest_allowed_heading() -> None:
-    """The chosen heading is allowed, ends a forbidden interval, and no allowed heading is
-    nearer the preferred one (with keep-right off)."""
+    """The chosen heading is allowed, ends a forbidden interval, and is the nearest one.
+
+    No allowed heading is nearer the preferred one (with keep-right off).
+    """
     params = P.updated({"vo.keep_right": 0.0})
     own = own_at()
     obs = [Observation(1, 9.0, 1.0, math.pi, V, 0.0), Observation(2, 7.0, -5.0, 2.0, V, 0.0)]
@@ -247,8 +249,10 @@ def test_command_is_invariant_under_a_rigid_motion(scene: Scene, angle: float, d
 @settings(max_examples=300)
 @given(scenes(), st.booleans())
 def test_mirror_image_gives_the_mirror_command(scene: Scene, reciprocal: bool) -> None:
-    """With keep-right off (the one convention that picks a side), the mirror-image scene
-    gives u -> -u, away from exact ties."""
+    """With keep-right off, the mirror-image scene gives u -> -u, away from exact ties.
+
+    Keep-right is the one convention that picks a side.
+    """
     params = P.updated({"vo.keep_right": 0.0, "vo.reciprocal": reciprocal})
     ch = vo.evaluate(scene.own, scene.dest, scene.observations, params)
     assume(not dead_astern(scene) and not _tied(scene, ch, params))
@@ -281,7 +285,8 @@ def _tied(scene: Scene, ch: vo.Choice, params: Params) -> bool:
 def test_encounters_keep_the_near_miss_separation(name: str, reciprocal: bool) -> None:
     """Head-on, 90-degree crossing, overtaking: both arrive, never within 5 mi."""
     r = fly("vo", ENCOUNTERS[name], P.updated({"vo.reciprocal": reciprocal}))
-    assert r.metrics.min_separation is not None and r.metrics.min_separation > P.near_miss
+    assert r.metrics.min_separation is not None
+    assert r.metrics.min_separation > P.near_miss
     assert r.metrics.near_misses == 0
     assert all(f.arrival is not None for f in r.flights)
 
@@ -321,12 +326,14 @@ def test_event_and_stepped_engines_agree_as_the_step_shrinks() -> None:
 # parameters
 # ---------------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("name, value", [("vo.lookahead", 0.0), ("vo.lookahead", math.nan),
-                                         ("vo.keep_right", -0.1), ("vo.keep_right", 4.0),
-                                         ("vo.reciprocal", "maybe")])
+@pytest.mark.parametrize(("name", "value"), [("vo.lookahead", 0.0), ("vo.lookahead", math.nan),
+                                           ("vo.keep_right", -0.1), ("vo.keep_right", 4.0),
+                                           ("vo.reciprocal", "maybe")])
 def test_bad_parameters_are_refused_by_name(name: str, value: object) -> None:
-    """Out of range, not finite or not a switch: a ParameterError naming the field, and
-    exit 2 on the command line."""
+    """Out of range, not finite or not a switch: a ParameterError naming the field.
+
+    On the command line it is exit 2.
+    """
     with pytest.raises(ParameterError, match=re.escape(name)):
         P.updated({name: value}).validate()
     err = io.StringIO()
