@@ -9,13 +9,19 @@ engines as they are, and let a law steer).
 
 from __future__ import annotations
 
+import importlib.util
 import math
+import sys
 from collections.abc import Sequence
+from pathlib import Path
+from types import ModuleType
 from typing import NamedTuple
 
 import numpy as np
 from hypothesis import strategies as st
 
+import ripna_events
+from ripna_events.core import source_of
 from ripna_events.geometry import Arc, Line, Segment, fixed_point, segment_from_state
 from ripna_events.scenario import Flight
 
@@ -219,3 +225,23 @@ def chain_poses(chains: dict[int, Sequence[tuple[Segment, float, float]]],
         seg = next(s for s, t0, _ in reversed(chain) if t0 <= t)
         out[ident] = seg.pose(t)
     return out
+
+
+def plain_module(name: str) -> ModuleType:
+    """Load a fresh, interpreted copy of module ``name`` of the package from its source.
+
+    It is the plain-Python twin of the module, whatever was compiled, under a name of its
+    own, so that the imported module is left as it is.
+    """
+    path = source_of(Path(ripna_events.__file__).parent, name)
+    spec = importlib.util.spec_from_file_location(f"_plain_{name.replace('.', '_')}", path)
+    assert spec is not None
+    assert spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    module.__package__ = name.rsplit(".", 1)[0]
+    sys.modules[spec.name] = module  # while it runs: dataclasses look their module up there
+    try:
+        spec.loader.exec_module(module)
+    finally:
+        del sys.modules[spec.name]
+    return module

@@ -16,15 +16,16 @@ import sys
 import time
 from dataclasses import replace
 from pathlib import Path
-from types import ModuleType
 
 import pytest
 
 import ripna_events
 from ripna_events import LawSpec, Params
-from ripna_events.core import COMPILED, compiled, source_of
+from ripna_events.core import COMPILED, compiled
 from ripna_events.runner import result_digest, run_one
 from ripna_events.scenario import ring_encounter
+
+from .common import plain_module
 
 PACKAGE = Path(ripna_events.__file__).parent
 
@@ -95,22 +96,6 @@ def test_compiled_and_plain_core_give_identical_results(tmp_path: Path) -> None:
     assert plain == built
 
 
-def _plain_module(name: str) -> ModuleType:
-    """A fresh, interpreted copy of module ``name`` of the package, from its .py source."""
-    path = source_of(PACKAGE, name)
-    spec = importlib.util.spec_from_file_location(f"_plain_{name.replace('.', '_')}", path)
-    assert spec is not None
-    assert spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    module.__package__ = name.rsplit(".", 1)[0]
-    sys.modules[spec.name] = module  # while it runs: dataclasses look their module up there
-    try:
-        spec.loader.exec_module(module)
-    finally:
-        del sys.modules[spec.name]
-    return module
-
-
 @pytest.mark.parametrize("rule", ["paper", "gradient"])
 def test_a_plain_python_law_flies_exactly_as_the_compiled_one(rule: str) -> None:
     """RIPNA's decide() loaded from its source as plain Python flies as the shipped law.
@@ -118,7 +103,7 @@ def test_a_plain_python_law_flies_exactly_as_the_compiled_one(rule: str) -> None
     Loaded that way (a user's own law, say), it flies a five-aircraft encounter exactly
     as the shipped, possibly compiled, law.
     """
-    plain = _plain_module("ripna_events.laws.ripna")
+    plain = plain_module("ripna_events.laws.ripna")
     assert not str(plain.__file__).endswith(".so")
     user_law = LawSpec("ripna_plain", plain.decide, "conflict", True, plain.preempts)
     p = Params(capture=0.1, tau=0.05, reaction="onset").updated({"ripna.rule": rule})

@@ -8,24 +8,19 @@ physics is in test_engine.py, the kinds' priorities in test_layout.py.
 
 from __future__ import annotations
 
-import importlib.util
 from dataclasses import replace
-from pathlib import Path
-from types import ModuleType
 from typing import Any
 
 import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-import ripna_events
-from ripna_events.core import source_of
 from ripna_events.engines import EventEngine, simulate
 from ripna_events.engines.queue import KIND_NAMES, Event, EventQueue, Kind
 from ripna_events.params import Params
 from ripna_events.scenario import toward
 
-from .common import head_on
+from .common import head_on, plain_module
 
 SMALL = Params(outer_radius=30.0, inner_radius=25.0, window=300.0, density=10)
 
@@ -36,21 +31,7 @@ pushes = st.lists(
     max_size=200)
 
 
-def _plain_queue_module() -> ModuleType:
-    """Load engines/queue.py from its source under another name.
-
-    That is the plain-Python heap, whatever was compiled.
-    """
-    path = source_of(Path(ripna_events.__file__).parent, "ripna_events.engines.queue")
-    spec = importlib.util.spec_from_file_location("_plain_event_queue", path)
-    assert spec is not None
-    assert spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-PLAIN = _plain_queue_module()
+PLAIN = plain_module("ripna_events.engines.queue")  # the plain-Python heap
 
 
 def _drain(q: Any) -> list[Any]:
