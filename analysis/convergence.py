@@ -110,12 +110,14 @@ def _gap(a: float | None, b: float | None) -> float:
 
 def compare_case(case: tuple[int, int, str], radius: float = RADIUS,
                  stepped: dict[str, Any] | None = None,
-                 check_dt: float = CHECK_DT, reaction: str = "grid") -> dict[str, Any]:
+                 check_dt: float = CHECK_DT, reaction: str = "grid",
+                 event_tau: float = EVENT_TAU) -> dict[str, Any]:
     """Fly one encounter by both engines and tell whether they agree.
 
     The stepped engine at COARSE_DT, FINE_DT and (where those two agree) ``check_dt``,
-    and the event engine at EVENT_TAU with ``reaction`` (Params.reaction), on one
-    encounter, with whether the stepped answer converged and the event engine agrees.
+    and the event engine at ``event_tau`` with ``reaction`` (Params.reaction), on one
+    encounter, with whether the stepped answer converged and the event engine agrees
+    with the stepped answer at FINE_DT.
 
     ``stepped``, a row of an earlier run on the same case, gives the stepped answers
     ("coarse", "fine", and "check" when it has one at ``check_dt``) instead of flying
@@ -138,11 +140,11 @@ def compare_case(case: tuple[int, int, str], radius: float = RADIUS,
             check = fly(n, seed, rule, "stepped", check_dt, radius)
         check_sep, check_eff = agree(fine, check)
         converged = within(check_sep, check_eff)
-    event = fly(n, seed, rule, "event", EVENT_TAU, radius, reaction)
+    event = fly(n, seed, rule, "event", event_tau, radius, reaction)
     d_sep, d_eff = agree(event, fine)
     return {"n": n, "seed": seed, "rule": rule, "radius": radius,
             "coarse": coarse, "fine": fine, "check": check, "check_dt": check_dt,
-            "event": event, "reaction": reaction,
+            "event": event, "reaction": reaction, "event_tau": event_tau,
             "stepped_moved_sep": moved_sep, "stepped_moved_eff": moved_eff,
             "check_moved_sep": check_sep, "check_moved_eff": check_eff,
             "converged": converged,
@@ -159,7 +161,8 @@ def run_cases(cases: Sequence[tuple[int, int, str]], workers: int = 1,
               radius: float = RADIUS, out: Path | None = None,
               done: Iterable[dict[str, Any]] = (),
               stepped: Iterable[dict[str, Any]] = (),
-              check_dt: float = CHECK_DT, reaction: str = "grid") -> list[dict[str, Any]]:
+              check_dt: float = CHECK_DT, reaction: str = "grid",
+              event_tau: float = EVENT_TAU) -> list[dict[str, Any]]:
     """compare_case over ``cases`` (``workers`` processes), in the order of ``cases``.
 
     Rows in ``done`` are kept and not run again; each new row is appended to ``out``
@@ -180,11 +183,12 @@ def run_cases(cases: Sequence[tuple[int, int, str]], workers: int = 1,
     try:
         if workers <= 1:
             for c, st in zip(todo, given, strict=True):
-                keep(compare_case(c, radius, st, check_dt, reaction))
+                keep(compare_case(c, radius, st, check_dt, reaction, event_tau))
         else:
             with ProcessPoolExecutor(max_workers=workers) as pool:
                 for row in pool.map(compare_case, todo, [radius] * len(todo), given,
-                                    [check_dt] * len(todo), [reaction] * len(todo)):
+                                    [check_dt] * len(todo), [reaction] * len(todo),
+                                    [event_tau] * len(todo)):
                     keep(row)
     finally:
         if sink is not None:
@@ -199,6 +203,7 @@ def summary(rows: Sequence[dict[str, Any]]) -> str:
     two = [r for r in rows if within(r["stepped_moved_sep"], r["stepped_moved_eff"])]
     checks = sorted({r["check_dt"] for r in rows if r.get("check") is not None})
     reactions = sorted({r.get("reaction", "grid") for r in rows})
+    taus = ", ".join(f"{t:g}" for t in sorted({r.get("event_tau", EVENT_TAU) for r in rows}))
     halvings = (f"dt {COARSE_DT} vs {FINE_DT} s" if not checks else
                 f"dt {COARSE_DT} vs {FINE_DT} s and {FINE_DT} vs "
                 f"{', '.join(f'{c:g}' for c in checks)} s")
@@ -208,13 +213,21 @@ def summary(rows: Sequence[dict[str, Any]]) -> str:
         f"{EFF_TOL}) in {len(conv)}, not in {len(rows) - len(conv)}"
         + (f" ({len(two) - len(conv)} of them agreed over the first halving and moved "
            "over the second)." if checks else "."),
-        f"Event engine at tau {EVENT_TAU} s (reaction {', '.join(reactions)}) against the "
+        f"Event engine at tau {taus} s (reaction {', '.join(reactions)}) against the "
         f"stepped engine at dt {FINE_DT} s, converged cases: {len(conv) - len(bad)} agree, "
         f"{len(bad)} differ.",
     ]
     if conv:
         lines.append(f"Largest differences: {max(r['d_sep'] for r in conv):.4f} mi in minimum "
                      f"separation, {max(r['d_eff'] for r in conv):.4f} in efficiency.")
+    checked = [agree(r["event"], r["check"]) for r in conv if r.get("check") is not None]
+    if checked:
+        lines.append(
+            f"Against the stepped engine at the check step instead (dt "
+            f"{', '.join(f'{c:g}' for c in checks)} s), converged cases: "
+            f"{sum(1 for g in checked if within(*g))} agree, "
+            f"{sum(1 for g in checked if not within(*g))} differ; largest differences "
+            f"{max(g[0] for g in checked):.4f} mi, {max(g[1] for g in checked):.4f}.")
     reused = sum(1 for r in rows if r.get("stepped_reused"))
     if reused:
         lines.append(f"The stepped answers of {reused} cases were taken from an earlier run "
@@ -230,7 +243,7 @@ def summary(rows: Sequence[dict[str, Any]]) -> str:
                       f"{r['d_eff']:.4f}"])
     lines += ["", markdown_table(
         ["aircraft", "seed", "rule", f"stepped dt {COARSE_DT:g}", f"stepped dt {FINE_DT:g}",
-         "stepped check dt", f"event tau {EVENT_TAU:g}", "converged", "agrees",
+         "stepped check dt", f"event tau {taus}", "converged", "agrees",
          "efficiency gap, event vs fine"], table)]
     return "\n".join(lines)
 
@@ -274,14 +287,18 @@ def main(argv: Sequence[str] | None = None) -> int:
                          "the stepped engine is unchanged) and fly only the event engine")
     ap.add_argument("--reaction", default="grid", choices=REACTIONS,
                     help="the event engine's reaction (Params.reaction; default grid)")
+    ap.add_argument("--event-tau", type=float, default=EVENT_TAU,
+                    help=f"the event engine's re-evaluation period tau, s (default "
+                         f"{EVENT_TAU:g})")
     ap.add_argument("--check-dt", type=float, default=CHECK_DT,
                     help=f"the second halving's step, s (default {CHECK_DT:g}; 0: two steps "
                          "only)")
     ns = ap.parse_args(argv)
     if (ns.encounters < 0 or ns.workers < 1 or ns.ladder < 0 or not ns.radius > 0
-            or not 0.0 <= ns.check_dt < FINE_DT):
+            or not 0.0 <= ns.check_dt < FINE_DT or not 0.0 < ns.event_tau <= 1.0):
         print("convergence: --encounters and --ladder must be >= 0, --workers >= 1, "
-              f"--radius > 0 and 0 <= --check-dt < {FINE_DT:g}", file=sys.stderr)
+              f"--radius > 0, 0 <= --check-dt < {FINE_DT:g} and 0 < --event-tau <= 1",
+              file=sys.stderr)
         return 2
     out_dir = Path(ns.out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -297,7 +314,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 2
         lent = read_json_lines(source)
     rows = run_cases(encounter_cases(ns.encounters, ns.first), ns.workers, ns.radius, store, done,
-                     lent, ns.check_dt, ns.reaction)
+                     lent, ns.check_dt, ns.reaction, ns.event_tau)
     report = summary(rows)
     if ns.ladder:
         table = ladder(encounter_cases(ns.ladder, ns.ladder_first), (0.04, 0.02, 0.01, 0.005),
