@@ -37,29 +37,39 @@ def navigate(own: Own, dest: Point, params: Params) -> Command:
     """
     err = wrap_angle(math.atan2(dest.y - own.y, dest.x - own.x) - own.psi)
     if abs(err) <= params.straight_tol:
-        return Command(0.0, math.inf, "straight")
+        return _command(0.0, math.inf, "straight")
     omega = own.omega_max
     if abs(err) < params.epsilon:
         return _tail(err, omega, params)
     plan = dubins_plan(own.x, own.y, own.psi, own.v, own.r_min, dest.x, dest.y,
                        params.epsilon, params.straight_tol)
     if plan.kind == "CC" and plan.first_arc > MIN_HOLD:
-        return Command(plan.sense * omega, plan.first_arc, "dubins")
+        return _command(plan.sense * omega, plan.first_arc, "dubins")
     if plan.kind == "CC":  # D already on C+: the second arc, re-asked after half a turn
-        return Command(-plan.sense * omega, math.pi / omega, "dubins")
+        return _command(-plan.sense * omega, math.pi / omega, "dubins")
     if params.epsilon > 0.0:
         if plan.handover <= MIN_HOLD:
             return _tail(err, omega, params)
-        return Command(plan.sense * omega, plan.handover, "dubins")
+        return _command(plan.sense * omega, plan.handover, "dubins")
     if plan.first_arc <= MIN_HOLD:
-        return Command(0.0, math.inf, "straight")
-    return Command(plan.sense * omega, plan.first_arc, "dubins")
+        return _command(0.0, math.inf, "straight")
+    return _command(plan.sense * omega, plan.first_arc, "dubins")
+
+
+@cython.cfunc  # compiled: a C function of this module (and plain Python otherwise)
+def _command(u: float, hold: float, mode: str) -> Command:
+    """Return Command(u, hold, mode), skipping its Python-level constructor.
+
+    The tuple is the one ``Command(u, hold, mode)`` builds, with the defaults of the
+    other fields; the law's constructor is a Python function, called at every decision.
+    """
+    return tuple.__new__(Command, (u, hold, mode, False, False, -1))
 
 
 @cython.ccall  # compiled: called at C level within this module
 def _tail(err: float, omega: float, params: Params) -> Command:
     u = max(-omega, min(omega, params.k_gain * err))
-    return Command(u, params.tau, "tail")
+    return _command(u, params.tau, "tail")
 
 
 def steer(own: Own, heading: float, params: Params) -> float:

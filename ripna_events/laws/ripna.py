@@ -137,8 +137,10 @@ def decide(own: Own, dest: Point, observations: Sequence[Observation],
     opts = cast(RipnaOptions, params.ripna)
     radius = own.r_min * math.exp(opts.lam * pred.zem / params.r_des)
     sense = turn_sense(own, obs, pred.los_rate, opts.rule)
-    return Command(sense * own.v / radius, params.tau, "avoid", avoiding=True,
-                   threat=obs.ident)
+    # Command(sense * own.v / radius, params.tau, "avoid", avoiding=True, threat=obs.ident),
+    # skipping its Python-level constructor, which would be called at every decision
+    return tuple.__new__(Command, (sense * own.v / radius, params.tau, "avoid", False, True,
+                                   obs.ident))
 
 
 SPEC = LawSpec("ripna", decide, "conflict", True, preempts, RipnaOptions)
