@@ -16,7 +16,8 @@ from pathlib import Path
 
 if "numpy" not in sys.modules:  # before numpy first loads (the line below imports it)
     # OpenBLAS, numpy's BLAS, starts a thread per core when it loads, and each spins for
-    # about 0.1 s before it sleeps: 0.13 CPU s per process on two cores, more with more.
+    # about 0.1 s before it sleeps: 0.11 CPU s per process here (benchmarks/bench_import.py
+    # on two cores), more with more cores.
     # The package calls no BLAS. A short spin keeps multithreaded BLAS for the caller's
     # own code; a value already set wins (docs/design.md, "Whole-process cost").
     os.environ.setdefault("OPENBLAS_THREAD_TIMEOUT", "4")

@@ -10,8 +10,11 @@ import pytest
 from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
-from ripna_events.geometry import Line, Segment, dubins, segment_from_state, wrap_angle
+from ripna_events.geometry import Line, Point, Segment, dubins, segment_from_state, wrap_angle
 from ripna_events.geometry.dubins import DubinsPlan, path_length, plan
+from ripna_events.laws.base import Command, Own
+from ripna_events.laws.navigation import navigate
+from ripna_events.params import Params
 from tests.common import R_MIN, V, canonical, sample_positions
 
 EPS = 0.05  # rad, the default handover error (Params().epsilon)
@@ -308,3 +311,19 @@ def test_canonical_flights_start_straight_at_their_destinations():
 def test_docstring_examples_run():
     """The module's doctests pass."""
     assert doctest.testmod(dubins, raise_on_error=False).failed == 0
+
+
+@settings(max_examples=60, deadline=None)
+@given(x=st.floats(-50.0, 50.0), y=st.floats(-50.0, 50.0), psi=st.floats(-math.pi, math.pi),
+       dx=st.floats(-50.0, 50.0), dy=st.floats(-50.0, 50.0),
+       epsilon=st.sampled_from([0.0, 0.05]))
+def test_navigation_commands_carry_the_default_fields(x, y, psi, dx, dy, epsilon):
+    """The navigation builds its Commands without their constructor; they equal the usual.
+
+    Only u, hold and mode are the navigation's; commit, avoiding and threat keep the
+    defaults of ``Command(u, hold, mode)``.
+    """
+    assume(math.hypot(dx - x, dy - y) > 1.0)
+    c = navigate(Own(0, 0.0, x, y, psi, V, R_MIN), Point(dx, dy), Params(epsilon=epsilon))
+    assert type(c) is Command
+    assert tuple(c) == tuple(Command(c.u, c.hold, c.mode))
