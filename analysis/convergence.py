@@ -204,9 +204,9 @@ def summary(rows: Sequence[dict[str, Any]]) -> str:
     checks = sorted({r["check_dt"] for r in rows if r.get("check") is not None})
     reactions = sorted({r.get("reaction", "grid") for r in rows})
     taus = ", ".join(f"{t:g}" for t in sorted({r.get("event_tau", EVENT_TAU) for r in rows}))
+    check_steps = ", ".join(f"{c:g}" for c in checks)
     halvings = (f"dt {COARSE_DT} vs {FINE_DT} s" if not checks else
-                f"dt {COARSE_DT} vs {FINE_DT} s and {FINE_DT} vs "
-                f"{', '.join(f'{c:g}' for c in checks)} s")
+                f"dt {COARSE_DT} vs {FINE_DT} s and {FINE_DT} vs {check_steps} s")
     lines = [
         f"{len(rows)} cases ({len(rows) // len(RULES)} encounters x {len(RULES)} rules); "
         f"stepped answer converged ({halvings}, within {SEP_TOL} mi and "
@@ -223,8 +223,8 @@ def summary(rows: Sequence[dict[str, Any]]) -> str:
     checked = [agree(r["event"], r["check"]) for r in conv if r.get("check") is not None]
     if checked:
         lines.append(
-            f"Against the stepped engine at the check step instead (dt "
-            f"{', '.join(f'{c:g}' for c in checks)} s), converged cases: "
+            f"Against the stepped engine at the check step instead (dt {check_steps} s), "
+            f"converged cases: "
             f"{sum(1 for g in checked if within(*g))} agree, "
             f"{sum(1 for g in checked if not within(*g))} differ; largest differences "
             f"{max(g[0] for g in checked):.4f} mi, {max(g[1] for g in checked):.4f}.")
