@@ -7,6 +7,7 @@ interpreter, and a law written in plain Python must fly exactly as a compiled on
 
 from __future__ import annotations
 
+import gc
 import importlib.util
 import json
 import os
@@ -18,10 +19,17 @@ from dataclasses import replace
 from pathlib import Path
 
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 import ripna_events
 from ripna_events import LawSpec, Params
 from ripna_events.core import COMPILED, compiled
+from ripna_events.engines.queue import Event
+from ripna_events.geometry.dubins import DubinsPlan
+from ripna_events.geometry.segments import Arc, Line, record
+from ripna_events.geometry.zem import Prediction
+from ripna_events.laws.base import Command, Observation, Own
 from ripna_events.runner import result_digest, run_one
 from ripna_events.scenario import ring_encounter
 
@@ -115,6 +123,39 @@ def test_a_plain_python_law_flies_exactly_as_the_compiled_one(rule: str) -> None
     assert replace(own, law="ripna", wall_s=0.0, cpu_s=0.0) == replace(
         shipped, wall_s=0.0, cpu_s=0.0)
     assert result_digest(replace(own, law="ripna")) == result_digest(shipped)
+
+
+# the NamedTuples that the hot path builds with record()
+RECORDS = (Line, Arc, Event, Own, Observation, Command, Prediction, DubinsPlan)
+FIELD_VALUES = st.one_of(st.floats(allow_nan=False), st.integers(), st.text(max_size=3),
+                         st.booleans())
+
+
+@given(st.sampled_from(RECORDS), st.data())
+def test_record_builds_what_tuple_new_builds(cls: type, data: st.DataObject) -> None:
+    """record(cls, values), compiled or not, is the NamedTuple tuple.__new__ builds.
+
+    The same class, fields and hash, and tracked by the garbage collector as every
+    tuple is when it is made.
+    """
+    values = tuple(data.draw(FIELD_VALUES) for _ in cls._fields)  # type: ignore[attr-defined]
+    made = record(cls, values)
+    expected = tuple.__new__(cls, values)
+    assert type(made) is cls
+    assert made == expected
+    assert hash(made) == hash(expected)
+    assert made._asdict() == expected._asdict()  # type: ignore[attr-defined]
+    assert gc.is_tracked(made)
+
+
+def test_record_holds_one_reference_to_each_value() -> None:
+    """A record holds one reference per field, and gives it back when it goes."""
+    value = object()
+    before = sys.getrefcount(value)
+    made = [record(Own, (value,) * 7) for _ in range(100)]
+    assert sys.getrefcount(value) == before + 700
+    del made
+    assert sys.getrefcount(value) == before
 
 
 def test_every_compiled_module_exists() -> None:

@@ -25,7 +25,7 @@ from ripna_events.laws.base import Command, LawSpec
 from ripna_events.metrics import Incident
 from ripna_events.params import Params
 from ripna_events.run import main
-from ripna_events.runner import run_many, summarize_runs
+from ripna_events.runner import run_many, run_one, summarize_runs
 from ripna_events.scenario import Flight, toward
 
 from .common import (
@@ -574,6 +574,22 @@ def test_commands_outside_the_limits_raise(command):
     """A law commanding |u| > omega_max or a hold that is not > 0 gives SimulationError."""
     with pytest.raises(SimulationError, match="constant"):
         fly([toward(0.0, 0.0, 50.0, 0.0)], _constant(command))
+
+
+@pytest.mark.parametrize("engine", ["event", "stepped"])
+@pytest.mark.parametrize(("returned", "message"), [
+    ((0.0, 1.0, "a plain tuple"), "not a Command"),
+    (None, "not a Command"),
+    (Command(0.0, 1.0, None), "mode = None"),  # type: ignore[arg-type]
+], ids=["plain tuple", "None", "mode None"])
+def test_a_law_that_returns_no_command_raises(returned, message, engine):
+    """A law must return a Command whose mode is a str; else SimulationError names the law.
+
+    In both engines, which share the check.
+    """
+    with pytest.raises(SimulationError, match=f"constant.*{message}"):
+        run_one(replace(Params(), dt=0.5), 0, law=_constant(returned), engine=engine,
+                flights=[toward(0.0, 0.0, 50.0, 0.0)])
 
 
 @pytest.mark.parametrize(("spawn", "hold"), [(10.0, 1e-12), (0.0, 1e-300)])

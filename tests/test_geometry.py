@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import doctest
+import functools
 import math
+from types import ModuleType
 
 import pytest
 from hypothesis import example, given, settings
@@ -25,6 +27,7 @@ from tests.common import (
     V,
     canonical,
     circle,
+    plain_module,
     segments,
     straight_segment,
 )
@@ -202,3 +205,44 @@ def test_circle_encounter_meets_at_the_centre():
 def test_docstring_examples_run():
     """The module's doctests pass."""
     assert doctest.testmod(segments_module, raise_on_error=False).failed == 0
+
+
+@given(any_segment)
+def test_a_track_holds_its_segments_fields(seg):
+    """A Track holds the segment's fields as C doubles.
+
+    x, y, angle are x0, y0, psi of a line and cx, cy, phase0 of an arc; r and sense are
+    0 on a line.
+    """
+    track = segments_module.Track(seg)
+    held = (track.arc, track.t0, track.x, track.y, track.angle, track.r, track.sense, track.v)
+    if isinstance(seg, Arc):
+        assert held == (True, seg.t0, seg.cx, seg.cy, seg.phase0, seg.r, float(seg.sense),
+                        seg.v)
+    else:
+        assert held == (False, seg.t0, seg.x0, seg.y0, seg.psi, 0.0, 0.0, seg.v)
+
+
+@given(any_segment, times)
+def test_a_track_poses_and_turns_bit_for_bit_as_its_segment(seg, t):
+    """From those fields a Track gives the segment's own pose and turn rate, bit for bit.
+
+    The engine reads poses from tracks. Compiled, pose() is a C method, so this checks
+    the plain module; test_core checks that compiled and plain runs agree.
+    """
+    plain = _plain_segments()
+    seg = (plain.Arc if isinstance(seg, Arc) else plain.Line)(*seg)  # its own classes
+    track = plain.Track(seg)
+    assert track.pose(t) == seg.pose(t)
+    assert track.turn_rate() == seg.turn_rate
+
+
+@functools.cache
+def _plain_segments() -> ModuleType:
+    return plain_module("ripna_events.geometry.segments")
+
+
+def test_a_track_of_anything_but_a_segment_is_a_type_error():
+    """Track() takes a Line or an Arc; anything else is named in a TypeError."""
+    with pytest.raises(TypeError, match="not a segment"):
+        segments_module.Track((0.0, 1.0, 2.0, 0.5, 0.1))

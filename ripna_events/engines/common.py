@@ -15,12 +15,19 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
+import cython
+
 from ..geometry.segments import Line, Point, Segment
 from ..laws.base import Command, LawSpec, Observation, Own
 from ..metrics import FlightRecord, Incident, Metrics, ideal_time, summarize
 from ..params import Params
 from ..scenario import Flight
 from ..sensing import noise_stream, observe
+
+if cython.compiled:
+    from cython.cimports.ripna_events.geometry.segments import record
+else:
+    from ..geometry.segments import record
 
 __all__ = [
     "NOT_PROCESSED", "PROGRESS_EVENTS", "PROGRESS_STEPS", "Chain", "Craft", "OpenIncident",
@@ -37,6 +44,7 @@ count is the events processed (event engine) or decisions taken (stepped engine)
 NOT_PROCESSED = ("stale", "repairs")  # event_counts entries that count no processed event
 PROGRESS_EVENTS = 4096  # the event engine reports progress once per this many events
 PROGRESS_STEPS = 200  # the stepped engine reports once per this many steps
+_NEVER_COMMITTED = -math.inf  # Craft.committed_until without a committed command
 
 
 class SimulationError(RuntimeError):
@@ -106,7 +114,7 @@ class Craft:
         self.seg: Segment = Line(t, flight.x, flight.y, flight.psi, self.v)
         self.seg_t0 = t
         self.rng = noise_stream(seed, ident) if params.noisy else None
-        self.committed_until = -math.inf  # a committed command (Command.commit) holds to here
+        self.committed_until = _NEVER_COMMITTED  # a committed command holds to here
 
 
 def aircraft_limits(flight: Flight, params: Params) -> tuple[float, float]:
@@ -132,19 +140,26 @@ def flight_record(ident: int, t: float, flight: Flight, v: float,
 
 def ask_law(law: LawSpec, own: Own, dest: Point, observations: Sequence[Observation],
             params: Params) -> Command:
-    """Return the law's command, checked: |u| within the aircraft's limit and hold > 0 s.
+    """Return the law's command, checked: a Command, with hold > 0 s and |u| in limits.
 
-    Raises SimulationError naming the law and the aircraft otherwise.
+    |u| must be within the aircraft's maximum turn rate. Raises SimulationError naming
+    the law (and the aircraft) otherwise.
     """
     cmd = law.decide(own, dest, observations, params)
+    if not isinstance(cmd, Command):
+        raise SimulationError(f"law {law.name!r} returned {cmd!r}, not a Command")
+    # its fields at once (compiled: read straight from the tuple)
+    u, hold, mode, _commit, _avoiding, _threat = cython.cast(tuple, cmd)
+    if not isinstance(mode, str):
+        raise SimulationError(f"law {law.name!r} returned mode = {mode!r} (must be a str)")
     omega = own.v / own.r_min
-    if not abs(cmd.u) <= omega * (1.0 + 1e-12):
+    if not abs(u) <= omega * (1.0 + 1e-12):
         raise SimulationError(
-            f"law {law.name!r} commanded u = {cmd.u!r} rad/s to aircraft "
+            f"law {law.name!r} commanded u = {u!r} rad/s to aircraft "
             f"{own.ident}, beyond its limit {omega!r}")
-    if not cmd.hold > 0.0:
+    if not hold > 0.0:
         raise SimulationError(
-            f"law {law.name!r} returned hold = {cmd.hold!r} s (must be > 0)")
+            f"law {law.name!r} returned hold = {hold!r} s (must be > 0)")
     return cmd
 
 
@@ -171,9 +186,9 @@ def decide(law: LawSpec, ac: Craft, t: float, x: float, y: float, psi: float,
     (:func:`ask_law`) and the observations it was decided on.
     """
     obs = observe(truth, params, ac.rng) if truth is not None else ()
-    own = tuple.__new__(Own, (ac.ident, t, x, y, psi, ac.v, ac.r_min))  # Own(...), faster
+    own = record(Own, (ac.ident, t, x, y, psi, ac.v, ac.r_min))  # Own(...), faster
     cmd = ask_law(law, own, ac.dest, obs, params)
-    ac.committed_until = t + cmd.hold if cmd.commit else -math.inf
+    ac.committed_until = t + cmd.hold if cmd.commit else _NEVER_COMMITTED
     return cmd, obs
 
 

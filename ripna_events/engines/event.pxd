@@ -44,7 +44,8 @@ cdef class EventEngine:
     cdef double _tick_after(self, double t)
     cdef double _tick_at_or_after(self, double t)
     cdef _Aircraft _enter(self, double t)
-    cdef _set_segment(self, _Aircraft ac, double t, object seg, double end, object cmd)
+    cdef _set_segment(self, _Aircraft ac, double t, object seg, double end, str mode,
+                      bint avoiding, long threat)
     cdef _chain_append(self, _Aircraft ac, double t)
     cdef _predict_arrival(self, _Aircraft ac, double t)
     cdef _predict_pair(self, _Pair pair, double t)

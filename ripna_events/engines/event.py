@@ -25,7 +25,7 @@ import numpy as np
 from ..geometry.roots import TOUCH
 from ..geometry.segments import Segment
 from ..laws import get_law
-from ..laws.base import Command, LawSpec, Observation, Own
+from ..laws.base import LawSpec, Observation, Own
 from ..metrics import FlightRecord, Incident
 from ..params import Params
 from ..scenario import Flight, Traffic
@@ -40,7 +40,7 @@ from .common import (
     record_arrival,
     record_spawn,
 )
-from .queue import KIND_NAMES, Event, Kind
+from .queue import KIND_NAMES, KINDS, Event, Kind
 
 if cython.compiled:
     from cython.cimports.ripna_events.engines.common import Craft, decide
@@ -56,13 +56,22 @@ if cython.compiled:
         law_view,
         tick_index,
     )
-    from cython.cimports.ripna_events.geometry.relative import Relative, motion, separation
-    from cython.cimports.ripna_events.geometry.segments import segment_from_state, track_of
+    from cython.cimports.ripna_events.geometry.relative import (
+        Relative,
+        motion,
+        motion_of,
+        separation,
+    )
+    from cython.cimports.ripna_events.geometry.segments import (
+        record,
+        segment_from_state,
+        track_of,
+    )
 else:
     from ..geometry.approach import _min_separation, arrival, crossings_of
     from ..geometry.conflict import LawView, _first_conflict, law_view, tick_index
-    from ..geometry.relative import Relative, motion, separation
-    from ..geometry.segments import segment_from_state, track_of
+    from ..geometry.relative import Relative, motion, motion_of, separation
+    from ..geometry.segments import record, segment_from_state, track_of
     from .common import Craft, decide
     from .queue import EventQueue
 
@@ -78,6 +87,7 @@ NEAR_OUT, NEAR_IN, SENSOR_OUT, SENSOR_IN = (Kind.NEAR_OUT, Kind.NEAR_IN, Kind.SE
                                             Kind.SENSOR_IN)
 ARRIVAL, SPAWN, CONFLICT, DECISION = Kind.ARRIVAL, Kind.SPAWN, Kind.CONFLICT, Kind.DECISION
 BROADPHASE, WINDOW_END = Kind.BROADPHASE, Kind.WINDOW_END
+_WINDOW_END = cython.declare(cython.long, Kind.WINDOW_END)  # as a C number
 LINE_HORIZON = 1.0e7  # s: how far ahead a line's arrival is searched
 REPAIR_TOL = 1e-6  # mi: a pair state further off than this from the geometry is repaired
 ZENO_WINDOW = 1e-6  # s: events this close to the first of a run count as one instant
@@ -199,34 +209,39 @@ class EventEngine:
             Kind.CONFLICT: self._conflict, Kind.DECISION: self._decision,
             Kind.BROADPHASE: self._broadphase,
         }
+        by_kind = [handlers[k] for k in KINDS[:_WINDOW_END]]  # WINDOW_END is the last kind
         end = NEVER
         popped = 0
+        t: float
+        kind: cython.long
         while self.q:
             e = self.q.pop()
-            if e.t > self.window_end:
+            # the event's time and kind at once (compiled: read straight from the tuple)
+            t, kind, _a, _b, _seq, _version = cython.cast(tuple, e)
+            if t > self.window_end:
                 break
-            if e.kind == WINDOW_END:
-                end = e.t
+            if kind == _WINDOW_END:
+                end = t
                 break
-            if e.t - same_t <= ZENO_WINDOW:
+            if t - same_t <= ZENO_WINDOW:
                 same_n += 1
                 if same_n > self.max_per_instant:
                     raise SimulationError(
-                        f"more than {self.p.max_events_per_instant} events at t = {e.t!r} s "
-                        f"(last: {KIND_NAMES[e.kind]} of {e.a},{e.b}): a Zeno loop")
+                        f"more than {self.p.max_events_per_instant} events at t = {t!r} s "
+                        f"(last: {KIND_NAMES[kind]} of {e.a},{e.b}): a Zeno loop")
             else:
-                same_t, same_n = e.t, 0
-            self.now = e.t
-            if handlers[e.kind](e):
-                self.counts[e.kind] += 1
+                same_t, same_n = t, 0
+            self.now = t
+            if by_kind[kind](e):
+                self.counts[kind] += 1
             else:
                 self.stale += 1
             popped += 1
             if self.progress is not None and popped % PROGRESS_EVENTS == 0:
-                self.progress(e.t, self.window_end if self.window_end < NEVER else None,
+                self.progress(t, self.window_end if self.window_end < NEVER else None,
                               popped - self.stale)
             if not self.air and self.traffic.finished():
-                end = e.t
+                end = t
                 break
         if end == NEVER:
             end = self.now
@@ -254,8 +269,7 @@ class EventEngine:
         """Return the true state of ``other`` at t, as a law observes it without noise."""
         x, y, psi = other.track.pose(t)
         # Observation(...) without the Python-level __new__ of a NamedTuple
-        return tuple.__new__(Observation,
-                             (other.ident, x, y, psi, other.v, other.track.turn_rate()))
+        return record(Observation, (other.ident, x, y, psi, other.v, other.track.turn_rate()))
 
     def _truth(self, ac: _Aircraft, t: float) -> list[Observation]:
         """Return the true states at t of the neighbours of ``ac`` (observed, noise aside)."""
@@ -265,16 +279,22 @@ class EventEngine:
         x, y, psi = ac.track.pose(t)
         truth = self._truth(ac, t) if self.uses_neighbours else None
         cmd, obs = decide(self.law, ac, t, x, y, psi, truth, self.p)
-        hold: float = cmd.hold
-        if obs and self.noisy and not cmd.commit:
+        u: float
+        hold: float
+        commit: bool
+        # the command's fields at once (decide checked it is a Command; compiled, they are
+        # read straight from the tuple)
+        u, hold, mode, commit, avoiding, threat = cython.cast(tuple, cmd)
+        if obs and self.noisy and not commit:
             hold = min(hold, self.tau)
         end = t + hold
-        if self.grid and hold == self.tau and not cmd.commit:
+        if self.grid and hold == self.tau and not commit:
             end = self._tick_after(t)  # periodic re-evaluation on the common grid
-        elif self.synchronous and end < NEVER and not cmd.commit:
+        elif self.synchronous and end < NEVER and not commit:
             end = self._tick_at_or_after(end)  # a Dubins switch or handover, on the grid
         ac.last_decision = t
-        self._set_segment(ac, t, segment_from_state(t, x, y, psi, ac.v, cmd.u), end, cmd)
+        self._set_segment(ac, t, segment_from_state(t, x, y, psi, ac.v, u), end, mode,
+                          avoiding, threat)
 
     def _tick_after(self, t: float) -> float:
         """Return the first tick t0 + k tau of the common re-evaluation grid after t (s)."""
@@ -291,18 +311,19 @@ class EventEngine:
         """
         return self.t0 + tick_index(self.t0, self.tau, t) * self.tau
 
-    def _set_segment(self, ac: _Aircraft, t: float, seg: Segment, end: float,
-                     cmd: Command) -> None:
+    def _set_segment(self, ac: _Aircraft, t: float, seg: Segment, end: float, mode: str,
+                     avoiding: cython.bint, threat: cython.long) -> None:
+        """Fly ``seg`` from t to ``end`` under the command's mode, avoiding and threat."""
         pair: _Pair
         for pair in ac.pairs.values():
             self._account(pair, t)
         if self.record:
             self._chain_append(ac, t)
-            self.modes.setdefault(ac.ident, []).append((t, cmd.mode, cmd.threat))
-        ac.seg, ac.seg_t0, ac.end, ac.mode = seg, t, end, cmd.mode
-        ac.avoiding, ac.threat = cmd.avoiding, cmd.threat
-        ac.motion = motion(seg)
+            self.modes.setdefault(ac.ident, []).append((t, mode, threat))
+        ac.seg, ac.seg_t0, ac.end, ac.mode = seg, t, end, mode
+        ac.avoiding, ac.threat = avoiding, threat
         ac.track = track_of(seg)
+        ac.motion = motion_of(ac.track)
         ac.version += 1
         if end < NEVER:
             self.q.push(end, DECISION, ac.ident, -1, ac.version)
@@ -482,11 +503,13 @@ class EventEngine:
 
     # ------------------------------------------------------------------ pair handlers
     def _pair_of(self, e: Event) -> _Pair | None:
-        a = self.air.get(e.a)
+        version: cython.long
+        _t, _kind, a_id, b_id, _seq, version = cython.cast(tuple, e)
+        a = self.air.get(a_id)
         if a is None:
             return None
-        pair = a.pairs.get(e.b)
-        if pair is None or pair.version != e.version:
+        pair = a.pairs.get(b_id)
+        if pair is None or pair.version != version:
             return None
         return pair
 
@@ -565,10 +588,13 @@ class EventEngine:
 
     # ------------------------------------------------------------------ aircraft handlers
     def _decision(self, e: Event) -> bool:
-        ac = self.air.get(e.a)
-        if ac is None or ac.version != e.version:
+        t: float
+        version: cython.long
+        t, _kind, a_id, _b, _seq, version = cython.cast(tuple, e)
+        ac = self.air.get(a_id)
+        if ac is None or ac.version != version:
             return False
-        self._decide(ac, e.t)
+        self._decide(ac, t)
         return True
 
     def _arrival(self, e: Event) -> bool:

@@ -19,6 +19,9 @@ import cython
 
 if cython.compiled:
     from cython.cimports.libc.stdlib import free, realloc
+    from cython.cimports.ripna_events.geometry.segments import record
+else:
+    from ..geometry.segments import record
 
 __all__ = ["KINDS", "KIND_NAMES", "Event", "EventQueue", "Kind"]
 
@@ -109,7 +112,7 @@ class EventQueue:
         """Schedule an event at time t (s) of ``kind`` for aircraft a (and b)."""
         self._seq += 1
         if not cython.compiled:
-            heapq.heappush(self._heap, tuple.__new__(
+            heapq.heappush(self._heap, record(
                 Event, (float(t), kind, a, b, self._seq, version)))  # Event(...), faster
             return
         if self._n == self._cap:
@@ -209,8 +212,8 @@ class EventQueue:
         self._b[i], self._sq[i], self._ver[i] = b, sq, ver
 
     def _event(self, i: cython.Py_ssize_t) -> Event:
-        return tuple.__new__(Event, (self._t[i], KINDS[self._kind[i]], self._a[i], self._b[i],
-                                     self._sq[i], self._ver[i]))
+        return record(Event, (self._t[i], KINDS[self._kind[i]], self._a[i], self._b[i],
+                              self._sq[i], self._ver[i]))
 
 
 @cython.cfunc

@@ -26,9 +26,9 @@ from cython.cimports.libc.math import acos, asin, atan2, cos, fmod, sin, sqrt
 from .segments import TWO_PI
 
 if cython.compiled:
-    from cython.cimports.ripna_events.geometry.segments import wrap_angle
+    from cython.cimports.ripna_events.geometry.segments import record, wrap_angle
 else:
-    from .segments import wrap_angle
+    from .segments import record, wrap_angle
 
 __all__ = ["INSIDE_TOL", "DubinsPlan", "path_length", "plan"]
 
@@ -58,7 +58,7 @@ class DubinsPlan(NamedTuple):
 def _plan(kind: str, sense: int, first_arc: float, handover: float,
           length: float) -> DubinsPlan:
     """DubinsPlan(...) without the Python-level __new__ of a NamedTuple."""
-    return tuple.__new__(DubinsPlan, (kind, sense, first_arc, handover, length))
+    return record(DubinsPlan, (kind, sense, first_arc, handover, length))
 
 
 @cython.cfunc

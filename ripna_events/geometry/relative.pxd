@@ -1,10 +1,13 @@
 # C declarations of relative.py, for the compiler and for the compiled modules that
 # cimport it (approach, conflict); see docs/design.md, "The compiled core".
 
+from ripna_events.geometry.segments cimport Track
+
 cdef double hypot(double x, double y)
 cdef double _distance(Motion ma, Motion mb, double t)
 cpdef double separation(Motion ma, Motion mb, double t)
 cpdef Motion motion(object seg)
+cdef Motion motion_of(Track track)
 
 
 cdef class Motion:

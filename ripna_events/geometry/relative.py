@@ -19,7 +19,12 @@ import math
 import cython
 from cython.cimports.libc.math import cos, sin, sqrt
 
-from .segments import Arc, Segment, wrap_angle
+from .segments import Segment, wrap_angle
+
+if cython.compiled:
+    from cython.cimports.ripna_events.geometry.segments import Track, track_of
+else:
+    from .segments import Track, track_of
 
 __all__ = ["PHASE_SLACK", "Motion", "Relative", "motion", "separation"]
 
@@ -90,17 +95,23 @@ def _new_motion(v: cython.double, acc: cython.double, jerk: cython.double,
 @cython.ccall
 def motion(seg: Segment) -> Motion:
     """Return the :class:`Motion` of one segment."""
-    v: cython.double
-    r: cython.double
-    sense: cython.double
-    if isinstance(seg, Arc):
-        v, r, sense = seg.v, seg.r, seg.sense
-        return _new_motion(v, v * v / r, v * v * v / (r * r), v ** 4 / r ** 3,
-                           seg.cx, seg.cy, 0.0, 0.0, seg.t0, r, seg.phase0, sense * v / r)
-    v = seg.v
-    psi: cython.double = seg.psi
-    return _new_motion(v, 0.0, 0.0, 0.0, seg.x0, seg.y0, v * cos(psi), v * sin(psi),
-                       seg.t0, 0.0, 0.0, 0.0)
+    return motion_of(track_of(seg))
+
+
+@cython.cfunc
+def motion_of(track: Track) -> Motion:
+    """Return the :class:`Motion` of the segment held by ``track``, from its fields.
+
+    A Track holds an arc's cx, cy, phase0 and a line's x0, y0, psi as x, y, angle.
+    """
+    v: cython.double = track.v
+    r: cython.double = track.r
+    if track.arc:
+        return _new_motion(v, v * v / r, v * v * v / (r * r), v ** 4 / r ** 3, track.x,
+                           track.y, 0.0, 0.0, track.t0, r, track.angle, track.sense * v / r)
+    psi: cython.double = track.angle
+    return _new_motion(v, 0.0, 0.0, 0.0, track.x, track.y, v * cos(psi), v * sin(psi),
+                       track.t0, 0.0, 0.0, 0.0)
 
 
 @cython.cfunc

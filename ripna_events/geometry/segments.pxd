@@ -1,6 +1,7 @@
 # C declarations of segments.py, for the compiled modules that cimport it; see
 # docs/design.md, "The compiled core".
 
+cpdef object record(object cls, tuple values)
 cpdef double wrap_angle(double a)
 cpdef segment_from_state(double t, double x, double y, double psi, double v, double u)
 cdef (double, double, double) line_pose(double t0, double x0, double y0, double psi,

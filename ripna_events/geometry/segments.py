@@ -11,20 +11,51 @@ backwards for ``t < t0``).
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import Any, NamedTuple, TypeVar
 
 import cython
 from cython.cimports.libc.math import cos, fmod, sin
 
+if cython.compiled:
+    from cython.cimports.cpython.ref import Py_INCREF
+    from cython.cimports.cpython.tuple import PyTuple_SET_ITEM
+    from cython.cimports.ripna_events.geometry._capi import tuple_alloc
+
 __all__ = [
     "TWO_PI", "Arc", "Kinematics", "Line", "Point", "Segment", "Track", "fixed_point",
-    "segment_from_state", "wrap_angle",
+    "record", "segment_from_state", "wrap_angle",
 ]
 
 TWO_PI = 2.0 * math.pi
 _PI = cython.declare(cython.double, math.pi)
 _TWO_PI = cython.declare(cython.double, 2.0 * math.pi)
 _HALF_PI = cython.declare(cython.double, math.pi / 2)
+_R = TypeVar("_R", bound=tuple[Any, ...])  # the NamedTuple class that record() builds
+
+
+@cython.ccall
+def record(cls: type[_R], values: tuple[Any, ...]) -> _R:
+    """Return ``tuple.__new__(cls, values)``, the NamedTuple ``cls(*values)``.
+
+    The hot path builds its NamedTuples (segments, events, observations, commands) this
+    way, without calling their Python-level constructors. Compiled, the instance is
+    allocated and filled directly, as CPython's own ``tuple.__new__`` does for a tuple
+    subclass without a ``__dict__``, skipping the lookup of ``__new__`` and the copy of
+    ``values`` that calling it costs.
+
+    >>> seg = record(Line, (0.0, 1.0, 2.0, 0.5, 0.1))
+    >>> seg == Line(0.0, 1.0, 2.0, 0.5, 0.1), type(seg) is Line
+    (True, True)
+    """
+    if not cython.compiled:
+        return tuple.__new__(cls, values)
+    made = tuple_alloc(cls, len(values))
+    i: cython.Py_ssize_t = 0
+    for item in values:
+        Py_INCREF(item)  # PyTuple_SET_ITEM takes over a reference
+        PyTuple_SET_ITEM(made, i, item)
+        i += 1
+    return made
 
 
 @cython.ccall
@@ -229,14 +260,14 @@ def segment_from_state(t: float, x: float, y: float, psi: float, v: float, u: fl
     >>> (seg.cx, seg.cy, seg.r, seg.sense)
     (0.0, 2.0, 2.0, 1)
     """
-    # tuple.__new__(Line, ...) is Line(...) without its Python-level __new__
+    # record(Line, ...) is Line(...) without its Python-level __new__
     if u == 0.0 or v == 0.0:
-        return tuple.__new__(Line, (t, x, y, psi, v))
+        return record(Line, (t, x, y, psi, v))
     sense: cython.int = 1 if u > 0.0 else -1
     r = v / abs(u)
     cx = x - sense * r * sin(psi)
     cy = y + sense * r * cos(psi)
-    return tuple.__new__(Arc, (t, cx, cy, r, sense, psi - sense * _HALF_PI, v))
+    return record(Arc, (t, cx, cy, r, sense, psi - sense * _HALF_PI, v))
 
 
 def fixed_point(x: float, y: float) -> Line:
@@ -278,15 +309,18 @@ class Track:
 
 @cython.cfunc
 def _fill(track: Track, seg: Line | Arc) -> cython.void:
-    track.t0, track.v = seg.t0, seg.v
+    # the fields unpacked in their order (compiled: read straight from the tuple)
     if isinstance(seg, Arc):
+        t0, cx, cy, r, sense, phase0, v = cython.cast(tuple, seg)
         track.arc = True
-        track.x, track.y, track.angle, track.r, track.sense = (seg.cx, seg.cy, seg.phase0,
-                                                               seg.r, float(seg.sense))
-    else:
+        track.x, track.y, track.angle, track.r, track.sense = cx, cy, phase0, r, float(sense)
+    elif isinstance(seg, Line):
+        t0, x0, y0, psi, v = cython.cast(tuple, seg)
         track.arc = False
-        track.x, track.y, track.angle, track.r, track.sense = (seg.x0, seg.y0, seg.psi,
-                                                               0.0, 0.0)
+        track.x, track.y, track.angle, track.r, track.sense = x0, y0, psi, 0.0, 0.0
+    else:
+        raise TypeError(f"not a segment (a Line or an Arc): {seg!r}")
+    track.t0, track.v = t0, v
 
 
 @cython.cfunc

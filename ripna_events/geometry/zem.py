@@ -27,6 +27,11 @@ from typing import NamedTuple
 import cython
 from cython.cimports.libc.math import cos, sin, sqrt
 
+if cython.compiled:
+    from cython.cimports.ripna_events.geometry.segments import record
+else:
+    from .segments import record
+
 __all__ = [
     "FLAT_W", "FLAT_ZEM", "W_FLOOR", "ZEM_MARGIN", "Prediction", "in_conflict", "predict",
     "relative_state",
@@ -52,12 +57,12 @@ def predict(rx: float, ry: float, wx: float, wy: float) -> Prediction:
     rr = rx * rx + ry * ry
     cross = rx * wy - ry * wx
     los = cross / rr if rr > 0.0 else 0.0
-    # tuple.__new__(Prediction, ...) is Prediction(...) without its Python-level __new__
+    # record(Prediction, ...) is Prediction(...) without its Python-level __new__
     if ww == 0.0:
-        return tuple.__new__(Prediction, (0.0, sqrt(rr), los))
+        return record(Prediction, (0.0, sqrt(rr), los))
     t_go = -(rx * wx + ry * wy) / ww
     # |r + w t_go| = |r x w| / |w|: exact and free of cancellation
-    return tuple.__new__(Prediction, (t_go, abs(cross) / sqrt(ww), los))
+    return record(Prediction, (t_go, abs(cross) / sqrt(ww), los))
 
 
 W_FLOOR = 1e-6  # mi/s: default floor of the relative speed of a conflict (Params.w_floor)

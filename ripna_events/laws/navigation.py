@@ -13,20 +13,30 @@ import math
 
 import cython
 
-from ..geometry.segments import Point, wrap_angle
+from ..geometry.segments import Point
 from ..params import Params
 from .base import Command, Own
 
-if cython.compiled:  # the same function, called at C level
+if cython.compiled:  # the same functions, called at C level
+    from cython.cimports.libc.math import atan2  # what math.atan2 calls, for finite numbers
     from cython.cimports.ripna_events.geometry.dubins import plan as dubins_plan
+    from cython.cimports.ripna_events.geometry.segments import record, wrap_angle
 else:
+    from math import atan2
+
     from ..geometry.dubins import plan as dubins_plan
+    from ..geometry.segments import record, wrap_angle
 
 __all__ = ["MIN_HOLD", "navigate", "steer"]
 
 MIN_HOLD = 1e-9  # s: a Dubins phase shorter than this is taken as already finished
 
 
+@cython.ccall  # compiled: called at C level by the laws compiled with it
+@cython.locals(x=cython.double, y=cython.double, psi=cython.double, v=cython.double,
+               r_min=cython.double, dest_x=cython.double, dest_y=cython.double,
+               epsilon=cython.double, straight_tol=cython.double, err=cython.double,
+               omega=cython.double, first_arc=cython.double, handover=cython.double)
 def navigate(own: Own, dest: Point, params: Params) -> Command:
     """Return the command that flies ``own`` to ``dest`` by the shortest free-heading path.
 
@@ -35,25 +45,29 @@ def navigate(own: Own, dest: Point, params: Params) -> Command:
     >>> c.u, c.mode
     (0.0, 'straight')
     """
-    err = wrap_angle(math.atan2(dest.y - own.y, dest.x - own.x) - own.psi)
-    if abs(err) <= params.straight_tol:
+    x, y, psi, v, r_min = own.x, own.y, own.psi, own.v, own.r_min
+    dest_x, dest_y = dest.x, dest.y
+    epsilon, straight_tol = params.epsilon, params.straight_tol
+    err = wrap_angle(atan2(dest_y - y, dest_x - x) - psi)
+    if abs(err) <= straight_tol:
         return _command(0.0, math.inf, "straight")
-    omega = own.omega_max
-    if abs(err) < params.epsilon:
+    omega = v / r_min  # own.omega_max, without calling the property
+    if abs(err) < epsilon:
         return _tail(err, omega, params)
-    plan = dubins_plan(own.x, own.y, own.psi, own.v, own.r_min, dest.x, dest.y,
-                       params.epsilon, params.straight_tol)
-    if plan.kind == "CC" and plan.first_arc > MIN_HOLD:
-        return _command(plan.sense * omega, plan.first_arc, "dubins")
-    if plan.kind == "CC":  # D already on C+: the second arc, re-asked after half a turn
-        return _command(-plan.sense * omega, math.pi / omega, "dubins")
-    if params.epsilon > 0.0:
-        if plan.handover <= MIN_HOLD:
+    # the DubinsPlan's fields at once (compiled: read straight from the tuple)
+    kind, sense, first_arc, handover, _length = cython.cast(tuple, dubins_plan(
+        x, y, psi, v, r_min, dest_x, dest_y, epsilon, straight_tol))
+    if kind == "CC" and first_arc > MIN_HOLD:
+        return _command(sense * omega, first_arc, "dubins")
+    if kind == "CC":  # D already on C+: the second arc, re-asked after half a turn
+        return _command(-sense * omega, math.pi / omega, "dubins")
+    if epsilon > 0.0:
+        if handover <= MIN_HOLD:
             return _tail(err, omega, params)
-        return _command(plan.sense * omega, plan.handover, "dubins")
-    if plan.first_arc <= MIN_HOLD:
+        return _command(sense * omega, handover, "dubins")
+    if first_arc <= MIN_HOLD:
         return _command(0.0, math.inf, "straight")
-    return _command(plan.sense * omega, plan.first_arc, "dubins")
+    return _command(sense * omega, first_arc, "dubins")
 
 
 @cython.cfunc  # compiled: a C function of this module (and plain Python otherwise)
@@ -63,7 +77,7 @@ def _command(u: float, hold: float, mode: str) -> Command:
     The tuple is the one ``Command(u, hold, mode)`` builds, with the defaults of the
     other fields; the law's constructor is a Python function, called at every decision.
     """
-    return tuple.__new__(Command, (u, hold, mode, False, False, -1))
+    return record(Command, (u, hold, mode, False, False, -1))
 
 
 @cython.ccall  # compiled: called at C level within this module

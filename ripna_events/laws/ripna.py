@@ -29,12 +29,18 @@ from ..geometry.segments import Point
 from ..geometry.zem import Prediction
 from ..params import LawOptions, Params, Range
 from .base import Command, LawSpec, Observation, Own
-from .navigation import navigate
 
 if cython.compiled:  # the same functions, called at C level
+    from cython.cimports.libc.math import exp  # what math.exp calls
+    from cython.cimports.ripna_events.geometry.segments import record
     from cython.cimports.ripna_events.geometry.zem import in_conflict, predict, relative_state
+    from cython.cimports.ripna_events.laws.navigation import navigate
 else:
+    from math import exp
+
+    from ..geometry.segments import record
     from ..geometry.zem import in_conflict, predict, relative_state
+    from .navigation import navigate
 
 __all__ = [
     "RULES", "SPEC", "RipnaOptions", "conflict", "decide", "preempts", "threat", "turn_sense",
@@ -64,26 +70,46 @@ def conflict(own: Own, obs: Observation, params: Params) -> Prediction | None:
     Conflict: t_go > 0 and ZEM < R_des (with the numerical edges of
     :func:`ripna_events.geometry.zem.in_conflict`).
     """
-    rx, ry, wx, wy = relative_state(own.x, own.y, own.psi, own.v, obs.x, obs.y, obs.psi,
-                                    obs.v)
-    if not in_conflict(rx, ry, wx, wy, params.r_des, params.w_floor, params.zem_margin):
+    return _conflict(own.x, own.y, own.psi, own.v, obs, params.r_des, params.w_floor,
+                     params.zem_margin)
+
+
+@cython.cfunc
+@cython.locals(x=cython.double, y=cython.double, psi=cython.double, v=cython.double,
+               r_des=cython.double, w_floor=cython.double, zem_margin=cython.double)
+def _conflict(x: float, y: float, psi: float, v: float, obs: Observation, r_des: float,
+              w_floor: float, zem_margin: float) -> Prediction | None:
+    """Return :func:`conflict` of ``obs`` with the own state (x, y, psi, v).
+
+    The own state and the predicate's parameters are given as numbers: compiled, C
+    doubles, read once per decision.
+    """
+    rx, ry, wx, wy = relative_state(x, y, psi, v, obs.x, obs.y, obs.psi, obs.v)
+    if not in_conflict(rx, ry, wx, wy, r_des, w_floor, zem_margin):
         return None
     return predict(rx, ry, wx, wy)
 
 
 @cython.ccall
+@cython.locals(x=cython.double, y=cython.double, psi=cython.double, v=cython.double,
+               r_des=cython.double, w_floor=cython.double, zem_margin=cython.double,
+               t_go=cython.double, best_t=cython.double, ident=cython.long,
+               best_id=cython.long)
 def threat(own: Own, observations: Sequence[Observation],
            params: Params) -> tuple[Observation, Prediction] | None:
     """Return the neighbour in conflict with least t_go (ties: lowest id), and its prediction."""
-    best: tuple[float, int] | None = None
+    x, y, psi, v = own.x, own.y, own.psi, own.v
+    r_des, w_floor, zem_margin = params.r_des, params.w_floor, params.zem_margin
     found: tuple[Observation, Prediction] | None = None
+    best_t, best_id = 0.0, 0
     for o in observations:
-        pred = conflict(own, o, params)
+        pred = _conflict(x, y, psi, v, o, r_des, w_floor, zem_margin)
         if pred is None:
             continue
-        key = (pred.t_go, o.ident)
-        if best is None or key < best:
-            best, found = key, (o, pred)
+        t_go, ident = pred.t_go, o.ident
+        # the least (t_go, ident), as tuples compare
+        if found is None or t_go < best_t or (t_go == best_t and ident < best_id):
+            best_t, best_id, found = t_go, ident, (o, pred)
     return found
 
 
@@ -135,12 +161,12 @@ def decide(own: Own, dest: Point, observations: Sequence[Observation],
         return navigate(own, dest, params)
     obs, pred = found
     opts = cast(RipnaOptions, params.ripna)
-    radius = own.r_min * math.exp(opts.lam * pred.zem / params.r_des)
+    radius = own.r_min * exp(opts.lam * pred.zem / params.r_des)
     sense = turn_sense(own, obs, pred.los_rate, opts.rule)
     # Command(sense * own.v / radius, params.tau, "avoid", avoiding=True, threat=obs.ident),
     # skipping its Python-level constructor, which would be called at every decision
-    return tuple.__new__(Command, (sense * own.v / radius, params.tau, "avoid", False, True,
-                                   obs.ident))
+    return record(Command, (sense * own.v / radius, params.tau, "avoid", False, True,
+                            obs.ident))
 
 
 SPEC = LawSpec("ripna", decide, "conflict", True, preempts, RipnaOptions)

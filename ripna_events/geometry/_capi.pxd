@@ -1,0 +1,11 @@
+# C-API declarations for the compiled core, where Cython's own lack them. There is no
+# _capi module: this file only declares (docs/design.md, "The compiled core").
+
+cdef extern from *:
+    """
+    /* a new instance of the tuple subclass cls with n empty items, allocated the way
+       tuple.__new__ allocates one: by cls's own tp_alloc */
+    #define ripna_tuple_alloc(cls, n) \
+        (((PyTypeObject *)(cls))->tp_alloc((PyTypeObject *)(cls), (n)))
+    """
+    object tuple_alloc "ripna_tuple_alloc"(object cls, Py_ssize_t n)

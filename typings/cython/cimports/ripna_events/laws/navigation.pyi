@@ -1,0 +1,1 @@
+from ripna_events.laws.navigation import navigate as navigate
