@@ -341,7 +341,7 @@ class EventEngine:
     # ------------------------------------------------------------------ predictions
     def _predict_arrival(self, ac: _Aircraft, t: float) -> None:
         hi = ac.end if ac.end < NEVER else t + LINE_HORIZON
-        ta = arrival(ac.track, ac.seg, ac.dest.x, ac.dest.y, self.capture, t, hi,
+        ta = arrival(ac.track, ac.seg, ac.dest_x, ac.dest_y, self.capture, t, hi,
                      self.root_tol)
         if ta is not None:
             self.q.push(ta, ARRIVAL, ac.ident, -1, ac.version)
@@ -505,10 +505,10 @@ class EventEngine:
     def _pair_of(self, e: Event) -> _Pair | None:
         version: cython.long
         _t, _kind, a_id, b_id, _seq, version = cython.cast(tuple, e)
-        a = self.air.get(a_id)
+        a: _Aircraft | None = self.air.get(a_id)
         if a is None:
             return None
-        pair = a.pairs.get(b_id)
+        pair: _Pair | None = a.pairs.get(b_id)
         if pair is None or pair.version != version:
             return None
         return pair
@@ -591,7 +591,7 @@ class EventEngine:
         t: float
         version: cython.long
         t, _kind, a_id, _b, _seq, version = cython.cast(tuple, e)
-        ac = self.air.get(a_id)
+        ac: _Aircraft | None = self.air.get(a_id)
         if ac is None or ac.version != version:
             return False
         self._decide(ac, t)

@@ -160,13 +160,27 @@ def decide(own: Own, dest: Point, observations: Sequence[Observation],
     if found is None:
         return navigate(own, dest, params)
     obs, pred = found
-    opts = cast(RipnaOptions, params.ripna)
-    radius = own.r_min * exp(opts.lam * pred.zem / params.r_des)
-    sense = turn_sense(own, obs, pred.los_rate, opts.rule)
+    _t_go, zem, los_rate = cython.cast(tuple, pred)  # the Prediction's fields at once
+    opts = _options(params)
+    radius = own.r_min * exp(opts.lam * zem / params.r_des)
+    sense = turn_sense(own, obs, los_rate, opts.rule)
     # Command(sense * own.v / radius, params.tau, "avoid", avoiding=True, threat=obs.ident),
     # skipping its Python-level constructor, which would be called at every decision
     return record(Command, (sense * own.v / radius, params.tau, "avoid", False, True,
                             obs.ident))
+
+
+@cython.cfunc
+def _options(params: Params) -> RipnaOptions:
+    """Return ``params.ripna``, looked up at C level.
+
+    The same block as the attribute, whose descriptor (``params._Block``) is a Python
+    function that a decision would otherwise call.
+    """
+    for law, block in params.law_options:
+        if law == "ripna" and isinstance(block, RipnaOptions):
+            return block
+    return cast(RipnaOptions, params.ripna)  # not there: the attribute's own error
 
 
 SPEC = LawSpec("ripna", decide, "conflict", True, preempts, RipnaOptions)
