@@ -3,7 +3,7 @@
 
 cdef class Craft:
     cdef public long ident
-    cdef public double v, r_min, dest_x, dest_y, committed_until
+    cdef public double v, r_min, committed_until
     cdef public object dest, seg, seg_t0, rng
 
 

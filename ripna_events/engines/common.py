@@ -105,14 +105,12 @@ class Craft:
     extends; plain, a class with these slots.
     """
 
-    __slots__ = ("ident", "v", "r_min", "dest", "dest_x", "dest_y", "seg", "seg_t0", "rng",
-                 "committed_until")
+    __slots__ = ("ident", "v", "r_min", "dest", "seg", "seg_t0", "rng", "committed_until")
 
     def __init__(self, ident: int, flight: Flight, t: float, params: Params, seed: int):
         self.ident = ident
         self.v, self.r_min = aircraft_limits(flight, params)
         self.dest = Point(flight.dest_x, flight.dest_y)
-        self.dest_x, self.dest_y = flight.dest_x, flight.dest_y  # compiled: C doubles
         self.seg: Segment = Line(t, flight.x, flight.y, flight.psi, self.v)
         self.seg_t0 = t
         self.rng = noise_stream(seed, ident) if params.noisy else None

@@ -341,8 +341,8 @@ class EventEngine:
     # ------------------------------------------------------------------ predictions
     def _predict_arrival(self, ac: _Aircraft, t: float) -> None:
         hi = ac.end if ac.end < NEVER else t + LINE_HORIZON
-        ta = arrival(ac.track, ac.seg, ac.dest_x, ac.dest_y, self.capture, t, hi,
-                     self.root_tol)
+        dest_x, dest_y = cython.cast(tuple, ac.dest)  # the Point's fields at once
+        ta = arrival(ac.track, ac.seg, dest_x, dest_y, self.capture, t, hi, self.root_tol)
         if ta is not None:
             self.q.push(ta, ARRIVAL, ac.ident, -1, ac.version)
 
