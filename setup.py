@@ -46,13 +46,20 @@ FLAGS = [] if sys.platform == "win32" else ["-O1", "-g0", "-ffp-contract=off"]
 
 
 class OptionalBuildExt(build_ext):
-    """build_ext that compiles in parallel and falls back to plain Python on failure."""
+    """build_ext that compiles in parallel and falls back to plain Python on failure.
+
+    All or none: the compiled modules call each other, and the shared utility module, at
+    C level, so one module that fails to compile leaves the whole core plain Python.
+    """
+
+    failed: list[str]
 
     def finalize_options(self) -> None:
         """Compile on every core unless told how many jobs to run."""
         super().finalize_options()
         if self.parallel is None:
             self.parallel = os.cpu_count() or 1
+        self.failed = []
 
     def run(self) -> None:
         """Build the extensions; without a compiler, warn and leave plain Python."""
@@ -62,11 +69,26 @@ class OptionalBuildExt(build_ext):
             self.warn(f"compiled core not built ({exc}); the package runs as plain Python")
 
     def build_extension(self, ext: Extension) -> None:
-        """Build one extension; if it fails, warn and leave that module plain Python."""
+        """Build one extension; if it fails, warn and note it."""
         try:
             super().build_extension(ext)
-        except Exception as exc:  # this module stays plain Python
-            self.warn(f"{ext.name} not compiled ({exc}); it runs as plain Python")
+        except Exception as exc:
+            self.warn(f"{ext.name} not compiled ({exc})")
+            self.failed.append(ext.name)
+
+    def build_extensions(self) -> None:
+        """Build every extension; if any failed, remove the others' builds too."""
+        super().build_extensions()
+        if self.failed:
+            for ext in self.extensions:
+                Path(self.get_ext_fullpath(ext.name)).unlink(missing_ok=True)
+            self.warn(f"compiled core not built ({', '.join(self.failed)} failed); "
+                      "the package runs as plain Python")
+
+    def copy_extensions_to_source(self) -> None:
+        """Copy the built core next to its sources (editable installs), if it was built."""
+        if not self.failed:
+            super().copy_extensions_to_source()
 
 
 def extensions() -> list[Extension]:
@@ -81,11 +103,19 @@ def extensions() -> list[Extension]:
                for name in CORE.COMPILED]
     typed = [ext for ext in modules if ext.name not in CORE.UNTYPED]
     untyped = [ext for ext in modules if ext.name in CORE.UNTYPED]
-    jobs = os.cpu_count() or 1
-    return (cythonize(typed, language_level=3, quiet=True, nthreads=jobs,
-                      compiler_directives={"infer_types": True})
-            + cythonize(untyped, language_level=3, quiet=True, nthreads=jobs,
-                        compiler_directives={"annotation_typing": False}))
+    # Cython's utility code (argument parsing, type checks, ...) compiled once, in this
+    # module, instead of once in every module
+    shared = Extension(CORE.SHARED, [CORE.SHARED.replace(".", "/") + ".c"],
+                       extra_compile_args=FLAGS)
+    # no pickling support for the core's cdef classes: the engine's state never crosses
+    # processes (a run's inputs and results do, and they are plain Python)
+    options = {"language_level": 3, "quiet": True, "nthreads": os.cpu_count() or 1,
+               "shared_utility_qualified_name": CORE.SHARED}
+    return (cythonize([*typed, shared], **options,
+                      compiler_directives={"infer_types": True, "auto_pickle": False})
+            + cythonize(untyped, **options,
+                        compiler_directives={"annotation_typing": False,
+                                             "auto_pickle": False}))
 
 
 setup(ext_modules=extensions(), cmdclass={"build_ext": OptionalBuildExt})
