@@ -124,4 +124,5 @@ def use_fresh_sources(root: Path) -> None:
                   "`python setup.py build_ext --inplace`.", stacklevel=2)
 
 
-use_fresh_sources(Path(__file__).parent)  # on import: before any compiled module loads
+if __name__ == "ripna_events.core":  # not when setup.py reads COMPILED from this file
+    use_fresh_sources(Path(__file__).parent)  # on import: before any compiled module loads

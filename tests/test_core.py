@@ -10,8 +10,11 @@ from __future__ import annotations
 import gc
 import importlib.util
 import json
+import math
 import os
+import random
 import shutil
+import struct
 import subprocess
 import sys
 import time
@@ -27,6 +30,7 @@ from ripna_events import LawSpec, Params
 from ripna_events.core import COMPILED, compiled
 from ripna_events.engines.queue import Event
 from ripna_events.geometry.dubins import DubinsPlan
+from ripna_events.geometry.relative import hypot
 from ripna_events.geometry.segments import Arc, Line, record
 from ripna_events.geometry.zem import Prediction
 from ripna_events.laws.base import Command, Observation, Own
@@ -210,3 +214,37 @@ def test_stale_modules_compares_source_and_compiled_times(tmp_path: Path) -> Non
             os.utime(so, (built_time, built_time))
     assert stale_modules(tmp_path) == {
         "ripna_events.geometry.roots": tmp_path / "geometry" / "roots.py"}
+
+
+def _bits(x: float) -> bytes:
+    return struct.pack("<d", x)
+
+
+def _needs_compiled_hypot() -> None:
+    if not compiled()["ripna_events.geometry.relative"]:
+        pytest.skip("plain Python: relative.hypot is math.hypot itself")
+
+
+@given(st.floats(), st.floats())
+def test_the_compiled_hypot_is_math_hypot_bit_for_bit(x: float, y: float) -> None:
+    """Compiled, relative.hypot computes math.hypot's bits without calling it.
+
+    Any doubles: NaN, infinities, zeros of either sign and subnormals included.
+    """
+    _needs_compiled_hypot()
+    assert _bits(hypot(x, y)) == _bits(math.hypot(x, y))
+
+
+def test_the_compiled_hypot_is_math_hypot_on_random_doubles() -> None:
+    """The same, on 100,000 pairs of random bit patterns and 100,000 of random miles."""
+    _needs_compiled_hypot()
+    rng = random.Random(7)
+    words = struct.unpack("<200000d", rng.randbytes(8 * 200000))
+    miles = [rng.uniform(-100.0, 100.0) for _ in range(200000)]
+    edges = [0.0, -0.0, 5e-324, 1e-310, 2.2250738585072014e-308, 1.0, 3.0, 4.0,
+             1.7976931348623157e308, math.inf, -math.inf, math.nan]
+    pairs = [*zip(words[::2], words[1::2], strict=True),
+             *zip(miles[::2], miles[1::2], strict=True),
+             *((a, b) for a in edges for b in edges)]
+    wrong = [(x, y) for x, y in pairs if _bits(hypot(x, y)) != _bits(math.hypot(x, y))]
+    assert wrong == []

@@ -26,14 +26,15 @@ from cython.cimports.libc.math import acos, asin, atan2, cos, fmod, sin, sqrt
 from .segments import TWO_PI
 
 if cython.compiled:
+    from cython.cimports.ripna_events.geometry.relative import hypot
     from cython.cimports.ripna_events.geometry.segments import record, wrap_angle
 else:
+    from .relative import hypot
     from .segments import record, wrap_angle
 
 __all__ = ["INSIDE_TOL", "DubinsPlan", "path_length", "plan"]
 
 _HALF_PI = cython.declare(cython.double, math.pi / 2)
-_hypot = cython.declare(object, math.hypot)  # CPython's, as the plain module computes it
 
 INSIDE_TOL = 1e-9  # relative: D counts as strictly inside C+ when rho < r (1 - INSIDE_TOL)
 
@@ -76,7 +77,7 @@ def _advance(sense: cython.int, start: float, target: float) -> float:
 def _phase_for_error(sense: cython.int, cx: float, cy: float, r: float, dx: float, dy: float,
                      eps: float) -> float:
     """Phase on circle (cx, cy, r) turning with ``sense`` where the heading error is eps."""
-    rho = _hypot(dx - cx, dy - cy)
+    rho = hypot(dx - cx, dy - cy)
     beta = atan2(dy - cy, dx - cx)
     ratio = min(1.0, r * cos(eps) / rho) if rho > 0.0 else 1.0
     gamma = -sense * asin(ratio)
@@ -95,14 +96,14 @@ def plan(x: float, y: float, psi: float, v: float, r: float, dx: float, dy: floa
     ('CS', -1, 10.626409)
     """
     ex, ey = dx - x, dy - y
-    dist = _hypot(ex, ey)
+    dist = hypot(ex, ey)
     err = wrap_angle(atan2(ey, ex) - psi)
     if abs(err) <= straight_tol or dist == 0.0:
         return _plan("S", 0, 0.0, 0.0, dist)
     s: cython.int = 1 if err > 0.0 else -1
     nx, ny = -s * sin(psi), s * cos(psi)  # unit normal toward the D side
     cpx, cpy = x + r * nx, y + r * ny
-    rho_p = _hypot(dx - cpx, dy - cpy)
+    rho_p = hypot(dx - cpx, dy - cpy)
     phase0_p = atan2(y - cpy, x - cpx)
     speed_scale = r / v
     if rho_p >= r * (1.0 - INSIDE_TOL):
@@ -116,7 +117,7 @@ def plan(x: float, y: float, psi: float, v: float, r: float, dx: float, dy: floa
         return _plan("CS", s, tangent * speed_scale, handover, length)
     # D strictly inside C+: first along C- (sense -s)
     cmx, cmy = x - r * nx, y - r * ny
-    rho_m = _hypot(dx - cmx, dy - cmy)
+    rho_m = hypot(dx - cmx, dy - cmy)
     beta_m = atan2(dy - cmy, dx - cmx)
     kappa = min(1.0, (rho_m * rho_m + 3.0 * r * r) / (4.0 * r * rho_m))
     half = acos(kappa)

@@ -3,7 +3,7 @@
 
 from ripna_events.geometry.segments cimport Track
 
-cdef double hypot(double x, double y)
+cpdef double hypot(double x, double y)
 cdef double _distance(Motion ma, Motion mb, double t)
 cpdef double separation(Motion ma, Motion mb, double t)
 cpdef Motion motion(object seg)

@@ -29,16 +29,96 @@ else:
 __all__ = ["PHASE_SLACK", "Motion", "Relative", "motion", "separation"]
 
 PHASE_SLACK = 1e-12  # rad: allowance for rounding in a phase difference
+_SPLIT = cython.declare(cython.double, 134217729.0)  # 2**27 + 1: splits a double in two
 _py_hypot = math.hypot
+
+if cython.compiled:
+    from cython.cimports.libc.math import NAN, fabs, ilogb, isinf, isnan, ldexp
+
+
+@cython.ccall
+def hypot(x: cython.double, y: cython.double) -> cython.double:
+    """Return math.hypot(x, y), bit for bit, and not the C library's hypot.
+
+    That way the compiled and the plain module give the same bits. Plain, this is
+    math.hypot itself; compiled, it is :func:`_exact_hypot`, CPython's own algorithm,
+    without a call into the interpreter.
+    """
+    return _exact_hypot(x, y) if cython.compiled else _py_hypot(x, y)
 
 
 @cython.cfunc
-def hypot(x: cython.double, y: cython.double) -> cython.double:
-    """Return math.hypot(x, y) by CPython's own algorithm, not the C library's.
+@cython.cdivision(True)  # its divisors are positive
+@cython.exceptval(check=False)  # it raises nothing
+def _exact_hypot(x: cython.double, y: cython.double) -> cython.double:
+    """Return sqrt(x**2 + y**2) within one rounding, as CPython's math.hypot computes it.
 
-    That way the compiled and the plain module give the same bits.
+    The larger magnitude m is scaled by the power of two that puts it in [0.5, 1); each
+    coordinate is split into halves whose products are exact (Veltkamp), and the squares
+    are summed onto 1.0 with the rounding error of each addition kept (Neumaier). One
+    Newton step on the square root, with the same exact arithmetic, corrects it.
+    CPython 3.11 to 3.13 give the same bits (tests/test_geometry.py checks this one
+    against the running interpreter's math.hypot). Compiled only: it needs C's ilogb.
     """
-    return _py_hypot(x, y)
+    ax: cython.double = fabs(x)
+    ay: cython.double = fabs(y)
+    big: cython.double = 0.0  # the larger magnitude that is not a NaN
+    if ax > big:
+        big = ax
+    if ay > big:
+        big = ay
+    if isinf(big):
+        return big
+    if isnan(ax) or isnan(ay):
+        return NAN
+    if big == 0.0:
+        return big
+    exponent: cython.int = ilogb(big) + 1  # big = f * 2**exponent, 0.5 <= f < 1
+    csum: cython.double = 1.0
+    frac1: cython.double = 0.0
+    if exponent < -1023:  # 2**-exponent would overflow: divide by big instead
+        for v in (ax, ay):
+            v = v / big
+            v = v * v
+            old = csum
+            csum += v
+            frac1 += (old - csum) + v
+        return big * sqrt(csum - 1.0 + frac1)
+    scale: cython.double = ldexp(1.0, -exponent)
+    frac2: cython.double = 0.0
+    frac3: cython.double = 0.0
+    for v in (ax, ay):
+        v *= scale
+        t = v * _SPLIT
+        hi = t - (t - v)
+        lo = v - hi
+        sq = hi * hi
+        old = csum
+        csum += sq
+        frac1 += (old - csum) + sq
+        cross = 2.0 * hi * lo
+        old = csum
+        csum += cross
+        frac2 += (old - csum) + cross
+        frac3 += lo * lo
+    h: cython.double = sqrt(csum - 1.0 + (frac1 + frac2 + frac3))
+    t = h * _SPLIT  # h squared exactly, subtracted from the sum: the residual
+    hi = t - (t - h)
+    lo = h - hi
+    sq = -hi * hi
+    old = csum
+    csum += sq
+    frac1 += (old - csum) + sq
+    cross = -2.0 * hi * lo
+    old = csum
+    csum += cross
+    frac2 += (old - csum) + cross
+    sq = -lo * lo
+    old = csum
+    csum += sq
+    frac3 += (old - csum) + sq
+    residual: cython.double = csum - 1.0 + (frac1 + frac2 + frac3)
+    return (h + residual / (2.0 * h)) / scale
 
 
 @cython.final
