@@ -26,7 +26,7 @@ if cython.compiled:
 else:
     from .segments import Track, track_of
 
-__all__ = ["PHASE_SLACK", "Motion", "Relative", "motion", "separation"]
+__all__ = ["PHASE_SLACK", "Motion", "Relative", "hypot", "motion", "separation"]
 
 PHASE_SLACK = 1e-12  # rad: allowance for rounding in a phase difference
 _SPLIT = cython.declare(cython.double, 134217729.0)  # 2**27 + 1: splits a double in two
