@@ -55,10 +55,10 @@ def _exact_hypot(x: cython.double, y: cython.double) -> cython.double:
 
     The larger magnitude m is scaled by the power of two that puts it in [0.5, 1); each
     coordinate is split into halves whose products are exact (Veltkamp), and the squares
-    are summed onto 1.0 with the rounding error of each addition kept (Neumaier). One
-    Newton step on the square root, with the same exact arithmetic, corrects it.
-    CPython 3.11 to 3.13 give the same bits (tests/test_geometry.py checks this one
-    against the running interpreter's math.hypot). Compiled only: it needs C's ilogb.
+    are summed onto 1.0 with the rounding error of each addition kept. One Newton step on
+    the square root, with the same exact arithmetic, corrects it. tests/test_core.py
+    checks the bits against the running interpreter's math.hypot. Compiled only: it
+    needs C's ilogb.
     """
     ax: cython.double = fabs(x)
     ay: cython.double = fabs(y)
