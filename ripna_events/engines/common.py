@@ -25,9 +25,9 @@ from ..scenario import Flight
 from ..sensing import noise_stream, observe
 
 if cython.compiled:
-    from cython.cimports.ripna_events.geometry.segments import record
+    from cython.cimports.ripna_events.geometry.segments import fields, record
 else:
-    from ..geometry.segments import record
+    from ..geometry.segments import fields, record
 
 __all__ = [
     "NOT_PROCESSED", "PROGRESS_EVENTS", "PROGRESS_STEPS", "Chain", "Craft", "OpenIncident",
@@ -145,14 +145,15 @@ def ask_law(law: LawSpec, own: Own, dest: Point, observations: Sequence[Observat
     |u| must be within the aircraft's maximum turn rate. Raises SimulationError naming
     the law (and the aircraft) otherwise.
     """
-    cmd = law.decide(own, dest, observations, params)
+    cmd = fields(law)[1](own, dest, observations, params)  # law.decide(...), read at C level
     if not isinstance(cmd, Command):
         raise SimulationError(f"law {law.name!r} returned {cmd!r}, not a Command")
     # its fields at once (compiled: read straight from the tuple)
     u, hold, mode, _commit, _avoiding, _threat = cython.cast(tuple, cmd)
     if not isinstance(mode, str):
         raise SimulationError(f"law {law.name!r} returned mode = {mode!r} (must be a str)")
-    omega = own.v / own.r_min
+    _ident, _t, _x, _y, _psi, v, r_min = fields(own)
+    omega = v / r_min
     if not abs(u) <= omega * (1.0 + 1e-12):
         raise SimulationError(
             f"law {law.name!r} commanded u = {u!r} rad/s to aircraft "
@@ -188,7 +189,8 @@ def decide(law: LawSpec, ac: Craft, t: float, x: float, y: float, psi: float,
     obs = observe(truth, params, ac.rng) if truth is not None else ()
     own = record(Own, (ac.ident, t, x, y, psi, ac.v, ac.r_min))  # Own(...), faster
     cmd = ask_law(law, own, ac.dest, obs, params)
-    ac.committed_until = t + cmd.hold if cmd.commit else _NEVER_COMMITTED
+    _u, hold, _mode, commit, _avoiding, _threat = cython.cast(tuple, cmd)  # checked
+    ac.committed_until = t + hold if commit else _NEVER_COMMITTED
     return cmd, obs
 
 

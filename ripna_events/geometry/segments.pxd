@@ -2,6 +2,7 @@
 # docs/design.md, "The compiled core".
 
 cpdef object record(object cls, tuple values)
+cpdef tuple fields(object value)
 cpdef double wrap_angle(double a)
 cpdef segment_from_state(double t, double x, double y, double psi, double v, double u)
 cdef (double, double, double) line_pose(double t0, double x0, double y0, double psi,

@@ -22,8 +22,8 @@ if cython.compiled:
     from cython.cimports.ripna_events.geometry._capi import tuple_alloc
 
 __all__ = [
-    "TWO_PI", "Arc", "Kinematics", "Line", "Point", "Segment", "Track", "fixed_point",
-    "record", "segment_from_state", "wrap_angle",
+    "TWO_PI", "Arc", "Kinematics", "Line", "Point", "Segment", "Track", "fields",
+    "fixed_point", "record", "segment_from_state", "wrap_angle",
 ]
 
 TWO_PI = 2.0 * math.pi
@@ -56,6 +56,26 @@ def record(cls: type[_R], values: tuple[Any, ...]) -> _R:
         PyTuple_SET_ITEM(made, i, item)
         i += 1
     return made
+
+
+@cython.ccall
+def fields(value: object) -> tuple[Any, ...]:
+    """Return the NamedTuple ``value`` as the tuple of its fields; TypeError if it is none.
+
+    The hot path unpacks the states a law is given (Own, Observation, Point, LawSpec)
+    this way: compiled, the fields are then taken from the tuple at C level instead of
+    read one by one as attributes.
+
+    >>> x, y = fields(Point(1.0, 2.0))
+    >>> x, y
+    (1.0, 2.0)
+    >>> fields(object())
+    Traceback (most recent call last):
+    TypeError: expected a NamedTuple, got object
+    """
+    if not isinstance(value, tuple):
+        raise TypeError(f"expected a NamedTuple, got {type(value).__name__}")
+    return cython.cast(tuple, value)  # the value itself, typed as a tuple
 
 
 @cython.ccall

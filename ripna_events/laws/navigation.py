@@ -20,12 +20,12 @@ from .base import Command, Own
 if cython.compiled:  # the same functions, called at C level
     from cython.cimports.libc.math import atan2  # what math.atan2 calls, for finite numbers
     from cython.cimports.ripna_events.geometry.dubins import plan as dubins_plan
-    from cython.cimports.ripna_events.geometry.segments import record, wrap_angle
+    from cython.cimports.ripna_events.geometry.segments import fields, record, wrap_angle
 else:
     from math import atan2
 
     from ..geometry.dubins import plan as dubins_plan
-    from ..geometry.segments import record, wrap_angle
+    from ..geometry.segments import fields, record, wrap_angle
 
 __all__ = ["MIN_HOLD", "navigate", "steer"]
 
@@ -45,8 +45,8 @@ def navigate(own: Own, dest: Point, params: Params) -> Command:
     >>> c.u, c.mode
     (0.0, 'straight')
     """
-    x, y, psi, v, r_min = own.x, own.y, own.psi, own.v, own.r_min
-    dest_x, dest_y = dest.x, dest.y
+    _ident, _t, x, y, psi, v, r_min = fields(own)  # compiled: read at C level
+    dest_x, dest_y = fields(dest)
     epsilon, straight_tol = params.epsilon, params.straight_tol
     err = wrap_angle(atan2(dest_y - y, dest_x - x) - psi)
     if abs(err) <= straight_tol:

@@ -32,13 +32,13 @@ from .base import Command, LawSpec, Observation, Own
 
 if cython.compiled:  # the same functions, called at C level
     from cython.cimports.libc.math import exp  # what math.exp calls
-    from cython.cimports.ripna_events.geometry.segments import record
+    from cython.cimports.ripna_events.geometry.segments import fields, record
     from cython.cimports.ripna_events.geometry.zem import in_conflict, predict, relative_state
     from cython.cimports.ripna_events.laws.navigation import navigate
 else:
     from math import exp
 
-    from ..geometry.segments import record
+    from ..geometry.segments import fields, record
     from ..geometry.zem import in_conflict, predict, relative_state
     from .navigation import navigate
 
@@ -84,7 +84,8 @@ def _conflict(x: float, y: float, psi: float, v: float, obs: Observation, r_des:
     The own state and the predicate's parameters are given as numbers: compiled, C
     doubles, read once per decision.
     """
-    rx, ry, wx, wy = relative_state(x, y, psi, v, obs.x, obs.y, obs.psi, obs.v)
+    _ident, ox, oy, opsi, ov, _u = fields(obs)  # compiled: read at C level
+    rx, ry, wx, wy = relative_state(x, y, psi, v, ox, oy, opsi, ov)
     if not in_conflict(rx, ry, wx, wy, r_des, w_floor, zem_margin):
         return None
     return predict(rx, ry, wx, wy)
@@ -98,7 +99,7 @@ def _conflict(x: float, y: float, psi: float, v: float, obs: Observation, r_des:
 def threat(own: Own, observations: Sequence[Observation],
            params: Params) -> tuple[Observation, Prediction] | None:
     """Return the neighbour in conflict with least t_go (ties: lowest id), and its prediction."""
-    x, y, psi, v = own.x, own.y, own.psi, own.v
+    _ident, _t, x, y, psi, v, _r_min = fields(own)  # compiled: read at C level
     r_des, w_floor, zem_margin = params.r_des, params.w_floor, params.zem_margin
     found: tuple[Observation, Prediction] | None = None
     best_t, best_id = 0.0, 0
@@ -106,7 +107,7 @@ def threat(own: Own, observations: Sequence[Observation],
         pred = _conflict(x, y, psi, v, o, r_des, w_floor, zem_margin)
         if pred is None:
             continue
-        t_go, ident = pred.t_go, o.ident
+        t_go, ident = cython.cast(tuple, pred)[0], fields(o)[0]  # pred.t_go, o.ident
         # the least (t_go, ident), as tuples compare
         if found is None or t_go < best_t or (t_go == best_t and ident < best_id):
             best_t, best_id, found = t_go, ident, (o, pred)
@@ -161,13 +162,14 @@ def decide(own: Own, dest: Point, observations: Sequence[Observation],
         return navigate(own, dest, params)
     obs, pred = found
     _t_go, zem, los_rate = cython.cast(tuple, pred)  # the Prediction's fields at once
+    _ident, _t, _x, _y, _psi, v, r_min = fields(own)  # and the Own's
     opts = _options(params)
-    radius = own.r_min * exp(opts.lam * zem / params.r_des)
+    radius = r_min * exp(opts.lam * zem / params.r_des)
     sense = turn_sense(own, obs, los_rate, opts.rule)
     # Command(sense * own.v / radius, params.tau, "avoid", avoiding=True, threat=obs.ident),
     # skipping its Python-level constructor, which would be called at every decision
-    return record(Command, (sense * own.v / radius, params.tau, "avoid", False, True,
-                            obs.ident))
+    return record(Command, (sense * v / radius, params.tau, "avoid", False, True,
+                            fields(obs)[0]))
 
 
 @cython.cfunc
