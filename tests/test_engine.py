@@ -18,7 +18,9 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from ripna_events.engines import EventEngine, RunResult, SimulationError, simulate
+from ripna_events.engines import event as event_module
 from ripna_events.engines import queue as ev
+from ripna_events.engines.broadphase import DENSE_MAX
 from ripna_events.geometry import W_FLOOR, Arc, Segment, wrap_angle
 from ripna_events.laws import none
 from ripna_events.laws.base import Command, LawSpec
@@ -513,6 +515,70 @@ def test_no_state_repairs_in_random_runs(law):
     for seed in range(3):
         fly_random(8, seed, law, record=False)
         fly_random(8, seed, law, record=False, pos_noise=0.1, heading_noise_deg=2.0)
+
+
+class _SpawnScreen:
+    """Screened spawns: the event engine finds entering aircraft's pairs as beyond DENSE_MAX.
+
+    That is, from the positions of the last broad phase; the look-ups are counted.
+    """
+
+    def __enter__(self) -> _SpawnScreen:
+        self.calls = 0
+        self.near_point = event_module.near_point
+
+        def counted(*args: Any) -> np.ndarray:
+            self.calls += 1
+            return self.near_point(*args)
+
+        event_module.DENSE_MAX, event_module.near_point = 0, counted
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        event_module.DENSE_MAX, event_module.near_point = DENSE_MAX, self.near_point
+
+
+@pytest.mark.parametrize(("law", "noise"), [("ripna", 0.0), ("sgta", 0.0), ("ripna", 0.1)])
+def test_entering_aircraft_find_their_pairs_from_the_last_broad_phase(law, noise):
+    """Pairs looked up from the last broad phase's positions: the same run, bit for bit.
+
+    The same as with a pass over every aircraft at each entry.
+    """
+    every = fly_random(30, 3, law, pos_noise=noise).to_dict(detail=True)
+    with _SpawnScreen() as screen:
+        screened = fly_random(30, 3, law, pos_noise=noise).to_dict(detail=True)
+    assert screen.calls > 20  # most of the 30 spawns, and the replacements
+    assert without_timing(screened) == without_timing(every)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(st.floats(-30.0, 30.0), st.floats(-30.0, 30.0),
+                          st.floats(0.0, 2 * math.pi), st.sampled_from([None, 0.3, 0.5])),
+                min_size=1, max_size=4, unique_by=lambda s: s[:2]),
+       st.lists(st.tuples(st.integers(0, 3), st.floats(1.0, 150.0), st.floats(4.0, 14.0),
+                          st.floats(0.0, 2 * math.pi), st.sampled_from([None, 0.5])),
+                min_size=1, max_size=8, unique_by=lambda s: s[:2]),
+       st.sampled_from([20.0, 60.0]))
+def test_screened_spawns_find_every_pair_of_mixed_speed_traffic(leaders, followers, period):
+    """Screened spawns near where a fast aircraft has flown since the last broad phase.
+
+    Flights of mixed speeds: the screened look-up of their pairs changes nothing in the
+    run. Leaders enter at t = 0; each follower enters at its time, 4-14 mi from the point its
+    leader reaches then if it flies straight.
+    """
+    flights = [toward(x, y, x + 80.0 * math.cos(a), y + 80.0 * math.sin(a), 0.0, speed)
+               for x, y, a, speed in leaders]
+    for k, t, off, bearing, speed in followers:
+        x, y, a, v = leaders[k % len(leaders)]
+        v = V if v is None else v
+        px = x + v * t * math.cos(a) + off * math.cos(bearing)
+        py = y + v * t * math.sin(a) + off * math.sin(bearing)
+        flights.append(toward(px, py, px - 50.0 * math.cos(a), py - 50.0 * math.sin(a), t,
+                              speed))
+    every = fly(flights, broadphase_period=period, record=True).to_dict(detail=True)
+    with _SpawnScreen():
+        screened = fly(flights, broadphase_period=period, record=True).to_dict(detail=True)
+    assert without_timing(screened) == without_timing(every)
 
 
 def test_noisy_runs_are_reproducible():

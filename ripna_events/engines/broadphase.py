@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["DENSE_MAX", "close_pairs"]
+__all__ = ["DENSE_MAX", "close_pairs", "near_point"]
 
 DENSE_MAX = 128  # up to this many aircraft all pairs are compared; beyond, a sweep on x
 
@@ -61,6 +61,18 @@ def close_pairs(xs: np.ndarray, ys: np.ndarray,
     i_all, j_all, d_all = np.concatenate(parts_i), np.concatenate(parts_j), np.concatenate(parts_d)
     o = np.lexsort((j_all, i_all))
     return i_all[o], j_all[o], d_all[o]
+
+
+def near_point(xs: np.ndarray, ys: np.ndarray, x: float, y: float,
+               radius: float) -> np.ndarray:
+    """Return the indices, increasing, of the points (xs, ys) closer than ``radius`` to (x, y).
+
+    >>> near_point(np.array([0.0, 3.0, 20.0]), np.array([0.0, 4.0, 0.0]), 0.0, 0.0, 6.0)
+    array([0, 1])
+    """
+    dx = xs - x
+    dy = ys - y
+    return np.flatnonzero(dx * dx + dy * dy < radius * radius)
 
 
 _TRIU: dict[int, tuple[np.ndarray, np.ndarray]] = {}

@@ -35,6 +35,8 @@ cdef class EventEngine:
     cdef public double vmax, watch, next_refresh, window_end, min_sep, now, delta, t0
     cdef public double near_miss, r_sen, r_des, root_tol, tau, w_floor, zem_margin
     cdef public double flat_zem, flat_w, capture, broadphase_period
+    cdef public object snapshot
+    cdef public list recent
     cdef public dict air, flights, chains, modes
     cdef public list incidents, counts
 
@@ -44,6 +46,7 @@ cdef class EventEngine:
     cdef double _tick_after(self, double t)
     cdef double _tick_at_or_after(self, double t)
     cdef _Aircraft _enter(self, double t)
+    cdef list _spawn_candidates(self, double x, double y, double t, double track)
     cdef _set_segment(self, _Aircraft ac, double t, object seg, double end, str mode,
                       bint avoiding, long threat)
     cdef _chain_append(self, _Aircraft ac, double t)

@@ -29,7 +29,7 @@ from ..laws.base import LawSpec, Observation, Own
 from ..metrics import FlightRecord, Incident
 from ..params import Params
 from ..scenario import Flight, Traffic
-from .broadphase import close_pairs
+from .broadphase import DENSE_MAX, close_pairs, near_point
 from .common import (
     PROGRESS_EVENTS,
     OpenIncident,
@@ -190,6 +190,10 @@ class EventEngine:
         self.grid = params.reaction in ("grid", "synchronous")
         self.synchronous = params.reaction == "synchronous"
         self.t0 = 0.0  # the first spawn: origin of the grid
+        # the last broad phase's (ids, x, y, t) and the aircraft that entered since: where
+        # an entering aircraft looks for its pairs (_spawn_candidates)
+        self.snapshot: tuple[np.ndarray, np.ndarray, np.ndarray, float] | None = None
+        self.recent: list[int] = []
 
     # ------------------------------------------------------------------ main loop
     def run(self) -> RunResult:
@@ -658,7 +662,7 @@ class EventEngine:
         record_spawn(self.flights, ac, t, flight, self.p)
         track = self.watch + 2.0 * self.vmax * max(0.0, self.next_refresh - t) + 1e-6
         other: _Aircraft
-        for other in sorted(self.air.values(), key=lambda a: a.ident):
+        for other in self._spawn_candidates(flight.x, flight.y, t, track):
             xo, yo, _ = other.track.pose(t)
             d = math.hypot(xo - flight.x, yo - flight.y)
             if d < track:
@@ -670,7 +674,28 @@ class EventEngine:
                 if d < self.near_miss:
                     self._open(pair, t, spawn_born=True)
         self.air[ac.ident] = ac
+        self.recent.append(ac.ident)
         return ac
+
+    def _spawn_candidates(self, x: float, y: float, t: float, track: float) -> list[_Aircraft]:
+        """Return, in id order, the aircraft that can be closer than ``track`` to (x, y) at t.
+
+        Up to DENSE_MAX aircraft, or before the first broad phase: all of them. Beyond,
+        those whose position at the last broad phase (t_b) was closer than ``track``
+        plus the distance ``vmax (t - t_b)`` any of them can have flown since, and those
+        that entered after it: a superset of the aircraft within ``track`` (the caller
+        tests each exactly), found without a pass in Python over every aircraft.
+        """
+        if self.snapshot is None or len(self.air) <= DENSE_MAX:
+            return list(self.air.values())  # in id order: ids are given increasing
+        snap_ids, snap_x, snap_y, snap_t = self.snapshot
+        reach = track + self.vmax * (t - snap_t)
+        reach = reach * (1.0 + 1e-9) + 1e-9  # a margin for the rounding of the screen
+        ids = [i for i in snap_ids[near_point(snap_x, snap_y, x, y, reach)].tolist()
+               if i in self.air]
+        ids.extend([i for i in self.recent if i in self.air])  # none of them in snap_ids
+        ids.sort()
+        return [self.air[i] for i in ids]
 
     def _broadphase(self, e: Event) -> bool:
         t = e.t
@@ -681,6 +706,8 @@ class EventEngine:
         pos = [self.air[i].seg.position(t) for i in ids]
         xs = np.fromiter((pt.x for pt in pos), float, len(pos))
         ys = np.fromiter((pt.y for pt in pos), float, len(pos))
+        self.snapshot = (np.array(ids), xs, ys, t)
+        self.recent = []
         ii, jj, _ = close_pairs(xs, ys, track)
         near = {(ids[i], ids[j]) for i, j in zip(ii.tolist(), jj.tolist(), strict=True)}
         for i in sorted(self.air):
