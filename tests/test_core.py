@@ -31,7 +31,7 @@ from ripna_events.core import COMPILED, compiled
 from ripna_events.engines.queue import Event
 from ripna_events.geometry.dubins import DubinsPlan
 from ripna_events.geometry.relative import hypot
-from ripna_events.geometry.segments import Arc, Line, record
+from ripna_events.geometry.segments import Arc, Line, Point, record
 from ripna_events.geometry.zem import Prediction
 from ripna_events.laws.base import Command, Observation, Own
 from ripna_events.runner import result_digest, run_one
@@ -160,6 +160,22 @@ def test_record_holds_one_reference_to_each_value() -> None:
     assert sys.getrefcount(value) == before + 700
     del made
     assert sys.getrefcount(value) == before
+
+
+def test_the_hot_path_unpacks_each_record_in_its_field_order() -> None:
+    """The field orders the core unpacks by position (``fields``, ``cython.cast(tuple, ...)``).
+
+    A reordered NamedTuple would be read wrongly there without an error, so a change of
+    order must come with a change of those unpackings.
+    """
+    assert Own._fields == ("ident", "t", "x", "y", "psi", "v", "r_min")
+    assert Observation._fields == ("ident", "x", "y", "psi", "v", "u")
+    assert Command._fields == ("u", "hold", "mode", "commit", "avoiding", "threat")
+    assert Prediction._fields == ("t_go", "zem", "los_rate")
+    assert Point._fields == ("x", "y")
+    assert LawSpec._fields[:2] == ("name", "decide")
+    assert DubinsPlan._fields == ("kind", "sense", "first_arc", "handover", "length")
+    assert Event._fields == ("t", "kind", "a", "b", "seq", "version")
 
 
 def test_every_compiled_module_exists() -> None:
