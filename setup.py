@@ -77,7 +77,12 @@ class OptionalBuildExt(build_ext):
             self.failed.append(ext.name)
 
     def build_extensions(self) -> None:
-        """Build every extension; if any failed, remove the others' builds too."""
+        """Build every extension; if any failed, remove the others' builds too.
+
+        The largest C sources go first: the parallel jobs take the extensions in order,
+        and starting the long compiles early keeps the jobs evenly loaded to the end.
+        """
+        self.extensions.sort(key=lambda ext: -sum(map(os.path.getsize, ext.sources)))
         super().build_extensions()
         if self.failed:
             for ext in self.extensions:

@@ -121,7 +121,7 @@ def use_fresh_sources(root: Path) -> None:
     names = ", ".join(sorted(str(p.relative_to(root)) for p in stale.values()))
     warnings.warn(f"ripna_events: {names} changed since the core was compiled; running "
                   "the core as plain Python (same results, slower). Rebuild it with "
-                  "`python setup.py build_ext --inplace`.", stacklevel=2)
+                  "`python -m pip install -e .`.", stacklevel=2)
 
 
 if __name__ == "ripna_events.core":  # not when setup.py reads COMPILED from this file
