@@ -92,7 +92,7 @@ def time_first_command(commit: str, workdir: Path) -> tuple[float, str]:
     if done.returncode != 0:
         tail = "\n".join(output.splitlines()[-15:])
         raise RuntimeError(f"{commit}: the first command exited {done.returncode}:\n{tail}")
-    events = next((line.strip() for line in done.stdout.splitlines()
+    events = next((" ".join(line.split()) for line in done.stdout.splitlines()
                    if line.startswith("events processed")), "no 'events processed' line")
     return wall, events
 
