@@ -691,11 +691,10 @@ class EventEngine:
         snap_ids, snap_x, snap_y, snap_t = self.snapshot
         reach = track + self.vmax * (t - snap_t)
         reach = reach * (1.0 + 1e-9) + 1e-9  # a margin for the rounding of the screen
-        ids = [i for i in snap_ids[near_point(snap_x, snap_y, x, y, reach)].tolist()
-               if i in self.air]
-        ids.extend([i for i in self.recent if i in self.air])  # none of them in snap_ids
+        ids = snap_ids[near_point(snap_x, snap_y, x, y, reach)].tolist()
+        ids.extend(self.recent)  # none of them in snap_ids
         ids.sort()
-        return [self.air[i] for i in ids]
+        return [self.air[i] for i in ids if i in self.air]  # those not yet arrived
 
     def _broadphase(self, e: Event) -> bool:
         t = e.t
