@@ -4,8 +4,8 @@ That is option lists, figures, tables and files, stored cells of runs, and the e
 comparison's match statistics.
 
 Number and interval formatting (``mean [low, high]``) lives in the package, in
-:mod:`ripna_events.report`, because the command line uses it too; this module builds on
-it and on :mod:`ripna_events.store`, and the package never imports it. Everything here
+:mod:`ripna_events.app.report`, because the command line uses it too; this module builds on
+it and on :mod:`ripna_events.app.store`, and the package never imports it. Everything here
 but :class:`CellRunner` is pure or writes only the file it is given. Units: miles,
 seconds.
 """
@@ -21,8 +21,8 @@ from pathlib import Path
 from typing import IO, Any
 
 from ripna_events import Estimate, Params, RunResult, estimate, run_many
-from ripna_events.runner import result_from_row
-from ripna_events.store import RunStore, resume_plan
+from ripna_events.app.runner import result_from_row
+from ripna_events.app.store import RunStore, resume_plan
 
 # ---------------------------------------------------------------------------------------
 # option lists
@@ -164,7 +164,7 @@ def write_json(path: Path, doc: Mapping[str, Any]) -> None:
 class JsonLines:
     """A JSON-lines file that rows are appended to, each line flushed as it is written.
 
-    Unlike :class:`ripna_events.store.RunStore` it writes rows exactly as :mod:`json`
+    Unlike :class:`ripna_events.app.store.RunStore` it writes rows exactly as :mod:`json`
     does, inf and nan included (convergence rows carry an unbounded efficiency gap), and
     keeps what the file already holds. Use it as a context manager or call ``close``.
     """
@@ -212,7 +212,7 @@ def read_json_lines(path: Path) -> list[Any]:
 def value(result: RunResult, key: str) -> float | None:
     """Return metric ``key`` of a run as a float, None where the run has none.
 
-    ``key`` is a :class:`ripna_events.metrics.Metrics` field, or a field of the result
+    ``key`` is a :class:`ripna_events.model.metrics.Metrics` field, or a field of the result
     such as ``cpu_s``.
     """
     metrics = result.metrics.to_dict()

@@ -6,7 +6,7 @@ random numbers: seed k gives the same flights to every configuration). For each
 configuration the script reports near misses, distinct pairs, pair-seconds below 5 mi,
 minimum separation and mean and median efficiency, each with its 95 % interval, and the
 wall and CPU seconds per run; and, replaying the stepped runs' own recorded trajectories
-exactly (ripna_events.replay), how many exact incidents the stepped sampling missed,
+exactly (ripna_events.app.replay), how many exact incidents the stepped sampling missed,
 split or merged.
 
 "Match" is defined as follows. A stepped configuration dt *matches* the event engine at
@@ -44,14 +44,14 @@ from functools import partial
 from pathlib import Path
 from typing import Any, cast
 
+from ripna_events.app.replay import compare_incidents, exact_incidents
+from ripna_events.app.report import adaptive, fixed, interval
+from ripna_events.app.runner import run_many, run_one
+from ripna_events.app.store import RunStore, StoreError, resume_plan
 from ripna_events.engines import RunResult
 from ripna_events.laws.ripna import RipnaOptions
-from ripna_events.metrics import estimate
-from ripna_events.params import Params
-from ripna_events.replay import compare_incidents, exact_incidents
-from ripna_events.report import adaptive, fixed, interval
-from ripna_events.runner import run_many, run_one
-from ripna_events.store import RunStore, StoreError, resume_plan
+from ripna_events.model.metrics import estimate
+from ripna_events.model.params import Params
 
 from ._report import (
     PlotUnavailable,

@@ -30,9 +30,9 @@ from pathlib import Path
 from typing import Any
 
 from ripna_events import Params, RunResult, estimate
-from ripna_events.params import flatten
-from ripna_events.report import fixed, interval
-from ripna_events.store import StoreError
+from ripna_events.app.report import fixed, interval
+from ripna_events.app.store import StoreError
+from ripna_events.model.params import flatten
 
 from ._report import (
     CellRunner,

@@ -1,6 +1,6 @@
 """The event engine's tau -> 0 limit against the stepped engine's dt -> 0 limit.
 
-Multi-aircraft encounters (:func:`ripna_events.scenario.ring_encounter`: 3 to 6 aircraft
+Multi-aircraft encounters (:func:`ripna_events.model.scenario.ring_encounter`: 3 to 6 aircraft
 launched together from a circle toward its far side, capture 0.1 mi) are flown with
 both RIPNA rules by the stepped engine at a coarse, a fine and a check step and by the
 event engine at a small tau. An encounter counts as *converged* when the stepped
@@ -34,9 +34,9 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
-from ripna_events.params import REACTIONS, Params
-from ripna_events.runner import run_one
-from ripna_events.scenario import ring_encounter
+from ripna_events.app.runner import run_one
+from ripna_events.model.params import REACTIONS, Params
+from ripna_events.model.scenario import ring_encounter
 
 from ._report import JsonLines, markdown_table, read_json_lines
 

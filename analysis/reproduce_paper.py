@@ -24,9 +24,9 @@ from pathlib import Path
 from typing import Any
 
 from ripna_events import LAWS, Params, RunResult, estimate
+from ripna_events.app.report import fixed, interval
+from ripna_events.app.store import StoreError
 from ripna_events.engines import EventEngine
-from ripna_events.report import fixed, interval
-from ripna_events.store import StoreError
 
 from ._report import (
     CellRunner,

@@ -53,7 +53,7 @@ from typing import NamedTuple
 
 from ripna_events.engines import EventEngine, RunResult
 from ripna_events.engines.queue import Event
-from ripna_events.params import Params
+from ripna_events.model.params import Params
 
 PAPER_N = (20, 40, 60)
 LARGE_N = (500, 2000)
@@ -262,7 +262,7 @@ _CHILD = """
 import json, sys, time
 from dataclasses import replace
 from ripna_events import simulate
-from ripna_events.params import Params
+from ripna_events.model.params import Params
 p = replace(Params(), density=60, window=float(sys.argv[2]))
 cpu0 = time.process_time()
 r = simulate(p, seed=int(sys.argv[1]), law=sys.argv[3])

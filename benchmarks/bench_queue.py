@@ -29,7 +29,7 @@ from sortedcontainers import SortedList
 import ripna_events
 from ripna_events.engines import queue as queue_module
 from ripna_events.engines.event import EventEngine
-from ripna_events.params import Params
+from ripna_events.model.params import Params
 
 Key = tuple[float, queue_module.Kind, int, int, int, int]  # an Event's fields
 Op = tuple[int, Key | None]  # (1, event) a push, (0, None) a pop

@@ -25,9 +25,9 @@ from collections.abc import Iterator
 from dataclasses import replace
 from typing import Any
 
-from ripna_events.params import Params
-from ripna_events.runner import result_digest, run_one
-from ripna_events.scenario import ring_encounter
+from ripna_events.app.runner import result_digest, run_one
+from ripna_events.model.params import Params
+from ripna_events.model.scenario import ring_encounter
 
 
 def cases(quick: bool) -> Iterator[tuple[str, dict[str, Any]]]:

@@ -23,13 +23,15 @@ if "numpy" not in sys.modules:  # before numpy first loads (the line below impor
     os.environ.setdefault("OPENBLAS_THREAD_TIMEOUT", "4")
 
 from .core import compiled  # first: it swaps in the sources of stale compiled modules
+
+# isort: split
+from .app.runner import run_many, run_one, summarize_runs
 from .engines.common import RunResult, SimulationError
 from .engines.event import EventEngine, simulate
 from .laws import LAWS, Command, LawSpec, Observation, Own, get_law
-from .metrics import Estimate, FlightRecord, Incident, Metrics, estimate
-from .params import ParameterError, Params
-from .runner import run_many, run_one, summarize_runs
-from .scenario import Flight, ScenarioError, load_flights, toward
+from .model.metrics import Estimate, FlightRecord, Incident, Metrics, estimate
+from .model.params import ParameterError, Params
+from .model.scenario import Flight, ScenarioError, load_flights, toward
 
 __version__ = "0.1.0"
 
@@ -38,10 +40,10 @@ def write_replay(result: RunResult, path: str | Path, title: str | None = None) 
     """Write a recorded run (``record=True``) as one self-contained HTML replay page.
 
     The page holds the exact segment chains and evaluates positions in closed form;
-    see :func:`ripna_events.viewer.write_replay` and docs/replay.md. The viewer module is
+    see :func:`ripna_events.app.viewer.write_replay` and docs/replay.md. The viewer module is
     imported only here, when a replay is asked for.
     """
-    from .viewer import write_replay as write
+    from .app.viewer import write_replay as write
 
     return write(result, path, title)
 

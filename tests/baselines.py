@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 import ripna_events as rp
 from ripna_events.geometry import Point
 from ripna_events.laws.base import Observation, Own
-from ripna_events.params import MPH, Params
+from ripna_events.model.params import MPH, Params
 from tests.common import R_MIN, V
 
 

@@ -1,7 +1,7 @@
 """Canonical encounters and sampling helpers shared by every test module.
 
 Units: miles, seconds, radians; headings counter-clockwise from +x. Each encounter is a
-list of the package's :class:`~ripna_events.scenario.Flight` values that start at t = 0
+list of the package's :class:`~ripna_events.model.scenario.Flight` values that start at t = 0
 heading straight at their destinations, so the same values serve the geometry tests (fly
 them straight with :func:`straight_segment`) and the engine tests (pass them to the
 engines as they are, and let a law steer).
@@ -23,7 +23,7 @@ from hypothesis import strategies as st
 import ripna_events
 from ripna_events.core import source_of
 from ripna_events.geometry import Arc, Line, Segment, fixed_point, segment_from_state
-from ripna_events.scenario import Flight
+from ripna_events.model.scenario import Flight
 
 MPH = 1.0 / 3600.0  # mi/s
 V = 500.0 * MPH  # the default speed (Params().speed), mi/s

@@ -6,7 +6,7 @@ import json
 from pathlib import Path
 
 from analysis import compare_engines, compare_laws, reproduce_paper
-from ripna_events.store import read_rows
+from ripna_events.app.store import read_rows
 
 PAPER = ["--tables", "1", "--figs", "", "--densities", "4", "--configs", "ripna,none",
          "--seeds", "3", "--workers", "1", "--quiet", "--no-plot"]

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from ripna_events.run import main
+from ripna_events.app.cli import main
 
 QUICK = ["--density", "4", "--window", "100"]
 HEAD_ON_JSON = {"flights": [

@@ -22,11 +22,11 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
+from ripna_events.app.cli import main
+from ripna_events.app.runner import ENGINES
 from ripna_events.laws import LAWS
 from ripna_events.laws.ripna import RULES
-from ripna_events.params import default_value, parameter_names
-from ripna_events.run import main
-from ripna_events.runner import ENGINES
+from ripna_events.model.params import default_value, parameter_names
 
 BASE = ["--density", "2", "--window", "30", "--json"]
 GARBAGE = ["nan", "NaN", "inf", "-inf", "+inf", "1e999", "-1e999", "1e308", "-1e308", "abc",

@@ -28,7 +28,7 @@ def test_local_dask_cluster_matches_the_process_pool() -> None:
 
 def test_unreachable_scheduler_is_a_clear_error() -> None:
     """A scheduler that does not answer raises ClusterError, not a hang."""
-    from ripna_events.cluster import ClusterError
+    from ripna_events.app.cluster import ClusterError
 
     with pytest.raises(ClusterError, match="cannot reach"):
         run_many(Params(density=2, window=50.0), [0], scheduler="tcp://127.0.0.1:9")
@@ -38,7 +38,7 @@ def test_dask_sweep_writes_through_the_store_and_resumes(tmp_path, capsys) -> No
     """--scheduler local with --out stores one line per run; --resume then adds the rest."""
     import json
 
-    from ripna_events.run import main
+    from ripna_events.app.cli import main
 
     out = tmp_path / "runs.jsonl"
     argv = ["--density", "4", "--window", "100", "--quiet", "--out", str(out), "--json"]

@@ -27,6 +27,7 @@ from hypothesis import strategies as st
 
 import ripna_events
 from ripna_events import LawSpec, Params
+from ripna_events.app.runner import result_digest, run_one
 from ripna_events.core import COMPILED, compiled
 from ripna_events.engines.queue import Event
 from ripna_events.geometry.dubins import DubinsPlan
@@ -34,8 +35,7 @@ from ripna_events.geometry.relative import hypot
 from ripna_events.geometry.segments import Arc, Line, Point, record
 from ripna_events.geometry.zem import Prediction
 from ripna_events.laws.base import Command, Observation, Own
-from ripna_events.runner import result_digest, run_one
-from ripna_events.scenario import ring_encounter
+from ripna_events.model.scenario import ring_encounter
 
 from .common import plain_module
 
@@ -48,8 +48,8 @@ import json, sys
 from dataclasses import replace
 from ripna_events import Params
 from ripna_events.core import compiled
-from ripna_events.runner import result_digest, run_one
-from ripna_events.scenario import ring_encounter
+from ripna_events.app.runner import result_digest, run_one
+from ripna_events.model.scenario import ring_encounter
 
 p = Params(density=12, window=400.0)
 out = {"compiled": any(compiled().values())}

@@ -50,7 +50,7 @@ def test_cli_reference_lists_every_parameter_range() -> None:
     """
     import math
 
-    from ripna_events.params import default_value, option_ranges
+    from ripna_events.model.params import default_value, option_ranges
 
     text = (ROOT / "docs" / "cli.md").read_text(encoding="utf-8")
     rows = {name: (default, bounds) for name, default, bounds in re.findall(

@@ -14,7 +14,7 @@ from ripna_events.geometry import Line, Point, Segment, dubins, segment_from_sta
 from ripna_events.geometry.dubins import DubinsPlan, path_length, plan
 from ripna_events.laws.base import Command, Own
 from ripna_events.laws.navigation import navigate
-from ripna_events.params import Params
+from ripna_events.model.params import Params
 from tests.common import R_MIN, V, canonical, sample_positions
 
 EPS = 0.05  # rad, the default handover error (Params().epsilon)

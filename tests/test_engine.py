@@ -17,6 +17,8 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
+from ripna_events.app.cli import main
+from ripna_events.app.runner import run_many, run_one, summarize_runs
 from ripna_events.engines import EventEngine, RunResult, SimulationError, simulate
 from ripna_events.engines import event as event_module
 from ripna_events.engines import queue as ev
@@ -24,11 +26,9 @@ from ripna_events.engines.broadphase import DENSE_MAX
 from ripna_events.geometry import W_FLOOR, Arc, Segment, wrap_angle
 from ripna_events.laws import none
 from ripna_events.laws.base import Command, LawSpec
-from ripna_events.metrics import Incident
-from ripna_events.params import Params
-from ripna_events.run import main
-from ripna_events.runner import run_many, run_one, summarize_runs
-from ripna_events.scenario import Flight, toward
+from ripna_events.model.metrics import Incident
+from ripna_events.model.params import Params
+from ripna_events.model.scenario import Flight, toward
 
 from .common import (
     NEAR_MISS,

@@ -17,8 +17,8 @@ from hypothesis import strategies as st
 
 from ripna_events.engines import EventEngine, simulate
 from ripna_events.engines.queue import KIND_NAMES, Event, EventQueue, Kind
-from ripna_events.params import Params
-from ripna_events.scenario import toward
+from ripna_events.model.params import Params
+from ripna_events.model.scenario import toward
 
 from .common import head_on, plain_module
 

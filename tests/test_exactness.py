@@ -8,7 +8,7 @@ import pytest
 
 from ripna_events.engines import EventEngine
 from ripna_events.geometry import W_FLOOR, in_conflict
-from ripna_events.params import Params
+from ripna_events.model.params import Params
 
 SMALL = dict(outer_radius=40.0, inner_radius=30.0, window=400.0)
 

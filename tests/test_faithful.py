@@ -16,13 +16,13 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
+from ripna_events.app.runner import run_one
 from ripna_events.engines import RunResult, simulate
 from ripna_events.geometry import Arc, Segment
 from ripna_events.laws import ripna
 from ripna_events.laws.base import Command, LawSpec, Observation, Own
-from ripna_events.params import Params
-from ripna_events.runner import run_one
-from ripna_events.scenario import Flight, ring_encounter, toward
+from ripna_events.model.params import Params
+from ripna_events.model.scenario import Flight, ring_encounter, toward
 
 SCAN = 0.002  # s: the oracle's sampling step before it refines a start by bisection
 

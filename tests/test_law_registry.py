@@ -19,10 +19,10 @@ from types import ModuleType
 import pytest
 
 import ripna_events as rp
-from ripna_events import params as params_module
+from ripna_events.app.cli import main
 from ripna_events.laws import LAWS, register
-from ripna_events.params import LawOptions, ParameterError, Params, register_options
-from ripna_events.run import main
+from ripna_events.model import params as params_module
+from ripna_events.model.params import LawOptions, ParameterError, Params, register_options
 
 ROOT = Path(__file__).resolve().parent.parent
 HOWTO = ROOT / "docs" / "laws.md"
@@ -157,7 +157,7 @@ def test_params_module_names_no_law() -> None:
 
     So a new law needs no edit there.
     """
-    tree = ast.parse((ROOT / "ripna_events" / "params.py").read_text(encoding="utf-8"))
+    tree = ast.parse((ROOT / "ripna_events" / "model" / "params.py").read_text(encoding="utf-8"))
     docstrings = {id(node.body[0].value) for node in ast.walk(tree)
                   if isinstance(node, ast.Module | ast.ClassDef | ast.FunctionDef)
                   and node.body and isinstance(node.body[0], ast.Expr)}

@@ -80,17 +80,44 @@ def test_every_module_is_in_a_layer() -> None:
     """Each module and subpackage of ripna_events is in the layers contract, and only they."""
     config = tomllib.loads((PKG.parent / "pyproject.toml").read_text(encoding="utf-8"))
     contracts = config["tool"]["importlinter"]["contracts"]
-    layers = next(c["layers"] for c in contracts if c["type"] == "layers")
-    named = {m.strip() for layer in layers for m in layer.split("|")}
-    children = {f"ripna_events.{p.stem}" for p in PKG.glob("*.py") if p.name != "__init__.py"}
-    children |= {f"ripna_events.{p.parent.name}" for p in PKG.glob("*/__init__.py")}
-    assert named - {"analysis"} == children
+    layers = next(c["layers"] for c in contracts
+                  if c["type"] == "layers" and "containers" not in c)
+    assert _named(layers) - {"analysis"} == _children(PKG, "ripna_events")
+
+
+def _named(layers: list[str]) -> set[str]:
+    """The modules a layers contract names ("a | b" names two)."""
+    return {m.strip() for layer in layers for m in layer.split("|")}
+
+
+def _children(folder: Path, package: str) -> set[str]:
+    """The modules and subpackages directly inside ``folder``, the package ``package``."""
+    children = {f"{package}.{p.stem}" for p in folder.glob("*.py") if p.name != "__init__.py"}
+    return children | {f"{package}.{p.parent.name}" for p in folder.glob("*/__init__.py")}
+
+
+def test_the_folders_are_layers() -> None:
+    """The application and the model folders each have a layers contract naming all of them.
+
+    The top-level package holds only the facade, the command's entry point and the build's
+    list of compiled modules; the rest lives in a folder that is one layer.
+    """
+    config = tomllib.loads((PKG.parent / "pyproject.toml").read_text(encoding="utf-8"))
+    contracts = config["tool"]["importlinter"]["contracts"]
+    inner = {c["containers"][0]: c["layers"] for c in contracts if "containers" in c}
+    assert set(inner) == {"ripna_events.app", "ripna_events.model"}
+    for container, layers in inner.items():
+        folder = PKG / container.split(".")[1]
+        assert {f"{container}.{m}" for m in _named(layers)} == _children(folder, container)
+    assert {p.name for p in PKG.glob("*.py")} == {"__init__.py", "__main__.py", "core.py",
+                                                 "run.py"}
 
 
 def test_report_formatting_is_a_leaf() -> None:
-    """ripna_events.report, which the CLI and the analysis share, loads only the metrics."""
-    loaded = _loaded_after("import ripna_events.report")
-    assert loaded == {"ripna_events.report", "ripna_events.metrics"}
+    """ripna_events.app.report, which the CLI and the analysis share, loads only the metrics."""
+    loaded = _loaded_after("import ripna_events.app.report")
+    assert loaded == {"ripna_events.app", "ripna_events.app.report", "ripna_events.model",
+                      "ripna_events.model.metrics"}
 
 
 def test_the_package_never_imports_analysis() -> None:

@@ -15,8 +15,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from ripna_events.app.runner import run_one
 from ripna_events.engines import simulate
-from ripna_events.metrics import (
+from ripna_events.model.metrics import (
     FlightRecord,
     Incident,
     Metrics,
@@ -25,9 +26,8 @@ from ripna_events.metrics import (
     summarize,
     t_quantile,
 )
-from ripna_events.params import Params
-from ripna_events.runner import run_one
-from ripna_events.scenario import toward
+from ripna_events.model.params import Params
+from ripna_events.model.scenario import toward
 
 from .common import V
 

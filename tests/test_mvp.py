@@ -15,12 +15,12 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 import ripna_events as rp
+from ripna_events.app.cli import main
 from ripna_events.geometry import Point
 from ripna_events.geometry.zem import relative_state
 from ripna_events.laws import LAWS, mvp, navigate, none
 from ripna_events.laws.base import Observation, Own
-from ripna_events.params import ParameterError, Params
-from ripna_events.run import main
+from ripna_events.model.params import ParameterError, Params
 from tests.baselines import (
     ENCOUNTERS,
     Scene,

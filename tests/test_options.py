@@ -14,11 +14,12 @@ from pathlib import Path
 
 import pytest
 
+from ripna_events.app.cli import main
 from ripna_events.laws.mvp import MvpOptions
 from ripna_events.laws.ripna import RipnaOptions
 from ripna_events.laws.sgta import SgtaOptions
 from ripna_events.laws.vo import VoOptions
-from ripna_events.params import (
+from ripna_events.model.params import (
     ParameterError,
     Params,
     canonical_name,
@@ -26,7 +27,6 @@ from ripna_events.params import (
     legacy_flat,
     recorded_params,
 )
-from ripna_events.run import main
 
 DATA = Path(__file__).resolve().parent.parent / "docs" / "data"
 QUICK = ["--density", "2", "--window", "30", "--quiet"]

@@ -12,14 +12,14 @@ import re
 
 import pytest
 
-from ripna_events.params import (
+from ripna_events.app.runner import validate_run
+from ripna_events.model.params import (
     GLOBAL_FIELDS,
     ParameterError,
     Params,
     default_value,
     option_ranges,
 )
-from ripna_events.runner import validate_run
 
 DEFAULT = Params()
 RANGES = option_ranges()

@@ -8,9 +8,9 @@ from types import SimpleNamespace
 
 import pytest
 
-from ripna_events import progress as progress_module
-from ripna_events.progress import RunProgress, SweepProgress
-from ripna_events.run import main
+from ripna_events.app import progress as progress_module
+from ripna_events.app.cli import main
+from ripna_events.app.progress import RunProgress, SweepProgress
 
 
 class Terminal(io.StringIO):

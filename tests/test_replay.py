@@ -13,13 +13,13 @@ import pytest
 from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
+from ripna_events.app.replay import compare_incidents, exact_incidents
+from ripna_events.app.runner import run_one
 from ripna_events.engines.common import RunResult
 from ripna_events.geometry import Line
-from ripna_events.metrics import Incident
-from ripna_events.params import Params
-from ripna_events.replay import compare_incidents, exact_incidents
-from ripna_events.runner import run_one
-from ripna_events.scenario import toward
+from ripna_events.model.metrics import Incident
+from ripna_events.model.params import Params
+from ripna_events.model.scenario import toward
 
 from .common import MPH, V, head_on
 

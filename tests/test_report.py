@@ -1,6 +1,6 @@
 """The shared report toolkit.
 
-Interval formatting (ripna_events.report), the analysis scripts' option lists, writers
+Interval formatting (ripna_events.app.report), the analysis scripts' option lists, writers
 and lazy matplotlib, their stored cells of runs, and the engine comparison's match
 statistics (analysis._report).
 """
@@ -22,15 +22,15 @@ from hypothesis import strategies as st
 import ripna_events as rp
 from analysis import _report as rep
 from analysis import compare_engines, compare_laws
-from ripna_events import report
-from ripna_events.metrics import Estimate, estimate, t_quantile
-from ripna_events.report import adaptive, bounds, fixed, general, interval
-from ripna_events.store import StoreError
+from ripna_events.app import report
+from ripna_events.app.report import adaptive, bounds, fixed, general, interval
+from ripna_events.app.store import StoreError
+from ripna_events.model.metrics import Estimate, estimate, t_quantile
 
 NAN, INF = float("nan"), float("inf")
 
 
-@pytest.mark.parametrize("module", [report, rep], ids=["ripna_events.report", "_report"])
+@pytest.mark.parametrize("module", [report, rep], ids=["ripna_events.app.report", "_report"])
 def test_the_doctests_pass(module):
     """Every example in the two modules' docstrings runs as written."""
     result = doctest.testmod(module, raise_on_error=False)

@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 from ripna_events.geometry.segments import Point
 from ripna_events.laws import none, ripna
 from ripna_events.laws.base import Observation, Own
-from ripna_events.params import Params
+from ripna_events.model.params import Params
 
 from .common import OMEGA_MAX, R_MIN, V
 

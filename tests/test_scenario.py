@@ -17,9 +17,9 @@ import numpy as np
 import pytest
 
 from ripna_events.engines import simulate
-from ripna_events.metrics import FlightRecord
-from ripna_events.params import Params
-from ripna_events.scenario import Traffic, flight_stream, random_flight, toward
+from ripna_events.model.metrics import FlightRecord
+from ripna_events.model.params import Params
+from ripna_events.model.scenario import Traffic, flight_stream, random_flight, toward
 
 V = Params().speed
 

@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 from ripna_events.geometry import Line, Point, min_separation, segment_from_state
 from ripna_events.laws import LAWS, navigate, none, sgta
 from ripna_events.laws.base import Command, Decide, Observation, Own
-from ripna_events.params import ParameterError, Params
+from ripna_events.model.params import ParameterError, Params
 from tests.common import R_MIN, Encounter, V, crossing, head_on
 
 P = Params()

@@ -13,16 +13,16 @@ from typing import Any
 import numpy as np
 import pytest
 
+from ripna_events.app.cli import main
+from ripna_events.app.runner import run_one
 from ripna_events.engines.broadphase import close_pairs
 from ripna_events.engines.common import RunResult
 from ripna_events.engines.stepped import SteppedEngine
 from ripna_events.geometry import Line, Point
 from ripna_events.laws import get_law
 from ripna_events.laws.base import Command, LawSpec, Observation, Own
-from ripna_events.params import ParameterError, Params
-from ripna_events.run import main
-from ripna_events.runner import run_one
-from ripna_events.scenario import Flight, toward
+from ripna_events.model.params import ParameterError, Params
+from ripna_events.model.scenario import Flight, toward
 
 from .common import V, head_on, sample_positions
 

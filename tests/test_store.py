@@ -11,7 +11,7 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from ripna_events.store import (
+from ripna_events.app.store import (
     RunStore,
     StoreError,
     differing_fields,

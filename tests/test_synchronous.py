@@ -12,10 +12,10 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from ripna_events.app.runner import run_one
 from ripna_events.geometry.conflict import tick_index
-from ripna_events.params import Params
-from ripna_events.runner import run_one
-from ripna_events.scenario import ring_encounter, toward
+from ripna_events.model.params import Params
+from ripna_events.model.scenario import ring_encounter, toward
 
 TAUS = st.sampled_from([0.005, 0.01, 0.02, 0.05, 0.1, 0.3, 0.5, 1.0])
 

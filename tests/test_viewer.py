@@ -1,7 +1,7 @@
 """The replay page's data: decoded here and evaluated with the page's own formulas.
 
 The decoder and the position formula below are transcribed from the page's script
-(ripna_events/viewer_page.js, documented in docs/replay.md), not taken from the engine,
+(ripna_events/app/viewer_page.js, documented in docs/replay.md), not taken from the engine,
 so these tests check that the page, evaluated as the page evaluates it, gives the
 engine's positions. Runs are tiny; the density-60 size check is marked slow.
 """
@@ -24,9 +24,9 @@ import numpy as np
 import pytest
 
 import ripna_events as rp
-from ripna_events import viewer
-from ripna_events.run import main
-from ripna_events.runner import run_one
+from ripna_events.app import viewer
+from ripna_events.app.cli import main
+from ripna_events.app.runner import run_one
 
 from .common import chain_poses
 
@@ -40,7 +40,7 @@ SCENARIO = {"flights": [
 
 def scenario_flights() -> list[rp.Flight]:
     """The tiny three-aircraft scenario as flights."""
-    from ripna_events.scenario import flights_from_records
+    from ripna_events.model.scenario import flights_from_records
 
     return flights_from_records(SCENARIO["flights"])
 
@@ -217,7 +217,7 @@ def test_replay_needs_a_recorded_run(tmp_path: Path) -> None:
 
 def test_package_import_leaves_the_viewer_out() -> None:
     """Importing ripna_events does not import the viewer module (it loads on demand)."""
-    code = "import sys, ripna_events; print('ripna_events.viewer' in sys.modules)"
+    code = "import sys, ripna_events; print('ripna_events.app.viewer' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)
     assert out.stdout.strip() == "False"

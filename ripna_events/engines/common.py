@@ -19,10 +19,10 @@ import cython
 
 from ..geometry.segments import Line, Point, Segment
 from ..laws.base import Command, LawSpec, Observation, Own
-from ..metrics import FlightRecord, Incident, Metrics, ideal_time, summarize
-from ..params import Params
-from ..scenario import Flight
-from ..sensing import noise_stream, observe
+from ..model.metrics import FlightRecord, Incident, Metrics, ideal_time, summarize
+from ..model.params import Params
+from ..model.scenario import Flight
+from .sensing import noise_stream, observe
 
 if cython.compiled:
     from cython.cimports.ripna_events.geometry.segments import fields, record
@@ -120,7 +120,7 @@ class Craft:
 def aircraft_limits(flight: Flight, params: Params) -> tuple[float, float]:
     """Speed (mi/s) and minimum turn radius (mi) of a flight: its own, else the defaults.
 
-    >>> from ripna_events.scenario import toward
+    >>> from ripna_events.model.scenario import toward
     >>> v, r = aircraft_limits(toward(0.0, 0.0, 10.0, 0.0), Params())
     >>> round(v * 3600, 6), round(r, 4)
     (500.0, 1.5915)
@@ -181,7 +181,7 @@ def decide(law: LawSpec, ac: Craft, t: float, x: float, y: float, psi: float,
     """Ask ``law`` for the command of ``ac`` at t (s) from its pose (x, y, psi).
 
     ``truth`` is the true neighbour states the aircraft observes (through
-    :func:`ripna_events.sensing.observe`, with its noise stream), or None for no
+    :func:`ripna_events.engines.sensing.observe`, with its noise stream), or None for no
     observations at all (then the noise stream is not touched). A committed command
     (``Command.commit``) is noted in ``ac.committed_until``. Returns the checked command
     (:func:`ask_law`) and the observations it was decided on.
@@ -199,7 +199,7 @@ class OpenIncident:
 
     Its start (s), the least separation so far (mi) and when (s), and whether it began at
     a spawn. Both engines keep one per pair inside ``near_miss`` and turn it into an
-    :class:`~ripna_events.metrics.Incident` on closing.
+    :class:`~ripna_events.model.metrics.Incident` on closing.
     """
 
     __slots__ = ("start", "dmin", "tmin", "spawn_born")

@@ -26,9 +26,9 @@ from ..geometry.roots import TOUCH
 from ..geometry.segments import Segment
 from ..laws import get_law
 from ..laws.base import LawSpec, Observation, Own
-from ..metrics import FlightRecord, Incident
-from ..params import Params
-from ..scenario import Flight, Traffic
+from ..model.metrics import FlightRecord, Incident
+from ..model.params import Params
+from ..model.scenario import Flight, Traffic
 from .broadphase import DENSE_MAX, close_pairs, near_point
 from .common import (
     PROGRESS_EVENTS,
@@ -737,7 +737,7 @@ def simulate(params: Params | None = None, seed: int = 0,
     chain (segment, t_start, t_end) and its command log (t, mode, threat) in the result.
     ``progress(t, t_end, events)`` is called now and then (engines.common.Progress).
 
-    >>> from ripna_events.scenario import toward
+    >>> from ripna_events.model.scenario import toward
     >>> r = simulate(Params(), flights=[toward(0.0, 0.0, 50.0, 0.0)])
     >>> round(r.metrics.efficiency, 12)
     1.0

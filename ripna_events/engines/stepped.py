@@ -2,7 +2,7 @@
 
 Steps of ``params.dt`` seconds on the grid t_k = t_0 + k dt (t_0 the first spawn). At
 every boundary all airborne aircraft decide from one snapshot: each observes (through
-:func:`ripna_events.sensing.observe`, with its own noise stream) the neighbours whose true
+:func:`ripna_events.engines.sensing.observe`, with its own noise stream) the neighbours whose true
 distance is below ``r_sen`` and the turn rate they flew in the step just ended, and asks
 the same law code as the event engine. Every command is then held for the whole step
 and flown exactly, as a line or an arc. ``Command.hold`` matters only for a committed
@@ -41,9 +41,9 @@ from ..geometry.approach import first_arrival
 from ..geometry.segments import Segment, segment_from_state
 from ..laws import get_law
 from ..laws.base import Command, LawSpec, Observation
-from ..metrics import FlightRecord, Incident
-from ..params import ParameterError, Params
-from ..scenario import Flight, Traffic
+from ..model.metrics import FlightRecord, Incident
+from ..model.params import ParameterError, Params
+from ..model.scenario import Flight, Traffic
 from .broadphase import close_pairs
 from .common import (
     PROGRESS_STEPS,
@@ -89,7 +89,7 @@ class _Snapshot(NamedTuple):
 class SteppedEngine:
     """One run of the time-stepped engine; the constructor is EventEngine's.
 
-    >>> from ripna_events.scenario import toward
+    >>> from ripna_events.model.scenario import toward
     >>> r = SteppedEngine(Params(), 0, flights=[toward(0.0, 0.0, 50.0, 0.0)]).run()
     >>> round(r.metrics.efficiency, 12), r.event_counts["arrival"]
     (1.0, 1)

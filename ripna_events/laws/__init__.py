@@ -6,7 +6,7 @@ Adding a law: one module (its ``decide``, its options block and its ``SPEC``) an
 
 from __future__ import annotations
 
-from ..params import register_options
+from ..model.params import register_options
 from . import mvp, none, ripna, sgta, vo
 from .base import Command, Decide, LawSpec, Observation, Own, Trigger
 from .navigation import navigate

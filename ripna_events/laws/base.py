@@ -10,7 +10,7 @@ from collections.abc import Callable, Sequence
 from typing import Literal, NamedTuple
 
 from ..geometry.segments import Point
-from ..params import LawOptions, Params
+from ..model.params import LawOptions, Params
 
 __all__ = ["Command", "Decide", "LawSpec", "Observation", "Own", "Preempt", "Trigger"]
 
@@ -86,7 +86,7 @@ class LawSpec(NamedTuple):
     avoids ``current`` (Command.threat). Without it the engine asks the law again at
     every conflict onset of an avoiding aircraft.
 
-    options: the law's options block (a frozen :class:`ripna_events.params.LawOptions`
+    options: the law's options block (a frozen :class:`ripna_events.model.params.LawOptions`
     dataclass), which every Params then carries as ``params.<name>``; None for a law
     without options.
     """

@@ -32,7 +32,7 @@ from typing import ClassVar, NamedTuple, cast
 
 from ..geometry.segments import Point
 from ..geometry.zem import relative_state
-from ..params import LawOptions, Params, Range
+from ..model.params import LawOptions, Params, Range
 from .base import Command, LawSpec, Observation, Own
 from .navigation import navigate, steer
 
@@ -80,7 +80,7 @@ def velocity_change(rx: float, ry: float, wx: float, wy: float,
     The neighbour is at relative position r (mi) with relative velocity w (mi/s); None
     when the pair is not in conflict.
 
-    >>> from ripna_events.params import Params
+    >>> from ripna_events.model.params import Params
     >>> dv = velocity_change(20.0, 0.0, -0.2, 0.0, Params())  # head-on, 100 s to go
     >>> dv[0] == 0.0, dv[1] < 0.0  # straight sideways, to the right
     (True, True)
@@ -142,7 +142,7 @@ def decide(own: Own, dest: Point, observations: Sequence[Observation],
            params: Params) -> Command:
     """MVP's command for ``own`` given its observations (units: mi, s, rad).
 
-    >>> from ripna_events.params import Params
+    >>> from ripna_events.model.params import Params
     >>> own = Own(0, 0.0, 0.0, 0.0, 0.0, 500 / 3600, 5 / math.pi)
     >>> head_on = Observation(1, 9.0, 0.0, math.pi, 500 / 3600, 0.0)
     >>> c = decide(own, Point(100.0, 0.0), [head_on], Params())

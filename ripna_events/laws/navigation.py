@@ -14,7 +14,7 @@ import math
 import cython
 
 from ..geometry.segments import Point
-from ..params import Params
+from ..model.params import Params
 from .base import Command, Own
 
 if cython.compiled:  # the same functions, called at C level
@@ -40,7 +40,7 @@ MIN_HOLD = 1e-9  # s: a Dubins phase shorter than this is taken as already finis
 def navigate(own: Own, dest: Point, params: Params) -> Command:
     """Return the command that flies ``own`` to ``dest`` by the shortest free-heading path.
 
-    >>> from ripna_events.params import Params
+    >>> from ripna_events.model.params import Params
     >>> c = navigate(Own(0, 0.0, 0.0, 0.0, 0.0, 0.1, 1.0), Point(10.0, 0.0), Params())
     >>> c.u, c.mode
     (0.0, 'straight')
@@ -92,7 +92,7 @@ def steer(own: Own, heading: float, params: Params) -> float:
     The heading error times ``params.k_gain``, saturated at the maximum turn rate (the
     tail's controller).
 
-    >>> from ripna_events.params import Params
+    >>> from ripna_events.model.params import Params
     >>> own = Own(0, 0.0, 0.0, 0.0, 0.0, 0.1, 1.0)
     >>> round(steer(own, 0.05, Params()), 9), steer(own, -2.0, Params())
     (0.05, -0.1)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from ..geometry.segments import Point
-from ..params import Params
+from ..model.params import Params
 from .base import Command, LawSpec, Observation, Own
 from .navigation import navigate
 

@@ -27,7 +27,7 @@ import cython
 
 from ..geometry.segments import Point
 from ..geometry.zem import Prediction
-from ..params import LawOptions, Params, Range
+from ..model.params import LawOptions, Params, Range
 from .base import Command, LawSpec, Observation, Own
 
 if cython.compiled:  # the same functions, called at C level
@@ -121,7 +121,7 @@ def preempts(own: Own, new: Observation, current: Observation, params: Params) -
     longer in conflict, or ``new`` comes first in the threat order (least t_go, ties:
     lowest id).
 
-    >>> from ripna_events.params import Params
+    >>> from ripna_events.model.params import Params
     >>> own = Own(0, 0.0, 0.0, 0.0, 0.0, 0.1, 1.5)
     >>> near = Observation(1, 4.0, 1.0, math.pi, 0.1, 0.0)
     >>> far = Observation(2, 9.0, -1.0, math.pi, 0.1, 0.0)
@@ -150,7 +150,7 @@ def decide(own: Own, dest: Point, observations: Sequence[Observation],
            params: Params) -> Command:
     """RIPNA's command for ``own`` given its observations (units: mi, s, rad).
 
-    >>> from ripna_events.params import Params
+    >>> from ripna_events.model.params import Params
     >>> own = Own(0, 0.0, 0.0, 0.0, 0.0, 0.1, 1.5)
     >>> head_on = Observation(1, 9.0, 0.0, math.pi, 0.1, 0.0)
     >>> c = decide(own, Point(100.0, 0.0), [head_on], Params())

@@ -41,7 +41,7 @@ from typing import ClassVar, NamedTuple, cast
 from ..geometry import dubins
 from ..geometry.segments import Point
 from ..geometry.zem import in_conflict, relative_state
-from ..params import LawOptions, ParameterError, Params, Range
+from ..model.params import LawOptions, ParameterError, Params, Range
 from .base import Command, LawSpec, Observation, Own
 from .navigation import navigate
 
@@ -229,7 +229,7 @@ def evaluate(own: Own, dest: Point, observations: Sequence[Observation],
              params: Params) -> Evaluation:
     """Compute selectability, rejectability and the satisficing choice over SGTA's options.
 
-    >>> from ripna_events.params import Params
+    >>> from ripna_events.model.params import Params
     >>> own = Own(0, 0.0, 0.0, 0.0, 0.0, 500 / 3600, 5 / math.pi)
     >>> head_on = Observation(1, 9.0, 0.0, math.pi, 500 / 3600, 0.0)
     >>> ev = evaluate(own, Point(100.0, 0.0), [head_on], Params())
@@ -316,7 +316,7 @@ def decide(own: Own, dest: Point, observations: Sequence[Observation],
            params: Params) -> Command:
     """SGTA's command for ``own`` given its observations (units: mi, s, rad).
 
-    >>> from ripna_events.params import Params
+    >>> from ripna_events.model.params import Params
     >>> own = Own(0, 0.0, 0.0, 0.0, 0.0, 500 / 3600, 5 / math.pi)
     >>> head_on = Observation(1, 9.0, 0.0, math.pi, 500 / 3600, 0.0)
     >>> c = decide(own, Point(100.0, 0.0), [head_on], Params())

@@ -36,7 +36,7 @@ from dataclasses import dataclass
 from typing import ClassVar, NamedTuple, cast
 
 from ..geometry.segments import Point, wrap_angle
-from ..params import LawOptions, Params, Range
+from ..model.params import LawOptions, Params, Range
 from .base import Command, LawSpec, Observation, Own
 from .navigation import navigate
 
@@ -262,7 +262,7 @@ def evaluate(own: Own, dest: Point, observations: Sequence[Observation],
              params: Params) -> Choice:
     """VO's deliberation laid open (see :class:`Choice`).
 
-    >>> from ripna_events.params import Params
+    >>> from ripna_events.model.params import Params
     >>> own = Own(0, 0.0, 0.0, 0.0, 0.0, 500 / 3600, 5 / math.pi)
     >>> head_on = Observation(1, 9.0, 0.0, math.pi, 500 / 3600, 0.0)
     >>> ch = evaluate(own, Point(100.0, 0.0), [head_on], Params())
@@ -299,7 +299,7 @@ def decide(own: Own, dest: Point, observations: Sequence[Observation],
            params: Params) -> Command:
     """VO's command for ``own`` given its observations (units: mi, s, rad).
 
-    >>> from ripna_events.params import Params
+    >>> from ripna_events.model.params import Params
     >>> own = Own(0, 0.0, 0.0, 0.0, 0.0, 500 / 3600, 5 / math.pi)
     >>> head_on = Observation(1, 9.0, 0.0, math.pi, 500 / 3600, 0.0)
     >>> c = decide(own, Point(100.0, 0.0), [head_on], Params())

@@ -23,11 +23,11 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .geometry.approach import crossings, min_separation
-from .geometry.roots import ENTRY, EXIT
-from .geometry.segments import Point, Segment
-from .metrics import Incident
-from .params import Params
+from ..geometry.approach import crossings, min_separation
+from ..geometry.roots import ENTRY, EXIT
+from ..geometry.segments import Point, Segment
+from ..model.metrics import Incident
+from ..model.params import Params
 
 __all__ = ["END_TOL", "REPAIR_TOL", "Chain", "Matching", "compare_incidents", "exact_incidents"]
 
@@ -75,7 +75,7 @@ def exact_incidents(chains: Mapping[int, Chain], params: Params, window_start: f
     spawns, then ``spawn_born``), ends where it rises again or when one of the pair's
     chains ends; it is ``censored`` when both chains last to ``window_end``. Its minimum
     separation is exact. Incidents are returned in (start, a, b) order, with the same
-    fields as the engines record, counted as :func:`ripna_events.metrics.summarize` counts.
+    fields as the engines record, counted as :func:`ripna_events.model.metrics.summarize` counts.
 
     >>> from ripna_events.geometry import Line
     >>> a = ((Line(0.0, -10.0, 0.0, 0.0, 1.0), 0.0, 20.0),)

@@ -13,8 +13,8 @@ from collections.abc import Iterable
 
 import numpy as np
 
-from .laws.base import Observation
-from .params import Params
+from ..laws.base import Observation
+from ..model.params import Params
 
 __all__ = ["noise_stream", "observe"]
 

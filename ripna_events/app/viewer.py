@@ -31,8 +31,8 @@ from typing import Any
 
 import numpy as np
 
-from .engines.common import RunResult
-from .geometry.segments import Arc, Line
+from ..engines.common import RunResult
+from ..geometry.segments import Arc, Line
 
 __all__ = [
     "FORMAT", "KNOWN_MODES", "PLACEHOLDER_DATA", "PLACEHOLDER_SCRIPT", "encode_column",
@@ -176,7 +176,7 @@ def replay_html(result: RunResult, title: str | None = None) -> str:
     if title is None:
         title = f"ripna_events replay: {result.law}, {result.engine} engine, seed {result.seed}"
     doc["title"] = title
-    pkg = resources.files("ripna_events")
+    pkg = resources.files("ripna_events.app")
     page = pkg.joinpath("viewer_page.html").read_text(encoding="utf-8")
     script = pkg.joinpath("viewer_page.js").read_text(encoding="utf-8")
     data = _script_safe(json.dumps(doc, separators=(",", ":"), allow_nan=False))

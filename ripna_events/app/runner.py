@@ -12,11 +12,11 @@ import os
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any
 
-from .engines.common import Progress, RunResult
-from .engines.event import EventEngine
-from .metrics import Metrics, estimate
-from .params import ParameterError, Params, legacy_flat, recorded_params
-from .scenario import Flight
+from ..engines.common import Progress, RunResult
+from ..engines.event import EventEngine
+from ..model.metrics import Metrics, estimate
+from ..model.params import ParameterError, Params, legacy_flat, recorded_params
+from ..model.scenario import Flight
 
 ENGINES = ("event", "stepped")
 
@@ -34,7 +34,7 @@ def validate_run(params: Params, law: str, engine: str) -> Params:
     later (the stepped engine's k_gain * dt < 2). Returns ``params``; raises
     :class:`ParameterError`.
     """
-    from .laws import LAWS
+    from ..laws import LAWS
 
     params.validate()
     if law not in LAWS:
@@ -55,7 +55,7 @@ def run_one(params: Params, seed: int, law: str = "ripna", engine: str = "event"
 
     ``progress`` as in :data:`ripna_events.engines.common.Progress`.
 
-    >>> from ripna_events.scenario import toward
+    >>> from ripna_events.model.scenario import toward
     >>> head_on = [toward(0.0, 0.0, 50.0, 0.0), toward(50.0, 1.0, 0.0, 1.0)]
     >>> [run_one(Params(), 0, flights=head_on, engine=e).metrics.near_misses
     ...  for e in ENGINES]
@@ -64,7 +64,7 @@ def run_one(params: Params, seed: int, law: str = "ripna", engine: str = "event"
     if engine == "event":
         return EventEngine(params, seed, flights, law, record, progress).run()
     if engine == "stepped":
-        from .engines.stepped import SteppedEngine
+        from ..engines.stepped import SteppedEngine
 
         return SteppedEngine(params, seed, flights, law, record, progress).run()
     raise ValueError(f"unknown engine {engine!r}; known engines: {', '.join(ENGINES)}")
@@ -184,7 +184,7 @@ def result_digest(result: RunResult) -> str:
     revisions by it).
 
     The parameters enter under their flat names (``sgta_q``, ``rule``: see
-    :func:`ripna_events.params.legacy_flat`), so that digests from before the laws had
+    :func:`ripna_events.model.params.legacy_flat`), so that digests from before the laws had
     their own options blocks still compare.
     """
     d = result.to_dict(detail=True)

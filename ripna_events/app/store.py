@@ -7,7 +7,7 @@ torn line, and :meth:`RunStore.open` with ``resume=True`` truncates it away befo
 appending. Every line records its run's ``seed`` and its ``params``, so
 :func:`resume_plan` can check that stored runs belong to the sweep being resumed and say
 which seeds are still missing. It compares parameters by their dotted names
-(:func:`ripna_events.params.flatten`), so a file written when the law options were flat
+(:func:`ripna_events.model.params.flatten`), so a file written when the law options were flat
 fields (``sgta_q``) resumes under the nested records written now (``{"sgta": {"q": ...}}``).
 
 The command line and the analysis scripts that run sweeps write through this module.
@@ -24,7 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
 
-from .params import ParameterError, flatten
+from ..model.params import ParameterError, flatten
 
 __all__ = [
     "Contents", "Plan", "RunStore", "StoreError", "differing_fields", "dump_line", "json_ready",

@@ -1,11 +1,11 @@
 """How numbers and 95 % intervals read in tables: one place for the CLI and the analysis.
 
 A metric over runs is reported as its mean and, with two or more runs, its 95 % interval
-(:func:`ripna_events.metrics.estimate`), written ``mean [low, high]``. A formatter turns
+(:func:`ripna_events.model.metrics.estimate`), written ``mean [low, high]``. A formatter turns
 one number into text; a missing (None) or non-finite value reads ``-`` under every
 formatter, so a table never shows ``nan`` for a metric that no run had.
 
-This module is a leaf: it imports nothing from the package but :mod:`ripna_events.metrics`.
+This module is a leaf: it imports nothing from the package but :mod:`ripna_events.model.metrics`.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import math
 from collections.abc import Callable, Mapping
 from typing import Any
 
-from .metrics import Estimate
+from ..model.metrics import Estimate
 
 __all__ = ["MISSING", "Formatter", "adaptive", "bounds", "fixed", "general", "interval"]
 

@@ -1,0 +1,12 @@
+"""The application layer: what a user runs on top of the engines.
+
+- :mod:`.cli`: the command line (``python -m ripna_events.run``);
+- :mod:`.runner`: one run, many runs on a process pool or Dask, and their summary;
+- :mod:`.store`: the resumable sweep file;
+- :mod:`.report`: the table's formatting;
+- :mod:`.progress`: progress lines on stderr;
+- :mod:`.replay` and :mod:`.viewer`: the recorded run and its HTML replay page;
+- :mod:`.cluster`: the sweep on a Dask cluster.
+"""
+
+__all__: list[str] = []  # a folder of modules: import them by name
