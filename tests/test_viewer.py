@@ -189,7 +189,9 @@ def test_page_data_holds_incidents_flights_and_the_run(tmp_path: Path) -> None:
     doc = Page(rp.write_replay(res, tmp_path / "run.html").read_text(encoding="utf-8")).doc
     detail = res.to_dict(detail=True)
     assert res.incidents
-    assert doc["incidents"] == detail["incidents"]
+    extra = ("counted", "window_min_separation", "window_t_min")
+    assert [{k: v for k, v in i.items() if k not in extra} for i in doc["incidents"]] == \
+        detail["incidents"]
     assert doc["flights"] == detail["flights"]
     assert (doc["engine"], doc["law"], doc["seed"], doc["dt"]) == ("stepped", "ripna", 3,
                                                                      SMALL.dt)

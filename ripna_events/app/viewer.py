@@ -32,11 +32,13 @@ from typing import Any
 import numpy as np
 
 from ..engines.common import RunResult
-from ..geometry.segments import Arc, Line
+from ..geometry.approach import min_separation
+from ..geometry.segments import Arc, Line, Segment
+from ..model.metrics import Incident
 
 __all__ = [
     "FORMAT", "KNOWN_MODES", "PLACEHOLDER_DATA", "PLACEHOLDER_SCRIPT", "encode_column",
-    "replay_data", "replay_html", "write_replay",
+    "replay_data", "replay_html", "window_minimum", "write_replay",
 ]
 
 FORMAT = "ripna_events replay 1"
@@ -62,6 +64,101 @@ def encode_column(values: Any, dtype: str) -> str:
 
 def _finite(x: float | None) -> float | None:
     return None if x is None or not math.isfinite(x) else x
+
+
+Chain = tuple[tuple[Segment, float, float], ...]
+
+
+def _pieces(chain: Chain, lo: float, hi: float) -> list[tuple[Segment, float, float]]:
+    """Return the pieces of ``chain`` that overlap [lo, hi], clipped to it."""
+    return [(seg, max(s, lo), min(e, hi)) for seg, s, e in chain if e >= lo and s <= hi]
+
+
+def _exact_minimum(ca: Chain, cb: Chain, lo: float, hi: float,
+                   tol: float) -> tuple[float, float]:
+    """Closest approach (distance mi, time s) of two chains over [lo, hi], exactly."""
+    best = (math.inf, lo)
+    pa, pb = _pieces(ca, lo, hi), _pieces(cb, lo, hi)
+    i = j = 0
+    while i < len(pa) and j < len(pb):
+        (sa, a0, a1), (sb, b0, b1) = pa[i], pb[j]
+        s, e = max(a0, b0), min(a1, b1)
+        if e >= s:
+            ap = min_separation(sa, sb, s, e, tol)
+            if ap.distance < best[0]:
+                best = (ap.distance, ap.t)
+        if a1 <= b1:
+            i += 1
+        else:
+            j += 1
+    return best
+
+
+def _sampled_minimum(ca: Chain, cb: Chain, inc: Incident, lo: float, hi: float,
+                     grid0: float, dt: float, near: float) -> tuple[float, float]:
+    """Return the stepped engine's closest sample (mi, s) of the pair in [lo, hi].
+
+    That engine samples separations at its step boundaries grid0 + k dt (and a new
+    aircraft's at its spawn, the incident's start when it began at one); the samples of
+    an incident are those below ``near``.
+    """
+    times = [grid0 + k * dt for k in range(math.ceil((lo - grid0) / dt - 1e-9),
+                                            math.floor((hi - grid0) / dt + 1e-9) + 1)]
+    if lo <= inc.start <= hi:
+        times.append(inc.start)
+    best = (math.inf, lo)
+    for t in sorted(times):
+        pa, pb = _position(ca, t), _position(cb, t)
+        if pa is None or pb is None:
+            continue
+        d = math.hypot(pb[0] - pa[0], pb[1] - pa[1])
+        if d < near and d < best[0]:
+            best = (d, t)
+    return best
+
+
+def _position(chain: Chain, t: float) -> tuple[float, float] | None:
+    """Position on the chain at t (the later piece at a junction), None outside it."""
+    for seg, s, e in reversed(chain):
+        if s <= t <= e:
+            p = seg.position(t)
+            return p.x, p.y
+    return None
+
+
+def window_minimum(result: RunResult, inc: Incident) -> tuple[float, float] | None:
+    """Return an incident's closest approach within the measurement window: (mi, s).
+
+    The run's metrics count an incident when it overlaps the window (start < window_end
+    and end > window_start, :func:`ripna_events.model.metrics.summarize`) and measure
+    separations only inside the window, so a counted incident that began in the ramp-up
+    can have a larger in-window minimum than its whole minimum. None for an incident that
+    is not counted. The event engine's minimum is exact on the recorded chains; the
+    stepped engine's is its closest sample, as that engine measures. Needs a recorded run.
+
+    >>> import ripna_events as rp
+    >>> res = rp.simulate(rp.Params(density=20), seed=3, record=True)
+    >>> [round(window_minimum(res, i)[0], 6) for i in res.incidents if window_minimum(res, i)]
+    [4.870768]
+    >>> round(res.metrics.min_separation, 6)
+    4.870768
+    """
+    ws, we = result.window_start, result.window_end
+    if not (inc.start < we and inc.end > ws):
+        return None
+    lo, hi = max(inc.start, ws), min(inc.end, we)
+    if inc.start >= ws and inc.t_min <= we:
+        return inc.min_separation, inc.t_min
+    if result.chains is None:
+        raise ValueError("the in-window minimum needs a recorded run: simulate(..., record=True)")
+    ca, cb = result.chains[inc.a], result.chains[inc.b]
+    if result.engine == "stepped":
+        grid0 = min(c[0][1] for c in result.chains.values() if c)
+        best = _sampled_minimum(ca, cb, inc, lo, hi, grid0, float(result.params["dt"]),
+                                float(result.params["near_miss"]))
+    else:
+        best = _exact_minimum(ca, cb, lo, hi, float(result.params["root_tol"]))
+    return best if math.isfinite(best[0]) else None
 
 
 def replay_data(result: RunResult) -> dict[str, Any]:
@@ -155,14 +252,22 @@ def replay_data(result: RunResult) -> dict[str, Any]:
              "dest_x": f.dest_x, "dest_y": f.dest_y, "speed": f.speed,
              "t_ideal": _finite(f.t_ideal), "arrival": _finite(f.arrival),
              "efficiency": _finite(f.efficiency)} for f in result.flights],
-        "incidents": [
-            {"a": i.a, "b": i.b, "start": i.start, "end": i.end,
-             "min_separation": _finite(i.min_separation), "t_min": _finite(i.t_min),
-             "spawn_born": i.spawn_born, "censored": i.censored} for i in result.incidents],
+        "incidents": [_incident(result, i) for i in result.incidents],
     }
     if result.engine == "stepped":
         doc["dt"] = result.params.get("dt")
     return doc
+
+
+def _incident(result: RunResult, inc: Incident) -> dict[str, Any]:
+    """Return an incident as the page holds it: its fields, ``counted``, the window's."""
+    low = window_minimum(result, inc)
+    return {"a": inc.a, "b": inc.b, "start": inc.start, "end": inc.end,
+            "min_separation": _finite(inc.min_separation), "t_min": _finite(inc.t_min),
+            "spawn_born": inc.spawn_born, "censored": inc.censored,
+            "counted": low is not None,
+            "window_min_separation": None if low is None else _finite(low[0]),
+            "window_t_min": None if low is None else _finite(low[1])}
 
 
 def _script_safe(text: str) -> str:

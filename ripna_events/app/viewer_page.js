@@ -126,12 +126,18 @@
   }
 
   // ---------------------------------------------------------------- state
-  const state = {
-    t: doc.t_first, playing: false, speed: 10, trail: 60, sen: false, des: false,
-    snap: doc.engine === "stepped", selected: null, incident: -1, follow: false,
-    view: null, lastFrame: null,
-  };
   const tFirst = doc.t_first, tLast = doc.t_last;
+  // the page opens where the measurement starts: the window's start (the ramp-up before
+  // it is not measured), or the first spawn when the run has no window
+  const tOpen = doc.window_start !== null && doc.window_start >= tFirst && doc.window_start <= tLast ?
+    doc.window_start : tFirst;
+  const state = {
+    t: tOpen, playing: false, speed: 10, trail: 60, sen: false, des: false,
+    snap: doc.engine === "stepped", selected: null, incident: -1, follow: false,
+    ids: false, hover: null, view: null, lastFrame: null,
+  };
+  // what the run's metrics count: the incidents that overlap the window
+  const counted = doc.incidents.filter((inc) => inc.counted).length;
   const el = (id) => document.getElementById(id);
   const canvas = el("view"), ctx = canvas.getContext("2d");
   const strip = el("timeline"), sctx = strip.getContext("2d");
@@ -155,6 +161,7 @@
     draw();
   }
 
+  // pause, jump to the incident's start and zoom on the pair there
   function selectIncident(k) {
     const inc = doc.incidents[k];
     if (!inc) return;
@@ -162,7 +169,25 @@
     state.playing = false;
     state.selected = inc.a;
     for (const [j, row] of incidentRows.entries()) row.classList.toggle("selected", j === k);
+    const pa = poseOf(indexById.get(inc.a), inc.start), pb = poseOf(indexById.get(inc.b), inc.start);
+    if (pa && pb) {
+      const sep = Math.hypot(pa[0] - pb[0], pa[1] - pb[1]);
+      zoomTo((pa[0] + pb[0]) / 2, (pa[1] + pb[1]) / 2, Math.max(8 * P.near_miss, 3 * sep));
+    }
+    if (incidentRows[k]) incidentRows[k].scrollIntoView({ block: "nearest" });
     setTime(inc.start);
+  }
+
+  function zoomTo(x, y, width) {
+    state.view = { scale: canvas.clientWidth / Number(width), cx: Number(x), cy: Number(y) };
+  }
+
+  // the scale bar: the longest of 1, 2, 5 x 10^k mi that fits in 140 px
+  function scaleBar() {
+    const most = 140 / state.view.scale;
+    const p = Math.pow(10, Math.floor(Math.log10(most)));
+    const miles = [5, 2, 1].map((m) => m * p).find((v) => v <= most);
+    return [miles, miles * state.view.scale];
   }
 
   // ---------------------------------------------------------------- drawing
@@ -202,6 +227,40 @@
     return MODE_COLOURS[mode] || OTHER_COLOUR;
   }
 
+  // [from, to] cut where aircraft i's mode changes: [[a, b, mode], ...] in time order
+  function modeSpans(i, from, to) {
+    const lo = AC.mode_offset[i], hi = AC.mode_offset[i + 1];
+    const name = (k) => (k < lo ? doc.mode_names[0] : doc.mode_names[MCODE[k]]);
+    const out = [];
+    let k = lastAtOrBefore(MT, lo, hi, from), a = from;
+    while (a < to) {
+      let j = k + 1;  // the next entry that changes the mode
+      while (j < hi && MT[j] < to && name(j) === name(k)) j++;
+      const b = j < hi ? Math.min(Math.max(MT[j], a), to) : to;
+      if (b > a) out.push([a, b, name(k)]);
+      a = b;
+      k = j;
+      if (j >= hi) break;
+    }
+    return out;
+  }
+
+  // the exact chain of aircraft i over [a, b], drawn at steps of at most 0.5 s
+  function trail(g, i, a, b, colour) {
+    const steps = Math.max(1, Math.ceil((b - a) / 0.5));
+    g.strokeStyle = colour;
+    g.beginPath();
+    let first = true;
+    for (let k = 0; k <= steps; k++) {
+      const q = poseOf(i, a + (b - a) * k / steps);
+      if (!q) continue;
+      const [x, y] = toScreen(q[0], q[1]);
+      if (first) g.moveTo(x, y); else g.lineTo(x, y);
+      first = false;
+    }
+    g.stroke();
+  }
+
   function draw() {
     if (!T0 || !state.view) return;
     const dpr = window.devicePixelRatio || 1;
@@ -236,21 +295,13 @@
         circle(g, x, y, rad * s); g.fill(); g.stroke();
       }
     }
-    // trails: the exact chain evaluated at fine steps over the last `trail` seconds
+    // trails: the exact chain over the last `trail` seconds, each part coloured by the
+    // mode the aircraft flew in then (its recorded mode log)
     if (state.trail > 0) {
-      g.lineWidth = 1.2;
+      g.lineWidth = 1.6;
       for (const [i] of poses) {
         const start = Math.max(T0[AC.seg_offset[i]], t - state.trail);
-        const steps = Math.max(2, Math.ceil((t - start) / 0.5));
-        g.strokeStyle = colourOf(modeOf(i, t).mode) + "99";
-        g.beginPath();
-        for (let k = 0; k <= steps; k++) {
-          const q = poseOf(i, start + (t - start) * k / steps);
-          if (!q) continue;
-          const [x, y] = toScreen(q[0], q[1]);
-          if (k === 0) g.moveTo(x, y); else g.lineTo(x, y);
-        }
-        g.stroke();
+        for (const [a, b, mode] of modeSpans(i, start, t)) trail(g, i, a, b, colourOf(mode) + "b3");
       }
     }
     // the selected aircraft's destination
@@ -311,7 +362,23 @@
         g.strokeStyle = "#111"; g.lineWidth = 1.5;
         circle(g, x, y, 11); g.stroke();
       }
+      if (state.ids || AC.ids[i] === state.hover) {
+        g.fillStyle = "#1d232a";
+        g.font = "11px system-ui, sans-serif";
+        g.fillText(String(AC.ids[i]), x + 9, y - 7);
+      }
     }
+    // the scale bar, bottom left
+    const [miles, px] = scaleBar();
+    const y0 = canvas.clientHeight - 14;
+    g.strokeStyle = "#1d232a";
+    g.lineWidth = 2;
+    g.beginPath();
+    g.moveTo(14, y0 - 5); g.lineTo(14, y0); g.lineTo(14 + px, y0); g.lineTo(14 + px, y0 - 5);
+    g.stroke();
+    g.fillStyle = "#1d232a";
+    g.font = "12px system-ui, sans-serif";
+    g.fillText(miles + " mi", 14 + px + 6, y0 + 1);
     drawStrip();
     updateReadouts(t, poses.length);
   }
@@ -324,15 +391,30 @@
     const span = Math.max(tLast - tFirst, 1e-9);
     const xOf = (t) => (t - tFirst) / span * w;
     if (doc.window_start !== null && doc.window_end !== null) {
-      g.fillStyle = "#eef2f6";
-      g.fillRect(xOf(doc.window_start), 0, xOf(Math.min(doc.window_end, tLast)) - xOf(doc.window_start), h);
+      // outside the window (the ramp-up, and after it): grey hatching; the window itself
+      // filled and edged, with its label
+      const w0 = xOf(Math.max(doc.window_start, tFirst)), w1 = xOf(Math.min(doc.window_end, tLast));
+      g.fillStyle = "#e3e6ea";
+      g.fillRect(0, 0, w0, h);
+      g.fillRect(w1, 0, w - w1, h);
+      g.fillStyle = "rgba(78,121,167,0.22)";
+      g.fillRect(w0, 0, w1 - w0, h);
+      g.fillStyle = "#4e79a7";
+      g.fillRect(w0, 0, 2, h);
+      g.fillRect(w1 - 2, 0, 2, h);
+      g.fillStyle = "#2b4d70";
+      g.font = "11px system-ui, sans-serif";
+      const label = "measurement window " + fmt(doc.window_start, 0) + "\u2013" + fmt(doc.window_end, 0) + " s";
+      if (w1 - w0 > g.measureText(label).width + 12) g.fillText(label, w0 + 6, h - 5);
     }
     const bar = (inc, colour) => {
       const x0 = xOf(inc.start), x1 = Math.max(xOf(inc.end), x0 + 2);
       g.fillStyle = colour;
       g.fillRect(x0, 3, x1 - x0, h - 6);
     };
-    for (const inc of doc.incidents) bar(inc, inc.spawn_born ? "#f28e2b" : "#e15759");
+    for (const inc of doc.incidents) {
+      bar(inc, !inc.counted ? "#9aa3ad" : inc.spawn_born ? "#f28e2b" : "#e15759");
+    }
     if (state.incident >= 0) bar(doc.incidents[state.incident], "#c2185b");  // on top
     g.fillStyle = "#111";
     g.fillRect(xOf(state.t) - 1, 0, 2, h);
@@ -348,15 +430,22 @@
       text += ", step " + Math.floor((state.t - tFirst) / doc.dt + 1e-9);
       if (state.snap) text += " (drawn at " + fmt(t, 2) + " s)";
     }
+    if (doc.window_start !== null && state.t < doc.window_start) text += " (ramp-up)";
+    else if (doc.window_end !== null && state.t > doc.window_end) text += " (after the window)";
     el("clock").textContent = text + ", " + airborne + " airborne";
+    el("link").setAttribute("href", "#" + fragment());
     el("play").textContent = state.playing ? "pause" : "play";
     const info = el("info");
     const inc = state.incident >= 0 ? doc.incidents[state.incident] : null;
     if (inc) {
       const pa = poseOf(indexById.get(inc.a), t), pb = poseOf(indexById.get(inc.b), t);
+      const closest = inc.counted ?
+        "counted; closest in the window " + fmt(inc.window_min_separation, 3) + " mi at " +
+          fmt(inc.window_t_min, 2) + " s (whole incident " + fmt(inc.min_separation, 3) + " mi)" :
+        "not counted (outside the measurement window); closest " + fmt(inc.min_separation, 3) +
+          " mi at " + fmt(inc.t_min, 2) + " s";
       el("incident-info").textContent = "Incident " + inc.a + " \u2013 " + inc.b + ": " +
-        fmt(inc.start, 2) + "\u2013" + fmt(inc.end, 2) + " s, closest " +
-        fmt(inc.min_separation, 3) + " mi at " + fmt(inc.t_min, 2) + " s" +
+        fmt(inc.start, 2) + "\u2013" + fmt(inc.end, 2) + " s, " + closest +
         (inc.spawn_born ? ", began at a spawn" : "") + (inc.censored ? ", still open at the end" : "") +
         (pa && pb ? "; now " + fmt(Math.hypot(pa[0] - pb[0], pa[1] - pb[1]), 3) + " mi" : "");
     } else {
@@ -430,6 +519,7 @@
     el("play").addEventListener("click", (e) => { togglePlay(); e.currentTarget.blur(); });
     el("fit").addEventListener("click", (e) => { fitView(); draw(); e.currentTarget.blur(); });
     el("follow").addEventListener("change", (e) => { state.follow = e.target.checked; draw(); });
+    el("show-ids").addEventListener("change", (e) => { state.ids = e.target.checked; draw(); });
     const slider = el("slider");
     slider.min = String(tFirst);
     slider.max = String(tLast);
@@ -446,15 +536,22 @@
       span.append(sw, label);
       legend.append(span);
     }
-    el("incidents-title").textContent = "Near-miss incidents (" + doc.incidents.length + ")";
+    const outside = doc.incidents.length - counted;
+    el("incidents-title").textContent = "Near misses: " + counted + " counted" +
+      (outside ? " (" + outside + " more outside the measurement window)" : "");
     const body = document.querySelector("#incidents tbody");
     doc.incidents.forEach((inc, k) => {
       const tr = body.insertRow();
       tr.dataset.index = String(k);
-      tr.title = "closest " + fmt(inc.min_separation, 4) + " mi at t = " + fmt(inc.t_min, 2) +
-        " s" + (inc.censored ? "; still open when the run stopped" : "");
+      tr.classList.toggle("outside", !inc.counted);
+      tr.title = (inc.counted ? "counted: overlaps the measurement window; closest in the window " +
+        fmt(inc.window_min_separation, 4) + " mi at t = " + fmt(inc.window_t_min, 2) + " s; " +
+        "whole incident " : "not counted: outside the measurement window; closest ") +
+        fmt(inc.min_separation, 4) + " mi at t = " + fmt(inc.t_min, 2) + " s" +
+        (inc.censored ? "; still open when the run stopped" : "");
       for (const v of [inc.a + " \u2013 " + inc.b, fmt(inc.start, 2), fmt(inc.end, 2),
-        fmt(inc.min_separation, 3), inc.spawn_born ? "yes" : "no"]) {
+        fmt(inc.counted ? inc.window_min_separation : inc.min_separation, 3),
+        inc.counted ? "in" : "out", inc.spawn_born ? "yes" : "no"]) {
         tr.insertCell().textContent = v;
       }
       tr.addEventListener("click", () => selectIncident(k));
@@ -469,6 +566,12 @@
     canvas.addEventListener("mousedown", (e) => {
       down = { x: e.clientX, y: e.clientY, cx: state.view.cx, cy: state.view.cy, moved: false };
     });
+    canvas.addEventListener("mousemove", (e) => {
+      if (down) return;
+      const id = nearest(e);
+      if (id !== state.hover) { state.hover = id; draw(); }
+    });
+    canvas.addEventListener("mouseleave", () => { state.hover = null; draw(); });
     window.addEventListener("mousemove", (e) => {
       if (!down) return;
       const dx = e.clientX - down.x, dy = e.clientY - down.y;
@@ -496,9 +599,11 @@
     }, { passive: false });
     window.addEventListener("keydown", onKey, true);
     window.addEventListener("resize", resize);
+    window.addEventListener("hashchange", () => openFragment(location.hash));
   }
 
-  function pick(e) {
+  // the id of the aircraft drawn nearest the pointer, within 12 px, or null
+  function nearest(e) {
     const r = canvas.getBoundingClientRect();
     const sx = e.clientX - r.left, sy = e.clientY - r.top, t = shownTime();
     let best = null, bestD = 12;
@@ -509,8 +614,29 @@
       const d = Math.hypot(x - sx, y - sy);
       if (d < bestD) { best = AC.ids[i]; bestD = d; }
     }
+    return best;
+  }
+
+  function pick(e) {
+    const best = nearest(e);
     if (best === null) clearIncident();
     select(best);
+  }
+
+  // links to a moment: #t=SECONDS, #incident=K (row K of the list, from 0, zoomed on its
+  // pair at its start) or both (#t=...&incident=K: that incident, at time t)
+  function fragment() {
+    let text = "t=" + Number(state.t.toFixed(3));
+    if (state.incident >= 0) text += "&incident=" + state.incident;
+    return text;
+  }
+
+  function openFragment(hash) {
+    const args = new URLSearchParams(String(hash || "").replace(/^#/, ""));
+    const k = args.has("incident") ? Number(args.get("incident")) : NaN;
+    const t = args.has("t") ? Number(args.get("t")) : NaN;
+    if (Number.isInteger(k) && k >= 0 && k < doc.incidents.length) selectIncident(k);
+    if (Number.isFinite(t)) { state.playing = false; setTime(t); }
   }
 
   function clearIncident() {
@@ -562,6 +688,7 @@
   const ready = decodeAll().then(() => {
     buildControls();
     resize();
+    openFragment(location.hash);
     requestAnimationFrame(frame);
   });
 
@@ -570,7 +697,9 @@
     format: doc.format,
     engine: doc.engine, law: doc.law, seed: doc.seed, dt: doc.dt === undefined ? null : doc.dt,
     tFirst, tLast,
+    windowStart: doc.window_start, windowEnd: doc.window_end,
     incidents: doc.incidents,
+    counted,
     positionsAt,
     modeAt(id, t) {
       const i = indexById.get(id);
@@ -581,10 +710,15 @@
     setTime,
     time: () => state.t,
     screenOf: (x, y) => toScreen(x, y),
-    zoomTo(x, y, width) {
-      state.view = { scale: canvas.clientWidth / Number(width), cx: Number(x), cy: Number(y) };
-      draw();
+    zoomTo(x, y, width) { zoomTo(x, y, width); draw(); },
+    view: () => ({ cx: state.view.cx, cy: state.view.cy, width: canvas.clientWidth / state.view.scale }),
+    scaleBar,
+    modeSpans(id, from, to) {
+      const i = indexById.get(id);
+      return i === undefined ? [] : modeSpans(i, Number(from), Number(to));
     },
+    fragment,
+    showIds(on) { state.ids = Boolean(on); el("show-ids").checked = state.ids; draw(); },
     play() { if (!state.playing) togglePlay(); },
     pause() { if (state.playing) togglePlay(); },
     playing: () => state.playing,
