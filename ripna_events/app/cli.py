@@ -102,8 +102,14 @@ def _parser() -> argparse.ArgumentParser:
                         "run finishes")
     p.add_argument("--replay", default=None, metavar="FILE.html",
                    help="write a self-contained HTML replay of the run (exact segments, "
-                        "opens offline); with several runs one file per seed, "
-                        "FILE-seedN.html")
+                        "opens offline), or a movie: FILE.mp4 or FILE.gif (the 'movie' "
+                        "extra); with several runs one file per seed, FILE-seedN.html")
+    p.add_argument("--movie-range", default=None, metavar="T0:T1",
+                   help="a movie's time range, s; either end may be left out "
+                        "(default: the whole run)")
+    p.add_argument("--movie-speed", type=float, default=None, metavar="X",
+                   help="a movie's speed-up, simulated seconds per second of video "
+                        "(default 60)")
     p.add_argument("--resume", action="store_true",
                    help="with --out: keep the runs already in FILE.jsonl (same parameters "
                         "required), run only the missing seeds and append them")
@@ -290,6 +296,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             # check the stored runs before the file is touched
             plan = resume_plan(read_rows(ns.out).rows, record, seeds)
         replays = replay_paths(ns.replay, seeds) if ns.replay else {}
+        if ns.replay and Path(ns.replay).suffix.lower() in (".mp4", ".gif"):
+            from .movie import problem
+
+            if why := problem(ns.replay, ns.movie_range, ns.movie_speed):
+                raise UsageError(why)
+        elif ns.movie_range is not None or ns.movie_speed is not None:
+            raise UsageError("--movie-range and --movie-speed need --replay FILE.mp4 or .gif")
         store = RunStore.open(ns.out, resume=ns.resume) if ns.out else None
     except (UsageError, ParameterError, ScenarioError, StoreError) as exc:
         return _error(exc)
@@ -350,7 +363,14 @@ def _write_replay(res: RunResult, path: Path, ns: argparse.Namespace, params: Pa
     title = (f"ripna_events replay: {ns.scenario or f'density {params.density}'}, "
              f"law {ns.law}, {ns.engine} engine, seed {res.seed}")
     try:
-        write_replay(res, path, title)
+        if path.suffix.lower() in (".mp4", ".gif"):
+            from .movie import SPEED, parse_range, write_movie
+
+            write_movie(res, path, *parse_range(ns.movie_range), speed=ns.movie_speed or SPEED,
+                        title=title.removeprefix("ripna_events replay: "),
+                        progress=None if ns.quiet else sys.stderr)
+        else:
+            write_replay(res, path, title)
     except OSError as exc:
         raise UsageError(f"--replay: cannot write {path}: {exc.strerror or exc}") from None
     if not ns.quiet:
