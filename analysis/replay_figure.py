@@ -2,14 +2,16 @@
 
 A density-40 run, seed 3, with a near miss selected.
 
-The incident shown is the closest one that did not begin at a spawn (else the closest
-of all), near its end by default (``--at``: a fraction of the way from its start to its
-end), zoomed on the pair with 120 s trails and the R_des discs, so the picture shows
-how the pair got there.
+The incident shown is, of those the run counts (they overlap the measurement window)
+and that did not begin at a spawn, the one with the smallest in-window minimum (else the
+closest of all). The page is opened on it through its link fragment
+(``#t=SECONDS&incident=K``), near the incident's end by default (``--at``: a fraction of
+the way from its start to its end), zoomed on the pair with 120 s trails, aircraft ids
+and the R_des discs, so the picture shows how the pair got there.
 
-Usage::
+Usage (the README's and docs/replay.md's figure)::
 
-    python -m analysis.replay_figure --out docs/figures/replay.png
+    python -m analysis.replay_figure --seed 1 --out docs/figures/replay.png
 
 Needs selenium (the test extra) and Chromium with chromedriver on PATH. The page is
 written beside the figure as a temporary file and removed afterwards; pass --keep to
@@ -26,6 +28,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import ripna_events as rp
+from ripna_events.app.viewer import window_minimum
 
 FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
          "--disable-background-networking", "--disable-component-update", "--disable-sync",
@@ -49,15 +52,19 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     from selenium import webdriver
     from selenium.webdriver.chrome.service import Service
-    from selenium.webdriver.common.by import By
 
     res = rp.simulate(rp.Params(density=ns.density), seed=ns.seed, record=True)
     if not res.incidents:
         print("no near miss in this run", file=sys.stderr)
         return 1
-    pick = min(range(len(res.incidents)),
-               key=lambda k: (res.incidents[k].spawn_born, res.incidents[k].min_separation))
+    def rank(k: int) -> tuple[bool, bool, float]:
+        inc = res.incidents[k]
+        low = window_minimum(res, inc)
+        return low is None, inc.spawn_born, inc.min_separation if low is None else low[0]
+
+    pick = min(range(len(res.incidents)), key=rank)
     inc = res.incidents[pick]
+    at = inc.start + ns.at * (inc.end - inc.start)
     out = Path(ns.out)
     page = out.with_suffix(".html")
     rp.write_replay(res, page, f"ripna_events replay: density {ns.density}, law ripna, "
@@ -71,13 +78,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         options.add_argument(flag)
     driver = webdriver.Chrome(options=options, service=Service(shutil.which("chromedriver")))
     try:
-        driver.get(page.resolve().as_uri())
+        driver.get(f"{page.resolve().as_uri()}#t={at:.3f}&incident={pick}")
         driver.execute_async_script("window.replay.ready.then(arguments[0]);")
-        driver.find_elements(By.CSS_SELECTOR, "#incidents tbody tr")[pick].click()
         driver.execute_script("const s = document.getElementById('trail'); s.value = '120';"
-                              "s.dispatchEvent(new Event('change'));")
-        at = inc.start + ns.at * (inc.end - inc.start)
-        driver.execute_script("window.replay.setTime(arguments[0]);", at)
+                              "s.dispatchEvent(new Event('change'));"
+                              "window.replay.showIds(true);")
+        at = driver.execute_script("return window.replay.time();")
         pos = driver.execute_script("return window.replay.positionsAt(arguments[0]);", at)
         (xa, ya, _), (xb, yb, _) = pos[str(inc.a)], pos[str(inc.b)]
         driver.execute_script("window.replay.zoomTo(arguments[0], arguments[1], arguments[2]);"

@@ -374,7 +374,8 @@ def _write_replay(res: RunResult, path: Path, ns: argparse.Namespace, params: Pa
     except OSError as exc:
         raise UsageError(f"--replay: cannot write {path}: {exc.strerror or exc}") from None
     if not ns.quiet:
-        print(f"replay written to {path}", file=sys.stderr, flush=True)
+        what = "movie" if path.suffix.lower() in (".mp4", ".gif") else "replay"
+        print(f"{what} written to {path}", file=sys.stderr, flush=True)
 
 
 def _run(ns: argparse.Namespace, params: Params, plan: Plan, seeds: Sequence[int],

@@ -64,7 +64,8 @@ def missing(path: str | Path) -> str | None:
     needed = ["matplotlib", "PIL"] + (["imageio_ffmpeg"] if suffix == ".mp4" else [])
     absent = [name for name in needed if importlib.util.find_spec(name) is None]
     if absent:
-        return (f"a {suffix[1:].upper()} movie needs the '{EXTRA}' extra "
+        kind = "an MP4" if suffix == ".mp4" else "a GIF"
+        return (f"{kind} movie needs the '{EXTRA}' extra "
                 f"(pip install 'ripna_events[{EXTRA}]'); missing: {', '.join(absent)}")
     return None
 
