@@ -294,3 +294,25 @@ def test_cli_replay_bad_path_exits_2_before_running(
     assert len(lines) == 1
     assert lines[0].startswith("ripna_events: error: --replay")
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(("engine", "seed"), [("event", 1), ("event", 3), ("stepped", 3)])
+def test_counted_incidents_carry_the_runs_window_minimum(engine: str, seed: int) -> None:
+    """Counted incidents number the run's near misses; the least in-window minimum is its own."""
+    # density 20 with a 300 s window: the ramp-up's incidents as in the full run, quicker
+    res = run_one(rp.Params(density=20, window=300.0), seed, "ripna", engine, record=True)
+    doc = viewer.replay_data(res)
+    counted = [i for i in doc["incidents"] if i["counted"]]
+    assert len(counted) == res.metrics.near_misses > 0
+    assert len(doc["incidents"]) > len(counted)  # some fall in the ramp-up
+    for inc in doc["incidents"]:
+        overlaps = inc["start"] < res.window_end and inc["end"] > res.window_start
+        assert inc["counted"] == overlaps
+        if overlaps:
+            assert inc["window_min_separation"] >= inc["min_separation"] - 1e-12
+            assert res.window_start <= inc["window_t_min"] <= res.window_end
+        else:
+            assert inc["window_min_separation"] is None
+    assert res.metrics.min_separation is not None
+    low = min(i["window_min_separation"] for i in counted)
+    assert abs(low - res.metrics.min_separation) <= 1e-9

@@ -341,6 +341,28 @@ def test_trails_take_the_mode_of_each_moment(browser: Any, tmp_path: Path) -> No
     assert len({m for _, _, m in spans}) >= 2
 
 
+def test_hovering_an_aircraft_labels_it(browser: Any, tmp_path: Path) -> None:
+    """With the pointer on an aircraft the page labels that one; off the map, none."""
+    driver = need(browser)
+    from selenium.webdriver.common.action_chains import ActionChains
+    from selenium.webdriver.common.by import By
+
+    res = recorded("event-scenario")
+    open_page(driver, rp.write_replay(res, tmp_path / "run.html"))
+    t = 30.0
+    driver.execute_script("window.replay.setTime(arguments[0]);", t)
+    canvas = driver.find_element(By.ID, "view")
+    for ident, (x, y, _) in chain_poses(res.chains or {}, t).items():
+        px, py = driver.execute_script("return window.replay.screenOf(arguments[0], "
+                                       "arguments[1]);", x, y)
+        ActionChains(driver).move_to_element_with_offset(
+            canvas, px - canvas.size["width"] / 2, py - canvas.size["height"] / 2).perform()
+        assert driver.execute_script("return window.replay.hovered();") == ident
+    ActionChains(driver).move_to_element(driver.find_element(By.ID, "legend")).perform()
+    assert driver.execute_script("return window.replay.hovered();") is None
+    assert console_errors(driver) == []
+
+
 def test_scale_bar_is_true_to_the_map(browser: Any, tmp_path: Path) -> None:
     """The scale bar's length in px is its miles as drawn on the map, a 1-2-5 length."""
     driver = need(browser)

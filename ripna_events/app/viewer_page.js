@@ -719,6 +719,7 @@
     },
     fragment,
     showIds(on) { state.ids = Boolean(on); el("show-ids").checked = state.ids; draw(); },
+    hovered: () => state.hover,
     play() { if (!state.playing) togglePlay(); },
     pause() { if (state.playing) togglePlay(); },
     playing: () => state.playing,
