@@ -43,18 +43,20 @@ def test_docs_have_snippets() -> None:
 
 
 def test_cli_reference_lists_every_parameter_range() -> None:
-    """The range tables of docs/cli.md match every parameter's range and default.
+    """The range tables of docs/cli.md match every parameter's range, default and unit.
 
     That is the ranges of the shared parameters and of every law's options (by dotted
     name), row for row, with each default.
     """
     import math
 
-    from ripna_events.model.params import default_value, option_ranges
+    from ripna_events.model.params import default_value, option_ranges, unit_of
 
     text = (ROOT / "docs" / "cli.md").read_text(encoding="utf-8")
-    rows = {name: (default, bounds) for name, default, bounds in re.findall(
-        r"^\| `([\w.]+)` \| [^|]+ \| ([^|]+) \| ([^|]+) \|$", text, re.M)}
+    found = re.findall(r"^\| `([\w.]+)` \| ([^|]+) \| ([^|]+) \| ([^|]+) \|$", text, re.M)
+    rows = {name: (default, bounds) for name, _, default, bounds in found}
+    for name, unit, _, _ in found:
+        assert unit.strip() == unit_of(name), name
     ranges = option_ranges()
     assert {"ripna.lam", "sgta.q", "mvp.rpz", "vo.lookahead"} <= set(ranges)
     for name, (low, high, closed) in ranges.items():

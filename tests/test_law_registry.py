@@ -93,15 +93,19 @@ def test_a_registered_law_options_round_trip_and_validate(veer: ModuleType) -> N
 
 
 def test_the_command_line_sets_a_registered_law_options(veer: ModuleType, capsys) -> None:
-    """--law veer --set veer.radius=... runs and records the option.
+    """--law veer --set veer.radius=... (or its flag --veer-radius) runs and records it.
 
-    A bad value is exit 2 with one line naming it.
+    The header shows the law's options; a bad value is exit 2 with one line naming it.
     """
     argv = ["--law", "veer", "--density", "2", "--window", "30", "--quiet"]
     assert main([*argv, "--set", "veer.radius=5", "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["params"]["veer"] == {"radius": 5.0, "side": "right"}
     assert doc["params"]["law"] == "veer"
+    assert main([*argv, "--veer-radius", "4", "--set", "veer.side=left"]) == 0
+    out, err = capsys.readouterr()
+    assert "law veer (radius 4 mi, side left)," in out.splitlines()[0]
+    assert err == ""
     for bad, name in (("veer.radius=-1", "veer.radius"), ("veer.side=up", "veer.side"),
                       ("veer.radius=far", "veer.radius"), ("veer.wings=2", "veer.wings")):
         assert main([*argv, "--set", bad]) == 2

@@ -178,7 +178,7 @@ def test_the_ripna_flags_and_set_agree(capsys) -> None:
     for argv in (["--rule", "gradient"], ["--set", "ripna.rule=gradient"],
                  ["--set", "rule=gradient"], ["--rule", "paper", "--set", "rule=gradient"]):
         assert main([*QUICK, *argv]) == 0
-        assert "(rule gradient)" in capsys.readouterr().out
+        assert "law ripna (rule gradient, lam 0.5)," in capsys.readouterr().out
     assert main([*QUICK, "--lam", "1.5", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["params"]["ripna"]["lam"] == 1.5
 

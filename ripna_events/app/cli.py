@@ -7,6 +7,10 @@ a killed sweep from that file; ``--replay FILE.html`` writes an exact replay pag
 each run (one file per seed when there are several). Every input is checked before the
 first run: bad input gets one line on stderr and exit code 2. Progress goes to stderr
 (``--quiet``: none).
+
+The flags of a law's own options come from its options block (``LawOptions.FLAGS``,
+:func:`law_flags`), so this module names no law. A flag or ``--set`` that the chosen law,
+engine or test case does not read gets one warning line on stderr.
 """
 
 from __future__ import annotations
@@ -17,22 +21,41 @@ import math
 import re
 import sys
 from collections.abc import Callable, Sequence
+from dataclasses import fields
 from pathlib import Path
-from typing import Any, NoReturn, cast
+from typing import Any, NamedTuple, NoReturn
 
 from ..engines.common import RunResult, SimulationError
 from ..laws import LAWS
-from ..laws.ripna import RULES, RipnaOptions
-from ..model.params import MPH, ParameterError, Params, canonical_name, default_value
+from ..model.encounters import BUILTIN, PREFIX, builtin, describe
+from ..model.params import (
+    MPH,
+    ParameterError,
+    Params,
+    canonical_name,
+    choices_of,
+    default_value,
+    option_ranges,
+    parameter_names,
+    unit_of,
+)
 from ..model.scenario import Flight, ScenarioError, load_flights, validate_flights
 from .progress import RunProgress, SweepProgress
 from .report import bounds, general
-from .runner import ENGINES, SUMMARY_FIELDS, run_many, run_one, summarize_rows, validate_run
+from .runner import (
+    ENGINE_ONLY,
+    ENGINES,
+    SUMMARY_FIELDS,
+    run_many,
+    run_one,
+    summarize_rows,
+    validate_run,
+)
 from .store import Plan, RunStore, StoreError, json_ready, normalized, read_rows, resume_plan
 
 __all__ = [
-    "DETAIL", "RUNS_MAX", "SCHEDULER", "SEED_MAX", "WORKERS_MAX", "UsageError", "main",
-    "params_from_args", "replay_paths",
+    "DETAIL", "RUNS_MAX", "SCHEDULER", "SEED_MAX", "WORKERS_MAX", "LawFlag", "UsageError",
+    "law_flags", "main", "not_applicable", "params_from_args", "replay_paths",
 ]
 
 
@@ -45,25 +68,112 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(message)
 
 
+# the flags that set a shared parameter: flag -> (parameter, help without its default)
+_PARAM_FLAGS = {
+    "--density": ("density", "aircraft airborne at once during the window"),
+    "--dt": ("dt", "time step of the stepped engine, s"),
+    "--pos-noise": ("pos_noise", "std dev of position noise per observed coordinate, mi"),
+    "--heading-noise": ("heading_noise_deg", "std dev of observed heading noise, degrees"),
+    "--tau": ("tau", "re-evaluation period of the reactive law, s"),
+    "--capture": ("capture", "arrival capture radius, mi"),
+    "--window": ("window", "measurement window, s"),
+    "--r-sen": ("r_sen", "sensor range, mi"),
+    "--r-des": ("r_des", "desired separation, mi"),
+}
+
+
+class LawFlag(NamedTuple):
+    """A command-line flag of one law's option: ``--rule`` sets ``ripna.rule``."""
+
+    flag: str
+    name: str  # the dotted parameter name
+    law: str
+    help: str  # from the block's FLAGS
+
+
+def law_flags() -> list[LawFlag]:
+    """Return the flags of every registered law's options, as their blocks declare them.
+
+    A block's ``FLAGS`` names the options with a flag of their own: ``--`` and the flat
+    name for a law with a ``FLAT_PREFIX`` (RIPNA's ``--rule`` and ``--lam``), else
+    ``--LAW-OPTION``; underscores become hyphens.
+
+    >>> [f.flag for f in law_flags() if f.law == "ripna"]
+    ['--rule', '--lam']
+    """
+    out = []
+    for law, spec in sorted(LAWS.items()):
+        kind = spec.options
+        if kind is None:
+            continue
+        for option, text in kind.FLAGS.items():
+            stem = (f"{kind.FLAT_PREFIX}{option}" if kind.FLAT_PREFIX is not None
+                    else f"{law}_{option}")
+            out.append(LawFlag("--" + stem.replace("_", "-"), f"{law}.{option}", law, text))
+    return out
+
+
+def _dest(name: str) -> str:
+    """Return the argparse destination of the flag of parameter ``name``."""
+    return "param:" + name
+
+
+def _accepted(name: str) -> str:
+    """Return what parameter ``name`` accepts: a range, names or true/false (as docs/cli.md)."""
+    choices = choices_of(name)
+    if choices is not None:
+        return " or ".join(choices)
+    if isinstance(default_value(name), bool):
+        return "true or false"
+    bounds = option_ranges().get(canonical_name(name))
+    if bounds is None:
+        return "any"
+    low, high, closed = bounds
+    top = "pi/2" if math.isclose(high, math.pi / 2) else f"{high:g}"
+    return f"{'[' if closed else '('}{low:g}, {top}{')' if name == 'epsilon' else ']'}"
+
+
+def _shown(value: Any) -> str:
+    """Return a parameter's value as the command line writes it (true/false, 0.5, paper)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return f"{value:g}" if isinstance(value, float) else str(value)
+
+
+def _add_law_flags(p: argparse.ArgumentParser) -> None:
+    """Add the flags of every law's own options (:func:`law_flags`)."""
+    group = p.add_argument_group(
+        "options of one law (another law ignores them, with a warning)")
+    for lf in law_flags():
+        default = default_value(lf.name)
+        kind = type(default)
+        unit = unit_of(lf.name)
+        group.add_argument(
+            lf.flag, dest=_dest(lf.name), default=None,
+            type=str if kind is bool else kind,
+            metavar="NAME" if choices_of(lf.name) else kind.__name__.upper(),
+            help=f"{lf.help}, {lf.name}{'' if unit == '-' else f', {unit}'}: "
+                 f"{_accepted(lf.name)} (default {_shown(default)})")
+
+
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(
         prog="python -m ripna_events.run",
         description="Exact event-driven simulation of the random-flights collision-avoidance "
                     "test case (George & Ghose). Units: miles, seconds; noise in miles and "
                     "degrees; speeds in mph where stated.",
+        epilog="--list-params lists every parameter --set accepts, with its unit, default "
+               "and range; --list-scenarios the built-in scenarios.",
     )
     d = Params()
-    ripna = cast(RipnaOptions, d.ripna)
-    p.add_argument("--density", type=int, default=d.density,
-                   help=f"aircraft airborne during the window (default {d.density})")
-    p.add_argument("--law", default="ripna", help=f"guidance law: {', '.join(sorted(LAWS))}")
-    p.add_argument("--rule", default=ripna.rule,
-                   help=f"RIPNA turn-direction rule ripna.rule: {', '.join(RULES)} "
-                        f"(default {ripna.rule})")
+    p.add_argument("--law", default="ripna",
+                   help=f"guidance law: {', '.join(sorted(LAWS))} (default ripna)")
     p.add_argument("--engine", default="event",
                    help=f"engine: {', '.join(ENGINES)} (default event)")
-    p.add_argument("--dt", type=float, default=d.dt,
-                   help=f"time step of the stepped engine, s (default {d.dt})")
+    for flag, (name, text) in _PARAM_FLAGS.items():
+        default = default_value(name)
+        p.add_argument(flag, dest=_dest(name), type=type(default), default=None,
+                       help=f"{text} (default {_shown(default)})")
     p.add_argument("--runs", type=int, default=1, help="number of runs (default 1)")
     p.add_argument("--seed", type=int, default=0,
                    help="seed of the first run; run k uses seed + k (default 0)")
@@ -71,61 +181,72 @@ def _parser() -> argparse.ArgumentParser:
                    help="local worker processes (default: this machine's cores)")
     p.add_argument("--scheduler", default=None,
                    help="run on a Dask cluster: scheduler address, or 'local' (needs the "
-                        "'cluster' extra)")
-    p.add_argument("--pos-noise", type=float, default=d.pos_noise,
-                   help="std dev of position noise per observed coordinate, mi (default 0)")
-    p.add_argument("--heading-noise", type=float, default=d.heading_noise_deg,
-                   help="std dev of observed heading noise, degrees (default 0)")
-    p.add_argument("--tau", type=float, default=d.tau,
-                   help=f"re-evaluation period of the reactive law, s (default {d.tau})")
-    p.add_argument("--capture", type=float, default=d.capture,
-                   help=f"arrival capture radius, mi (default {d.capture})")
-    p.add_argument("--window", type=float, default=d.window,
-                   help=f"measurement window, s (default {d.window:g})")
-    p.add_argument("--r-sen", type=float, default=d.r_sen,
-                   help=f"sensor range, mi (default {d.r_sen:g})")
-    p.add_argument("--r-des", type=float, default=d.r_des,
-                   help=f"desired separation, mi (default {d.r_des:g})")
-    p.add_argument("--lam", type=float, default=ripna.lam,
-                   help=f"RIPNA's lambda of eq. 5, ripna.lam (default {ripna.lam})")
+                        "'cluster' extra; default: none, a local process pool)")
     p.add_argument("--speed", type=float, default=None,
-                   help="aircraft speed, mph (default 500)")
+                   help=f"aircraft speed, mph (default {d.speed / MPH:g})")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                    help="set any other parameter by name: a shared one such as r_sen, "
                         "or a law's option as LAW.OPTION, such as sgta.q or ripna.rule "
                         "(the older flat names such as sgta_q work too); internal units: "
-                        "mi, s, rad; may be repeated")
+                        "mi, s, rad; may be repeated; --list-params lists the names")
     p.add_argument("--scenario", default=None, metavar="FILE",
-                   help="fly the flights of a .json or .csv file instead of random flights")
+                   help="fly the flights of a .json or .csv file, or a built-in scenario "
+                        "builtin:NAME (--list-scenarios), instead of random flights")
     p.add_argument("--out", default=None, metavar="FILE.jsonl",
                    help="write one JSON line per run (with incidents and flights) as each "
-                        "run finishes")
+                        "run finishes (default: none)")
     p.add_argument("--replay", default=None, metavar="FILE.html",
                    help="write a self-contained HTML replay of the run (exact segments, "
                         "opens offline); with several runs one file per seed, "
-                        "FILE-seedN.html")
+                        "FILE-seedN.html (default: none)")
     p.add_argument("--resume", action="store_true",
                    help="with --out: keep the runs already in FILE.jsonl (same parameters "
                         "required), run only the missing seeds and append them")
     p.add_argument("--json", action="store_true",
                    help="print one JSON document (params, runs, summary) on stdout")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p.add_argument("--list-params", action="store_true",
+                   help="list every parameter (for --set) with its unit, default and range, "
+                        "and exit")
+    p.add_argument("--list-scenarios", action="store_true",
+                   help="list the built-in scenarios (--scenario builtin:NAME) and exit")
+    _add_law_flags(p)
     return p
 
 
-def _coerce(name: str, text: str) -> Any:
-    """``text`` as a value of parameter ``name``'s type (the type of its default)."""
+def list_params() -> str:
+    """Return the table ``--list-params`` prints: every parameter's unit, default, range."""
+    rows = [("parameter", "unit", "default", "accepted")]
+    rows += [(name, unit_of(name), _shown(default_value(name)), _accepted(name))
+             for name in parameter_names()]
+    width = [max(len(r[k]) for r in rows) for k in range(3)]
+    return "\n".join(f"{a:{width[0]}s}  {b:{width[1]}s}  {c:>{width[2]}s}  {d}"
+                     for a, b, c, d in rows)
+
+
+def list_scenarios() -> str:
+    """Return what ``--list-scenarios`` prints: each built-in scenario and its geometry."""
+    width = max(len(name) for name in BUILTIN) + len(PREFIX)
+    return "\n".join(f"{PREFIX + name:{width}s}  {describe(name)}" for name in BUILTIN)
+
+
+def _coerce(name: str, text: str, label: str | None = None) -> Any:
+    """``text`` as a value of parameter ``name``'s type (the type of its default).
+
+    ``label`` names the input in errors (default ``--set NAME``).
+    """
     kind = type(default_value(name))
+    label = label or f"--set {name}"
     if kind is bool:
         if text.lower() in ("1", "true", "yes", "on"):
             return True
         if text.lower() in ("0", "false", "no", "off"):
             return False
-        raise UsageError(f"--set {name}: expected true or false, got {text!r}")
+        raise UsageError(f"{label}: expected true or false, got {text!r}")
     try:
         return kind(text)
     except ValueError:
-        raise UsageError(f"--set {name}: expected a {kind.__name__}, got {text!r}") from None
+        raise UsageError(f"{label}: expected a {kind.__name__}, got {text!r}") from None
 
 
 def _check_types(parser: argparse.ArgumentParser, ns: argparse.Namespace) -> None:
@@ -140,19 +261,19 @@ def _check_types(parser: argparse.ArgumentParser, ns: argparse.Namespace) -> Non
             raise UsageError(f"argument {action.option_strings[0]}: expected one value")
 
 
-def params_from_args(ns: argparse.Namespace) -> Params:
-    """Return the Params that a parsed command line asks for (validated)."""
-    if ns.density is None or ns.density < 1:
-        raise UsageError(f"--density must be a whole number >= 1, got {ns.density}")
-    values: dict[str, Any] = {
-        "density": ns.density, "ripna.rule": ns.rule, "dt": ns.dt, "pos_noise": ns.pos_noise,
-        "heading_noise_deg": ns.heading_noise, "tau": ns.tau, "capture": ns.capture,
-        "window": ns.window, "r_sen": ns.r_sen, "r_des": ns.r_des, "ripna.lam": ns.lam,
-    }
-    if ns.speed is not None:
-        if not (math.isfinite(ns.speed) and 0.0 < ns.speed <= 3600.0):
-            raise UsageError(f"--speed must be in (0, 3600] mph, got {ns.speed}")
-        values["speed"] = ns.speed * MPH
+def _given(ns: argparse.Namespace) -> dict[str, Any]:
+    """Return the parameters the command line sets, by name, as given (flags, then --set)."""
+    flags = {_dest(name): flag for flag, (name, _) in _PARAM_FLAGS.items()}
+    flags.update({_dest(lf.name): lf.flag for lf in law_flags()})
+    values: dict[str, Any] = {}
+    for dest, flag in flags.items():
+        value = getattr(ns, dest, None)
+        if value is None:
+            continue
+        name = dest.removeprefix("param:")
+        if isinstance(value, str) and not isinstance(default_value(name), str):
+            value = _coerce(name, value, flag)  # a switch, given as true or false
+        values[name] = value
     for item in ns.set:
         name, sep, text = item.partition("=")
         name = name.strip()
@@ -164,14 +285,58 @@ def params_from_args(ns: argparse.Namespace) -> Params:
             raise UsageError("--set expects NAME=VALUE with a parameter name such as r_sen "
                              f"or sgta.q, got {item!r}")
         values[canonical] = _coerce(name, text.strip())  # a later setting wins
+    return values
+
+
+def params_from_args(ns: argparse.Namespace) -> Params:
+    """Return the Params that a parsed command line asks for (validated)."""
+    density = getattr(ns, _dest("density"))
+    if density is not None and density < 1:
+        raise UsageError(f"--density must be a whole number >= 1, got {density}")
+    values = _given(ns)
+    if ns.speed is not None:
+        if not (math.isfinite(ns.speed) and 0.0 < ns.speed <= 3600.0):
+            raise UsageError(f"--speed must be in (0, 3600] mph, got {ns.speed}")
+        values.setdefault("speed", ns.speed * MPH)
     return Params().updated(values).validate()
 
 
+_RANDOM_ONLY = ("density", "outer_radius", "inner_radius", "spawn_interval")  # not for a scenario
+
+
+def not_applicable(ns: argparse.Namespace) -> list[str]:
+    """Return the flags and ``--set`` names of this command line that no part of the run reads.
+
+    Those are another law's options (``--law sgta --rule gradient``), a shared parameter
+    that only the other engine reads (``--engine event --dt 0.2``), and the random
+    flights' parameters with ``--scenario``; each written as the user wrote it.
+    """
+    spelled = {name: flag for flag, (name, _) in _PARAM_FLAGS.items()}
+    spelled.update({lf.name: lf.flag for lf in law_flags()})
+    used: dict[str, str] = {}
+    for name in spelled:
+        if getattr(ns, _dest(name), None) is not None:
+            used[name] = spelled[name]
+    for item in ns.set:
+        name = item.partition("=")[0].strip()
+        used.setdefault(canonical_name(name), f"--set {name}")
+    out = []
+    for name, how in used.items():
+        law, _, _ = name.rpartition(".")
+        if law and law != ns.law:
+            out.append(f"{how} (law {law} only)")
+        elif name in ENGINE_ONLY and ENGINE_ONLY[name] != ns.engine:
+            out.append(f"{how} ({ENGINE_ONLY[name]} engine only)")
+        elif ns.scenario and name in _RANDOM_ONLY:
+            out.append(f"{how} (random flights only)")
+    return out
+
+
 _LABELS = {
-    "near_misses": "near misses (incidents < near_miss mi)",
+    "near_misses": "near misses (incidents < {near_miss} mi)",
     "near_misses_spawn_born": "  of which began at a spawn",
     "distinct_pairs": "distinct pairs in near miss",
-    "pair_seconds": "pair-seconds below near_miss (s)",
+    "pair_seconds": "pair-seconds below {near_miss} mi (s)",
     "min_separation": "minimum separation (mi)",
     "efficiency": "efficiency, mean of t_ideal/t_actual",
     "efficiency_median": "efficiency, median",
@@ -185,17 +350,38 @@ _LABELS = {
 }
 
 
+def _law_options(params: Params, law: str) -> str:
+    """Return the chosen law's own options as the header shows them: ``(rule paper, lam 0.5)``."""
+    spec = LAWS[law]
+    if spec.options is None:
+        return ""
+    block = getattr(params, law)
+    shown = []
+    for f in fields(block):
+        unit = unit_of(f"{law}.{f.name}")
+        shown.append(f"{f.name} {_shown(getattr(block, f.name))}"
+                     f"{'' if unit == '-' else ' ' + unit}")
+    return f" ({', '.join(shown)})"
+
+
 def _table(params: Params, law: str, engine: str, seeds: Sequence[int],
            summary: dict[str, dict[str, Any]], scenario: str | None) -> str:
-    what = f"scenario {scenario}" if scenario else f"random flights, density {params.density}"
-    rule = cast(RipnaOptions, params.ripna).rule
-    head = (f"ripna_events: law {law} (rule {rule}), engine {engine}"
-            f"{f' dt {params.dt:g} s' if engine == 'stepped' else f' tau {params.tau:g} s'}, "
-            f"{what}, {len(seeds)} run(s), seeds {seeds[0]}..{seeds[-1]}")
+    runs = f"{len(seeds)} run{'' if len(seeds) == 1 else 's'}"
+    if scenario and not params.noisy:  # every seed flies the same: name the file only
+        what = f"scenario {scenario}, {runs}"
+    else:
+        what = (f"scenario {scenario}" if scenario
+                else f"random flights, density {params.density}")
+        which = (f"seed {seeds[0]}" if len(seeds) == 1
+                 else f"seeds {seeds[0]}..{seeds[-1]}")
+        what += f", {runs}, {which}"
+    clock = f"dt {params.dt:g} s" if engine == "stepped" else f"tau {params.tau:g} s"
+    head = f"ripna_events: law {law}{_law_options(params, law)}, engine {engine} {clock}, {what}"
     lines = [head, f"{'metric':42s} {'mean':>10s}   95% interval"]
     for name in SUMMARY_FIELDS:
         est = summary[name]
-        lines.append(f"{_LABELS[name]:42s} {general(est['mean']):>10s}   {bounds(est)}")
+        label = _LABELS[name].format(near_miss=f"{params.near_miss:g}")
+        lines.append(f"{label:42s} {general(est['mean']):>10s}   {bounds(est)}")
     return "\n".join(lines)
 
 
@@ -222,9 +408,18 @@ def _check_counts(ns: argparse.Namespace) -> None:
         raise UsageError("--resume needs --out FILE.jsonl (the sweep file to continue)")
 
 
+def _flights(scenario: str) -> list[Flight]:
+    """Return the flights of ``--scenario``: a built-in one (``builtin:NAME``) or a file's."""
+    if scenario.startswith(PREFIX):
+        return builtin(scenario.removeprefix(PREFIX))
+    return load_flights(scenario)
+
+
 def _digest(path: str) -> str:
     import hashlib  # here, not at the top: its OpenSSL costs ~3.6 MB that a run need not pay
 
+    if path.startswith(PREFIX):  # a built-in scenario: the digest of its flights
+        return hashlib.sha256(repr(_flights(path)).encode()).hexdigest()
     try:
         return hashlib.sha256(Path(path).read_bytes()).hexdigest()
     except OSError as exc:
@@ -274,11 +469,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         parser = _parser()
         ns = parser.parse_args(argv)
+        if ns.list_params or ns.list_scenarios:
+            print(list_params() if ns.list_params else list_scenarios())
+            return 0
         _check_types(parser, ns)
         params = params_from_args(ns)
         validate_run(params, ns.law, ns.engine)
         _check_counts(ns)
-        flights = load_flights(ns.scenario) if ns.scenario else None
+        flights = _flights(ns.scenario) if ns.scenario else None
         if flights is not None:
             validate_flights(flights, params)
         seeds = [ns.seed + k for k in range(ns.runs)]
@@ -293,6 +491,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         store = RunStore.open(ns.out, resume=ns.resume) if ns.out else None
     except (UsageError, ParameterError, ScenarioError, StoreError) as exc:
         return _error(exc)
+    ignored = not_applicable(ns)
+    if ignored:
+        print(f"ripna_events: warning: not used by law {ns.law} on the {ns.engine} engine, "
+              f"ignored: {', '.join(ignored)}", file=sys.stderr)
     if store is not None and store.torn:
         print(f"ripna_events: {store.torn_note}", file=sys.stderr)
     rows: dict[int, dict[str, Any]] = {s: _run_row(row) for s, row in plan.done.items()}

@@ -20,6 +20,10 @@ from ..model.scenario import Flight
 
 ENGINES = ("event", "stepped")
 
+# the shared parameters that only one engine reads (the others read them all or none)
+ENGINE_ONLY = {"dt": "stepped", "reaction": "event", "broadphase_period": "event",
+               "max_events_per_instant": "event"}
+
 # metrics summarised over runs, in the order tables print them
 SUMMARY_FIELDS = ("near_misses", "near_misses_spawn_born", "distinct_pairs", "pair_seconds",
                   "min_separation", "efficiency", "efficiency_median", "flights_counted",
@@ -161,8 +165,8 @@ def result_from_row(row: Mapping[str, Any]) -> RunResult:
 
 
 __all__ = [
-    "ENGINES", "SUMMARY_FIELDS", "default_workers", "result_digest", "result_from_row",
-    "run_many", "run_one", "summarize_rows", "summarize_runs", "validate_run",
+    "ENGINES", "ENGINE_ONLY", "SUMMARY_FIELDS", "default_workers", "result_digest",
+    "result_from_row", "run_many", "run_one", "summarize_rows", "summarize_runs", "validate_run",
 ]
 
 

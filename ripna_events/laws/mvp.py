@@ -58,6 +58,7 @@ class MvpOptions(LawOptions):
         "margin": (1.0, 10.0, True),  # below 1 would defend less than the zone
         "lookahead": (0.0, 1e5, False)}
     FLAT_PREFIX = "mvp_"
+    UNITS: ClassVar[Mapping[str, str]] = {"rpz": "mi", "lookahead": "s"}
 
 
 class Resolution(NamedTuple):

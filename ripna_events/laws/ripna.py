@@ -61,6 +61,8 @@ class RipnaOptions(LawOptions):
         "lam": (0.0, 10.0, True)}  # keeps the avoidance radius below e^10 R_min
     CHOICES: ClassVar[Mapping[str, tuple[str, ...]]] = {"rule": RULES}
     FLAT_PREFIX = ""  # the flat names were "rule" and "lam"
+    FLAGS: ClassVar[Mapping[str, str]] = {  # --rule and --lam
+        "rule": "RIPNA's turn-direction rule", "lam": "RIPNA's lambda of eq. 5"}
 
 
 @cython.ccall  # compiled: called at C level within this module (and plain Python otherwise)

@@ -82,6 +82,7 @@ class SgtaOptions(LawOptions):
         "floor": (0.0, 1.0, True), "right_margin": (0.0, 1.0, True)}
     CHOICES: ClassVar[Mapping[str, tuple[str, ...]]] = {"order": ORDERS}
     FLAT_PREFIX = "sgta_"
+    UNITS: ClassVar[Mapping[str, str]] = {"period": "s", "horizon": "s"}
 
     def check(self, law: str) -> None:
         """Require an odd option count and a horizon of at least one period.

@@ -63,6 +63,7 @@ class VoOptions(LawOptions):
     RANGES: ClassVar[Mapping[str, Range]] = {
         "lookahead": (0.0, 1e5, False), "keep_right": (0.0, math.pi, True)}
     FLAT_PREFIX = "vo_"
+    UNITS: ClassVar[Mapping[str, str]] = {"lookahead": "s", "keep_right": "rad"}
 
 
 class Choice(NamedTuple):

@@ -25,9 +25,27 @@ from dataclasses import MISSING, dataclass, fields, is_dataclass, replace
 from typing import TYPE_CHECKING, Any, ClassVar, Self
 
 __all__ = [
-    "CHOICES", "GLOBAL_FIELDS", "IDEAL_TIMES", "MPH", "RANGES", "REACTIONS", "LawOptions",
-    "ParameterError", "Params", "Range", "canonical_name", "default_value", "flatten",
-    "legacy_flat", "option_ranges", "parameter_names", "recorded_params", "register_options",
+    "CHOICES",
+    "GLOBAL_FIELDS",
+    "IDEAL_TIMES",
+    "MPH",
+    "RANGES",
+    "REACTIONS",
+    "UNITS",
+    "LawOptions",
+    "ParameterError",
+    "Params",
+    "Range",
+    "canonical_name",
+    "choices_of",
+    "default_value",
+    "flatten",
+    "legacy_flat",
+    "option_ranges",
+    "parameter_names",
+    "recorded_params",
+    "register_options",
+    "unit_of",
 ]
 
 MPH = 1.0 / 3600.0  # one mile per hour in miles per second
@@ -54,11 +72,19 @@ class LawOptions:
     ``FLAT_PREFIX`` is for the laws whose options were flat fields of Params before
     blocks existed: ``"sgta_"`` makes ``sgta_q`` an alias of ``sgta.q``. A new law leaves
     it None.
+
+    ``UNITS`` gives a field's unit (``"mi"``, ``"s"``; a field without one is a pure
+    number). ``FLAGS`` names the fields that get a command-line flag of their own, each
+    with the flag's help text: ``--`` and the flat name for a law with a ``FLAT_PREFIX``
+    (RIPNA's ``--rule``), ``--LAW-FIELD`` otherwise; every field can be set with
+    ``--set LAW.FIELD=VALUE`` as well.
     """
 
     RANGES: ClassVar[Mapping[str, Range]] = {}
     CHOICES: ClassVar[Mapping[str, tuple[str, ...]]] = {}
     FLAT_PREFIX: ClassVar[str | None] = None
+    UNITS: ClassVar[Mapping[str, str]] = {}
+    FLAGS: ClassVar[Mapping[str, str]] = {}
 
     def validate(self, law: str) -> Self:
         """Return ``self`` or raise :class:`ParameterError` naming the first bad value.
@@ -383,6 +409,27 @@ def default_value(name: str) -> Any:
     return getattr(getattr(Params(), law) if law else Params(), option)
 
 
+def unit_of(name: str) -> str:
+    """Return the unit of parameter ``name`` (``"mi"``, ``"s"``), ``"-"`` for a pure number.
+
+    >>> unit_of("r_sen"), unit_of("sgta.period"), unit_of("ripna.lam")
+    ('mi', 's', '-')
+    """
+    law, _, option = canonical_name(name).rpartition(".")
+    units = _OPTION_TYPES[law].UNITS if law else UNITS
+    return units.get(option, "-")
+
+
+def choices_of(name: str) -> tuple[str, ...] | None:
+    """Return the names parameter ``name`` may take, or None for a number or a switch.
+
+    >>> choices_of("ripna.rule"), choices_of("r_sen")
+    (('paper', 'gradient'), None)
+    """
+    law, _, option = canonical_name(name).rpartition(".")
+    return (_OPTION_TYPES[law].CHOICES if law else CHOICES).get(option)
+
+
 def parameter_names() -> list[str]:
     """Return every parameter's name: the shared fields, then each law's dotted options."""
     return [*GLOBAL_FIELDS, *(f"{law}.{f.name}" for law, kind in sorted(_OPTION_TYPES.items())
@@ -462,6 +509,17 @@ RANGES: dict[str, Range] = {
     "broadphase_period": (0.0, 3600.0, False),
     "root_tol": (0.0, 1e-3, False),
     "max_events_per_instant": (1, 10**9, True),
+}
+
+
+# the unit of every shared field that has one (the others are pure numbers, names or
+# switches); each law's block has its own UNITS
+UNITS: dict[str, str] = {
+    "speed": "mi/s", "omega_max": "rad/s", "r_sen": "mi", "r_des": "mi", "w_floor": "mi/s",
+    "epsilon": "rad", "k_gain": "1/s", "straight_tol": "rad", "capture": "mi", "tau": "s",
+    "near_miss": "mi", "density": "aircraft", "outer_radius": "mi", "inner_radius": "mi",
+    "spawn_interval": "s", "window": "s", "pos_noise": "mi", "heading_noise_deg": "deg",
+    "dt": "s", "broadphase_period": "s", "root_tol": "s",
 }
 
 
