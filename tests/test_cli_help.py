@@ -157,3 +157,20 @@ def test_law_flags_take_their_option_type(capsys) -> None:
     assert "--lam" in capsys.readouterr().err
     assert main([*QUICK, "--rule", "sideways"]) == 2
     assert "ripna.rule must be one of paper, gradient" in capsys.readouterr().err
+
+
+def test_the_readme_defines_every_line_of_the_table(capsys) -> None:
+    """Each label the table prints is a row of the README's "What the numbers mean"."""
+    from pathlib import Path
+
+    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text(encoding="utf-8")
+    section = readme.split("## What the numbers mean")[1].split("\n## ")[0]
+    rows = {line.split("|")[1].strip() for line in section.splitlines()
+            if line.startswith("| ")}
+    out, _ = _table(capsys, QUICK)
+    labels = [line[:42].strip() for line in out.splitlines()[2:]]
+    assert len(labels) == 14
+    for label in labels:
+        assert label in rows, label
+    for term in ("density", "ramp-up", "measurement window", "R_sen", "R_des", "95 %"):
+        assert term in section, term

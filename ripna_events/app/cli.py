@@ -55,7 +55,8 @@ from .store import Plan, RunStore, StoreError, json_ready, normalized, read_rows
 
 __all__ = [
     "DETAIL", "RUNS_MAX", "SCHEDULER", "SEED_MAX", "WORKERS_MAX", "LawFlag", "UsageError",
-    "law_flags", "main", "not_applicable", "params_from_args", "replay_paths",
+    "law_flags", "list_params", "list_scenarios", "main", "not_applicable", "params_from_args",
+    "replay_paths",
 ]
 
 

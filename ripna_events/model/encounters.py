@@ -19,7 +19,11 @@ from collections.abc import Callable
 from .params import MPH
 from .scenario import Flight, ScenarioError, ring_encounter, toward
 
-__all__ = ["BUILTIN", "PREFIX", "builtin", "describe"]
+__all__ = [
+    "BUILTIN", "HALF", "PREFIX", "behind_the_beam", "builtin", "circle_8", "circle_16",
+    "crossing_45", "crossing_90", "describe", "head_on", "head_on_offset", "overtaking",
+    "ring_3", "ring_5", "shallow_crossing",
+]
 
 PREFIX = "builtin:"  # how a scenario argument names a built-in scenario
 HALF = 50.0  # mi, each aircraft's distance to the meeting point
