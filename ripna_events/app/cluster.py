@@ -24,10 +24,16 @@ def map_on_dask(address: str, fn: Callable[[Any], R],
     """Yield (index, fn(job)) for every job as the cluster finishes them.
 
     Callers that store results do so as they arrive, so a lost cluster loses only runs
-    in flight.
+    in flight. A worker that dies has its jobs run again by the others (Dask's own
+    rescheduling); a job that has killed ``distributed.scheduler.allowed-failures``
+    workers (3 by default), or a lost connection to the scheduler, ends the iteration
+    with a :class:`ClusterError`.
     """
     try:
+        from concurrent.futures import CancelledError
+
         from dask.distributed import Client, LocalCluster, as_completed
+        from distributed.scheduler import KilledWorker
     except ImportError:
         raise ClusterError(
             "running on a cluster needs Dask: pip install 'ripna_events[cluster]'") from None
@@ -47,7 +53,15 @@ def map_on_dask(address: str, fn: Callable[[Any], R],
         futures = [client.submit(fn, job, pure=False) for job in jobs]
         index = {f.key: k for k, f in enumerate(futures)}
         for fut in as_completed(futures):
-            yield index[fut.key], fut.result()
+            try:
+                result = fut.result()
+            except KilledWorker as exc:
+                raise ClusterError(f"a run on the Dask cluster at {address} killed its "
+                                   f"workers: {exc}") from None
+            except (CancelledError, OSError) as exc:
+                reason = " ".join(str(exc).split()) or type(exc).__name__
+                raise ClusterError(f"lost the Dask cluster at {address}: {reason}") from None
+            yield index[fut.key], result
     finally:
         client.close()
         if cluster is not None:
