@@ -72,6 +72,15 @@ METRICS = ("near_misses", "distinct_pairs", "pair_seconds", "min_separation", "e
 LABELS = {"near_misses": "near misses", "distinct_pairs": "distinct pairs",
           "pair_seconds": "pair-s < 5 mi", "min_separation": "min sep (mi)",
           "efficiency": "eff. mean", "efficiency_median": "eff. median"}
+# the figure's panel titles
+PANELS = {"near_misses": "near misses per run", "distinct_pairs": "distinct pairs per run",
+          "pair_seconds": "pair-seconds below 5 mi per run", "min_separation":
+          "minimum separation (mi)", "efficiency": "efficiency, mean (%)",
+          "efficiency_median": "efficiency, median (%)"}
+# each metric's range, to which the figure clips its error bars; efficiencies are in %
+RANGE = {"near_misses": (0.0, None), "distinct_pairs": (0.0, None),
+         "pair_seconds": (0.0, None), "min_separation": (0.0, None),
+         "efficiency": (0.0, 100.0), "efficiency_median": (0.0, 100.0)}
 REPLAY = ("exact", "missed", "split", "merged", "spurious")
 LAW = "ripna"
 
@@ -82,7 +91,9 @@ def _parser() -> argparse.ArgumentParser:
         description="Compare the event-driven engine (several tau) with the time-stepped "
                     "engine (several dt) on the random-flights case. Times in s.")
     p.add_argument("--seeds", type=int, default=20, help="runs per configuration (default 20)")
-    p.add_argument("--seed0", type=int, default=0, help="first seed (default 0)")
+    p.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
+    p.add_argument("--seed0", type=int, dest="seed", default=argparse.SUPPRESS,
+                   help=argparse.SUPPRESS)  # the old name, deprecated
     p.add_argument("--densities", type=ints, default=[20, 40, 60],
                    help="comma-separated densities (default 20,40,60)")
     p.add_argument("--window", type=float, default=Params().window,
@@ -92,18 +103,23 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--dts", type=floats, default=[0.05, 0.1, 0.2, 0.5, 1.0],
                    help="stepped-engine steps, s (default 0.05,0.1,0.2,0.5,1)")
     p.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
-    p.add_argument("--out-dir", default="results/compare", help="output folder")
+    p.add_argument("--out-dir", default="results/compare",
+                   help="output folder (default results/compare)")
     p.add_argument("--no-replay", action="store_true",
-                   help="skip the exact replay of the stepped runs")
+                   help="skip the exact replay of the stepped runs (default: replay them)")
     p.add_argument("--from-json", default=None, metavar="FILE",
                    help="re-analyse the runs of an earlier compare_engines.json instead of "
-                        "running (its seeds, densities, taus, dts and window are used)")
-    p.add_argument("--no-plot", action="store_true", help="write data only, no figure")
+                        "running (its seeds, densities, taus, dts and window are used; "
+                        "default: run)")
+    p.add_argument("--no-plot", action="store_true",
+                   help="write data only, no figure (default: a figure where matplotlib "
+                        "is installed)")
     p.add_argument("--resume", action="store_true",
-                   help="keep the runs already in OUT_DIR/runs.jsonl and run only the rest")
+                   help="keep the runs already in OUT_DIR/runs.jsonl and run only the rest "
+                        "(default: start afresh)")
     p.add_argument("--probe", action="store_true",
                    help="only time one run (the first seed) per configuration and project "
-                        "the cost of the full comparison")
+                        "the cost of the full comparison (default: the full comparison)")
     return p
 
 
@@ -357,29 +373,60 @@ def write_csv(path: Path, summaries: Sequence[dict[str, Any]], seeds: Sequence[i
     write_dict_csv(path, fields, rows)
 
 
-def plot(path: Path, summaries: Sequence[dict[str, Any]]) -> None:
-    """Plot each metric against tau (event) and dt (stepped), per density.
+def clipped(metric: str, est: dict[str, Any]) -> tuple[float, float | None, float | None]:
+    """Return (mean, low, high) of ``est`` as the figure draws it.
 
-    Raises PlotUnavailable without matplotlib.
+    Efficiencies are in %, and the interval is clipped to the metric's range
+    (:data:`RANGE`: no count below 0, no efficiency above 100 %).
+
+    >>> clipped("near_misses", {"mean": 0.5, "low": -0.2, "high": 1.2})
+    (0.5, 0.0, 1.2)
+    >>> clipped("efficiency", {"mean": 0.99, "low": 0.97, "high": 1.01})
+    (99.0, 97.0, 100.0)
+    """
+    scale = 100.0 if metric.startswith("efficiency") else 1.0
+    bottom, top = RANGE[metric]
+    mean = est["mean"] * scale
+    low = None if est["low"] is None else max(est["low"] * scale, bottom)
+    high = None if est["high"] is None else est["high"] * scale
+    if high is not None and top is not None:
+        high = min(high, top)
+    return mean, low, high
+
+
+def plot(path: Path, summaries: Sequence[dict[str, Any]], title: str) -> None:
+    """Plot each metric against tau (event) and dt (stepped), per density, under ``title``.
+
+    Each series is drawn a little to the side of the others (the same x on a log axis,
+    shifted by a few per cent), so that none hides another where tau equals dt; event
+    series have filled markers and solid lines, stepped ones open markers and dashes.
+    Error bars are 95 % intervals clipped to each metric's range. Raises PlotUnavailable
+    without matplotlib.
     """
     plt = pyplot()
-    fig, axes = plt.subplots(2, 3, figsize=(13, 7), constrained_layout=True)
+    fig, axes = plt.subplots(2, 3, figsize=(13, 7.5), constrained_layout=True)
+    densities = sorted({s["density"] for s in summaries})
+    series = [(e, d) for e in ("event", "stepped") for d in densities]
     for ax, m in zip(axes.flat, METRICS, strict=True):
-        for engine, style in (("event", "o-"), ("stepped", "s--")):
-            for d in sorted({s["density"] for s in summaries}):
-                pts = [s for s in summaries if s["engine"] == engine and s["density"] == d
-                       and s[m]["mean"] is not None]
-                if not pts:
-                    continue
-                x = [s["setting"] for s in pts]
-                y = [s[m]["mean"] for s in pts]
-                yerr = error_bars((s[m]["mean"], s[m]["low"], s[m]["high"]) for s in pts)
-                ax.errorbar(x, y, yerr=yerr, fmt=style, capsize=3,
-                            label=f"{engine} N={d}")
+        for k, (engine, d) in enumerate(series):
+            pts = [s for s in summaries if s["engine"] == engine and s["density"] == d
+                   and s[m]["mean"] is not None]
+            if not pts:
+                continue
+            shift = 10.0 ** (0.025 * (k - (len(series) - 1) / 2))
+            x = [s["setting"] * shift for s in pts]
+            drawn = [clipped(m, s[m]) for s in pts]
+            colour = f"C{densities.index(d)}"
+            ax.errorbar(x, [t[0] for t in drawn], yerr=error_bars(drawn),
+                        fmt="o-" if engine == "event" else "s--", color=colour,
+                        mfc=colour if engine == "event" else "white", capsize=3, ms=5,
+                        label=f"{engine} engine, N = {d}")
         ax.set_xscale("log")
-        ax.set_xlabel("tau (event) / dt (stepped), s")
-        ax.set_title(LABELS[m])
+        ax.set_xlabel("tau (event engine) / dt (stepped engine), s")
+        ax.set_title(PANELS[m])
+        ax.grid(alpha=0.3, which="both")
     axes.flat[0].legend(fontsize=7)
+    fig.suptitle(title, fontsize=10)
     fig.savefig(path, dpi=120)
     plt.close(fig)
 
@@ -390,7 +437,7 @@ def plot(path: Path, summaries: Sequence[dict[str, Any]]) -> None:
 
 def probe(ns: argparse.Namespace) -> int:
     """Time one run per configuration and project the full comparison's cost."""
-    seed = ns.seed0
+    seed = ns.seed
     total = 0.0
     print(f"one run (seed {seed}, window {ns.window:g} s) per configuration; projection "
           f"for {ns.seeds} seeds on {ns.workers} workers, same window")
@@ -410,6 +457,19 @@ def probe(ns: argparse.Namespace) -> int:
                   f"{rep:.2f} |", flush=True)
     print(f"projected: {total * ns.seeds / max(1, ns.workers) / 60:.1f} min")
     return 0
+
+
+def _options() -> str:
+    """Return RIPNA's options as this comparison flies them: ``rule paper, lam 0.5``."""
+    opts = cast(RipnaOptions, Params().ripna)
+    return f"rule {opts.rule}, lam {opts.lam:g}"
+
+
+def figure_title(seeds: Sequence[int], window: float) -> str:
+    """Return the figure's title (two lines): the law with its options, the seeds, the window."""
+    return (f"RIPNA ({_options()}) flown by the event engine (tau) and the time-stepped "
+            f"engine (dt)\nseeds {seeds[0]}..{seeds[-1]} ({len(seeds)} runs per point, the "
+            f"same flights for every point), window {window:g} s; 95 % intervals")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -434,7 +494,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         ns.workers = old.get("workers", ns.workers)
         replay = all("exact" in r for r in rows if r["engine"] == "stepped")
     else:
-        seeds = list(range(ns.seed0, ns.seed0 + ns.seeds))
+        seeds = list(range(ns.seed, ns.seed + ns.seeds))
         replay = not ns.no_replay
         t0 = time.perf_counter()
         out = Path(ns.out_dir)
@@ -456,8 +516,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     summaries = summarize(rows)
     match = match_table(rows, summaries, ns.densities, ns.taus, ns.dts, METRICS)
 
-    rule = cast(RipnaOptions, Params().ripna).rule
-    header = (f"RIPNA (rule {rule}), event engine tau {', '.join(map(str, ns.taus))} s "
+    header = (f"RIPNA ({_options()}), event engine tau {', '.join(map(str, ns.taus))} s "
               f"vs stepped engine dt {', '.join(map(str, ns.dts))} s; densities "
               f"{', '.join(map(str, ns.densities))}; window {ns.window:g} s; seeds "
               f"{seeds[0]}..{seeds[-1]} ({len(seeds)} per configuration); other "
@@ -489,7 +548,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     write_json(out / "compare_engines.json", doc)
     if not ns.no_plot:
         try:
-            plot(out / "compare_engines.png", summaries)
+            plot(out / "compare_engines.png", summaries, figure_title(seeds, ns.window))
             print(f"\nfigure: {out / 'compare_engines.png'}")
         except PlotUnavailable as exc:
             print(f"\n{exc}: no figure")

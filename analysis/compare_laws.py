@@ -131,13 +131,17 @@ def figure(path: Path, cells: dict[tuple[int, str], list[RunResult]], seeds: int
         yerr = error_bars([(nm.mean, nm.low, nm.high)])
         label = CONFIGS[config][0] if config not in seen else None
         seen.add(config)
-        ax.errorbar([ef.mean], [max(nm.mean, 0.05)], xerr=xerr, yerr=yerr,
+        ax.errorbar([ef.mean], [nm.mean], xerr=xerr, yerr=yerr,
                     marker=markers.get(n, "D"), color=colours[config], capsize=3, ms=6,
                     ls="none", label=label)
-        ax.annotate(f"{n}", (ef.mean, max(nm.mean, 0.05)), textcoords="offset points",
+        ax.annotate(f"{n}", (ef.mean, nm.mean), textcoords="offset points",
                     xytext=(5, 4), fontsize=7, color=colours[config])
-    ax.set_yscale("log")
-    ax.set(xlabel="mean efficiency (%)", ylabel="near misses per run (log scale)",
+    # symmetric log: logarithmic above 1 near miss per run, linear from 0 to 1, so that an
+    # interval reaching down to 0 is drawn whole (a log axis would cut it off)
+    ax.set_yscale("symlog", linthresh=1.0, linscale=0.5)
+    ax.set_ylim(bottom=0.0)
+    ax.set(xlabel="mean efficiency (%)",
+           ylabel="near misses per run (log scale above 1, linear below)",
            title=f"Guidance laws, random flights, {seeds} seeds per point "
                  "(label: density; 95 % intervals)")
     ax.grid(alpha=0.3, which="both")
@@ -160,14 +164,20 @@ def main(argv: Sequence[str] | None = None) -> int:
                     help="laws, of: " + ", ".join(CONFIGS) + " (default: all)")
     ap.add_argument("--window", type=float, default=None,
                     help="measurement window, s (default: the run default, 3000 s)")
-    ap.add_argument("--workers", type=int, default=None, help="worker processes")
-    ap.add_argument("--out-dir", default="results/compare_laws", help="where outputs go")
+    ap.add_argument("--workers", type=int, default=None,
+                    help="worker processes (default: this machine's cores)")
+    ap.add_argument("--out-dir", default="results/compare_laws",
+                    help="where outputs go (default results/compare_laws)")
     ap.add_argument("--figure", default=None,
                     help="figure path (default OUT_DIR/compare_laws.png)")
-    ap.add_argument("--no-plot", action="store_true", help="write data only, no PNG")
-    ap.add_argument("--quiet", action="store_true")
+    ap.add_argument("--no-plot", action="store_true",
+                    help="write data only, no PNG (default: a PNG where matplotlib is "
+                         "installed)")
+    ap.add_argument("--quiet", action="store_true",
+                    help="no progress on stderr (default: progress)")
     ap.add_argument("--resume", action="store_true",
-                    help="keep the runs already in OUT_DIR/runs.jsonl and run only the rest")
+                    help="keep the runs already in OUT_DIR/runs.jsonl and run only the rest "
+                         "(default: start afresh)")
     ns = ap.parse_args(argv)
     configs = [c for c in ns.configs.split(",") if c]
     unknown = [c for c in configs if c not in CONFIGS]

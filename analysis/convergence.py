@@ -277,14 +277,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--radius", type=float, default=RADIUS,
                     help=f"launch circle radius, mi (default {RADIUS:g})")
     ap.add_argument("--ladder", type=int, default=0,
-                    help="also print the step ladder for the first K encounters")
+                    help="also print the step ladder for the first K encounters (default 0: "
+                         "no ladder)")
     ap.add_argument("--ladder-first", type=int, default=0,
                     help="seed of the first encounter of the ladder (default 0)")
-    ap.add_argument("--out-dir", default="results/convergence", help="output folder")
-    ap.add_argument("--resume", action="store_true", help="keep the cases already in cases.jsonl")
+    ap.add_argument("--out-dir", default="results/convergence",
+                    help="output folder (default results/convergence)")
+    ap.add_argument("--resume", action="store_true",
+                    help="keep the cases already in OUT_DIR/cases.jsonl (default: start "
+                         "afresh)")
     ap.add_argument("--stepped-from", default=None, metavar="CASES_JSONL",
                     help="take the stepped answers from this earlier cases.jsonl (valid while "
-                         "the stepped engine is unchanged) and fly only the event engine")
+                         "the stepped engine is unchanged) and fly only the event engine "
+                         "(default: fly both)")
     ap.add_argument("--reaction", default="grid", choices=REACTIONS,
                     help="the event engine's reaction (Params.reaction; default grid)")
     ap.add_argument("--event-tau", type=float, default=EVENT_TAU,

@@ -36,15 +36,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Take the screenshot; returns an exit code."""
     ap = argparse.ArgumentParser(prog="python -m analysis.replay_figure",
                                  description=__doc__.split("\n\n")[0])
-    ap.add_argument("--out", default="docs/figures/replay.png")
-    ap.add_argument("--density", type=int, default=40)
-    ap.add_argument("--seed", type=int, default=3)
-    ap.add_argument("--size", default="1280,760", help="window size in px, W,H")
+    ap.add_argument("--out", default="docs/figures/replay.png",
+                    help="the screenshot, PNG (default docs/figures/replay.png)")
+    ap.add_argument("--density", type=int, default=40,
+                    help="aircraft airborne at once in the run shown (default 40)")
+    ap.add_argument("--seed", type=int, default=3, help="the run's seed (default 3)")
+    ap.add_argument("--size", default="1280,760",
+                    help="browser window size in px, W,H (default 1280,760)")
     ap.add_argument("--at", type=float, default=0.9,
                     help="when to show the incident: 0 its start, 1 its end (default 0.9)")
     ap.add_argument("--width", type=float, default=80.0,
                     help="width of the view around the pair, mi (default 80)")
-    ap.add_argument("--keep", action="store_true", help="keep the replay page")
+    ap.add_argument("--keep", action="store_true",
+                    help="keep the replay page beside the figure, OUT with .html "
+                         "(default: removed)")
     ns = ap.parse_args(argv)
 
     from selenium import webdriver

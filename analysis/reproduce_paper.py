@@ -231,9 +231,19 @@ def fig4(run: CellRunner, base: Params, r_sens: Sequence[float], r_dess: Sequenc
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     fig.suptitle(f"N = 20, lambda = 0.5, {len(run.seeds)} runs per point (95 % intervals)")
-    fig.tight_layout()
+    if NEAR_MISS in r_dess:
+        fig.text(0.5, 0.01, FIG4_NOTE, ha="center", va="bottom", fontsize=8, wrap=True)
+    fig.tight_layout(rect=(0.0, 0.08 if NEAR_MISS in r_dess else 0.0, 1.0, 1.0))
     fig.savefig(run.out / "fig4.png", dpi=120)
     print(f"Fig. 4 written to {run.out / 'fig4.png'}")
+
+
+NEAR_MISS = Params().near_miss  # mi
+FIG4_NOTE = (
+    f"R_des = {NEAR_MISS:g} mi equals the near-miss threshold: pairs that slide along "
+    f"ZEM = R_des pass a few thousandths of a mile below {NEAR_MISS:g} mi, again and "
+    "again,\nand each dip counts as a near-miss incident of its own, hence more near "
+    "misses than with R_des = 4 mi (docs/validation.md, Fig. 4).")
 
 
 def fig5(out: Path, base: Params, seed: int, at: float | None, plot: bool) -> None:
@@ -303,20 +313,31 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
     ap.add_argument("--tables", default="1,2,3,4", help="which tables (default 1,2,3,4)")
     ap.add_argument("--figs", default="4,5", help="which figures (default 4,5)")
-    ap.add_argument("--densities", default="20,40,60", help="Table I densities")
+    ap.add_argument("--densities", default="20,40,60",
+                    help="Table I densities (default 20,40,60)")
     ap.add_argument("--configs", default=None,
                     help="columns: " + ", ".join(CONFIGS) + " (default: all available)")
-    ap.add_argument("--r-sen", default="6,8,10,12,15", help="Fig. 4 sensor ranges (mi)")
-    ap.add_argument("--r-des", default="4,5,6,7", help="Fig. 4 desired separations (mi)")
+    ap.add_argument("--r-sen", default="6,8,10,12,15",
+                    help="Fig. 4 sensor ranges, mi (default 6,8,10,12,15)")
+    ap.add_argument("--r-des", default="4,5,6,7",
+                    help="Fig. 4 desired separations, mi (default 4,5,6,7)")
     ap.add_argument("--sensitivity", action="store_true",
-                    help="also run the sensitivity table (rule, tau, capture, epsilon, ...)")
-    ap.add_argument("--sens-densities", default="20,40", help="sensitivity densities")
-    ap.add_argument("--workers", type=int, default=None, help="worker processes")
-    ap.add_argument("--out-dir", default="results/paper", help="where outputs go")
-    ap.add_argument("--no-plot", action="store_true", help="write data only, no PNGs")
-    ap.add_argument("--quiet", action="store_true")
+                    help="also run the sensitivity table (rule, tau, capture, epsilon, ...; "
+                         "default: not)")
+    ap.add_argument("--sens-densities", default="20,40",
+                    help="sensitivity densities (default 20,40)")
+    ap.add_argument("--workers", type=int, default=None,
+                    help="worker processes (default: this machine's cores)")
+    ap.add_argument("--out-dir", default="results/paper",
+                    help="where outputs go (default results/paper)")
+    ap.add_argument("--no-plot", action="store_true",
+                    help="write data only, no PNGs (default: PNGs where matplotlib is "
+                         "installed)")
+    ap.add_argument("--quiet", action="store_true",
+                    help="no progress on stderr (default: progress)")
     ap.add_argument("--resume", action="store_true",
-                    help="keep the runs already in OUT_DIR/runs.jsonl and run only the rest")
+                    help="keep the runs already in OUT_DIR/runs.jsonl and run only the rest "
+                         "(default: start afresh)")
     ns = ap.parse_args(argv)
     configs = ns.configs.split(",") if ns.configs else [
         c for c in CONFIGS if CONFIGS[c][1] in LAWS]
