@@ -88,17 +88,25 @@ def pyplot_or_skip(consequence: str = "figure skipped, data written as CSV") -> 
         return None
 
 
-def error_bars(estimates: Iterable[Sequence[float | None]]) -> list[list[float]]:
+def error_bars(estimates: Iterable[Sequence[float | None]], bottom: float | None = None,
+               top: float | None = None) -> list[list[float]]:
     """Return matplotlib's ``yerr`` (or ``xerr``) for (mean, low, high) triples.
 
     These are the distances below and above each mean, 0 where there is no interval (or
-    no mean).
+    no mean). ``bottom`` and ``top`` clip the interval to the metric's range (a count's
+    interval stops at 0, an efficiency's at 100 %).
 
     >>> error_bars([(2.0, 1.5, 3.0), (1.0, None, None)])
     [[0.5, 0.0], [1.0, 0.0]]
+    >>> error_bars([(0.5, -0.2, 1.2)], bottom=0.0)
+    [[0.5], [0.7]]
     """
     below, above = [], []
     for mean, low, high in estimates:
+        if low is not None and bottom is not None:
+            low = max(low, bottom)
+        if high is not None and top is not None:
+            high = min(high, top)
         below.append(0.0 if mean is None or low is None else mean - low)
         above.append(0.0 if mean is None or high is None else high - mean)
     return [below, above]

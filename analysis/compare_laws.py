@@ -127,8 +127,8 @@ def figure(path: Path, cells: dict[tuple[int, str], list[RunResult]], seeds: int
                       for r in res)
         if nm.mean is None or ef.mean is None:
             continue
-        xerr = error_bars([(ef.mean, ef.low, ef.high)])
-        yerr = error_bars([(nm.mean, nm.low, nm.high)])
+        xerr = error_bars([(ef.mean, ef.low, ef.high)], 0.0, 100.0)
+        yerr = error_bars([(nm.mean, nm.low, nm.high)], 0.0)  # no count below 0
         label = CONFIGS[config][0] if config not in seen else None
         seen.add(config)
         ax.errorbar([ef.mean], [nm.mean], xerr=xerr, yerr=yerr,

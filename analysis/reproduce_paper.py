@@ -221,10 +221,11 @@ def fig4(run: CellRunner, base: Params, r_sens: Sequence[float], r_dess: Sequenc
     for rd in r_dess:
         pts = [r for r in rows if r[1] == rd]
         xs = [r[0] for r in pts]
-        axes[0].errorbar(xs, [r[2] for r in pts], yerr=error_bars(p[2:5] for p in pts), marker="o",
-                         capsize=3, label=f"R_des = {rd:g} mi")
-        axes[1].errorbar(xs, [r[5] for r in pts], yerr=error_bars(p[5:8] for p in pts), marker="o",
-                         capsize=3, label=f"R_des = {rd:g} mi")
+        axes[0].errorbar(xs, [r[2] for r in pts], yerr=error_bars((p[2:5] for p in pts), 0.0),
+                         marker="o", capsize=3, label=f"R_des = {rd:g} mi")
+        axes[1].errorbar(xs, [r[5] for r in pts],
+                         yerr=error_bars((p[5:8] for p in pts), 0.0, 100.0),
+                         marker="o", capsize=3, label=f"R_des = {rd:g} mi")
     axes[0].set(xlabel="R_sen (mi)", ylabel="near misses per run", title="(a) near misses")
     axes[1].set(xlabel="R_sen (mi)", ylabel="efficiency (%)", title="(b) efficiency")
     for ax in axes:

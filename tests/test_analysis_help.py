@@ -95,3 +95,36 @@ def test_fig4_explains_its_r_des_equal_to_the_near_miss_row() -> None:
     assert "R_des = 5 mi equals the near-miss threshold" in note
     assert "ZEM = R_des" in note
     assert "each dip counts as a near-miss incident" in note
+
+
+def test_law_figure_draws_every_interval_to_its_ends(tmp_path) -> None:
+    """compare_laws' near-miss axis holds every interval's ends (clipped at 0), not cut off."""
+    pytest.importorskip("matplotlib")
+    from types import SimpleNamespace
+
+    from matplotlib.figure import Figure
+
+    from analysis import compare_laws
+    from ripna_events.model.metrics import estimate
+
+    def runs(near_misses: list[int]) -> list[SimpleNamespace]:
+        return [SimpleNamespace(metrics=SimpleNamespace(near_misses=n, efficiency=0.95))
+                for n in near_misses]
+
+    cells = {(20, "ripna"): runs([0, 0, 1, 0]), (60, "none"): runs([200, 240, 260, 230])}
+    limits: list[tuple[float, float]] = []
+    original = Figure.savefig
+
+    def spy(self, *args, **kwargs):  # type: ignore[no-untyped-def]
+        limits.append(self.axes[0].get_ylim())
+        return original(self, *args, **kwargs)
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(Figure, "savefig", spy)
+        compare_laws.figure(tmp_path / "laws.png", cells, 4)  # type: ignore[arg-type]
+    (bottom, top), = limits
+    for res in cells.values():
+        est = estimate(r.metrics.near_misses for r in res)
+        assert bottom <= max(est.low, 0.0)  # drawn clipped at 0: no count is negative
+        assert est.high <= top
+    assert bottom == 0.0
