@@ -94,7 +94,7 @@ def circle_8() -> list[Flight]:
 
 
 def circle_16() -> list[Flight]:
-    """Circle of 16: as circle-8 with 16 aircraft, 19.6 mi apart on the 50 mi circle."""
+    """Circle of 16: as circle-8 with 16 aircraft, about 20 mi apart on the 50 mi circle."""
     return _circle(16)
 
 
