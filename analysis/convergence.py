@@ -272,7 +272,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m analysis.convergence",
                                  description=__doc__.split("\n\n")[0])
     ap.add_argument("--encounters", type=int, default=50, help="encounters (default 50)")
-    ap.add_argument("--first", type=int, default=0, help="first encounter's seed (default 0)")
+    ap.add_argument("--seed", type=int, default=0, help="first encounter's seed (default 0)")
+    ap.add_argument("--first", type=int, dest="seed", default=argparse.SUPPRESS,
+                    help=argparse.SUPPRESS)  # the old name, deprecated
     ap.add_argument("--workers", type=int, default=1, help="processes (default 1)")
     ap.add_argument("--radius", type=float, default=RADIUS,
                     help=f"launch circle radius, mi (default {RADIUS:g})")
@@ -318,7 +320,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"convergence: --stepped-from {source}: no such file", file=sys.stderr)
             return 2
         lent = read_json_lines(source)
-    rows = run_cases(encounter_cases(ns.encounters, ns.first), ns.workers, ns.radius, store, done,
+    rows = run_cases(encounter_cases(ns.encounters, ns.seed), ns.workers, ns.radius, store, done,
                      lent, ns.check_dt, ns.reaction, ns.event_tau)
     report = summary(rows)
     if ns.ladder:

@@ -33,10 +33,11 @@ def test_every_script_states_each_default_in_its_help(capsys, script) -> None:
 
 
 def test_the_first_seed_is_seed_in_every_script(capsys) -> None:
-    """The scripts that take a first seed call it --seed; compare_engines' --seed0 still works."""
-    for script in ("compare_engines", "compare_laws", "reproduce_paper", "replay_figure"):
+    """Every script's first seed is --seed; the old --seed0 and --first still work, hidden."""
+    for script in SCRIPTS:
         assert "--seed" in _options(capsys, script), script
     assert "--seed0" not in _options(capsys, "compare_engines")  # hidden, deprecated
+    assert "--first" not in _options(capsys, "convergence")  # likewise
     parser = compare_engines._parser()
     assert parser.parse_args([]).seed == 0
     assert parser.parse_args(["--seed0", "3"]).seed == 3
