@@ -272,19 +272,26 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m analysis.convergence",
                                  description=__doc__.split("\n\n")[0])
     ap.add_argument("--encounters", type=int, default=50, help="encounters (default 50)")
-    ap.add_argument("--first", type=int, default=0, help="first encounter's seed (default 0)")
+    ap.add_argument("--seed", type=int, default=0, help="first encounter's seed (default 0)")
+    ap.add_argument("--first", type=int, dest="seed", default=argparse.SUPPRESS,
+                    help=argparse.SUPPRESS)  # the old name, deprecated
     ap.add_argument("--workers", type=int, default=1, help="processes (default 1)")
     ap.add_argument("--radius", type=float, default=RADIUS,
                     help=f"launch circle radius, mi (default {RADIUS:g})")
     ap.add_argument("--ladder", type=int, default=0,
-                    help="also print the step ladder for the first K encounters")
+                    help="also print the step ladder for the first K encounters (default 0: "
+                         "no ladder)")
     ap.add_argument("--ladder-first", type=int, default=0,
                     help="seed of the first encounter of the ladder (default 0)")
-    ap.add_argument("--out-dir", default="results/convergence", help="output folder")
-    ap.add_argument("--resume", action="store_true", help="keep the cases already in cases.jsonl")
+    ap.add_argument("--out-dir", default="results/convergence",
+                    help="output folder (default results/convergence)")
+    ap.add_argument("--resume", action="store_true",
+                    help="keep the cases already in OUT_DIR/cases.jsonl (default: start "
+                         "afresh)")
     ap.add_argument("--stepped-from", default=None, metavar="CASES_JSONL",
                     help="take the stepped answers from this earlier cases.jsonl (valid while "
-                         "the stepped engine is unchanged) and fly only the event engine")
+                         "the stepped engine is unchanged) and fly only the event engine "
+                         "(default: fly both)")
     ap.add_argument("--reaction", default="grid", choices=REACTIONS,
                     help="the event engine's reaction (Params.reaction; default grid)")
     ap.add_argument("--event-tau", type=float, default=EVENT_TAU,
@@ -313,7 +320,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"convergence: --stepped-from {source}: no such file", file=sys.stderr)
             return 2
         lent = read_json_lines(source)
-    rows = run_cases(encounter_cases(ns.encounters, ns.first), ns.workers, ns.radius, store, done,
+    rows = run_cases(encounter_cases(ns.encounters, ns.seed), ns.workers, ns.radius, store, done,
                      lent, ns.check_dt, ns.reaction, ns.event_tau)
     report = summary(rows)
     if ns.ladder:
