@@ -32,7 +32,8 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 __all__ = [
-    "FPS", "SPEED", "SUFFIXES", "TRAIL", "Frame", "Movie", "MovieError", "check_speed",
+    "EXTRA", "FPS", "MODE_COLOURS", "OTHER_COLOUR", "PAIR_COLOUR", "SPEED", "SUFFIXES",
+    "TRAIL", "TRAIL_STEP", "Frame", "Movie", "MovieError", "check_speed",
     "frame_times", "missing", "modes_at", "parse_range", "poses", "problem", "write_movie",
 ]
 
