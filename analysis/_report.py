@@ -20,7 +20,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import IO, Any
 
-from ripna_events import Estimate, Params, RunResult, estimate, run_many
+from ripna_events import Estimate, Params, RunResult, estimate, method_of, run_many
 from ripna_events.app.runner import result_from_row
 from ripna_events.app.store import RunStore, resume_plan
 
@@ -221,9 +221,28 @@ def value(result: RunResult, key: str) -> float | None:
 
 
 def estimate_of(results: Iterable[RunResult], key: str, scale: float = 1.0) -> Estimate:
-    """Mean and 95 % interval over runs of metric ``key`` times ``scale``."""
-    vals = (value(r, key) for r in results)
-    return estimate(None if v is None else v * scale for v in vals)
+    """Mean and 95 % interval over runs of metric ``key`` times ``scale`` (> 0).
+
+    The interval is that of the metric's own method (:func:`method_of`), on the metric's
+    own scale (an efficiency in [0, 1]), then scaled.
+    """
+    return estimate((value(r, key) for r in results), method_of(key)).scaled(scale)
+
+
+def paired_of(results: Sequence[RunResult], others: Sequence[RunResult], key: str,
+              scale: float = 1.0) -> Estimate:
+    """Mean and 95 % interval of the per-seed difference ``results - others`` of ``key``.
+
+    Seeds in only one of the two, and missing values, are left out; the method is the
+    metric's paired one (:func:`method_of` with ``paired=True``), then scaled.
+    """
+    by_seed = {r.seed: value(r, key) for r in others}
+    diffs = []
+    for r in results:
+        a, b = value(r, key), by_seed.get(r.seed)
+        if a is not None and b is not None:
+            diffs.append(a - b)
+    return estimate(diffs, method_of(key, paired=True)).scaled(scale)
 
 
 def open_runs(path: Path, resume: bool, prog: str) -> RunStore:
@@ -336,7 +355,7 @@ def paired_match(rows_a: Sequence[Mapping[str, Any]], rows_b: Sequence[Mapping[s
         diffs = [ra[m] - by_seed[ra["seed"]][m] for ra in rows_a
                  if ra["seed"] in by_seed and ra[m] is not None
                  and by_seed[ra["seed"]][m] is not None]
-        est = estimate(diffs)
+        est = estimate(diffs, method_of(m, paired=True))
         if est.mean is None:
             return False
         lo = est.low if est.low is not None else est.mean

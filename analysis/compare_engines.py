@@ -50,7 +50,7 @@ from ripna_events.app.runner import run_many, run_one
 from ripna_events.app.store import RunStore, StoreError, resume_plan
 from ripna_events.engines import RunResult
 from ripna_events.laws.ripna import RipnaOptions
-from ripna_events.model.metrics import estimate
+from ripna_events.model.metrics import MIN_RUNS, estimate, method_of
 from ripna_events.model.params import Params
 
 from ._report import (
@@ -233,7 +233,7 @@ def summarize(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
         s: dict[str, Any] = {"density": d, "engine": engine, "setting": setting,
                              "runs": len(group)}
         for name in (*METRICS, "wall_s", "cpu_s"):
-            s[name] = estimate(r[name] for r in group).to_dict()
+            s[name] = estimate((r[name] for r in group), method_of(name)).to_dict()
         if all("longest_incident_s" in r for r in group):
             s["longest_incident_s"] = max(r["longest_incident_s"] for r in group)
             s["censored_incidents"] = sum(r["censored_incidents"] for r in group)
@@ -415,8 +415,8 @@ def probe(ns: argparse.Namespace) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the comparison, print the tables, write the outputs; returns the exit code."""
     ns = _parser().parse_args(argv)
-    if ns.seeds < 2:
-        print("compare_engines: --seeds must be >= 2 for intervals", file=sys.stderr)
+    if ns.seeds < MIN_RUNS:
+        print(f"compare_engines: --seeds must be >= {MIN_RUNS} for intervals", file=sys.stderr)
         return 2
     if ns.workers < 1:
         print("compare_engines: --workers must be >= 1", file=sys.stderr)

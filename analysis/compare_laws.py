@@ -29,7 +29,7 @@ from functools import partial
 from pathlib import Path
 from typing import Any
 
-from ripna_events import Params, RunResult, estimate
+from ripna_events import Params, RunResult
 from ripna_events.app.report import fixed, interval
 from ripna_events.app.store import StoreError
 from ripna_events.model.params import flatten
@@ -122,9 +122,8 @@ def figure(path: Path, cells: dict[tuple[int, str], list[RunResult]], seeds: int
     colours = {c: f"C{k}" for k, c in enumerate(CONFIGS)}
     seen: set[str] = set()
     for (n, config), res in cells.items():
-        nm = estimate(r.metrics.near_misses for r in res)
-        ef = estimate(None if r.metrics.efficiency is None else 100 * r.metrics.efficiency
-                      for r in res)
+        nm = estimate_of(res, "near_misses")
+        ef = estimate_of(res, "efficiency", 100.0)
         if nm.mean is None or ef.mean is None:
             continue
         xerr = error_bars([(ef.mean, ef.low, ef.high)])

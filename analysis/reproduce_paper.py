@@ -23,7 +23,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from ripna_events import LAWS, Params, RunResult, estimate
+from ripna_events import LAWS, Params, RunResult, estimate, method_of
 from ripna_events.app.report import fixed, interval
 from ripna_events.app.store import StoreError
 from ripna_events.engines import EventEngine
@@ -65,7 +65,8 @@ def _est(results: Sequence[RunResult], key: str, scale: float = 1.0) -> str:
 
 def _avoidable(results: Sequence[RunResult]) -> str:
     """Near misses that did not begin at a spawn, ``mean [low, high]``."""
-    e = estimate(r.metrics.near_misses - r.metrics.near_misses_spawn_born for r in results)
+    e = estimate((r.metrics.near_misses - r.metrics.near_misses_spawn_born for r in results),
+                 method_of("near_misses"))
     assert e.mean is not None
     return interval(e, fixed)
 
@@ -123,7 +124,7 @@ def table2(run: CellRunner, cells: dict[tuple[int, str], list[RunResult]],
         cpu = {}
         for c in ("sgta", "ripna"):
             res = cells.get((n, c))
-            cpu[c] = estimate(r.cpu_s for r in res).mean if res else None
+            cpu[c] = estimate_of(res, "cpu_s").mean if res else None
             row += [paper[0] if c == "sgta" else paper[1],
                     _est(res, "wall_s") if res else "-", _est(res, "cpu_s") if res else "-"]
         ratio = (cpu["sgta"] / cpu["ripna"]) if cpu["sgta"] and cpu["ripna"] else None
@@ -204,9 +205,8 @@ def fig4(run: CellRunner, base: Params, r_sens: Sequence[float], r_dess: Sequenc
             res = run.cell(f"fig4 Rsen={rs:g} Rdes={rd:g}", "ripna",
                            base.updated({"density": 20, "r_sen": rs, "r_des": rd,
                                          "ripna.lam": 0.5}))
-            nm = estimate(r.metrics.near_misses for r in res)
-            ef = estimate(None if r.metrics.efficiency is None else 100 * r.metrics.efficiency
-                          for r in res)
+            nm = estimate_of(res, "near_misses")
+            ef = estimate_of(res, "efficiency", 100.0)
             rows.append([rs, rd, nm.mean, nm.low, nm.high, ef.mean, ef.low, ef.high])
     header = ["r_sen", "r_des", "near_misses", "nm_low", "nm_high", "efficiency_pct",
               "eff_low", "eff_high"]

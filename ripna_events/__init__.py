@@ -29,7 +29,7 @@ from .app.runner import run_many, run_one, summarize_runs
 from .engines.common import RunResult, SimulationError
 from .engines.event import EventEngine, simulate
 from .laws import LAWS, Command, LawSpec, Observation, Own, get_law
-from .model.metrics import Estimate, FlightRecord, Incident, Metrics, estimate
+from .model.metrics import Estimate, FlightRecord, Incident, Metrics, estimate, method_of
 from .model.params import ParameterError, Params
 from .model.scenario import Flight, ScenarioError, load_flights, toward
 
@@ -52,5 +52,6 @@ __all__ = [
     "LAWS", "Command", "Estimate", "EventEngine", "Flight", "FlightRecord", "Incident",
     "LawSpec", "Metrics", "Observation", "Own", "ParameterError", "Params", "RunResult",
     "ScenarioError", "SimulationError", "compiled", "estimate", "get_law", "load_flights",
+    "method_of",
     "run_many", "run_one", "simulate", "summarize_runs", "toward", "write_replay",
 ]

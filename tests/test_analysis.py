@@ -10,7 +10,7 @@ from ripna_events.app.store import read_rows
 
 PAPER = ["--tables", "1", "--figs", "", "--densities", "4", "--configs", "ripna,none",
          "--seeds", "3", "--workers", "1", "--quiet", "--no-plot"]
-COMPARE = ["--seeds", "2", "--densities", "3", "--window", "100", "--taus", "0.5,1",
+COMPARE = ["--seeds", "3", "--densities", "3", "--window", "100", "--taus", "0.5,1",
            "--dts", "0.5", "--workers", "1", "--no-plot"]
 TIMING = ("wall_s", "cpu_s", "replay_s")
 

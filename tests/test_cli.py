@@ -6,6 +6,8 @@ Runs here are tiny (a few aircraft, a window of 100-200 s) so the whole module i
 from __future__ import annotations
 
 import json
+import math
+import re
 import signal
 import subprocess
 import sys
@@ -15,6 +17,8 @@ from pathlib import Path
 import pytest
 
 from ripna_events.app.cli import main
+from ripna_events.app.runner import SUMMARY_FIELDS
+from ripna_events.laws import LAWS
 
 QUICK = ["--density", "4", "--window", "100"]
 HEAD_ON_JSON = {"flights": [
@@ -172,7 +176,10 @@ def test_json_output_is_one_document_with_params_runs_and_summary(capsys):
         assert {"near_misses", "efficiency", "wall_s", "cpu_s", "events"} <= set(run)
         assert run["event_counts"]["repairs"] == 0
     assert {"near_misses", "efficiency", "wall_s"} <= set(doc["summary"])
-    assert set(doc["summary"]["near_misses"]) == {"mean", "low", "high", "n"}
+    nm = doc["summary"]["near_misses"]
+    assert set(nm) == {"mean", "low", "high", "n", "method", "note"}
+    assert (nm["low"], nm["high"], nm["method"]) == (None, None, "log-t")  # 2 runs: too few
+    assert nm["note"] == "n < 3: too few runs for an interval"
 
 
 def test_out_writes_one_json_line_per_run(capsys, tmp_path):
@@ -220,6 +227,38 @@ def test_scenario_units_are_degrees_and_mph(capsys, tmp_path):
     speeds = [f["speed"] * 3600.0 for f in row["flights"]]
     assert speeds == pytest.approx([400.0, 500.0])
     assert all(f["efficiency"] == pytest.approx(1.0, abs=1e-9) for f in row["flights"])
+
+
+SMALL_RUNS = ["--density", "8", "--window", "400", "--quiet"]
+INTERVAL = re.compile(r"\[(-?[\d.e+-]+), (-?[\d.e+-]+)\]")
+
+
+@pytest.mark.parametrize("runs", [2, 3, 5])
+@pytest.mark.parametrize("law", sorted(LAWS))
+def test_no_interval_leaves_its_metric_range(capsys, law, runs):
+    """Table and --json, every law, 2, 3 and 5 runs: bounds >= 0, efficiency in [0, 1]."""
+    doc = run_json(capsys, [*SMALL_RUNS, "--law", law, "--runs", str(runs)])
+    for name, est in doc["summary"].items():
+        lo_end, hi_end = (0.0, 1.0) if name.startswith("efficiency") else (0.0, math.inf)
+        assert est["method"] == ("logit-t" if hi_end == 1.0 else "log-t")
+        if est["low"] is None:
+            assert est["high"] is None
+            assert est["note"]
+            continue
+        assert runs >= 3
+        assert lo_end <= est["low"] <= est["mean"] <= est["high"] <= hi_end, name
+    assert main([*SMALL_RUNS, "--law", law, "--runs", str(runs)]) == 0
+    lines = capsys.readouterr().out.splitlines()[2:]
+    assert len(lines) == len(doc["summary"])
+    shown = 0
+    for name, line in zip(SUMMARY_FIELDS, lines, strict=True):
+        for low, high in INTERVAL.findall(line):
+            shown += 1
+            assert float(low) >= 0.0, line
+            assert not name.startswith("efficiency") or float(high) <= 1.0, line
+        if doc["summary"][name]["n"] == 2:
+            assert "(n < 3: too few runs for an interval)" in line
+    assert shown > 0 or runs == 2
 
 
 def test_human_table_says_its_units(capsys):

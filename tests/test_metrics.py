@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Sequence
 from dataclasses import fields, replace
 
 import numpy as np
@@ -15,14 +16,17 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ripna_events.app.runner import run_one
+from ripna_events.app.runner import SUMMARY_FIELDS, run_one
 from ripna_events.engines import simulate
 from ripna_events.model.metrics import (
+    METHODS,
+    MIN_RUNS,
     FlightRecord,
     Incident,
     Metrics,
     estimate,
     ideal_time,
+    method_of,
     summarize,
     t_quantile,
 )
@@ -236,53 +240,197 @@ def test_ideal_time_to_the_centre_scores_a_straight_flight_above_one():
 # estimates over runs
 # ---------------------------------------------------------------------------------------
 
-def test_estimate_uses_the_student_t_interval():
-    """The 95 % interval of 1..5 is 3 -+ t(4) s / sqrt(5) with t(4) = 2.776."""
-    est = estimate([1.0, 2.0, 3.0, 4.0, 5.0])
-    half = 2.776 * math.sqrt(2.5) / math.sqrt(5.0)
-    assert est.n == 5
-    assert est.mean == pytest.approx(3.0)
-    assert est.low == pytest.approx(3.0 - half, rel=1e-12)
-    assert est.high == pytest.approx(3.0 + half, rel=1e-12)
+def test_log_t_interval_by_hand():
+    """log-t: [m / f, m f] with f = exp(t(4) s / (m sqrt(5))), t(4) = 2.776, for 1..5."""
+    est = estimate([1.0, 2.0, 3.0, 4.0, 5.0], "log-t")
+    f = math.exp(2.776 * math.sqrt(2.5) / math.sqrt(5.0) / 3.0)
+    assert (est.n, est.mean, est.method, est.note) == (5, 3.0, "log-t", None)
+    assert est.low == pytest.approx(3.0 / f, rel=1e-12)
+    assert est.high == pytest.approx(3.0 * f, rel=1e-12)
 
 
-def test_estimate_of_twenty_runs_uses_t19():
-    """Twenty runs (a table cell) use t(19) = 2.093."""
-    xs = [float(k % 7) for k in range(20)]
-    est = estimate(xs)
-    sd = float(np.std(xs, ddof=1))
-    assert est.high - est.mean == pytest.approx(2.093 * sd / math.sqrt(20), rel=1e-12)
+def test_logit_t_interval_by_hand():
+    """logit-t: logit(m) -+ t(19) s / (m (1 - m) sqrt(20)), mapped back, for 20 values."""
+    xs = [0.9 + 0.01 * (k % 7) for k in range(20)]
+    est = estimate(xs, "logit-t")
+    m, sd = float(np.mean(xs)), float(np.std(xs, ddof=1))
+    h = 2.093 * sd / math.sqrt(20) / (m * (1 - m))
+    z = math.log(m / (1 - m))
+    assert est.low == pytest.approx(1 / (1 + math.exp(h - z)), rel=1e-12)
+    assert est.high == pytest.approx(1 / (1 + math.exp(-h - z)), rel=1e-12)
 
 
-def test_estimate_skips_missing_values_and_needs_two_for_an_interval():
-    """None, inf and nan are left out; one value has no interval, none has no mean."""
-    assert estimate([None, math.inf, 2.0, math.nan]) == estimate([2.0])
-    one = estimate([2.0])
-    assert (one.mean, one.low, one.high, one.n) == (2.0, None, None, 1)
-    empty = estimate([None])
+def test_t_and_atanh_t_intervals_by_hand():
+    """t: m -+ t s / sqrt(n); atanh-t: tanh(atanh(m) -+ t s / ((1 - m^2) sqrt(n)))."""
+    xs = [-2.0, 1.0, 3.0, 0.0]
+    half = 3.182 * float(np.std(xs, ddof=1)) / 2.0
+    t = estimate(xs, "t")
+    assert (t.low, t.high) == pytest.approx((0.5 - half, 0.5 + half), rel=1e-12)
+    fs = [x / 10 for x in xs]
+    a = estimate(fs, "atanh-t")
+    h = half / 10 / (1 - 0.05**2)
+    assert (a.low, a.high) == pytest.approx((math.tanh(math.atanh(0.05) - h),
+                                             math.tanh(math.atanh(0.05) + h)), rel=1e-12)
+
+
+def test_estimate_says_why_it_gives_no_interval():
+    """No interval (the note says why) below MIN_RUNS, without spread, at a range end.
+
+    None, inf and nan are left out.
+    """
+    assert estimate([None, math.inf, 2.0, math.nan], "log-t") == estimate([2.0], "log-t")
+    empty = estimate([None], "log-t")
     assert (empty.mean, empty.low, empty.high, empty.n) == (None, None, None, 0)
-    flat = estimate([4.0, 4.0, 4.0])
-    assert flat.low == flat.high == 4.0
+    assert empty.note == "no run has a value"
+    for xs in ([2.0], [2.0, 9.0]):
+        few = estimate(xs, "log-t")
+        assert few.low is None
+        assert few.high is None
+        assert few.note == f"n < {MIN_RUNS}: too few runs for an interval"
+    flat = estimate([4.0] * 5, "log-t")
+    assert (flat.mean, flat.low, flat.high) == (4.0, None, None)
+    assert flat.note == "no spread: every run gave this value"
+    assert estimate([0.0] * 5, "log-t").low is None
+    assert estimate([1.0] * 5, "logit-t").low is None
 
 
-@settings(max_examples=200)
-@given(st.lists(st.floats(-1e3, 1e3), min_size=2, max_size=40), st.floats(-1e3, 1e3),
-       st.floats(0.01, 100.0))
-def test_estimate_moves_and_scales_with_its_data(xs, shift, scale):
-    """The interval holds the mean, shifts with the data and scales with its spread."""
-    base = estimate(xs)
-    assert base.low is not None
-    assert base.high is not None
-    assert base.mean is not None
-    assert base.low <= base.mean <= base.high
-    moved = estimate([x * scale + shift for x in xs])
-    assert moved.mean is not None
-    assert moved.low is not None
-    assert moved.high is not None
-    tol = 1e-9 * (abs(shift) + scale * max(abs(x) for x in xs) + 1.0)
-    assert moved.mean == pytest.approx(base.mean * scale + shift, abs=tol)
-    assert moved.high - moved.mean == pytest.approx((base.high - base.mean) * scale,
-                                                    abs=tol)
+def test_an_efficiency_above_one_falls_back_to_log_t():
+    """Under ideal_time = centre an efficiency may pass 1: log-t, named so, and never < 0."""
+    est = estimate([1.004, 0.99, 1.002, 0.97], "logit-t")
+    assert est.method == "log-t"
+    assert est.low is not None
+    assert est.low > 0.0
+    assert estimate([1.0 + 2e-16, 0.99, 0.98], "logit-t").method == "logit-t"
+
+
+def test_estimate_refuses_values_outside_the_range_and_unknown_methods():
+    """A negative count, a fraction below 0 or an unknown method is a ValueError."""
+    with pytest.raises(ValueError, match="log-t"):
+        estimate([1.0, -1.0, 2.0], "log-t")
+    with pytest.raises(ValueError, match="atanh-t"):
+        estimate([0.5, -1.5, 0.2], "atanh-t")
+    with pytest.raises(ValueError, match="unknown interval method"):
+        estimate([1.0, 2.0, 3.0], "bootstrap")
+
+
+def test_every_summary_field_has_a_method():
+    """Each metric summarised over runs names its method; a difference has its own."""
+    for name in SUMMARY_FIELDS:
+        assert method_of(name) in METHODS
+        assert method_of(name, paired=True) in METHODS
+    assert method_of("efficiency") == "logit-t"
+    assert method_of("near_misses", paired=True) == "t"
+    with pytest.raises(KeyError, match="no interval method"):
+        method_of("colour")
+
+
+RANGES = {"log-t": st.floats(0.0, 1e4), "logit-t": st.floats(0.0, 1.0),
+          "t": st.floats(-1e4, 1e4), "atanh-t": st.floats(-1.0, 1.0)}
+ENDS = {"log-t": (0.0, math.inf), "logit-t": (0.0, 1.0), "t": (-math.inf, math.inf),
+        "atanh-t": (-1.0, 1.0)}
+
+
+@settings(max_examples=300)
+@given(st.sampled_from(METHODS).flatmap(
+    lambda m: st.tuples(st.just(m), st.lists(RANGES[m], min_size=0, max_size=30))))
+def test_an_interval_never_leaves_its_range(case):
+    """At any n, every interval holds its mean and stays inside its method's range."""
+    method, xs = case
+    est = estimate(xs, method)
+    lo_end, hi_end = ENDS[method]
+    assert est.n == len(xs)
+    if est.mean is not None:
+        assert lo_end <= est.mean <= hi_end
+    if est.low is not None:
+        assert est.high is not None
+        assert lo_end <= est.low <= est.mean <= est.high <= hi_end
+        assert len(xs) >= MIN_RUNS
+    else:
+        assert est.note
+
+
+@settings(max_examples=100)
+@given(st.lists(st.floats(0.0, 1e3), min_size=3, max_size=30), st.floats(0.01, 100.0))
+def test_a_log_t_interval_scales_with_its_data(xs, scale):
+    """A log-t interval in other units is the same interval, scaled (equivariance)."""
+    base = estimate(xs, "log-t")
+    moved = estimate([x * scale for x in xs], "log-t")
+    if base.low is None or moved.low is None or base.high is None or moved.high is None:
+        return
+    assert moved.low == pytest.approx(base.low * scale, rel=1e-6)
+    assert moved.high == pytest.approx(base.high * scale, rel=1e-6)
+
+
+def test_the_same_values_give_the_same_interval_bit_for_bit():
+    """Closed form, no resampling: repeated calls give identical floats."""
+    xs = [0.98, 0.995, 0.93, 0.999, 0.97]
+    assert repr(estimate(xs, "logit-t")) == repr(estimate(list(xs), "logit-t"))
+
+
+# coverage of the nominal 95 % intervals on samples shaped like ours: per-run counts are
+# over-dispersed (negative binomial, shape k), per-run efficiencies lie just below 1 with a
+# long left tail (1 - a gamma deficit; ours at density 20 has a coefficient of variation
+# near 0.8, between shapes 1 and 2)
+COUNTS = [(mu, k) for mu in (1.0, 2.0, 5.0, 10.0, 25.0) for k in (1.0, 3.0, 10.0)]
+EFFICIENCIES = [(d, a) for d in (0.005, 0.02, 0.05) for a in (1.0, 2.0)]
+REPS = 4000
+
+
+def coverage(sample: np.ndarray, truth: float, method: str) -> float:
+    """Return the share of rows of ``sample`` whose interval holds ``truth``.
+
+    A row without an interval counts as a miss.
+    """
+    hits = 0
+    for row in sample:
+        est = estimate(row.tolist(), method)
+        hits += est.low is not None and est.high is not None and est.low <= truth <= est.high
+    return hits / len(sample)
+
+
+def count_coverages(n: int, seed: int) -> list[float]:
+    """Coverage of log-t on negative-binomial counts (every case of COUNTS) at n runs."""
+    rng = np.random.default_rng(seed)
+    return [coverage(rng.negative_binomial(k, k / (k + mu), size=(REPS, n)).astype(float),
+                     mu, "log-t") for mu, k in COUNTS]
+
+
+def efficiency_coverages(n: int, seed: int, shapes: Sequence[float] | None = None,
+                         ) -> list[float]:
+    """Coverage of logit-t on efficiencies 1 - gamma (every case of EFFICIENCIES) at n runs."""
+    rng = np.random.default_rng(seed)
+    cases = EFFICIENCIES if shapes is None else [(d, a) for d, _ in EFFICIENCIES[::2]
+                                                 for a in shapes]
+    return [coverage(np.clip(1.0 - rng.gamma(a, d / a, size=(REPS, n)), 0.0, 1.0), 1.0 - d,
+                     "logit-t") for d, a in cases]
+
+
+def test_counts_are_covered_93_to_97_percent_at_twenty_runs():
+    """Nominal 95 %: log-t covers 93-97 % of over-dispersed counts (means 1-25), n = 20."""
+    cov = count_coverages(20, 20)
+    assert 0.93 <= min(cov)
+    assert max(cov) <= 0.97
+
+
+def test_efficiencies_are_covered_93_to_97_percent_at_twenty_runs():
+    """Nominal 95 %: logit-t covers 93-97 % of efficiencies with a long left tail, n = 20."""
+    cov = efficiency_coverages(20, 21)
+    assert 0.93 <= min(cov)
+    assert max(cov) <= 0.97
+
+
+def test_coverage_at_five_runs_is_92_to_97_percent():
+    """At n = 5 the same intervals cover 92-97 % of counts and of efficiencies."""
+    for cov in (count_coverages(5, 5), efficiency_coverages(5, 6)):
+        assert 0.92 <= min(cov)
+        assert max(cov) <= 0.97
+
+
+def test_a_heavier_efficiency_tail_is_covered_about_92_percent():
+    """A tail heavier than ours (gamma shape 1/2) is covered 91.5-94 % at n = 20 (docs)."""
+    cov = efficiency_coverages(20, 22, shapes=[0.5])
+    assert 0.915 <= min(cov)
+    assert max(cov) <= 0.94
 
 
 @pytest.mark.parametrize(("dof", "value"), [(1, 12.706), (4, 2.776), (19, 2.093), (30, 2.042),

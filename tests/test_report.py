@@ -25,7 +25,7 @@ from analysis import compare_engines, compare_laws
 from ripna_events.app import report
 from ripna_events.app.report import adaptive, bounds, fixed, general, interval
 from ripna_events.app.store import StoreError
-from ripna_events.model.metrics import Estimate, estimate, t_quantile
+from ripna_events.model.metrics import Estimate, estimate, method_of, t_quantile
 
 NAN, INF = float("nan"), float("inf")
 
@@ -53,18 +53,18 @@ def test_interval_reads_mean_then_bounds():
 
 def test_a_single_run_reads_its_mean_alone():
     """One run has no interval: the mean alone, and no bounds column."""
-    est = estimate([3.25])
+    est = estimate([3.25], "log-t")
     assert interval(est, fixed) == "3.25"
     assert bounds(est) == ""
 
 
 def test_an_empty_estimate_reads_a_dash():
     """No value at all (every run None) is ``-``, with or without a formatter."""
-    est = estimate([None, None])
+    est = estimate([None, None], "log-t")
     assert est.mean is None
     assert interval(est) == "-"
     assert interval(est, fixed) == "-"
-    assert interval(estimate([])) == "-"
+    assert interval(estimate([], "t")) == "-"
     assert bounds(est) == ""
 
 
@@ -106,15 +106,18 @@ def test_number_formatters_by_size():
 finite = st.floats(-1e6, 1e6, allow_nan=False)
 
 
-@given(st.lists(finite, min_size=2, max_size=8))
-@example([0.0, 0.0])
-@example([1e6, -1e6])
+@given(st.lists(finite, min_size=3, max_size=8))
+@example([0.0, 0.0, 1.0])
+@example([1e6, -1e6, 0.0])
 def test_interval_text_rounds_the_estimate(xs):
     """The numbers in ``mean [low, high]`` are the estimate's, rounded to the digits shown.
 
     They keep low <= mean <= high.
     """
-    est = estimate(xs)
+    est = estimate(xs, "t")
+    if est.low is None:  # no spread: the mean alone
+        assert interval(est, fixed) == fixed(est.mean)
+        return
     text = interval(est, fixed)
     mean, rest = text.split(" [")
     low, high = rest.rstrip("]").split(", ")
@@ -331,40 +334,42 @@ def test_inside_interval_by_hand():
     assert not rep.inside_interval(2.0, {"mean": None, "low": None, "high": None})
 
 
-def _summary(**metrics: list[float]) -> dict:
-    return {m: estimate(v).to_dict() for m, v in metrics.items()}
+def _summary(**metrics: list[float | None]) -> dict:
+    return {m: estimate(v, method_of(m)).to_dict() for m, v in metrics.items()}
 
 
 def test_interval_match_by_hand():
     """Both means inside each other's interval for every metric; failures are named."""
-    a = _summary(x=[1.0, 2.0, 3.0], y=[5.0, 5.0, 5.0])  # x: 2 [-0.48, 4.48]; y: 5 [5, 5]
-    b = _summary(x=[2.0, 3.0, 4.0], y=[5.0, 6.0, 7.0])  # x: 3 [0.52, 5.48]; y: 6 [3.5, 8.5]
-    assert rep.interval_failures(a, b, ["x", "y"]) == ["y"]  # 6 is outside a's [5, 5]
-    assert rep.interval_match(a, b, ["x"])
-    assert rep.interval_match(b, a, ["x"])
-    assert not rep.interval_match(a, b, ["x", "y"])
-    assert not rep.interval_match(b, a, ["y"])
-    assert not rep.interval_match(a, _summary(x=[None]), ["x"])
+    # near misses: 2 [0.58, 6.93] and 3 [1.31, 6.87] (log-t); pairs: 5 (no spread), 6 [3.97, 9.08]
+    a = _summary(near_misses=[1.0, 2.0, 3.0], distinct_pairs=[5.0, 5.0, 5.0])
+    b = _summary(near_misses=[2.0, 3.0, 4.0], distinct_pairs=[5.0, 6.0, 7.0])
+    both = ["near_misses", "distinct_pairs"]
+    assert rep.interval_failures(a, b, both) == ["distinct_pairs"]  # 6 is not a's 5
+    assert rep.interval_match(a, b, ["near_misses"])
+    assert rep.interval_match(b, a, ["near_misses"])
+    assert not rep.interval_match(a, b, both)
+    assert not rep.interval_match(b, a, ["distinct_pairs"])
+    assert not rep.interval_match(a, _summary(near_misses=[None]), ["near_misses"])
 
 
 def _rows(values: dict[int, float | None]) -> list[dict]:
-    return [{"seed": s, "x": v} for s, v in values.items()]
+    return [{"seed": s, "near_misses": v} for s, v in values.items()]
 
 
 def test_paired_match_by_hand():
     """The interval of the per-seed differences must contain 0."""
     base = _rows({0: 1.0, 1: 2.0, 2: 3.0})
-    assert rep.paired_match(base, base, ["x"])  # differences 0, 0, 0
-    # differences 1, 2, 3: mean 2, half-width 4.303 / sqrt(3) = 2.48 > 2
-    assert rep.paired_match(base, _rows({0: 0.0, 1: 0.0, 2: 0.0}), ["x"])
-    # differences 0.1 each: the interval is [0.1, 0.1]
-    assert not rep.paired_match(base, _rows({0: 0.9, 1: 1.9, 2: 2.9}), ["x"])
+    assert rep.paired_match(base, base, ["near_misses"])  # differences 0, 0, 0
+    # differences 1, 2, 3: mean 2, half-width 4.303 / sqrt(3) = 2.48 > 2 (paired: t)
+    assert rep.paired_match(base, _rows({0: 0.0, 1: 0.0, 2: 0.0}), ["near_misses"])
+    # differences 0.1 each: no spread, no interval: the mean 0.1 is not 0
+    assert not rep.paired_match(base, _rows({0: 0.9, 1: 1.9, 2: 2.9}), ["near_misses"])
     # differences 3, 4, 5: mean 4, half-width 2.48
-    assert not rep.paired_match(_rows({0: 4.0, 1: 6.0, 2: 8.0}), base, ["x"])
+    assert not rep.paired_match(_rows({0: 4.0, 1: 6.0, 2: 8.0}), base, ["near_misses"])
     # seed 2 only on one side and seed 1's missing value are left out: one difference, 0
-    assert rep.paired_match(base, _rows({0: 1.0, 1: None, 3: 9.0}), ["x"])
-    assert not rep.paired_match(base, _rows({0: 2.0, 3: 1.0}), ["x"])
-    assert not rep.paired_match(base, _rows({5: 1.0}), ["x"])  # no common seed
+    assert rep.paired_match(base, _rows({0: 1.0, 1: None, 3: 9.0}), ["near_misses"])
+    assert not rep.paired_match(base, _rows({0: 2.0, 3: 1.0}), ["near_misses"])
+    assert not rep.paired_match(base, _rows({5: 1.0}), ["near_misses"])  # no common seed
 
 
 def _study(settings_values: dict[tuple[str, float], tuple[list[float], float]],
@@ -377,12 +382,12 @@ def _study(settings_values: dict[tuple[str, float], tuple[list[float], float]],
     rows, summaries = [], []
     for d in densities:
         for (engine, setting), (xs, cpu) in settings_values.items():
-            group = [{"density": d, "engine": engine, "setting": setting, "seed": k, "x": v,
-                      "cpu_s": cpu} for k, v in enumerate(xs)]
+            group = [{"density": d, "engine": engine, "setting": setting, "seed": k,
+                      "near_misses": v, "cpu_s": cpu} for k, v in enumerate(xs)]
             rows += group
             summaries.append({"density": d, "engine": engine, "setting": setting,
-                              "x": estimate(xs).to_dict(), "cpu_s": estimate([cpu] * len(xs))
-                              .to_dict()})
+                              "near_misses": estimate(xs, "log-t").to_dict(),
+                              "cpu_s": estimate([cpu] * len(xs), "log-t").to_dict()})
     return rows, summaries
 
 
@@ -395,14 +400,15 @@ def test_match_table_by_hand():
                          ("stepped", 0.1): ([1.0, 2.0, 3.0], 4.0),
                          ("stepped", 0.2): ([1.1, 2.1, 3.1], 2.0),
                          ("stepped", 0.5): ([10.0, 11.0, 12.0], 1.0)})
-    table = rep.match_table(rows, summ, [1], [0.5], [0.1, 0.2, 0.5], ["x"])
+    table = rep.match_table(rows, summ, [1], [0.5], [0.1, 0.2, 0.5], ["near_misses"])
     per = table["0.5"]
     assert per["interval"] == {"match": {"0.1": [True], "0.2": [True], "0.5": [False]},
                                "dt_needed": 0.2, "cost_ratio": {1: 2.0}}
     assert per["paired"] == {"match": {"0.1": [True], "0.2": [False], "0.5": [False]},
                              "dt_needed": 0.1, "cost_ratio": {1: 4.0}}
-    assert per["interval_failures"] == {"0.1": {"1": []}, "0.2": {"1": []}, "0.5": {"1": ["x"]}}
-    assert per["dt_needed_by_metric"] == {"x": 0.2}
+    assert per["interval_failures"] == {"0.1": {"1": []}, "0.2": {"1": []},
+                                        "0.5": {"1": ["near_misses"]}}
+    assert per["dt_needed_by_metric"] == {"near_misses": 0.2}
 
 
 def test_match_table_needs_every_smaller_dt_to_match():
@@ -410,31 +416,36 @@ def test_match_table_needs_every_smaller_dt_to_match():
     rows, summ = _study({("event", 1.0): ([1.0, 2.0, 3.0], 1.0),
                          ("stepped", 0.1): ([10.0, 11.0, 12.0], 3.0),
                          ("stepped", 0.2): ([1.0, 2.0, 3.0], 2.0)})
-    per = rep.match_table(rows, summ, [1], [1.0], [0.2, 0.1], ["x"])["1"]
+    per = rep.match_table(rows, summ, [1], [1.0], [0.2, 0.1], ["near_misses"])["1"]
     for kind in ("interval", "paired"):
         assert per[kind]["match"] == {"0.2": [True], "0.1": [False]}
         assert per[kind]["dt_needed"] is None
         assert per[kind]["cost_ratio"] is None
-    assert per["dt_needed_by_metric"] == {"x": None}
+    assert per["dt_needed_by_metric"] == {"near_misses": None}
 
 
 # brute-force oracle: the definitions, written out from the raw runs
 
 
-def _ci(xs: list[float]) -> tuple[float, float, float]:
+def _ci(xs: list[float], log: bool) -> tuple[float, float, float]:
+    """Mean and interval (log-t for a count, t for a difference); the mean twice if none."""
     mean = statistics.fmean(xs)
+    if len(xs) < 3 or statistics.stdev(xs) == 0.0:
+        return mean, mean, mean
     half = t_quantile(len(xs) - 1) * statistics.stdev(xs) / math.sqrt(len(xs))
+    if log:
+        return mean, mean / math.exp(half / mean), mean * math.exp(half / mean)
     return mean, mean - half, mean + half
 
 
 def _oracle_interval(xa: list[float], xb: list[float]) -> bool:
-    (ma, la, ha), (mb, lb, hb) = _ci(xa), _ci(xb)
+    (ma, la, ha), (mb, lb, hb) = _ci(xa, log=True), _ci(xb, log=True)
     slack_a, slack_b = rep.TIE * max(1.0, abs(ma)), rep.TIE * max(1.0, abs(mb))
     return lb - slack_b <= ma <= hb + slack_b and la - slack_a <= mb <= ha + slack_a
 
 
 def _oracle_paired(xa: list[float], xb: list[float]) -> bool:
-    _, low, high = _ci([a - b for a, b in zip(xa, xb, strict=True)])
+    _, low, high = _ci([a - b for a, b in zip(xa, xb, strict=True)], log=False)
     return low - rep.TIE <= 0.0 <= high + rep.TIE
 
 
@@ -468,12 +479,12 @@ def test_match_table_needs_the_largest_dt_at_and_below_which_all_match(study):
     dts, data = study
     rows, summaries = [], []
     for (d, engine, setting), (xs, cpu) in data.items():
-        rows += [{"density": d, "engine": engine, "setting": setting, "seed": k, "x": v,
+        rows += [{"density": d, "engine": engine, "setting": setting, "seed": k, "near_misses": v,
                   "cpu_s": cpu} for k, v in enumerate(xs)]
         summaries.append({"density": d, "engine": engine, "setting": setting,
-                          "x": estimate(xs).to_dict(), "cpu_s": estimate([cpu] * len(xs))
-                          .to_dict()})
-    table = rep.match_table(rows, summaries, [1, 2], [0.25, 1.0], dts, ["x"])
+                          "near_misses": estimate(xs, "log-t").to_dict(),
+                          "cpu_s": estimate([cpu] * len(xs), "log-t").to_dict()})
+    table = rep.match_table(rows, summaries, [1, 2], [0.25, 1.0], dts, ["near_misses"])
     for tau in (0.25, 1.0):
         per = table[f"{tau:g}"]
         oracles = {"interval": _oracle_interval, "paired": _oracle_paired}
@@ -493,4 +504,4 @@ def test_match_table_needs_the_largest_dt_at_and_below_which_all_match(study):
         by_metric = [dt for dt in dts
                      if all(per["interval"]["match"][f"{e:g}"] == [True, True]
                             for e in dts if e <= dt)]
-        assert per["dt_needed_by_metric"] == {"x": max(by_metric, default=None)}
+        assert per["dt_needed_by_metric"] == {"near_misses": max(by_metric, default=None)}

@@ -192,11 +192,19 @@ def _table(params: Params, law: str, engine: str, seeds: Sequence[int],
     head = (f"ripna_events: law {law} (rule {rule}), engine {engine}"
             f"{f' dt {params.dt:g} s' if engine == 'stepped' else f' tau {params.tau:g} s'}, "
             f"{what}, {len(seeds)} run(s), seeds {seeds[0]}..{seeds[-1]}")
-    lines = [head, f"{'metric':42s} {'mean':>10s}   95% interval"]
+    lines = [head, f"{'metric':42s} {'mean':>10s}   {'95% interval':24s} method"]
     for name in SUMMARY_FIELDS:
-        est = summary[name]
-        lines.append(f"{_LABELS[name]:42s} {general(est['mean']):>10s}   {bounds(est)}")
+        lines.append(f"{_LABELS[name]:42s} {_cells(summary[name])}")
     return "\n".join(lines)
+
+
+def _cells(est: dict[str, Any]) -> str:
+    """Return the mean, the interval and its method; without an interval, the note why."""
+    if est["mean"] is None:
+        return f"{general(None):>10s}"
+    if est["low"] is None or est["high"] is None:  # one run: plainly no interval to explain
+        return f"{general(est['mean']):>10s}" + (f"   ({est['note']})" if est["n"] > 1 else "")
+    return f"{general(est['mean']):>10s}   {bounds(est):24s} {est['method']}"
 
 
 SCHEDULER = re.compile(r"^(local|[a-z][a-z0-9+.-]*://[^\s/]+|[^\s/:]+:\d{1,5})$")

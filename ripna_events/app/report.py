@@ -1,9 +1,10 @@
 """How numbers and 95 % intervals read in tables: one place for the CLI and the analysis.
 
-A metric over runs is reported as its mean and, with two or more runs, its 95 % interval
-(:func:`ripna_events.model.metrics.estimate`), written ``mean [low, high]``. A formatter turns
-one number into text; a missing (None) or non-finite value reads ``-`` under every
-formatter, so a table never shows ``nan`` for a metric that no run had.
+A metric over runs is reported as its mean and, where it has one, its 95 % interval
+(:func:`ripna_events.model.metrics.estimate`, by the metric's method), written
+``mean [low, high]``; without an interval (fewer than three runs, no spread) the mean
+alone. A formatter turns one number into text; a missing (None) or non-finite value reads
+``-`` under every formatter, so a table never shows ``nan`` for a metric that no run had.
 
 This module is a leaf: it imports nothing from the package but :mod:`ripna_events.model.metrics`.
 """

@@ -14,7 +14,7 @@ from typing import Any
 
 from ..engines.common import Progress, RunResult
 from ..engines.event import EventEngine
-from ..model.metrics import Metrics, estimate
+from ..model.metrics import Metrics, estimate, method_of
 from ..model.params import ParameterError, Params, legacy_flat, recorded_params
 from ..model.scenario import Flight
 
@@ -130,7 +130,7 @@ def run_many(params: Params, seeds: Sequence[int], law: str = "ripna",
 
 
 def summarize_runs(results: Sequence[RunResult]) -> dict[str, dict[str, Any]]:
-    """Mean and 95 % interval of each per-run metric over ``results``."""
+    """Mean and 95 % interval of each per-run metric over ``results`` (see summarize_rows)."""
     return summarize_rows(r.to_dict() for r in results)
 
 
@@ -138,10 +138,12 @@ def summarize_rows(rows: Iterable[Mapping[str, Any]]) -> dict[str, dict[str, Any
     """Return the mean and 95 % interval of each per-run metric over rows.
 
     Rows such as ``RunResult.to_dict()`` gives or a sweep file holds (None values are
-    skipped).
+    skipped). Each metric's interval is made by its own method
+    (:func:`ripna_events.model.metrics.method_of`), inside the metric's range.
     """
     rows = list(rows)
-    return {name: estimate(row[name] for row in rows).to_dict() for name in SUMMARY_FIELDS}
+    return {name: estimate((row[name] for row in rows), method_of(name)).to_dict()
+            for name in SUMMARY_FIELDS}
 
 
 def result_from_row(row: Mapping[str, Any]) -> RunResult:

@@ -19,8 +19,8 @@ from typing import Any
 import numpy as np
 
 __all__ = [
-    "Estimate", "FlightRecord", "Incident", "Metrics", "estimate", "ideal_time", "summarize",
-    "t_quantile",
+    "METHODS", "METRIC_METHODS", "MIN_RUNS", "PAIRED", "Estimate", "FlightRecord", "Incident",
+    "Metrics", "estimate", "ideal_time", "method_of", "summarize", "t_quantile",
 ]
 
 
@@ -123,18 +123,75 @@ def summarize(incidents: Sequence[Incident], flights: Sequence[FlightRecord],
     )
 
 
+MIN_RUNS = 3
+"""Fewest values that get an interval: at two, t(1) = 12.7 makes any interval span orders
+of magnitude, and a count near 1 is then covered in about 65 % of samples, not 95 %."""
+
+METHODS = ("log-t", "logit-t", "t", "atanh-t")
+"""The interval methods of :func:`estimate` and the range each keeps to.
+
+``log-t``: a quantity >= 0 (a count, seconds, miles), the Student-t interval of log(mean)
+(delta method: standard error s / (mean sqrt(n))), so [mean / f, mean * f] with
+f = exp(t s / (mean sqrt(n))). ``logit-t``: a fraction in [0, 1] (an efficiency), the
+Student-t interval of logit(mean) with standard error s / (mean (1 - mean) sqrt(n)).
+``t``: a difference of two quantities >= 0 (any sign), the plain Student-t interval.
+``atanh-t``: a difference of two fractions, in [-1, 1], the Student-t interval of
+atanh(mean) with standard error s / ((1 - mean^2) sqrt(n)). See docs/model.md,
+'Intervals'.
+"""
+
+PAIRED = {"log-t": "t", "logit-t": "atanh-t"}
+"""The method of a per-seed difference, by the method of the quantity."""
+
+METRIC_METHODS = {
+    "near_misses": "log-t", "near_misses_spawn_born": "log-t", "distinct_pairs": "log-t",
+    "pair_seconds": "log-t", "min_separation": "log-t", "efficiency": "logit-t",
+    "efficiency_median": "logit-t", "flights_counted": "log-t", "airborne_at_end": "log-t",
+    "overdue_at_end": "log-t", "spawned": "log-t", "events": "log-t",
+    "stale_events": "log-t", "wall_s": "log-t", "cpu_s": "log-t",
+}
+"""The interval method of each per-run metric (and run field) by name."""
+
+
+def method_of(metric: str, paired: bool = False) -> str:
+    """Return the interval method of ``metric`` (of its per-seed difference if ``paired``).
+
+    >>> method_of("near_misses"), method_of("efficiency", paired=True)
+    ('log-t', 'atanh-t')
+    """
+    try:
+        method = METRIC_METHODS[metric]
+    except KeyError:
+        raise KeyError(f"no interval method for metric {metric!r}; known: "
+                       f"{', '.join(METRIC_METHODS)}") from None
+    return PAIRED[method] if paired else method
+
+
 @dataclass(frozen=True, slots=True)
 class Estimate:
-    """Mean of a metric over runs with a 95 % confidence interval (Student t)."""
+    """Mean of a metric over runs with its 95 % confidence interval (:func:`estimate`).
+
+    ``method`` names how the interval was made (:data:`METHODS`); ``note`` says why there
+    is none when ``low`` and ``high`` are None (too few runs, no spread, ...).
+    """
 
     mean: float | None
     low: float | None
     high: float | None
     n: int
+    method: str = "t"
+    note: str | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """Plain dict for JSON."""
         return asdict(self)
+
+    def scaled(self, k: float) -> Estimate:
+        """Return the estimate of ``k`` times the quantity (k > 0), e.g. 100 for percent."""
+        def times(v: float | None) -> float | None:
+            return None if v is None else v * k
+        return Estimate(times(self.mean), times(self.low), times(self.high), self.n,
+                        self.method, self.note)
 
 
 # two-sided 97.5 % quantiles of Student's t for 1..30 degrees of freedom
@@ -152,27 +209,70 @@ def t_quantile(dof: int) -> float:
     return z + (z**3 + z) / (4 * dof) + (5 * z**5 + 16 * z**3 + 3 * z) / (96 * dof**2)
 
 
-def estimate(values: Iterable[float | None]) -> Estimate:
-    """Mean and 95 % interval of the non-None values (interval None with fewer than 2).
+_SLACK = 1e-9  # a value this far outside its range is rounding (an efficiency of 1 + 2e-16)
 
-    The interval is the mean plus or minus Student's t (:func:`t_quantile`) times the
-    standard error.
+# each method: its range (low, high) and the transform g with its derivative and inverse
+_RANGE = {"log-t": (0.0, math.inf), "logit-t": (0.0, 1.0), "t": (-math.inf, math.inf),
+          "atanh-t": (-1.0, 1.0)}
 
-    >>> e = estimate([1.0, 2.0, 3.0, None])
-    >>> e.mean, e.n
-    (2.0, 3)
-    >>> round(e.high - e.mean, 4)  # 4.303 (t, 2 degrees of freedom) x 1 / sqrt(3)
-    2.4843
-    >>> estimate([5.0]).low is None
+
+def _transformed(method: str, mean: float, half: float) -> tuple[float, float]:
+    """Return the interval g^-1(g(mean) -+ g'(mean) half) of ``method``."""
+    if method == "t":
+        return mean - half, mean + half
+    if method == "log-t":
+        f = math.exp(half / mean)
+        return mean / f, mean * f
+    if method == "logit-t":
+        z = math.log(mean / (1.0 - mean))
+        h = half / (mean * (1.0 - mean))
+        return 1.0 / (1.0 + math.exp(-(z - h))), 1.0 / (1.0 + math.exp(-(z + h)))
+    z = math.atanh(mean)
+    h = half / (1.0 - mean * mean)
+    return math.tanh(z - h), math.tanh(z + h)
+
+
+def estimate(values: Iterable[float | None], method: str) -> Estimate:
+    """Mean and 95 % interval of the finite non-None values by ``method`` (:data:`METHODS`).
+
+    The interval is Student's t (:func:`t_quantile`, n - 1 degrees of freedom) on the
+    method's transform of the mean, so that it never leaves the method's range: >= 0 for
+    ``log-t``, [0, 1] for ``logit-t``, [-1, 1] for ``atanh-t``; ``t`` is unbounded. There
+    is no interval (``low`` and ``high`` None, ``note`` says why) with fewer than
+    :data:`MIN_RUNS` values, when every value is the same, or when the mean is at an end
+    of the range. A ``logit-t`` sample with a value above 1 (efficiency under
+    ``ideal_time = "centre"``) is estimated by ``log-t`` instead, and says so in
+    ``method``. Closed form, no resampling: the same values give the same floats.
+
+    >>> e = estimate([1.0, 2.0, 3.0, None], "log-t")
+    >>> e.mean, e.n, round(e.low, 4), round(e.high, 4)  # 2 / f, 2 * f, f = exp(2.4843 / 2)
+    (2.0, 3, 0.5775, 6.9262)
+    >>> estimate([0.9, 0.95, 0.99], "logit-t").high < 1.0
     True
+    >>> estimate([5.0, 6.0], "log-t").note
+    'n < 3: too few runs for an interval'
     """
+    if method not in _RANGE:
+        raise ValueError(f"unknown interval method {method!r}; known: {', '.join(METHODS)}")
     xs = [float(v) for v in values if v is not None and math.isfinite(v)]
     n = len(xs)
+    lo_end, hi_end = _RANGE[method]
+    if method == "logit-t" and any(x > 1.0 + _SLACK for x in xs):
+        method, (lo_end, hi_end) = "log-t", _RANGE["log-t"]
+    if any(not lo_end - _SLACK <= x <= hi_end + _SLACK for x in xs):
+        raise ValueError(f"{method} interval: values must lie in [{lo_end:g}, {hi_end:g}]")
     if n == 0:
-        return Estimate(None, None, None, 0)
-    mean = sum(xs) / n
-    if n == 1:
-        return Estimate(mean, None, None, 1)
-    var = sum((x - mean) ** 2 for x in xs) / (n - 1)
+        return Estimate(None, None, None, 0, method, "no run has a value")
+    raw = sum(xs) / n
+    mean = min(max(raw, lo_end), hi_end)  # inside the range, as the values are, but rounding
+    if n < MIN_RUNS:
+        return Estimate(mean, None, None, n, method,
+                        f"n < {MIN_RUNS}: too few runs for an interval")
+    var = sum((x - raw) ** 2 for x in xs) / (n - 1)
+    if var == 0.0:
+        return Estimate(mean, None, None, n, method, "no spread: every run gave this value")
+    if mean in (lo_end, hi_end):
+        return Estimate(mean, None, None, n, method, "the mean is at an end of the range")
     half = t_quantile(n - 1) * math.sqrt(var / n)
-    return Estimate(mean, mean - half, mean + half, n)
+    low, high = _transformed(method, mean, half)
+    return Estimate(mean, max(low, lo_end), min(high, hi_end), n, method)
