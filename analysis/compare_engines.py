@@ -15,7 +15,9 @@ the other's 95 % interval ("interval match"). A stricter test uses the pairing o
 runs: the 95 % interval of the per-seed difference stepped - event contains 0 for every
 metric ("paired match"). The dt the stepped engine needs is the largest tested dt at and
 below which every tested dt matches; the equal-accuracy cost ratio is the stepped CPU
-time per run at that dt over the event engine's at tau.
+time per run at that dt over the event engine's at tau. The paired differences themselves,
+stepped minus event per seed with their 95 % intervals, are tabulated for every density,
+tau and dt (``paired`` in the JSON).
 
 Usage::
 
@@ -46,7 +48,7 @@ from typing import Any, cast
 
 from ripna_events.app.replay import compare_incidents, exact_incidents
 from ripna_events.app.report import adaptive, fixed, interval
-from ripna_events.app.runner import run_many, run_one
+from ripna_events.app.runner import run_many, run_one, summarize_paired
 from ripna_events.app.store import RunStore, StoreError, resume_plan
 from ripna_events.engines import RunResult
 from ripna_events.laws.ripna import RipnaOptions
@@ -337,6 +339,34 @@ def metric_markdown(match: dict[str, Any], summaries: Sequence[dict[str, Any]],
     return "\n".join(lines)
 
 
+def paired_differences(rows: Sequence[dict[str, Any]], densities: Sequence[int],
+                       taus: Sequence[float], dts: Sequence[float]) -> list[dict[str, Any]]:
+    """Return, per density, tau and dt, each metric's paired difference stepped - event.
+
+    The mean and 95 % interval of the per-seed differences (the metric's paired method,
+    ripna_events.model.metrics.method_of), as ``{"density", "tau", "dt", metric: estimate}``.
+    """
+    groups = group_runs(rows)
+    out = []
+    for d in densities:
+        for tau in taus:
+            for dt in dts:
+                diff = summarize_paired(groups[(d, "stepped", dt)], groups[(d, "event", tau)],
+                                        (*METRICS, "cpu_s"))
+                out.append({"density": d, "tau": tau, "dt": dt, **diff})
+    return out
+
+
+def paired_markdown(paired: Sequence[dict[str, Any]]) -> str:
+    """Return the paired differences stepped - event as markdown (95 % intervals)."""
+    rows = [[str(p["density"]), f"{p['tau']:g}", f"{p['dt']:g}",
+             *[_cell(p[m], m) for m in METRICS], _cell(p["cpu_s"])] for p in paired]
+    return ("\n\npaired differences stepped (dt) - event (tau), per seed (the same flights), "
+            "mean [95 % interval]:\n\n"
+            + markdown_table(["N", "event tau (s)", "stepped dt (s)",
+                              *[LABELS[m] for m in METRICS], "CPU s/run"], rows))
+
+
 def write_csv(path: Path, summaries: Sequence[dict[str, Any]], seeds: Sequence[int],
               window: float) -> None:
     """Return the summary, one row per configuration, with its seeds and window."""
@@ -463,8 +493,9 @@ def main(argv: Sequence[str] | None = None) -> int:
               f"{seeds[0]}..{seeds[-1]} ({len(seeds)} per configuration); other "
               f"parameters at their defaults; {elapsed / 60:.1f} min on {ns.workers} workers")
     table = markdown(summaries, replay)
-    matches = match_markdown(match, ns.densities) + metric_markdown(match, summaries,
-                                                                     ns.densities)
+    paired = paired_differences(rows, ns.densities, ns.taus, ns.dts)
+    matches = (match_markdown(match, ns.densities)
+               + metric_markdown(match, summaries, ns.densities) + paired_markdown(paired))
     print(header)
     print()
     print(table)
@@ -483,7 +514,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     write_csv(out / "compare_engines.csv", summaries, seeds, ns.window)
     doc = {"command": command, "seeds": seeds, "densities": ns.densities,
            "taus": ns.taus, "dts": ns.dts, "window": ns.window, "law": LAW,
-           "params": configs, "summary": summaries, "match": match, "runs": rows,
+           "params": configs, "summary": summaries, "match": match, "paired": paired,
+           "runs": rows,
            "elapsed_s": elapsed, "workers": ns.workers,
            **({"reanalysed_with": argv_list} if ns.from_json else {})}
     write_json(out / "compare_engines.json", doc)

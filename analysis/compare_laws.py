@@ -1,7 +1,7 @@
 """Compare the guidance laws on the random-flights test case with the exact event engine.
 
     python -m analysis.compare_laws                              # 6 laws x 3 densities x 20 seeds
-    python -m analysis.compare_laws --seeds 2 --densities 20     # quick look
+    python -m analysis.compare_laws --seeds 3 --densities 20     # quick look
     python -m analysis.compare_laws --resume                     # continue a killed comparison
 
 Every law flies the same seeds, so the same traffic (common random numbers): no avoidance,
@@ -10,10 +10,12 @@ parameters. The table gives, per law and density, the mean and 95 % interval ove
 seeds of near misses (and how many began at a spawn), distinct pairs, pair-seconds below
 the near-miss separation, the minimum separation, the mean and median efficiency, the
 overdue flights and the CPU time per run, with the paper's Table I values beside RIPNA
-and SGTA. It is written as markdown and CSV under --out-dir, with every run (seed and
-every parameter) as a JSON line in ``runs.jsonl`` as it finishes and as a CSV row in
-``runs.csv``; ``--resume`` keeps the runs already in ``runs.jsonl`` and runs only the rest.
-The figure (near misses against efficiency, one point per law and density, with 95 %
+and SGTA. As every law flies the same flights, a second table gives per density the paired
+difference RIPNA (paper rule) minus each other law, seed by seed, with its 95 % interval
+(``compare_laws_paired``). Both are written as markdown and CSV under --out-dir, with
+every run (seed and every parameter) as a JSON line in ``runs.jsonl`` as it finishes and as
+a CSV row in ``runs.csv``; ``--resume`` keeps the runs already in ``runs.jsonl`` and runs
+only the rest. The figure (near misses against efficiency, one point per law and density, with 95 %
 intervals) needs matplotlib; without it the data are still written.
 """
 
@@ -39,6 +41,7 @@ from ._report import (
     error_bars,
     estimate_of,
     ints,
+    paired_of,
     pyplot_or_skip,
     value,
     write_csv,
@@ -91,14 +94,50 @@ def table(cells: dict[tuple[int, str], list[RunResult]], seeds: int) -> tuple[li
     return header, rows
 
 
+REFERENCE = "ripna"  # the column every other law is paired against
+
+
+def paired_table(cells: dict[tuple[int, str], list[RunResult]],
+                 ) -> tuple[list[str], list[list[str]]]:
+    """Return the header and rows of the paired differences RIPNA (paper rule) - each law.
+
+    Per density and law, each metric's per-seed difference over the seeds both flew (the
+    same flights), mean [95 % interval] by the metric's paired method; efficiencies in
+    percentage points. Empty when RIPNA (paper rule) is not among the columns.
+    """
+    header = ["N", "difference", *[c[1] for c in COLUMNS]]
+    rows = []
+    for (n, config), res in cells.items():
+        ref = cells.get((n, REFERENCE))
+        if config == REFERENCE or ref is None:
+            continue
+        cols = []
+        for key, _, scale in COLUMNS:
+            e = paired_of(ref, res, key, scale)
+            digits = 1 if key == "pair_seconds" and e.mean is not None and abs(e.mean) >= 100 else 2
+            cols.append(interval(e, partial(fixed, digits=digits)))
+        rows.append([str(n), f"{CONFIGS[REFERENCE][0]} - {CONFIGS[config][0]}", *cols])
+    return header, rows
+
+
 def write_outputs(out: Path, cells: dict[tuple[int, str], list[RunResult]], seeds: int,
                   base: Params) -> str:
-    """compare_laws.md / .csv (the table) and runs.csv (one row per run)."""
+    """compare_laws.md / .csv (the table), the paired differences and runs.csv (one per run).
+
+    The paired differences against RIPNA (paper rule) are compare_laws_paired.md / .csv.
+    """
     header, rows = table(cells, seeds)
     text = write_table(out, "compare_laws",
                        f"Guidance laws on the random-flights test case, event engine, {seeds} "
                        "seeds per cell (the same for every law), mean [95 % interval]",
                        header, rows)
+    header, rows = paired_table(cells)
+    if rows:
+        text += "\n" + write_table(
+            out, "compare_laws_paired",
+            f"Paired differences RIPNA (paper rule) - law, seed by seed ({seeds} seeds, the "
+            "same flights), mean [95 % interval]; efficiencies in percentage points",
+            header, rows)
     defaults = flatten(base.to_dict())  # law options by their dotted names
     runs = []
     for (n, config), res in cells.items():

@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import csv
 import json
+import statistics
 from pathlib import Path
+
+import pytest
 
 from analysis import compare_engines, compare_laws, reproduce_paper
 from ripna_events.app.store import read_rows
@@ -106,6 +110,26 @@ def test_law_comparison_runs_every_law_and_resumes_to_the_same_table(tmp_path, c
     assert len(lines) == 1 + 2 * len(compare_laws.CONFIGS)
     assert lines[0].startswith("config,law,density,seed,")
     assert "gradient" in (cut / "runs.csv").read_text(encoding="utf-8")
+
+
+def test_law_comparison_pairs_each_law_against_ripna(tmp_path):
+    """compare_laws_paired: RIPNA (paper rule) - SGTA per seed; mean = difference of means."""
+    out = tmp_path / "paired"
+    argv = ["--seeds", "4", "--densities", "8", "--window", "800", "--workers", "1",
+            "--quiet", "--no-plot", "--configs", "ripna,sgta", "--out-dir", str(out)]
+    assert compare_laws.main(argv) == 0
+    with (out / "runs.csv").open(encoding="utf-8") as f:
+        runs = list(csv.DictReader(f))
+    with (out / "compare_laws_paired.csv").open(encoding="utf-8") as f:
+        (row,) = list(csv.DictReader(f))
+    assert row["difference"] == "RIPNA (paper rule) - SGTA"
+    assert all(r["near_misses"] != "" and r["efficiency"] != "" for r in runs)
+    for key, column, scale in (("near_misses", "near misses", 1.0),
+                               ("efficiency", "efficiency %", 100.0)):
+        mean = {c: statistics.fmean(float(r[key]) for r in runs if r["config"] == c)
+                for c in ("ripna", "sgta")}
+        shown = float(row[column].split(" [")[0])
+        assert shown == pytest.approx(scale * (mean["ripna"] - mean["sgta"]), abs=0.005 + 1e-9)
 
 
 def test_law_comparison_refuses_unknown_laws(capsys):

@@ -83,6 +83,12 @@ def run_json(capsys: pytest.CaptureFixture[str], argv: list[str]) -> dict:
     (["--set", "sgta_social=maybe"], "sgta_social"),
     (["--scheduler", "bogus"], "--scheduler"),
     (["--seed=--"], "--seed"),
+    (["--vs", "ripna"], "another law"),
+    (["--law", "sgta", "--vs", "sgta"], "another law"),
+    (["--vs", "telepathy"], "--vs: unknown law"),
+    (["--vs", "sgta", "--out", "runs.jsonl"], "--out"),
+    (["--vs", "sgta", "--out", "runs.jsonl", "--resume"], "--out"),
+    (["--vs", "sgta", "--replay", "run.html"], "--replay"),
 ], ids=lambda v: " ".join(v) if isinstance(v, list) else None)
 def test_bad_arguments_exit_2_with_one_line(capsys, argv, words):
     """Each bad argument gives exit code 2 and one stderr line that names it."""
@@ -259,6 +265,51 @@ def test_no_interval_leaves_its_metric_range(capsys, law, runs):
         if doc["summary"][name]["n"] == 2:
             assert "(n < 3: too few runs for an interval)" in line
     assert shown > 0 or runs == 2
+
+
+def check_paired(doc: dict, law: str, vs: str) -> None:
+    """The paired block's means are the differences of the two laws' means, to 1e-9."""
+    assert doc["params"]["law"] == law
+    assert doc["vs"]["law"] == vs
+    assert [r["seed"] for r in doc["runs"]] == [r["seed"] for r in doc["vs"]["runs"]]
+    assert set(doc["paired"]) == set(SUMMARY_FIELDS)
+    for name, est in doc["paired"].items():
+        a, b = doc["summary"][name], doc["vs"]["summary"][name]
+        assert {"mean", "low", "high", "n"} <= set(est)
+        assert est["method"] == ("atanh-t" if name.startswith("efficiency") else "t")
+        if a["n"] == b["n"] == len(doc["runs"]):
+            assert est["n"] == len(doc["runs"])
+            assert est["mean"] == pytest.approx(a["mean"] - b["mean"], abs=1e-9), name
+        if est["low"] is not None:
+            assert est["low"] <= est["mean"] <= est["high"]
+
+
+def test_vs_flies_both_laws_on_the_same_seeds_and_pairs_them(capsys):
+    """--vs: the other law's runs are its own runs of those seeds; paired means are exact."""
+    argv = ["--density", "6", "--window", "300", "--runs", "4", "--seed", "2", "--quiet",
+            "--workers", "1"]
+    doc = run_json(capsys, [*argv, "--law", "ripna", "--vs", "sgta"])
+    check_paired(doc, "ripna", "sgta")
+    alone = run_json(capsys, [*argv, "--law", "sgta"])
+
+    def untimed(runs: list[dict]) -> list[dict]:
+        return [{k: v for k, v in r.items() if k not in ("wall_s", "cpu_s")} for r in runs]
+
+    assert untimed(doc["vs"]["runs"]) == untimed(alone["runs"])
+    assert untimed(doc["runs"]) == untimed(run_json(capsys, [*argv, "--law", "ripna"])["runs"])
+    assert main([*argv, "--law", "ripna", "--vs", "sgta"]) == 0
+    out = capsys.readouterr().out
+    assert "ripna - sgta" in out
+    assert len(out.splitlines()) == 3 + len(SUMMARY_FIELDS)
+
+
+@pytest.mark.slow
+def test_vs_at_density_20_over_ten_runs_pairs_exactly(capsys):
+    """--law ripna --vs sgta --density 20 --runs 10: every paired mean is the difference."""
+    doc = run_json(capsys, ["--density", "20", "--runs", "10", "--quiet", "--law", "ripna",
+                            "--vs", "sgta"])
+    check_paired(doc, "ripna", "sgta")
+    assert all(doc["paired"][m]["n"] == 10 for m in ("near_misses", "efficiency"))
 
 
 def test_human_table_says_its_units(capsys):

@@ -372,6 +372,26 @@ def test_paired_match_by_hand():
     assert not rep.paired_match(base, _rows({5: 1.0}), ["near_misses"])  # no common seed
 
 
+def test_engine_paired_differences_by_hand():
+    """paired_differences: per density, tau and dt, stepped - event seed by seed (t)."""
+    rows = [{"density": 1, "engine": e, "setting": st_, "seed": k, "near_misses": v,
+             "distinct_pairs": 1.0, "pair_seconds": 0.0, "min_separation": None,
+             "efficiency": 0.9, "efficiency_median": 0.9, "cpu_s": c}
+            for e, st_, vs, c in (("event", 0.5, [1.0, 2.0, 3.0], 1.0),
+                                  ("stepped", 0.1, [2.0, 2.0, 5.0], 3.0))
+            for k, v in enumerate(vs)]
+    (p,) = compare_engines.paired_differences(rows, [1], [0.5], [0.1])
+    assert (p["density"], p["tau"], p["dt"]) == (1, 0.5, 0.1)
+    nm = p["near_misses"]  # differences 1, 0, 2
+    half = t_quantile(2) * 1.0 / math.sqrt(3)
+    assert (nm["mean"], nm["method"]) == (1.0, "t")
+    assert (nm["low"], nm["high"]) == pytest.approx((1.0 - half, 1.0 + half))
+    assert p["efficiency"]["method"] == "atanh-t"
+    assert p["efficiency"]["note"] == "no spread: every run gave this value"
+    assert p["min_separation"]["n"] == 0
+    assert p["cpu_s"]["mean"] == 2.0
+
+
 def _study(settings_values: dict[tuple[str, float], tuple[list[float], float]],
            densities=(1,)) -> tuple[list[dict], list[dict]]:
     """Return the rows and summaries of a study with metric ``x``.

@@ -27,7 +27,15 @@ from ..model.params import MPH, ParameterError, Params, canonical_name, default_
 from ..model.scenario import Flight, ScenarioError, load_flights, validate_flights
 from .progress import RunProgress, SweepProgress
 from .report import bounds, general
-from .runner import ENGINES, SUMMARY_FIELDS, run_many, run_one, summarize_rows, validate_run
+from .runner import (
+    ENGINES,
+    SUMMARY_FIELDS,
+    run_many,
+    run_one,
+    summarize_paired,
+    summarize_rows,
+    validate_run,
+)
 from .store import Plan, RunStore, StoreError, json_ready, normalized, read_rows, resume_plan
 
 __all__ = [
@@ -57,6 +65,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--density", type=int, default=d.density,
                    help=f"aircraft airborne during the window (default {d.density})")
     p.add_argument("--law", default="ripna", help=f"guidance law: {', '.join(sorted(LAWS))}")
+    p.add_argument("--vs", default=None, metavar="LAW",
+                   help="also fly LAW on the same seeds and print, per metric, both laws and "
+                        "the paired difference (--law minus LAW) with its 95%% interval")
     p.add_argument("--rule", default=ripna.rule,
                    help=f"RIPNA turn-direction rule ripna.rule: {', '.join(RULES)} "
                         f"(default {ripna.rule})")
@@ -185,26 +196,48 @@ _LABELS = {
 }
 
 
-def _table(params: Params, law: str, engine: str, seeds: Sequence[int],
-           summary: dict[str, dict[str, Any]], scenario: str | None) -> str:
+def _head(params: Params, law: str, engine: str, seeds: Sequence[int],
+          scenario: str | None) -> str:
     what = f"scenario {scenario}" if scenario else f"random flights, density {params.density}"
     rule = cast(RipnaOptions, params.ripna).rule
-    head = (f"ripna_events: law {law} (rule {rule}), engine {engine}"
+    return (f"ripna_events: law {law} (rule {rule}), engine {engine}"
             f"{f' dt {params.dt:g} s' if engine == 'stepped' else f' tau {params.tau:g} s'}, "
             f"{what}, {len(seeds)} run(s), seeds {seeds[0]}..{seeds[-1]}")
+
+
+def _paired_table(params: Params, law: str, vs: str, engine: str, seeds: Sequence[int],
+                  summary: dict[str, dict[str, Any]], other: dict[str, dict[str, Any]],
+                  paired: dict[str, dict[str, Any]], scenario: str | None) -> str:
+    """Both laws' means and the paired difference (law - vs) with its interval, per metric."""
+    head = _head(params, f"{law} vs {vs}", engine, seeds, scenario)
+    diff = f"{law} - {vs}"
+    w, dw = max(10, len(law), len(vs)), max(10, len(diff))
+    lines = [head, f"paired by seed (the same flights for both laws): {diff}, seed by seed",
+             f"{'metric':42s} {law:>{w}s} {vs:>{w}s} {diff:>{dw}s}   {'95% interval':24s} "
+             "method"]
+    for name in SUMMARY_FIELDS:
+        lines.append(f"{_LABELS[name]:42s} {general(summary[name]['mean']):>{w}s} "
+                     f"{general(other[name]['mean']):>{w}s} {_cells(paired[name], dw)}")
+    return "\n".join(lines)
+
+
+def _table(params: Params, law: str, engine: str, seeds: Sequence[int],
+           summary: dict[str, dict[str, Any]], scenario: str | None) -> str:
+    head = _head(params, law, engine, seeds, scenario)
     lines = [head, f"{'metric':42s} {'mean':>10s}   {'95% interval':24s} method"]
     for name in SUMMARY_FIELDS:
         lines.append(f"{_LABELS[name]:42s} {_cells(summary[name])}")
     return "\n".join(lines)
 
 
-def _cells(est: dict[str, Any]) -> str:
+def _cells(est: dict[str, Any], width: int = 10) -> str:
     """Return the mean, the interval and its method; without an interval, the note why."""
+    mean = f"{general(est['mean']):>{width}s}"
     if est["mean"] is None:
-        return f"{general(None):>10s}"
+        return mean
     if est["low"] is None or est["high"] is None:  # one run: plainly no interval to explain
-        return f"{general(est['mean']):>10s}" + (f"   ({est['note']})" if est["n"] > 1 else "")
-    return f"{general(est['mean']):>10s}   {bounds(est):24s} {est['method']}"
+        return mean + (f"   ({est['note']})" if est["n"] > 1 else "")
+    return f"{mean}   {bounds(est):24s} {est['method']}"
 
 
 SCHEDULER = re.compile(r"^(local|[a-z][a-z0-9+.-]*://[^\s/]+|[^\s/:]+:\d{1,5})$")
@@ -228,6 +261,17 @@ def _check_counts(ns: argparse.Namespace) -> None:
                          f"tcp://host:8786, got {ns.scheduler!r}")
     if ns.resume and not ns.out:
         raise UsageError("--resume needs --out FILE.jsonl (the sweep file to continue)")
+    if ns.vs is not None:
+        if ns.vs not in LAWS:
+            raise UsageError(f"--vs: unknown law {ns.vs!r}; known laws: "
+                             f"{', '.join(sorted(LAWS))}")
+        if ns.vs == ns.law:
+            raise UsageError(f"--vs must name another law than --law ({ns.law})")
+        for flag, value in (("--out", ns.out), ("--resume", ns.resume),
+                            ("--replay", ns.replay)):
+            if value:
+                raise UsageError(f"--vs cannot be combined with {flag}; run each law on its "
+                                 "own for that")
 
 
 def _digest(path: str) -> str:
@@ -289,6 +333,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         flights = load_flights(ns.scenario) if ns.scenario else None
         if flights is not None:
             validate_flights(flights, params)
+        if ns.vs is not None:
+            validate_run(params, ns.vs, ns.engine)
         seeds = [ns.seed + k for k in range(ns.runs)]
         record = {**params.to_dict(), "law": ns.law, "engine": ns.engine, "seeds": seeds,
                   "scenario": ns.scenario,
@@ -316,9 +362,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         else:
             rows[res.seed] = normalized(res.to_dict())
 
+    vs_rows: dict[int, dict[str, Any]] = {}
+
+    def keep_vs(res: RunResult) -> None:
+        vs_rows[res.seed] = normalized(res.to_dict())
+
     try:
         try:
             _run(ns, params, plan, seeds, flights, keep, record=bool(replays))
+            if ns.vs is not None:
+                other = argparse.Namespace(**{**vars(ns), "law": ns.vs})
+                _run(other, params, Plan({}, list(seeds)), seeds, flights, keep_vs)
         finally:
             if store is not None:
                 store.close()
@@ -338,6 +392,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
     runs = [rows[s] for s in seeds]
     summary = summarize_rows(runs)
+    if ns.vs is not None:
+        others = [vs_rows[s] for s in seeds]
+        vs = {"law": ns.vs, "runs": others, "summary": summarize_rows(others)}
+        paired = summarize_paired(runs, others)
+        if ns.json:
+            doc = {"params": record, "runs": runs, "summary": summary, "vs": vs,
+                   "paired": paired}
+            print(json.dumps(json_ready(doc), sort_keys=True, indent=1))
+        else:
+            print(_paired_table(params, ns.law, ns.vs, ns.engine, seeds, summary,
+                                vs["summary"], paired, ns.scenario))
+        return 0
     if ns.json:
         doc = {"params": record, "runs": runs, "summary": summary}
         print(json.dumps(json_ready(doc), sort_keys=True, indent=1))

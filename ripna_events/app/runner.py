@@ -146,6 +146,27 @@ def summarize_rows(rows: Iterable[Mapping[str, Any]]) -> dict[str, dict[str, Any
             for name in SUMMARY_FIELDS}
 
 
+def summarize_paired(rows: Iterable[Mapping[str, Any]], others: Iterable[Mapping[str, Any]],
+                     fields: Sequence[str] = SUMMARY_FIELDS) -> dict[str, dict[str, Any]]:
+    """Return the mean and 95 % interval of each metric's per-seed difference rows - others.
+
+    The rows of two configurations flown on the same seeds (common random numbers), as
+    :func:`summarize_rows` takes them; a seed in only one of the two, or a None value on
+    either side, is left out. With every value present the mean is the difference of the
+    two means. Each interval is the metric's paired method (``t``, ``atanh-t`` for
+    efficiencies: :func:`ripna_events.model.metrics.method_of` with ``paired=True``), for
+    each name of ``fields``.
+    """
+    by_seed = {row["seed"]: row for row in others}
+    pairs = [(row, by_seed[row["seed"]]) for row in rows if row["seed"] in by_seed]
+    out = {}
+    for name in fields:
+        diffs = [a[name] - b[name] for a, b in pairs
+                 if a[name] is not None and b[name] is not None]
+        out[name] = estimate(diffs, method_of(name, paired=True)).to_dict()
+    return out
+
+
 def result_from_row(row: Mapping[str, Any]) -> RunResult:
     """Rebuild a :class:`RunResult` from a stored row.
 
@@ -164,7 +185,8 @@ def result_from_row(row: Mapping[str, Any]) -> RunResult:
 
 __all__ = [
     "ENGINES", "SUMMARY_FIELDS", "default_workers", "result_digest", "result_from_row",
-    "run_many", "run_one", "summarize_rows", "summarize_runs", "validate_run",
+    "run_many", "run_one", "summarize_paired", "summarize_rows", "summarize_runs",
+    "validate_run",
 ]
 
 
