@@ -1,19 +1,34 @@
 """A digest of the engines' results, to show that a refactor left them bit-identical.
 
-Runs a fixed set of cases (random flights at densities 10 and 20 with every shipped law,
-noisy observations, both RIPNA rules and reactions, the stepped engine, recorded chains
-and mode logs, and ring encounters of 3 to 6 aircraft) and prints one SHA-256 line per
-case and one over all of them. Timings are left out; everything else a run returns is in
-the digest: metrics, incidents, flights, event counts, chains and modes (floats by
-``repr``, which is exact).
+Runs a fixed set of cases and prints one SHA-256 line per case (its first 16 hex digits)
+and digests over them. Timings are left out; everything else a run returns is in the
+digest: metrics, incidents, flights, event counts, chains and modes (floats by ``repr``,
+which is exact).
+
+What the cases cover, at densities 10 and 20 of random flights (seed 0; seeds 0 and 1
+and a longer window without ``--quick``), and on ring encounters of 3 to 6 aircraft:
+
+* every shipped law (``ripna`` with both rules, ``none``, ``sgta``, ``mvp``, ``vo``) on
+  the event engine, and each on the stepped engine;
+* every reaction (``grid``, the default, ``onset`` and ``synchronous``), for RIPNA and for
+  a law asked at sensor events (MVP);
+* noisy observations (position and heading noise), for RIPNA, SGTA, MVP and VO;
+* recorded chains and mode logs (one random-flights case and every ring encounter).
+
+The cases come in two sets. The first is the set this script had before it covered MVP,
+VO and ``synchronous``; its lines and its digest, the line ``all``, are unchanged, so
+they compare with the output of older revisions line by line. The second adds the rest;
+the last line, ``every``, is the digest over both sets.
 
 Usage::
 
-    python benchmarks/fingerprint.py            # digests of this tree
-    python benchmarks/fingerprint.py --quick    # fewer cases (about a minute)
+    python benchmarks/fingerprint.py            # 78 cases (41 + 37): 37 s CPU, 78 s wall
+    python benchmarks/fingerprint.py --quick    # 42 cases (21 + 21): 5.5 s CPU, 12 s wall
 
-Compare the last line before and after a change (or against ``git stash``/a worktree of
-another revision): equal digests mean bit-identical results.
+(one process; measured with /usr/bin/time on 2 cores shared with other work, load
+average 7 to 10, so the wall times are high). Compare the last line before and after a
+change (or against ``git stash``/a worktree of another revision), or the ``all`` line
+against a revision older than the second set: equal digests mean bit-identical results.
 """
 
 from __future__ import annotations
@@ -62,17 +77,54 @@ def cases(quick: bool) -> Iterator[tuple[str, dict[str, Any]]]:
                     "engine": "stepped", "record": True})
 
 
+def more_cases(quick: bool) -> Iterator[tuple[str, dict[str, Any]]]:
+    """(name, run_one keyword arguments) of the cases added to :func:`cases`.
+
+    The laws MVP and VO, the ``synchronous`` reaction and ``onset`` with the paper rule,
+    noise for every avoiding law and the stepped engine for every law.
+    """
+    base = Params(window=600.0 if quick else 1200.0)
+    seeds = (0,) if quick else (0, 1)
+    for density in (10, 20):
+        for seed in seeds:
+            at = {"params": replace(base, density=density), "seed": seed}
+            for law in ("mvp", "vo"):
+                yield f"d{density}-s{seed}-{law}", {**at, "law": law}
+            for reaction in ("onset", "synchronous"):
+                p = base.updated({"density": density, "reaction": reaction})
+                yield f"d{density}-s{seed}-{reaction}", {"params": p, "seed": seed}
+            p = base.updated({"density": density, "reaction": "synchronous"})
+            yield f"d{density}-s{seed}-mvp-synchronous", {"params": p, "seed": seed,
+                                                          "law": "mvp"}
+            noisy = replace(base, density=density, pos_noise=0.1, heading_noise_deg=1.0)
+            for law in ("sgta", "mvp", "vo"):
+                yield f"d{density}-s{seed}-{law}-noise", {"params": noisy, "seed": seed,
+                                                          "law": law}
+    stepped = replace(base, density=10, dt=0.5)
+    for law in ("none", "sgta", "mvp", "vo"):
+        yield f"d10-s0-{law}-stepped", {"params": stepped, "seed": 0, "law": law,
+                                        "engine": "stepped"}
+    p = stepped.updated({"ripna.rule": "gradient"})
+    yield "d10-s0-gradient-stepped", {"params": p, "seed": 0, "engine": "stepped"}
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Print the digest of each case and, last, the digest of them all."""
+    """Print the digest of each case, the digest of the first set and that of both sets."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="fewer cases")
     ns = ap.parse_args(argv)
-    total = hashlib.sha256()
-    for name, kwargs in cases(ns.quick):
-        h = result_digest(run_one(**kwargs))
-        total.update(f"{name}:{h}\n".encode())
-        print(f"{name:32s} {h[:16]}", flush=True)
-    print(f"{'all':32s} {total.hexdigest()}")
+    total, every = hashlib.sha256(), hashlib.sha256()
+    for first, which in ((True, cases), (False, more_cases)):
+        for name, kwargs in which(ns.quick):
+            h = result_digest(run_one(**kwargs))
+            line = f"{name}:{h}\n".encode()
+            if first:
+                total.update(line)
+            every.update(line)
+            print(f"{name:32s} {h[:16]}", flush=True)
+        if first:
+            print(f"{'all':32s} {total.hexdigest()}", flush=True)
+    print(f"{'every':32s} {every.hexdigest()}")
     return 0
 
 
