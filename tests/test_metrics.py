@@ -426,11 +426,25 @@ def test_coverage_at_five_runs_is_92_to_97_percent():
         assert max(cov) <= 0.97
 
 
+def test_coverage_at_three_runs_is_85_to_97_percent():
+    """At n = 3 (MIN_RUNS) counts are covered 85-97 % (a mean of 1 least), efficiencies 93-97 %."""
+    counts = count_coverages(3, 3)
+    assert 0.85 <= min(counts)
+    assert max(counts) <= 0.97
+    assert min(counts) == counts[COUNTS.index((1.0, 1.0))]
+    effs = efficiency_coverages(3, 4)
+    assert 0.93 <= min(effs)
+    assert max(effs) <= 0.97
+
+
 def test_a_heavier_efficiency_tail_is_covered_about_92_percent():
-    """A tail heavier than ours (gamma shape 1/2) is covered 91.5-94 % at n = 20 (docs)."""
+    """A tail heavier than ours (gamma shape 1/2): 91.5-94 % at n = 20, 90-93 % at n = 5."""
     cov = efficiency_coverages(20, 22, shapes=[0.5])
     assert 0.915 <= min(cov)
     assert max(cov) <= 0.94
+    cov5 = efficiency_coverages(5, 23, shapes=[0.5])
+    assert 0.90 <= min(cov5)
+    assert max(cov5) <= 0.93
 
 
 @pytest.mark.parametrize(("dof", "value"), [(1, 12.706), (4, 2.776), (19, 2.093), (30, 2.042),

@@ -125,7 +125,7 @@ def summarize(incidents: Sequence[Incident], flights: Sequence[FlightRecord],
 
 MIN_RUNS = 3
 """Fewest values that get an interval: at two, t(1) = 12.7 makes any interval span orders
-of magnitude, and a count near 1 is then covered in about 65 % of samples, not 95 %."""
+of magnitude (docs/model.md, 'Intervals')."""
 
 METHODS = ("log-t", "logit-t", "t", "atanh-t")
 """The interval methods of :func:`estimate` and the range each keeps to.
