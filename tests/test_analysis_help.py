@@ -106,11 +106,11 @@ def test_law_figure_draws_every_interval_to_its_ends(tmp_path) -> None:
     from matplotlib.figure import Figure
 
     from analysis import compare_laws
-    from ripna_events.model.metrics import estimate
+    from analysis._report import estimate_of
 
     def runs(near_misses: list[int]) -> list[SimpleNamespace]:
-        return [SimpleNamespace(metrics=SimpleNamespace(near_misses=n, efficiency=0.95))
-                for n in near_misses]
+        return [SimpleNamespace(metrics=SimpleNamespace(
+            to_dict=lambda n=n: {"near_misses": n, "efficiency": 0.95})) for n in near_misses]
 
     cells = {(20, "ripna"): runs([0, 0, 1, 0]), (60, "none"): runs([200, 240, 260, 230])}
     limits: list[tuple[float, float]] = []
@@ -125,7 +125,8 @@ def test_law_figure_draws_every_interval_to_its_ends(tmp_path) -> None:
         compare_laws.figure(tmp_path / "laws.png", cells, 4)  # type: ignore[arg-type]
     (bottom, top), = limits
     for res in cells.values():
-        est = estimate(r.metrics.near_misses for r in res)
+        est = estimate_of(res, "near_misses")  # type: ignore[arg-type]
+        assert est.low is not None and est.high is not None
         assert bottom <= max(est.low, 0.0)  # drawn clipped at 0: no count is negative
         assert est.high <= top
     assert bottom == 0.0

@@ -6,6 +6,8 @@ Runs here are tiny (a few aircraft, a window of 100-200 s) so the whole module i
 from __future__ import annotations
 
 import json
+import math
+import re
 import signal
 import subprocess
 import sys
@@ -15,6 +17,8 @@ from pathlib import Path
 import pytest
 
 from ripna_events.app.cli import main
+from ripna_events.app.runner import SUMMARY_FIELDS
+from ripna_events.laws import LAWS
 
 QUICK = ["--density", "4", "--window", "100"]
 HEAD_ON_JSON = {"flights": [
@@ -79,6 +83,12 @@ def run_json(capsys: pytest.CaptureFixture[str], argv: list[str]) -> dict:
     (["--set", "sgta_social=maybe"], "sgta_social"),
     (["--scheduler", "bogus"], "--scheduler"),
     (["--seed=--"], "--seed"),
+    (["--vs", "ripna"], "another law"),
+    (["--law", "sgta", "--vs", "sgta"], "another law"),
+    (["--vs", "telepathy"], "--vs: unknown law"),
+    (["--vs", "sgta", "--out", "runs.jsonl"], "--out"),
+    (["--vs", "sgta", "--out", "runs.jsonl", "--resume"], "--out"),
+    (["--vs", "sgta", "--replay", "run.html"], "--replay"),
 ], ids=lambda v: " ".join(v) if isinstance(v, list) else None)
 def test_bad_arguments_exit_2_with_one_line(capsys, argv, words):
     """Each bad argument gives exit code 2 and one stderr line that names it."""
@@ -172,7 +182,10 @@ def test_json_output_is_one_document_with_params_runs_and_summary(capsys):
         assert {"near_misses", "efficiency", "wall_s", "cpu_s", "events"} <= set(run)
         assert run["event_counts"]["repairs"] == 0
     assert {"near_misses", "efficiency", "wall_s"} <= set(doc["summary"])
-    assert set(doc["summary"]["near_misses"]) == {"mean", "low", "high", "n"}
+    nm = doc["summary"]["near_misses"]
+    assert set(nm) == {"mean", "low", "high", "n", "method", "note"}
+    assert (nm["low"], nm["high"], nm["method"]) == (None, None, "log-t")  # 2 runs: too few
+    assert nm["note"] == "n < 3: too few runs for an interval"
 
 
 def test_out_writes_one_json_line_per_run(capsys, tmp_path):
@@ -220,6 +233,83 @@ def test_scenario_units_are_degrees_and_mph(capsys, tmp_path):
     speeds = [f["speed"] * 3600.0 for f in row["flights"]]
     assert speeds == pytest.approx([400.0, 500.0])
     assert all(f["efficiency"] == pytest.approx(1.0, abs=1e-9) for f in row["flights"])
+
+
+SMALL_RUNS = ["--density", "8", "--window", "400", "--quiet"]
+INTERVAL = re.compile(r"\[(-?[\d.e+-]+), (-?[\d.e+-]+)\]")
+
+
+@pytest.mark.parametrize("runs", [2, 3, 5])
+@pytest.mark.parametrize("law", sorted(LAWS))
+def test_no_interval_leaves_its_metric_range(capsys, law, runs):
+    """Table and --json, every law, 2, 3 and 5 runs: bounds >= 0, efficiency in [0, 1]."""
+    doc = run_json(capsys, [*SMALL_RUNS, "--law", law, "--runs", str(runs)])
+    for name, est in doc["summary"].items():
+        lo_end, hi_end = (0.0, 1.0) if name.startswith("efficiency") else (0.0, math.inf)
+        assert est["method"] == ("logit-t" if hi_end == 1.0 else "log-t")
+        if est["low"] is None:
+            assert est["high"] is None
+            assert est["note"]
+            continue
+        assert runs >= 3
+        assert lo_end <= est["low"] <= est["mean"] <= est["high"] <= hi_end, name
+    assert main([*SMALL_RUNS, "--law", law, "--runs", str(runs)]) == 0
+    lines = capsys.readouterr().out.splitlines()[2:]
+    assert len(lines) == len(doc["summary"])
+    shown = 0
+    for name, line in zip(SUMMARY_FIELDS, lines, strict=True):
+        for low, high in INTERVAL.findall(line):
+            shown += 1
+            assert float(low) >= 0.0, line
+            assert not name.startswith("efficiency") or float(high) <= 1.0, line
+        if doc["summary"][name]["n"] == 2:
+            assert "(n < 3: too few runs for an interval)" in line
+    assert shown > 0 or runs == 2
+
+
+def check_paired(doc: dict, law: str, vs: str) -> None:
+    """The paired block's means are the differences of the two laws' means, to 1e-9."""
+    assert doc["params"]["law"] == law
+    assert doc["vs"]["law"] == vs
+    assert [r["seed"] for r in doc["runs"]] == [r["seed"] for r in doc["vs"]["runs"]]
+    assert set(doc["paired"]) == set(SUMMARY_FIELDS)
+    for name, est in doc["paired"].items():
+        a, b = doc["summary"][name], doc["vs"]["summary"][name]
+        assert {"mean", "low", "high", "n"} <= set(est)
+        assert est["method"] == ("atanh-t" if name.startswith("efficiency") else "t")
+        if a["n"] == b["n"] == len(doc["runs"]):
+            assert est["n"] == len(doc["runs"])
+            assert est["mean"] == pytest.approx(a["mean"] - b["mean"], abs=1e-9), name
+        if est["low"] is not None:
+            assert est["low"] <= est["mean"] <= est["high"]
+
+
+def test_vs_flies_both_laws_on_the_same_seeds_and_pairs_them(capsys):
+    """--vs: the other law's runs are its own runs of those seeds; paired means are exact."""
+    argv = ["--density", "6", "--window", "300", "--runs", "4", "--seed", "2", "--quiet",
+            "--workers", "1"]
+    doc = run_json(capsys, [*argv, "--law", "ripna", "--vs", "sgta"])
+    check_paired(doc, "ripna", "sgta")
+    alone = run_json(capsys, [*argv, "--law", "sgta"])
+
+    def untimed(runs: list[dict]) -> list[dict]:
+        return [{k: v for k, v in r.items() if k not in ("wall_s", "cpu_s")} for r in runs]
+
+    assert untimed(doc["vs"]["runs"]) == untimed(alone["runs"])
+    assert untimed(doc["runs"]) == untimed(run_json(capsys, [*argv, "--law", "ripna"])["runs"])
+    assert main([*argv, "--law", "ripna", "--vs", "sgta"]) == 0
+    out = capsys.readouterr().out
+    assert "ripna - sgta" in out
+    assert len(out.splitlines()) == 3 + len(SUMMARY_FIELDS)
+
+
+@pytest.mark.slow
+def test_vs_at_density_20_over_ten_runs_pairs_exactly(capsys):
+    """--law ripna --vs sgta --density 20 --runs 10: every paired mean is the difference."""
+    doc = run_json(capsys, ["--density", "20", "--runs", "10", "--quiet", "--law", "ripna",
+                            "--vs", "sgta"])
+    check_paired(doc, "ripna", "sgta")
+    assert all(doc["paired"][m]["n"] == 10 for m in ("near_misses", "efficiency"))
 
 
 def test_human_table_says_its_units(capsys):

@@ -37,8 +37,16 @@ from ..geometry.segments import Arc, Line, Segment
 from ..model.metrics import Incident
 
 __all__ = [
-    "FORMAT", "KNOWN_MODES", "PLACEHOLDER_DATA", "PLACEHOLDER_SCRIPT", "encode_column",
-    "replay_data", "replay_html", "window_minimum", "write_replay",
+    "FORMAT",
+    "KNOWN_MODES",
+    "PLACEHOLDER_DATA",
+    "PLACEHOLDER_SCRIPT",
+    "Chain",
+    "encode_column",
+    "replay_data",
+    "replay_html",
+    "window_minimum",
+    "write_replay",
 ]
 
 FORMAT = "ripna_events replay 1"
