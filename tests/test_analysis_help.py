@@ -126,7 +126,8 @@ def test_law_figure_draws_every_interval_to_its_ends(tmp_path) -> None:
     (bottom, top), = limits
     for res in cells.values():
         est = estimate_of(res, "near_misses")  # type: ignore[arg-type]
-        assert est.low is not None and est.high is not None
+        assert est.low is not None
+        assert est.high is not None
         assert bottom <= max(est.low, 0.0)  # drawn clipped at 0: no count is negative
         assert est.high <= top
     assert bottom == 0.0
