@@ -52,7 +52,8 @@ from pathlib import Path
 from typing import NamedTuple
 
 from ripna_events.engines import EventEngine, RunResult
-from ripna_events.engines.queue import Event
+from ripna_events.engines.event import Census
+from ripna_events.engines.queue import Event, Kind
 from ripna_events.model.params import Params
 
 PAPER_N = (20, 40, 60)
@@ -72,43 +73,31 @@ def bench_params(n: int, window: float, law_params: Params | None = None) -> Par
                    spawn_interval=p.spawn_interval / s).validate()
 
 
-class _TimedEngine(EventEngine):
-    """The event engine, noting the CPU clock and event count when the window opens."""
+def step_to_window(eng: EventEngine) -> tuple[float, int]:
+    """Step ``eng`` until its window opens; return the CPU clock and events processed then.
 
-    def __init__(self, params: Params, seed: int, law: str) -> None:
-        super().__init__(params, seed, None, law, False)
-        self.cpu_at_window: float | None = None
-        self.events_at_window = 0
-
-    def _spawn(self, e: Event) -> bool:
-        opened = self.window_start is not None
-        done = super()._spawn(e)
-        if not opened and self.window_start is not None:
-            self.cpu_at_window = time.process_time()
-            self.events_at_window = sum(self.counts) + self.stale
-        return done
-
-
-class _CountingEngine(_TimedEngine):
-    """The timed engine, also counting what each broad phase inside the window sees.
-
-    It counts the airborne aircraft, the pairs it tracks and the pairs within sensor
-    range.
+    Stepping, not an observer, so that the rest of the run is timed as an unwatched one.
     """
+    while eng.window_start is None and eng.peek() < math.inf:
+        eng.step()
+    return time.process_time(), sum(eng.counts) + eng.stale
 
-    def __init__(self, params: Params, seed: int, law: str) -> None:
-        super().__init__(params, seed, law)
-        self.samples: list[tuple[int, int, int]] = []
 
-    def _broadphase(self, e: Event) -> bool:
-        done = super()._broadphase(e)
-        if self.window_start is not None:
-            crafts = list(self.air.values())
-            tracked = sum(len(ac.pairs) for ac in crafts) // 2
-            sensed = sum(1 for ac in crafts for pair in ac.pairs.values()
-                         if pair.sensor and pair.a is ac)
-            self.samples.append((len(crafts), tracked, sensed))
-        return done
+def census_in_window(eng: EventEngine) -> list[Census]:
+    """Run ``eng`` to its end, noting its census at every broad phase inside the window.
+
+    The census counts the airborne aircraft, the pairs it tracks and the pairs within
+    sensor range.
+    """
+    samples: list[Census] = []
+
+    def at_broadphase(e: Event, live: bool) -> None:
+        if e.kind is Kind.BROADPHASE and eng.window_start is not None:
+            samples.append(eng.census())
+
+    eng.observe(at_broadphase)
+    eng.run()
+    return samples
 
 
 def pair_table(sizes: Sequence[int], window: float, law: str) -> str:
@@ -123,16 +112,17 @@ def pair_table(sizes: Sequence[int], window: float, law: str) -> str:
              "| N | airborne | tracked pairs per aircraft | sensed pairs per aircraft "
              "| events processed | CPU s | CPU µs per event |", "|---|---|---|---|---|---|---|"]
     for n in sizes:
-        eng = _CountingEngine(bench_params(n, window), 0, law)
+        eng = EventEngine(bench_params(n, window), 0, None, law)
         cpu0 = time.process_time()
+        samples = census_in_window(eng)
         res = eng.run()
         cpu = time.process_time() - cpu0
         events = res.to_dict()["events"]
-        k = max(len(eng.samples), 1)
-        air = sum(x[0] for x in eng.samples) / k
+        k = max(len(samples), 1)
+        air = sum(x[0] for x in samples) / k
         per = max(air, 1.0)
-        tracked = sum(x[1] for x in eng.samples) / k / per
-        sensed = sum(x[2] for x in eng.samples) / k / per
+        tracked = sum(x[1] for x in samples) / k / per
+        sensed = sum(x[2] for x in samples) / k / per
         lines.append(f"| {n} | {air:.0f} | {tracked:.2f} | {sensed:.3f} | {events} | "
                      f"{cpu:.1f} | {1e6 * cpu / max(events, 1):.1f} |")
         print(lines[-1], file=sys.stderr, flush=True)
@@ -157,14 +147,14 @@ class Sample:
 def time_run(params: Params, seed: int, law: str = "ripna") -> Sample:
     """Run once and time it with the process CPU clock."""
     cpu0 = time.process_time()
-    eng = _TimedEngine(params, seed, law)
+    eng = EventEngine(params, seed, None, law)
+    at_window, events_at_window = step_to_window(eng)
     res: RunResult = eng.run()
     cpu1 = time.process_time()
     events = sum(v for k, v in res.event_counts.items() if k != "repairs")
-    at_window = eng.cpu_at_window if eng.cpu_at_window is not None else cpu1
     return Sample(params.density, seed, cpu1 - cpu0, cpu1 - at_window,
                   res.window_end - res.window_start, events,
-                  events - eng.events_at_window, res.metrics.near_misses,
+                  events - events_at_window, res.metrics.near_misses,
                   res.event_counts["repairs"])
 
 

@@ -21,7 +21,6 @@ from ripna_events.app.cli import main
 from ripna_events.app.runner import run_many, run_one, summarize_runs
 from ripna_events.engines import EventEngine, RunResult, SimulationError, simulate
 from ripna_events.engines import event as event_module
-from ripna_events.engines import queue as ev
 from ripna_events.engines.broadphase import DENSE_MAX
 from ripna_events.geometry import W_FLOOR, Arc, Segment, wrap_angle
 from ripna_events.laws import none
@@ -336,34 +335,14 @@ def test_window_minimum_separation_matches_the_replay():
         assert dmin <= res.metrics.min_separation + 2.0 * V * DT + 1e-9
 
 
-class _LoggedQueue(ev.EventQueue):
-    """An event queue that keeps every event it hands out."""
-
-    def __init__(self) -> None:
-        super().__init__()
-        self.popped: list[ev.Event] = []
-
-    def pop(self) -> ev.Event:
-        e = super().pop()
-        self.popped.append(e)
-        return e
-
-
-class _Recording(EventEngine):
-    """The event engine, keeping the events it pops."""
-
-    def __init__(self, *args: Any, **kwargs: Any) -> None:
-        super().__init__(*args, **kwargs)
-        self.q = _LoggedQueue()  # still empty: run() pushes the first events
-
-
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_events_are_processed_in_time_order(seed):
-    """The engine pops events in non-decreasing time, whatever their kinds."""
-    eng = _Recording(replace(SMALL, density=10), seed, None, "ripna", False)
+    """The engine processes events in non-decreasing time, whatever their kinds."""
+    eng = EventEngine(replace(SMALL, density=10), seed, None, "ripna", False)
+    times: list[float] = []
+    eng.observe(lambda e, live: times.append(e.t))
     res = eng.run()
-    times = [e.t for e in eng.q.popped]
-    assert len(times) >= sum(res.event_counts.values()) - res.event_counts["repairs"]
+    assert len(times) == sum(res.event_counts.values()) - res.event_counts["repairs"] + 1
     assert all(b >= a for a, b in pairwise(times))
     assert times[-1] == res.window_end
 

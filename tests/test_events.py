@@ -8,6 +8,8 @@ physics is in test_engine.py, the kinds' priorities in test_layout.py.
 
 from __future__ import annotations
 
+import math
+from collections import Counter
 from dataclasses import replace
 from typing import Any
 
@@ -15,7 +17,9 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from ripna_events.engines import EventEngine, simulate
+from ripna_events.app.runner import result_digest
+from ripna_events.engines import EventEngine, RunResult, SimulationError, simulate
+from ripna_events.engines.event import Census
 from ripna_events.engines.queue import KIND_NAMES, Event, EventQueue, Kind
 from ripna_events.model.params import Params
 from ripna_events.model.scenario import toward
@@ -125,29 +129,6 @@ def test_an_empty_queue_peeks_none_and_refuses_to_pop():
 # the engine's events, through its results
 # ---------------------------------------------------------------------------------------
 
-class _Counted(EventQueue):
-    """An event queue that counts the events it hands out."""
-
-    def __init__(self) -> None:
-        super().__init__()
-        self.last: Event | None = None
-        self.popped = 0
-
-    def pop(self) -> Event:
-        e = super().pop()
-        self.popped += 1
-        self.last = e
-        return e
-
-
-class _Watched(EventEngine):
-    """The event engine with a counting queue."""
-
-    def __init__(self, *args: Any, **kwargs: Any) -> None:
-        super().__init__(*args, **kwargs)
-        self.q = _Counted()  # still empty: run() pushes the first events
-
-
 def test_event_counts_name_every_kind_then_stale_and_repairs():
     """event_counts has one entry per kind, in priority order, then stale and repairs."""
     r = simulate(SMALL, 0)
@@ -162,14 +143,17 @@ def test_every_popped_event_is_counted_once_or_stale(seed, law):
 
     The window-end event, popped last, is counted under neither.
     """
-    eng = _Watched(SMALL, seed, None, law)
+    eng = EventEngine(SMALL, seed, None, law)
+    seen: list[tuple[Event, bool]] = []
+    eng.observe(lambda e, live: seen.append((e, live)))
     r = eng.run()
     c = r.event_counts
     handled = sum(c[k] for k in KIND_NAMES)
-    assert eng.q.popped == handled + c["stale"] + 1
-    assert eng.q.last is not None
-    assert eng.q.last.kind is Kind.WINDOW_END
-    assert eng.q.last.t == r.window_end
+    assert len(seen) == handled + c["stale"] + 1
+    assert sum(1 for _, live in seen if not live) == c["stale"]
+    last, _ = seen[-1]
+    assert last.kind is Kind.WINDOW_END
+    assert last.t == r.window_end
     assert c["window_end"] == 0
 
 
@@ -240,3 +224,85 @@ def test_event_counts_repeat_exactly_for_a_seed():
     c = simulate(replace(SMALL, density=8), 5)
     assert a.event_counts == b.event_counts
     assert a.event_counts != c.event_counts
+
+
+# ---------------------------------------------------------------------------------------
+# the kernel: now, peek, step, run(until), observe
+# ---------------------------------------------------------------------------------------
+
+KERNEL = replace(SMALL, window=120.0)  # short runs: the kernel, not the physics
+
+
+def _stepped_to_the_end(eng: EventEngine) -> RunResult:
+    while eng.peek() < math.inf:
+        eng.step()
+    return eng.run()
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.integers(0, 10_000), st.integers(1, 8), st.sampled_from(["ripna", "none", "sgta"]),
+       st.sampled_from(["grid", "onset"]))
+@example(0, 8, "ripna", "grid")
+def test_stepping_to_the_end_is_the_run_bit_for_bit(seed, density, law, reaction):
+    """step() until peek() is infinite, then run(), gives run()'s result bit for bit."""
+    params = replace(KERNEL, density=density, reaction=reaction)
+    ran = EventEngine(params, seed, None, law, record=True).run()
+    stepped = _stepped_to_the_end(EventEngine(params, seed, None, law, record=True))
+    assert result_digest(stepped) == result_digest(ran)
+
+
+def test_peek_is_the_time_of_the_event_that_step_processes():
+    """peek() gives the next event's time, now follows it, and it is inf once ended."""
+    eng = EventEngine(KERNEL, 1)
+    seen: list[Event] = []
+    eng.observe(lambda e, live: seen.append(e))
+    assert eng.now == 0.0
+    while (t := eng.peek()) < math.inf:
+        eng.step()
+        assert seen[-1].t == t == eng.now
+    assert seen[-1].kind is Kind.WINDOW_END
+    with pytest.raises(SimulationError, match="ended"):
+        eng.step()
+
+
+def test_run_until_ends_the_run_there():
+    """run(until) processes the events up to until and measures the window up to it."""
+    full = EventEngine(KERNEL, 2)
+    times: list[float] = []
+    full.observe(lambda e, live: times.append(e.t) if live else None)
+    whole = full.run()
+    until = 0.5 * (whole.window_start + whole.window_end)
+    part = EventEngine(KERNEL, 2)
+    counted: list[float] = []
+    part.observe(lambda e, live: counted.append(e.t) if live else None)
+    res = part.run(until=until)
+    assert counted == [t for t in times if t <= until]
+    assert (res.window_start, res.window_end, part.now) == (whole.window_start, until, until)
+    assert part.peek() == math.inf
+    assert part.run() is res  # the result is kept
+    assert result_digest(EventEngine(KERNEL, 2).run(until=math.inf)) == result_digest(whole)
+
+
+def test_an_observer_sees_the_counted_events_and_changes_no_result():
+    """The live events an observer sees are event_counts, and watching changes nothing."""
+    watched = EventEngine(KERNEL, 3)
+    live_kinds: Counter[str] = Counter()
+    watched.observe(lambda e, live: live_kinds.update([KIND_NAMES[e.kind]] if live else []))
+    res = watched.run()
+    assert result_digest(res) == result_digest(EventEngine(KERNEL, 3).run())
+    assert live_kinds.pop("window_end") == 1
+    assert live_kinds == Counter({k: n for k, n in res.event_counts.items()
+                                  if k in KIND_NAMES and n})
+
+
+def test_census_counts_the_airborne_and_their_pairs():
+    """census() after a broad phase: density aircraft airborne, sensed pairs among tracked."""
+    eng = EventEngine(KERNEL, 4)
+    samples: list[Census] = []
+    eng.observe(lambda e, live: samples.append(eng.census())
+                if e.kind is Kind.BROADPHASE and eng.window_start is not None else None)
+    eng.run()
+    assert samples
+    assert all(c.airborne == KERNEL.density for c in samples)
+    assert all(0 <= c.sensed <= c.tracked <= c.airborne * (c.airborne - 1) // 2
+               for c in samples)

@@ -7,6 +7,7 @@ import math
 import re
 from collections import Counter
 from collections.abc import Sequence
+from itertools import pairwise
 from pathlib import Path
 from typing import Any
 
@@ -250,3 +251,24 @@ def test_stepped_metrics_approach_the_event_engine() -> None:
         assert ev.metrics.efficiency is not None
         assert st.metrics.efficiency is not None
         assert abs(ev.metrics.efficiency - st.metrics.efficiency) < 0.02
+
+
+def test_stepping_the_stepped_engine_to_the_end_is_its_run_bit_for_bit() -> None:
+    """step() until peek() is infinite, then run(): run()'s result bit for bit."""
+    from ripna_events.app.runner import result_digest
+
+    params = Params(outer_radius=30.0, inner_radius=25.0, window=60.0, density=6, dt=0.5)
+    eng = SteppedEngine(params, 1, record=True)
+    boundaries: list[float] = []
+    eng.observe(boundaries.append)
+    while (t := eng.peek()) < math.inf:
+        eng.step()
+        assert eng.now == t
+    stepped = eng.run()
+    assert result_digest(stepped) == result_digest(SteppedEngine(params, 1, record=True).run())
+    assert len(boundaries) == stepped.event_counts["steps"]
+    assert all(b - a == pytest.approx(0.5) for a, b in pairwise(boundaries))
+    part = SteppedEngine(params, 1)
+    res = part.run(until=boundaries[-1] - 10.0)
+    assert res.window_end == boundaries[-1] - 10.0
+    assert part.peek() == math.inf

@@ -39,6 +39,11 @@ cdef class EventEngine:
     cdef public list recent
     cdef public dict air, flights, chains, modes
     cdef public list incidents, counts
+    cdef public list observers, handlers
+    cdef public bint started, ended
+    cdef public object result
+    cdef public double end, wall, cpu, same_t
+    cdef public long same_n, popped
 
     cdef _observe(self, _Aircraft other, double t)
     cdef list _truth(self, _Aircraft ac, double t)

@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Sequence
+from typing import NamedTuple
 
 import cython
 import numpy as np
@@ -78,7 +79,7 @@ else:
 __all__ = [
     "ARRIVAL", "BROADPHASE", "CONFLICT", "DECISION", "LINE_HORIZON", "NEAR_IN", "NEAR_OUT",
     "NEVER", "REPAIR_TOL", "SENSOR_IN", "SENSOR_OUT", "SPAWN", "WINDOW_END", "ZENO_WINDOW",
-    "EventEngine", "simulate",
+    "Census", "EventEngine", "Observer", "simulate",
 ]
 
 NEVER = math.inf
@@ -133,19 +134,46 @@ class _Pair:
         return self.incident is not None
 
 
-class EventEngine:
-    """One run of the event-driven engine: construct it, then call :meth:`run` once.
+Observer = Callable[[Event, bool], None]
+"""``observer(event, live)``: called after each event the engine processed; ``live`` is
+False for a stale one (:meth:`EventEngine.observe`)."""
 
-    :func:`simulate` does both, with a default for every argument. The class is public
-    for callers that need the engine itself: the runner, and tools that subclass it to
-    wrap its event handlers (``run`` looks them up on the instance).
+
+class Census(NamedTuple):
+    """What the airspace holds at one instant (:meth:`EventEngine.census`)."""
+
+    airborne: int
+    tracked: int  # pairs followed pair by pair (closer than the broad phase's radius)
+    sensed: int  # pairs within sensor range
+
+
+class EventEngine:
+    """One run of the event-driven engine, a small kernel over a queue of events.
+
+    ``now`` is the simulated time (s), :meth:`peek` the time of the next event,
+    :meth:`step` processes one event and :meth:`run` runs to the end (or to a time) and
+    returns the :class:`RunResult`; :meth:`observe` registers a callback that sees every
+    event processed. :func:`simulate` builds one and runs it.
+
+    >>> from ripna_events.model.scenario import toward
+    >>> eng = EventEngine(Params(), seed=0, flights=[toward(0.0, 0.0, 30.0, 0.0)])
+    >>> seen = []
+    >>> eng.observe(lambda e, live: seen.append(e.kind.name))
+    >>> eng.peek(), eng.now
+    (0.0, 0.0)
+    >>> eng.step()
+    >>> seen
+    ['SPAWN']
+    >>> r = eng.run()
+    >>> seen[-1], eng.peek(), r.metrics.flights_counted
+    ('ARRIVAL', inf, 1)
     """
 
     name = "event"
 
-    def __init__(self, params: Params, seed: int, flights: Sequence[Flight] | None = None,
-                 law: str | LawSpec = "ripna", record: bool = False,
-                 progress: Progress | None = None):
+    def __init__(self, params: Params, seed: int = 0,
+                 flights: Sequence[Flight] | None = None, law: str | LawSpec = "ripna",
+                 record: bool = False, progress: Progress | None = None):
         self.p = params.validate()
         self.progress = progress
         self.seed = seed
@@ -194,18 +222,120 @@ class EventEngine:
         # an entering aircraft looks for its pairs (_spawn_candidates)
         self.snapshot: tuple[np.ndarray, np.ndarray, np.ndarray, float] | None = None
         self.recent: list[int] = []
+        # the kernel: its observers, the clock of the Zeno guard, where the run ended
+        self.observers: list[Observer] = []
+        self.handlers: list[Callable[[Event], bool]] = []
+        self.started = self.ended = False
+        self.result: RunResult | None = None
+        self.end = NEVER
+        self.wall = self.cpu = 0.0  # the clocks at the start, then the run's durations
+        self.same_t, self.same_n = -NEVER, 0
+        self.popped = 0
+        if progress is not None:
+            self.observe(self._progress)
 
-    # ------------------------------------------------------------------ main loop
-    def run(self) -> RunResult:
-        """Simulate until the window ends (or explicit traffic has all arrived)."""
-        wall0, cpu0 = time.perf_counter(), time.process_time()
+    # ------------------------------------------------------------------ the kernel
+    def observe(self, callback: Observer) -> None:
+        """Call ``callback(event, live)`` after each event the engine processes.
+
+        ``live`` is False for a stale event, which changed nothing. The window's end, the
+        last event of a random-flights run, is passed too (live). Observers are called
+        in the order they were registered; one that raises ends the run with its error.
+        With none registered the loop pays one test of an empty list per event.
+        """
+        self.observers.append(callback)
+
+    def peek(self) -> float:
+        """Return the time (s) of the next event, ``math.inf`` when the run has ended."""
+        if self.result is not None or self.ended:
+            return NEVER
+        self._start()
+        e = self.q.peek()
+        return NEVER if e is None else e.t
+
+    def step(self) -> None:
+        """Process the next event; raise SimulationError when the run has already ended."""
+        if self.ended:
+            raise SimulationError("the run has ended: no event left to step")
+        self._start()
+        if not self.q:
+            self._end_at(self.now)
+            return
+        e = self.q.pop()
+        # the event's time and kind at once (compiled: read straight from the tuple)
+        t: float
+        kind: cython.long
+        t, kind, _a, _b, _seq, _version = cython.cast(tuple, e)
+        if t > self.window_end:
+            self._end_at(self.now)
+            return
+        if kind == _WINDOW_END:
+            self.now = t
+            self._end_at(t)
+            self._notify(e, True)
+            return
+        if t - self.same_t <= ZENO_WINDOW:
+            self.same_n += 1
+            if self.same_n > self.max_per_instant:
+                raise SimulationError(
+                    f"more than {self.p.max_events_per_instant} events at t = {t!r} s "
+                    f"(last: {KIND_NAMES[kind]} of {e.a},{e.b}): a Zeno loop")
+        else:
+            self.same_t, self.same_n = t, 0
+        self.now = t
+        live: cython.bint = self.handlers[kind](e)
+        if live:
+            self.counts[kind] += 1
+        else:
+            self.stale += 1
+        if self.observers:
+            self._notify(e, live)
+        if not self.air and self.traffic.finished():
+            self._end_at(t)
+
+    def run(self, until: float | None = None) -> RunResult:
+        """Process events until the run ends, or past ``until`` (s); return its result.
+
+        Without ``until`` the run goes on until the window ends (or explicit traffic has
+        all arrived). With it, every event at or before ``until`` is processed and the
+        run then ends at ``until``: the metrics measure the window up to there, and
+        incidents still open are censored. The result is the same, bit for bit, as
+        stepping (:meth:`step`) to the same point and calling ``run()``. Once ended, the
+        engine keeps its result: ``run()`` returns it again.
+        """
+        if self.result is None:
+            if until is None:
+                while not self.ended:
+                    self.step()
+            else:
+                while not self.ended and self.peek() <= until:
+                    self.step()
+                if not self.ended:
+                    self._end_at(max(self.now, until))
+            self.result = self._finish(self.end, self.wall, self.cpu)
+        return self.result
+
+    def census(self) -> Census:
+        """Return how many aircraft are airborne and how many pairs are tracked and sensed."""
+        tracked = sensed = 0
+        for ac in self.air.values():
+            for pair in ac.pairs.values():
+                if pair.a is ac:
+                    tracked += 1
+                    sensed += pair.sensor
+        return Census(len(self.air), tracked, sensed)
+
+    def _start(self) -> None:
+        """Schedule the first spawn and broad phase, once, and start the clocks."""
+        if self.started:
+            return
+        self.started = True
+        self.wall, self.cpu = time.perf_counter(), time.process_time()
         t0 = self.t0 = self.traffic.first_spawn_time()
         self.q.push(t0, SPAWN, -1)
         self.next_refresh = t0 + self.broadphase_period
         self.q.push(self.next_refresh, BROADPHASE, -1)
-        same_t, same_n = -NEVER, 0
-        # every kind but WINDOW_END, which ends the loop; bound here so that subclasses'
-        # overrides are called
+        # every kind but WINDOW_END, which ends the run, by its number
         handlers: dict[Kind, Callable[[Event], bool]] = {
             Kind.NEAR_OUT: self._near_out, Kind.NEAR_IN: self._near_in,
             Kind.SENSOR_OUT: self._sensor_out, Kind.SENSOR_IN: self._sensor_in,
@@ -213,43 +343,25 @@ class EventEngine:
             Kind.CONFLICT: self._conflict, Kind.DECISION: self._decision,
             Kind.BROADPHASE: self._broadphase,
         }
-        by_kind = [handlers[k] for k in KINDS[:_WINDOW_END]]  # WINDOW_END is the last kind
-        end = NEVER
-        popped = 0
-        t: float
-        kind: cython.long
-        while self.q:
-            e = self.q.pop()
-            # the event's time and kind at once (compiled: read straight from the tuple)
-            t, kind, _a, _b, _seq, _version = cython.cast(tuple, e)
-            if t > self.window_end:
-                break
-            if kind == _WINDOW_END:
-                end = t
-                break
-            if t - same_t <= ZENO_WINDOW:
-                same_n += 1
-                if same_n > self.max_per_instant:
-                    raise SimulationError(
-                        f"more than {self.p.max_events_per_instant} events at t = {t!r} s "
-                        f"(last: {KIND_NAMES[kind]} of {e.a},{e.b}): a Zeno loop")
-            else:
-                same_t, same_n = t, 0
-            self.now = t
-            if by_kind[kind](e):
-                self.counts[kind] += 1
-            else:
-                self.stale += 1
-            popped += 1
-            if self.progress is not None and popped % PROGRESS_EVENTS == 0:
-                self.progress(t, self.window_end if self.window_end < NEVER else None,
-                              popped - self.stale)
-            if not self.air and self.traffic.finished():
-                end = t
-                break
-        if end == NEVER:
-            end = self.now
-        return self._finish(end, time.perf_counter() - wall0, time.process_time() - cpu0)
+        self.handlers = [handlers[k] for k in KINDS[:_WINDOW_END]]
+
+    def _end_at(self, end: float) -> None:
+        """End the run at ``end`` (s) and stop its clocks."""
+        self.ended = True
+        self.end = end
+        self.wall = time.perf_counter() - self.wall
+        self.cpu = time.process_time() - self.cpu
+
+    def _notify(self, e: Event, live: bool) -> None:
+        for callback in self.observers:
+            callback(e, live)
+
+    def _progress(self, e: Event, live: bool) -> None:
+        """Report to ``progress`` once per PROGRESS_EVENTS events (an observer)."""
+        self.popped += 1
+        if self.popped % PROGRESS_EVENTS == 0 and self.progress is not None:
+            self.progress(e.t, self.window_end if self.window_end < NEVER else None,
+                          self.popped - self.stale)
 
     def _finish(self, end: float, wall: float, cpu: float) -> RunResult:
         for ac in sorted(self.air.values(), key=lambda a: a.ident):

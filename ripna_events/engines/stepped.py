@@ -32,7 +32,7 @@ from __future__ import annotations
 import heapq
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import NamedTuple
 
 import numpy as np
@@ -52,13 +52,14 @@ from .common import (
     OpenIncident,
     Progress,
     RunResult,
+    SimulationError,
     decide,
     make_result,
     record_arrival,
     record_spawn,
 )
 
-__all__ = ["NEVER", "SNAP", "SteppedEngine"]
+__all__ = ["NEVER", "SNAP", "StepObserver", "SteppedEngine"]
 
 NEVER = math.inf
 SNAP = 1e-9  # s: a spawn this close to a step boundary joins that boundary's decision
@@ -86,8 +87,15 @@ class _Snapshot(NamedTuple):
     nbrs: dict[int, list[int]]
 
 
+StepObserver = Callable[[float], None]
+"""``observer(t)``: called after each step, t (s) the boundary it began at."""
+
+
 class SteppedEngine:
-    """One run of the time-stepped engine; the constructor is EventEngine's.
+    """One run of the time-stepped engine; the constructor and the kernel are EventEngine's.
+
+    ``now``, :meth:`peek`, :meth:`run` and :meth:`observe` are as the event engine's;
+    :meth:`step` takes one time step of ``params.dt``.
 
     >>> from ripna_events.model.scenario import toward
     >>> r = SteppedEngine(Params(), 0, flights=[toward(0.0, 0.0, 50.0, 0.0)]).run()
@@ -97,9 +105,9 @@ class SteppedEngine:
 
     name = "stepped"
 
-    def __init__(self, params: Params, seed: int, flights: Sequence[Flight] | None = None,
-                 law: str | LawSpec = "ripna", record: bool = False,
-                 progress: Progress | None = None):
+    def __init__(self, params: Params, seed: int = 0,
+                 flights: Sequence[Flight] | None = None, law: str | LawSpec = "ripna",
+                 record: bool = False, progress: Progress | None = None):
         self.p = params.validate()
         self.progress = progress
         if params.k_gain * params.dt >= 2.0:
@@ -125,38 +133,103 @@ class SteppedEngine:
         self.min_sep = math.inf
         self.counts = {"steps": 0, "decisions": 0, "spawn": 0, "arrival": 0}
         self.stop: float | None = None  # set when explicit traffic has all arrived
+        # the kernel: the next step's index, its observers, where the run ended
+        self.k = 0
+        self.now = 0.0
+        self.observers: list[StepObserver] = []
+        self.started = False
+        self.end: float | None = None
+        self.result: RunResult | None = None
+        self.wall = self.cpu = 0.0  # the clocks at the start, then the run's durations
+        if progress is not None:
+            self.observe(self._progress)
 
-    # ------------------------------------------------------------------ main loop
-    def run(self) -> RunResult:
-        """Simulate until the window ends (or explicit traffic has all arrived)."""
-        wall0, cpu0 = time.perf_counter(), time.process_time()
+    # ------------------------------------------------------------------ the kernel
+    def observe(self, callback: StepObserver) -> None:
+        """Call ``callback(t)`` after each step, t (s) the boundary it began at."""
+        self.observers.append(callback)
+
+    def peek(self) -> float:
+        """Return the time (s) of the next step's boundary, ``math.inf`` once ended."""
+        if self.end is not None:
+            return NEVER
+        self._start()
+        return min(self.t0 + self.k * self.p.dt, self.window_end)
+
+    def step(self) -> None:
+        """Take one time step: decide at its boundary, fly to the next one.
+
+        The step at the window's end only samples, and ends the run. Raises
+        SimulationError when the run has already ended.
+        """
+        if self.end is not None:
+            raise SimulationError("the run has ended: no step left")
+        self._start()
         p = self.p
+        k = self.k
+        t = min(self.t0 + k * p.dt, self.window_end)
+        self.now = t
+        while (self.pending and self.pending[0] <= t + SNAP
+               and self.pending[0] <= self.window_end):
+            self._spawn(heapq.heappop(self.pending), now=False)
+        snap = self._snapshot(t)
+        if t >= self.window_end:
+            self._end_at(t)
+            return
+        t_next = min(self.t0 + (k + 1) * p.dt, self.window_end)
+        self._decide_all(t, snap)
+        self.counts["steps"] += 1
+        self._advance(t, t_next, snap.crafts)
+        for callback in self.observers:
+            callback(t)
+        if self.stop is not None:
+            self._end_at(self.stop)
+            return
+        k += 1
+        if not self.air and self.pending:  # nobody airborne: go to the next spawn
+            k = max(k, math.floor((self.pending[0] - self.t0) / p.dt))
+        self.k = k
+
+    def run(self, until: float | None = None) -> RunResult:
+        """Step until the run ends, or past ``until`` (s); return its result.
+
+        As :meth:`EventEngine.run <ripna_events.engines.event.EventEngine.run>`: with
+        ``until`` every step whose boundary is at or before it is taken, and the run
+        then ends at ``until``.
+        """
+        if self.result is None:
+            if until is None:
+                while self.end is None:
+                    self.step()
+            else:
+                while self.end is None and self.peek() <= until:
+                    self.step()
+                if self.end is None:
+                    self.now = max(self.now, until)
+                    self._end_at(self.now)
+            assert self.end is not None
+            self.result = self._finish(self.end, self.wall, self.cpu)
+        return self.result
+
+    def _start(self) -> None:
+        """Schedule the first spawn, once, and start the clocks."""
+        if self.started:
+            return
+        self.started = True
+        self.wall, self.cpu = time.perf_counter(), time.process_time()
         self.t0 = self.traffic.first_spawn_time()
         heapq.heappush(self.pending, self.t0)
-        k = 0
-        while True:
-            t = min(self.t0 + k * p.dt, self.window_end)
-            while (self.pending and self.pending[0] <= t + SNAP
-                   and self.pending[0] <= self.window_end):
-                self._spawn(heapq.heappop(self.pending), now=False)
-            snap = self._snapshot(t)
-            if t >= self.window_end:
-                end = t
-                break
-            t_next = min(self.t0 + (k + 1) * p.dt, self.window_end)
-            self._decide_all(t, snap)
-            self.counts["steps"] += 1
-            if self.progress is not None and self.counts["steps"] % PROGRESS_STEPS == 0:
-                self.progress(t, self.window_end if self.window_end < NEVER else None,
-                              self.counts["decisions"])
-            self._advance(t, t_next, snap.crafts)
-            if self.stop is not None:
-                end = self.stop
-                break
-            k += 1
-            if not self.air and self.pending:  # nobody airborne: go to the next spawn
-                k = max(k, math.floor((self.pending[0] - self.t0) / p.dt))
-        return self._finish(end, time.perf_counter() - wall0, time.process_time() - cpu0)
+
+    def _end_at(self, end: float) -> None:
+        self.end = end
+        self.wall = time.perf_counter() - self.wall
+        self.cpu = time.process_time() - self.cpu
+
+    def _progress(self, t: float) -> None:
+        """Report to ``progress`` once per PROGRESS_STEPS steps (an observer)."""
+        if self.progress is not None and self.counts["steps"] % PROGRESS_STEPS == 0:
+            self.progress(t, self.window_end if self.window_end < NEVER else None,
+                          self.counts["decisions"])
 
     def _finish(self, end: float, wall: float, cpu: float) -> RunResult:
         for key in sorted(self.open):
