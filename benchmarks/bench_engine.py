@@ -80,7 +80,7 @@ def step_to_window(eng: EventEngine) -> tuple[float, int]:
     """
     while eng.window_start is None and eng.peek() < math.inf:
         eng.step()
-    return time.process_time(), sum(eng.counts) + eng.stale
+    return time.process_time(), eng.processed
 
 
 def census_in_window(eng: EventEngine) -> list[Census]:
@@ -251,8 +251,7 @@ class _Capture:
 _CHILD = """
 import json, sys, time
 from dataclasses import replace
-from ripna_events import simulate
-from ripna_events.model.params import Params
+from ripna_events import Params, simulate  # the facade: the same before and after a move
 p = replace(Params(), density=60, window=float(sys.argv[2]))
 cpu0 = time.process_time()
 r = simulate(p, seed=int(sys.argv[1]), law=sys.argv[3])

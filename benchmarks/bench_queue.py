@@ -51,9 +51,7 @@ def record(window: float, seed: int) -> list[Op]:
             ops.append((0, None))
             return super().pop()
 
-    engine = EventEngine(replace(Params(), density=60, window=window), seed)
-    engine.q = Recording()
-    engine.run()
+    EventEngine(replace(Params(), density=60, window=window), seed, queue=Recording()).run()
     return ops
 
 

@@ -3,47 +3,66 @@
 
 from ripna_events.engines.common cimport Craft
 from ripna_events.engines.queue cimport EventQueue
-from ripna_events.geometry.conflict cimport LawView
+from ripna_events.geometry.conflict cimport LawView, Search
 from ripna_events.geometry.relative cimport Motion, Relative
 from ripna_events.geometry.segments cimport Track
 
 
 cdef class _Aircraft(Craft):
-    cdef public double end, last_decision
-    cdef public long version, threat
-    cdef public bint avoiding
-    cdef public object mode, chain
-    cdef public set nbrs
-    cdef public dict pairs
-    cdef public Motion motion
-    cdef public Track track
+    cdef readonly double end, last_decision
+    cdef readonly long version, threat
+    cdef readonly bint avoiding
+    cdef readonly object mode, chain
+    cdef readonly set nbrs
+    cdef readonly dict pairs
+    cdef readonly Motion motion
+    cdef readonly Track track
 
 
 cdef class _Pair:
-    cdef public _Aircraft a, b
-    cdef public long version
-    cdef public bint sensor, conflict
-    cdef public object incident
-    cdef public double last
+    cdef readonly _Aircraft a, b
+    cdef readonly long version
+    cdef readonly bint sensor, conflict
+    cdef readonly object incident
+    cdef readonly double last
+
+
+cdef class _Config:
+    cdef readonly object p, law, trigger, preempts
+    cdef readonly long seed, max_per_instant
+    cdef readonly bint keep, grid, synchronous, noisy, uses_neighbours, sensor_trigger
+    cdef readonly bint conflict_trigger
+    cdef readonly double near_miss, r_sen, root_tol, tau, capture, broadphase_period
+    cdef readonly double vmax, watch, delta, t0
+    cdef readonly Search search
+
+
+cdef class _Airspace:
+    cdef dict air
+    cdef long next_id
+    cdef double next_refresh
+    cdef object snapshot
+    cdef list recent
+
+
+cdef class _Record:
+    cdef list incidents, counts
+    cdef dict flights, chains, modes
+    cdef double min_sep
+    cdef long stale, repairs
 
 
 cdef class EventEngine:
-    cdef public object p, progress, law, traffic, trigger, window_start, preempts
-    cdef public EventQueue q
-    cdef public long seed, next_id, stale, repairs, max_per_instant
-    cdef public bint record, grid, synchronous, noisy, uses_neighbours, sensor_trigger, conflict_trigger
-    cdef public double vmax, watch, next_refresh, window_end, min_sep, now, delta, t0
-    cdef public double near_miss, r_sen, r_des, root_tol, tau, w_floor, zem_margin
-    cdef public double flat_zem, flat_w, capture, broadphase_period
-    cdef public object snapshot
-    cdef public list recent
-    cdef public dict air, flights, chains, modes
-    cdef public list incidents, counts
-    cdef public list observers, handlers
-    cdef public bint started, ended
-    cdef public object result
-    cdef public double end, wall, cpu, same_t
-    cdef public long same_n, popped
+    cdef object progress, traffic, result
+    cdef readonly _Config cfg
+    cdef _Airspace space
+    cdef _Record rec
+    cdef EventQueue q
+    cdef readonly double now, window_end
+    cdef list observers, handlers
+    cdef bint started, ended
+    cdef double end, wall, cpu, same_t
+    cdef long same_n, popped
 
     cdef _observe(self, _Aircraft other, double t)
     cdef list _truth(self, _Aircraft ac, double t)

@@ -53,6 +53,7 @@ if cython.compiled:
     )
     from cython.cimports.ripna_events.geometry.conflict import (
         LawView,
+        Search,
         _first_conflict,
         law_view,
         tick_index,
@@ -70,7 +71,7 @@ if cython.compiled:
     )
 else:
     from ..geometry.approach import _min_separation, arrival, crossings_of
-    from ..geometry.conflict import LawView, _first_conflict, law_view, tick_index
+    from ..geometry.conflict import LawView, Search, _first_conflict, law_view, tick_index
     from ..geometry.relative import Relative, motion, motion_of, separation
     from ..geometry.segments import record, segment_from_state, track_of
     from .common import Craft, decide
@@ -134,6 +135,79 @@ class _Pair:
         return self.incident is not None
 
 
+class _Config:
+    """What a run reads and never changes, built once from its Params, law and flights.
+
+    The parameters themselves (``p``, for the law), those read per event as C numbers,
+    the law's trigger, and the conflict-onset search (``search``). Compiled, its fields
+    are read-only (``event.pxd``).
+    """
+
+    __slots__ = ("broadphase_period", "capture", "conflict_trigger", "delta", "grid", "keep",
+                 "law", "max_per_instant", "near_miss", "noisy", "p", "preempts", "r_sen",
+                 "root_tol", "search", "seed", "sensor_trigger", "synchronous", "t0", "tau",
+                 "trigger", "uses_neighbours", "vmax", "watch")
+
+    def __init__(self, params: Params, law: LawSpec, seed: int,
+                 flights: Sequence[Flight] | None, keep: bool, t0: float):
+        self.p, self.law, self.seed, self.keep = params, law, seed, keep
+        trigger = law.trigger
+        if params.noisy and law.uses_neighbours:
+            trigger = "sensor"  # noisy observations are only refreshed at decisions
+        self.trigger = trigger
+        self.sensor_trigger = trigger == "sensor"
+        self.conflict_trigger = trigger == "conflict"
+        self.uses_neighbours = law.uses_neighbours
+        self.preempts = law.preempts
+        self.noisy = params.noisy
+        self.near_miss, self.r_sen, self.capture = params.near_miss, params.r_sen, params.capture
+        self.root_tol, self.tau = params.root_tol, params.tau
+        self.broadphase_period = params.broadphase_period
+        self.max_per_instant = params.max_events_per_instant
+        self.vmax = max([params.speed] + [f.speed for f in flights or () if f.speed])
+        self.watch = max(params.r_sen, params.near_miss)
+        self.delta = 10.0 * params.root_tol  # search predictions from a little before now
+        # conflicts answered on the common tau grid; synchronous: every hold ends on it
+        self.grid = params.reaction in ("grid", "synchronous")
+        self.synchronous = params.reaction == "synchronous"
+        self.t0 = t0  # the first spawn: origin of the grid
+        self.search = Search(params.r_des, params.root_tol, params.zem_margin, params.w_floor,
+                             params.flat_zem, params.flat_w, t0 if self.grid else 0.0,
+                             params.tau if self.grid else 0.0)
+
+
+class _Airspace:
+    """The aircraft airborne (by id, each with its tracked pairs) and the broad phase's view."""
+
+    __slots__ = ("air", "next_id", "next_refresh", "recent", "snapshot")
+
+    def __init__(self) -> None:
+        self.air: dict[int, _Aircraft] = {}
+        self.next_id = 0
+        self.next_refresh = 0.0  # the next broad phase (s)
+        # the last broad phase's (ids, x, y, t) and the aircraft that entered since: where
+        # an entering aircraft looks for its pairs (EventEngine._spawn_candidates)
+        self.snapshot: tuple[np.ndarray, np.ndarray, np.ndarray, float] | None = None
+        self.recent: list[int] = []
+
+
+class _Record:
+    """What a run has recorded so far: incidents, flights, chains and modes, counts."""
+
+    __slots__ = ("chains", "counts", "flights", "incidents", "min_sep", "modes", "repairs",
+                 "stale")
+
+    def __init__(self) -> None:
+        self.incidents: list[Incident] = []
+        self.flights: dict[int, FlightRecord] = {}
+        self.chains: dict[int, tuple[tuple[Segment, float, float], ...]] = {}
+        self.modes: dict[int, list[tuple[float, str, int]]] = {}
+        self.min_sep = math.inf  # mi, over the window
+        self.counts = [0] * len(KIND_NAMES)  # events processed, by kind
+        self.stale = 0
+        self.repairs = 0
+
+
 Observer = Callable[[Event, bool], None]
 """``observer(event, live)``: called after each event the engine processed; ``live`` is
 False for a stale one (:meth:`EventEngine.observe`)."""
@@ -173,55 +247,18 @@ class EventEngine:
 
     def __init__(self, params: Params, seed: int = 0,
                  flights: Sequence[Flight] | None = None, law: str | LawSpec = "ripna",
-                 record: bool = False, progress: Progress | None = None):
-        self.p = params.validate()
+                 record: bool = False, progress: Progress | None = None, *,
+                 queue: EventQueue | None = None):
+        params.validate()
         self.progress = progress
-        self.seed = seed
-        self.law = law if isinstance(law, LawSpec) else get_law(law)
-        self.record = record
         self.traffic = Traffic(params, seed, flights)
-        trigger = self.law.trigger
-        if params.noisy and self.law.uses_neighbours:
-            trigger = "sensor"  # noisy observations are only refreshed at decisions
-        self.trigger = trigger
-        self.sensor_trigger = trigger == "sensor"
-        self.conflict_trigger = trigger == "conflict"
-        self.uses_neighbours = self.law.uses_neighbours
-        self.preempts = self.law.preempts
-        p = self.p  # the parameters read per event, kept as fields
-        self.near_miss, self.r_sen, self.r_des = p.near_miss, p.r_sen, p.r_des
-        self.root_tol, self.tau, self.capture = p.root_tol, p.tau, p.capture
-        self.w_floor, self.zem_margin = p.w_floor, p.zem_margin
-        self.flat_zem, self.flat_w = p.flat_zem, p.flat_w
-        self.broadphase_period = p.broadphase_period
-        self.noisy = p.noisy
-        self.max_per_instant = p.max_events_per_instant
-        self.vmax = max([params.speed] + [f.speed for f in flights or () if f.speed])
-        self.watch = max(params.r_sen, params.near_miss)
-        self.q = EventQueue()
-        self.air: dict[int, _Aircraft] = {}
-        self.next_id = 0
-        self.next_refresh = 0.0
-        self.window_start: float | None = None
-        self.window_end = NEVER
-        self.incidents: list[Incident] = []
-        self.flights: dict[int, FlightRecord] = {}
-        self.chains: dict[int, tuple[tuple[Segment, float, float], ...]] = {}
-        self.modes: dict[int, list[tuple[float, str, int]]] = {}
-        self.min_sep = math.inf
-        self.counts = [0] * len(KIND_NAMES)
-        self.stale = 0
-        self.repairs = 0
+        self.cfg = _Config(params, law if isinstance(law, LawSpec) else get_law(law), seed,
+                           flights, record, self.traffic.first_spawn_time())
+        self.q = queue if queue is not None else EventQueue()
+        self.space = _Airspace()
+        self.rec = _Record()
         self.now = 0.0
-        self.delta = 10.0 * params.root_tol  # search predictions from a little before now
-        # conflicts answered on the common tau grid; synchronous: every hold ends on it
-        self.grid = params.reaction in ("grid", "synchronous")
-        self.synchronous = params.reaction == "synchronous"
-        self.t0 = 0.0  # the first spawn: origin of the grid
-        # the last broad phase's (ids, x, y, t) and the aircraft that entered since: where
-        # an entering aircraft looks for its pairs (_spawn_candidates)
-        self.snapshot: tuple[np.ndarray, np.ndarray, np.ndarray, float] | None = None
-        self.recent: list[int] = []
+        self.window_end = NEVER
         # the kernel: its observers, the clock of the Zeno guard, where the run ended
         self.observers: list[Observer] = []
         self.handlers: list[Callable[[Event], bool]] = []
@@ -233,6 +270,16 @@ class EventEngine:
         self.popped = 0
         if progress is not None:
             self.observe(self._progress)
+
+    @property
+    def window_start(self) -> float | None:
+        """When the measurement window opened (s), None before."""
+        return self.traffic.window_start
+
+    @property
+    def processed(self) -> int:
+        """How many events the engine has processed so far, stale ones included."""
+        return sum(self.rec.counts) + self.rec.stale
 
     # ------------------------------------------------------------------ the kernel
     def observe(self, callback: Observer) -> None:
@@ -276,21 +323,21 @@ class EventEngine:
             return
         if t - self.same_t <= ZENO_WINDOW:
             self.same_n += 1
-            if self.same_n > self.max_per_instant:
+            if self.same_n > self.cfg.max_per_instant:
                 raise SimulationError(
-                    f"more than {self.p.max_events_per_instant} events at t = {t!r} s "
+                    f"more than {self.cfg.p.max_events_per_instant} events at t = {t!r} s "
                     f"(last: {KIND_NAMES[kind]} of {e.a},{e.b}): a Zeno loop")
         else:
             self.same_t, self.same_n = t, 0
         self.now = t
         live: cython.bint = self.handlers[kind](e)
         if live:
-            self.counts[kind] += 1
+            self.rec.counts[kind] += 1
         else:
-            self.stale += 1
+            self.rec.stale += 1
         if self.observers:
             self._notify(e, live)
-        if not self.air and self.traffic.finished():
+        if not self.space.air and self.traffic.finished():
             self._end_at(t)
 
     def run(self, until: float | None = None) -> RunResult:
@@ -318,12 +365,12 @@ class EventEngine:
     def census(self) -> Census:
         """Return how many aircraft are airborne and how many pairs are tracked and sensed."""
         tracked = sensed = 0
-        for ac in self.air.values():
+        for ac in self.space.air.values():
             for pair in ac.pairs.values():
                 if pair.a is ac:
                     tracked += 1
                     sensed += pair.sensor
-        return Census(len(self.air), tracked, sensed)
+        return Census(len(self.space.air), tracked, sensed)
 
     def _start(self) -> None:
         """Schedule the first spawn and broad phase, once, and start the clocks."""
@@ -331,10 +378,10 @@ class EventEngine:
             return
         self.started = True
         self.wall, self.cpu = time.perf_counter(), time.process_time()
-        t0 = self.t0 = self.traffic.first_spawn_time()
+        t0 = self.cfg.t0
         self.q.push(t0, SPAWN, -1)
-        self.next_refresh = t0 + self.broadphase_period
-        self.q.push(self.next_refresh, BROADPHASE, -1)
+        self.space.next_refresh = t0 + self.cfg.broadphase_period
+        self.q.push(self.space.next_refresh, BROADPHASE, -1)
         # every kind but WINDOW_END, which ends the run, by its number
         handlers: dict[Kind, Callable[[Event], bool]] = {
             Kind.NEAR_OUT: self._near_out, Kind.NEAR_IN: self._near_in,
@@ -361,24 +408,24 @@ class EventEngine:
         self.popped += 1
         if self.popped % PROGRESS_EVENTS == 0 and self.progress is not None:
             self.progress(e.t, self.window_end if self.window_end < NEVER else None,
-                          self.popped - self.stale)
+                          self.popped - self.rec.stale)
 
     def _finish(self, end: float, wall: float, cpu: float) -> RunResult:
-        for ac in sorted(self.air.values(), key=lambda a: a.ident):
+        for ac in sorted(self.space.air.values(), key=lambda a: a.ident):
             for pair in list(ac.pairs.values()):
                 if pair.a is ac:
                     self._account(pair, end)
                     if pair.near:
                         self._close(pair, end, censored=True)
-            if self.record:
+            if self.cfg.keep:
                 self._chain_append(ac, end)
-        counts = {name: n for name, n in zip(KIND_NAMES, self.counts, strict=True)}
-        counts["stale"] = self.stale
-        counts["repairs"] = self.repairs
-        return make_result(self.seed, self.name, self.law.name, self.p, self.incidents,
-                           self.flights, self.window_start, end, self.min_sep, counts,
-                           wall, cpu, self.chains if self.record else None,
-                           self.modes if self.record else None)
+        counts = {name: n for name, n in zip(KIND_NAMES, self.rec.counts, strict=True)}
+        counts["stale"] = self.rec.stale
+        counts["repairs"] = self.rec.repairs
+        cfg, rec = self.cfg, self.rec
+        return make_result(cfg.seed, self.name, cfg.law.name, cfg.p, rec.incidents, rec.flights,
+                           self.traffic.window_start, end, rec.min_sep, counts, wall, cpu,
+                           rec.chains if cfg.keep else None, rec.modes if cfg.keep else None)
 
     # ------------------------------------------------------------------ decisions
     def _observe(self, other: _Aircraft, t: float) -> Observation:
@@ -389,24 +436,24 @@ class EventEngine:
 
     def _truth(self, ac: _Aircraft, t: float) -> list[Observation]:
         """Return the true states at t of the neighbours of ``ac`` (observed, noise aside)."""
-        return [self._observe(self.air[j], t) for j in ac.nbrs]
+        return [self._observe(self.space.air[j], t) for j in ac.nbrs]
 
     def _decide(self, ac: _Aircraft, t: float) -> None:
         x, y, psi = ac.track.pose(t)
-        truth = self._truth(ac, t) if self.uses_neighbours else None
-        cmd, obs = decide(self.law, ac, t, x, y, psi, truth, self.p)
+        truth = self._truth(ac, t) if self.cfg.uses_neighbours else None
+        cmd, obs = decide(self.cfg.law, ac, t, x, y, psi, truth, self.cfg.p)
         u: float
         hold: float
         commit: bool
         # the command's fields at once (decide checked it is a Command; compiled, they are
         # read straight from the tuple)
         u, hold, mode, commit, avoiding, threat = cython.cast(tuple, cmd)
-        if obs and self.noisy and not commit:
-            hold = min(hold, self.tau)
+        if obs and self.cfg.noisy and not commit:
+            hold = min(hold, self.cfg.tau)
         end = t + hold
-        if self.grid and hold == self.tau and not commit:
+        if self.cfg.grid and hold == self.cfg.tau and not commit:
             end = self._tick_after(t)  # periodic re-evaluation on the common grid
-        elif self.synchronous and end < NEVER and not commit:
+        elif self.cfg.synchronous and end < NEVER and not commit:
             end = self._tick_at_or_after(end)  # a Dubins switch or handover, on the grid
         ac.last_decision = t
         self._set_segment(ac, t, segment_from_state(t, x, y, psi, ac.v, u), end, mode,
@@ -414,10 +461,10 @@ class EventEngine:
 
     def _tick_after(self, t: float) -> float:
         """Return the first tick t0 + k tau of the common re-evaluation grid after t (s)."""
-        k: cython.long = tick_index(self.t0, self.tau, t)
-        if self.t0 + k * self.tau <= t:
+        k: cython.long = tick_index(self.cfg.t0, self.cfg.tau, t)
+        if self.cfg.t0 + k * self.cfg.tau <= t:
             k += 1
-        return self.t0 + k * self.tau
+        return self.cfg.t0 + k * self.cfg.tau
 
     def _tick_at_or_after(self, t: float) -> float:
         """Return the first tick of the grid at or after t (s).
@@ -425,7 +472,7 @@ class EventEngine:
         An onset found at a tick is answered at that tick
         (:func:`~ripna_events.geometry.conflict.tick_index`).
         """
-        return self.t0 + tick_index(self.t0, self.tau, t) * self.tau
+        return self.cfg.t0 + tick_index(self.cfg.t0, self.cfg.tau, t) * self.cfg.tau
 
     def _set_segment(self, ac: _Aircraft, t: float, seg: Segment, end: float, mode: str,
                      avoiding: cython.bint, threat: cython.long) -> None:
@@ -433,9 +480,9 @@ class EventEngine:
         pair: _Pair
         for pair in ac.pairs.values():
             self._account(pair, t)
-        if self.record:
+        if self.cfg.keep:
             self._chain_append(ac, t)
-            self.modes.setdefault(ac.ident, []).append((t, mode, threat))
+            self.rec.modes.setdefault(ac.ident, []).append((t, mode, threat))
         ac.seg, ac.seg_t0, ac.end, ac.mode = seg, t, end, mode
         ac.avoiding, ac.threat = avoiding, threat
         ac.track = track_of(seg)
@@ -452,21 +499,21 @@ class EventEngine:
             ac.chain = []
         if t > ac.seg_t0:
             ac.chain.append((ac.seg, ac.seg_t0, t))
-        self.chains[ac.ident] = tuple(ac.chain)
+        self.rec.chains[ac.ident] = tuple(ac.chain)
 
     # ------------------------------------------------------------------ predictions
     def _predict_arrival(self, ac: _Aircraft, t: float) -> None:
         hi = ac.end if ac.end < NEVER else t + LINE_HORIZON
         dest_x, dest_y = cython.cast(tuple, ac.dest)  # the Point's fields at once
-        ta = arrival(ac.track, ac.seg, dest_x, dest_y, self.capture, t, hi, self.root_tol)
+        ta = arrival(ac.track, ac.seg, dest_x, dest_y, self.cfg.capture, t, hi, self.cfg.root_tol)
         if ta is not None:
             self.q.push(ta, ARRIVAL, ac.ident, -1, ac.version)
 
     def _predict_pair(self, pair: _Pair, t: float) -> None:
         pair.version += 1
         a, b = pair.a, pair.b
-        hi = min(a.end, b.end, self.next_refresh)
-        lo = t - self.delta
+        hi = min(a.end, b.end, self.space.next_refresh)
+        lo = t - self.cfg.delta
         if hi <= t:
             return
         d = separation(a.motion, b.motion, t)
@@ -474,19 +521,19 @@ class EventEngine:
         reach = (a.v + b.v) * (hi - lo)
         self._repair(pair, d, t)
         rel: Relative | None = None  # built only for a pair that needs a search
-        if abs(d - self.near_miss) <= reach:
+        if abs(d - self.cfg.near_miss) <= reach:
             rel = Relative(a.seg, b.seg, a.motion, b.motion)
-            self._push_crossings(pair, rel, self.near_miss, NEAR_IN, NEAR_OUT, t, lo, hi)
-        if abs(d - self.r_sen) <= reach:
+            self._push_crossings(pair, rel, self.cfg.near_miss, NEAR_IN, NEAR_OUT, t, lo, hi)
+        if abs(d - self.cfg.r_sen) <= reach:
             rel = rel or Relative(a.seg, b.seg, a.motion, b.motion)
-            self._push_crossings(pair, rel, self.r_sen, SENSOR_IN, SENSOR_OUT, t, lo, hi)
+            self._push_crossings(pair, rel, self.cfg.r_sen, SENSOR_IN, SENSOR_OUT, t, lo, hi)
         if pair.sensor:
             self._predict_conflict(pair, t, hi, rel)
 
     def _push_crossings(self, pair: _Pair, rel: Relative, radius: float, in_kind: Kind,
                         out_kind: Kind, t: float, lo: float, hi: float) -> None:
         """Schedule the pair's crossings of ``radius`` over [lo, hi] (none before t)."""
-        for c in crossings_of(rel, radius, lo, hi, self.root_tol):
+        for c in crossings_of(rel, radius, lo, hi, self.cfg.root_tol):
             if c.kind != TOUCH:
                 kind = in_kind if c.kind < 0 else out_kind
                 self.q.push(max(c.t, t), kind, pair.a.ident, pair.b.ident, pair.version)
@@ -505,7 +552,7 @@ class EventEngine:
         root_tol later rather than lost to the once-per-instant rule. docs/design.md says
         why this cannot loop.
         """
-        if not self.conflict_trigger:
+        if not self.cfg.conflict_trigger:
             return
         a, b = pair.a, pair.b
         holds = self._law_sees(a, b)
@@ -515,22 +562,19 @@ class EventEngine:
                 return
             if ((a.last_decision >= t and self._reacts(a, b, t))
                     or (b.last_decision >= t and self._reacts(b, a, t))):
-                lo = t + 0.5 * self.root_tol
+                lo = t + 0.5 * self.cfg.root_tol
         else:
             pair.conflict = False
         tc = _first_conflict(rel or Relative(a.seg, b.seg, a.motion, b.motion), holds,
-                             self.r_des, lo, hi, self.root_tol, self.zem_margin,
-                             self.w_floor, self.flat_zem, self.flat_w,
-                             self.t0 if self.grid else 0.0, self.tau if self.grid else 0.0)
+                             self.cfg.search, lo, hi)
         if tc is not None:
-            if self.grid:
+            if self.cfg.grid:
                 tc = self._tick_at_or_after(tc)
             self.q.push(tc, CONFLICT, a.ident, b.ident, pair.version)
 
     def _law_sees(self, a: _Aircraft, b: _Aircraft) -> LawView:
         """Return the pair's conflict predicate as a law computes it from the two poses."""
-        return law_view(a.track, b.track, a.v, b.v, self.r_des, self.w_floor,
-                        self.zem_margin)
+        return law_view(a.track, b.track, a.v, b.v, self.cfg.search)
 
     def _reacts(self, ac: _Aircraft, other: _Aircraft, t: float) -> bool:
         """Tell whether a conflict with ``other`` beginning at t can change ``ac``'s command.
@@ -542,13 +586,13 @@ class EventEngine:
             return True
         if ac.threat == other.ident:
             return False
-        preempts = self.preempts
+        preempts = self.cfg.preempts
         if preempts is None or ac.threat not in ac.nbrs:
             return True
         x, y, psi = ac.track.pose(t)
         own = Own(ac.ident, t, x, y, psi, ac.v, ac.r_min)
-        return preempts(own, self._observe(other, t), self._observe(self.air[ac.threat], t),
-                        self.p)
+        return preempts(own, self._observe(other, t), self._observe(self.space.air[ac.threat], t),
+                        self.cfg.p)
 
     def _repair(self, pair: _Pair, d: float, t: float) -> None:
         """Make the pair's inside/outside states agree with its separation d at t.
@@ -557,14 +601,14 @@ class EventEngine:
         REPAIR_TOL miles means an event was lost, which would be a bug: count it.
         """
         near = pair.incident is not None
-        if near != (d < self.near_miss) and abs(d - self.near_miss) > REPAIR_TOL:
-            self.repairs += 1
+        if near != (d < self.cfg.near_miss) and abs(d - self.cfg.near_miss) > REPAIR_TOL:
+            self.rec.repairs += 1
             if near:
                 self._close(pair, t, censored=False)
             else:
                 self._open(pair, t, spawn_born=False)
-        if pair.sensor != (d < self.r_sen) and abs(d - self.r_sen) > REPAIR_TOL:
-            self.repairs += 1
+        if pair.sensor != (d < self.cfg.r_sen) and abs(d - self.cfg.r_sen) > REPAIR_TOL:
+            self.rec.repairs += 1
             self._set_sensor(pair, not pair.sensor)
 
     # ------------------------------------------------------------------ accounting
@@ -581,20 +625,20 @@ class EventEngine:
         rel: Relative | None = None  # built only for a search
         if inc is not None:
             rel = Relative(a.seg, b.seg, a.motion, b.motion)
-            ap = _min_separation(rel, lo, t, self.root_tol)
+            ap = _min_separation(rel, lo, t, self.cfg.root_tol)
             inc.fold(ap.distance, ap.t)
-        if self.window_start is None:
+        if self.traffic.window_start is None:
             return
-        wlo, whi = max(lo, self.window_start), min(t, self.window_end)
+        wlo, whi = max(lo, self.traffic.window_start), min(t, self.window_end)
         if whi <= wlo:
             return
         # cheap lower bound first: the separation moves at most V_a + V_b
         mid = 0.5 * (wlo + whi)
         bound = separation(a.motion, b.motion, mid) - (a.v + b.v) * (whi - mid)
-        if bound < self.min_sep:
+        if bound < self.rec.min_sep:
             rel = rel or Relative(a.seg, b.seg, a.motion, b.motion)
-            ap = _min_separation(rel, wlo, whi, self.root_tol)
-            self.min_sep = min(self.min_sep, ap.distance)
+            ap = _min_separation(rel, wlo, whi, self.cfg.root_tol)
+            self.rec.min_sep = min(self.rec.min_sep, ap.distance)
 
     def _open(self, pair: _Pair, t: float, spawn_born: bool) -> None:
         xa, ya, _ = pair.a.track.pose(t)
@@ -605,7 +649,7 @@ class EventEngine:
         inc = pair.incident
         assert inc is not None
         pair.incident = None
-        self.incidents.append(inc.close(pair.a.ident, pair.b.ident, t, censored))
+        self.rec.incidents.append(inc.close(pair.a.ident, pair.b.ident, t, censored))
 
     def _set_sensor(self, pair: _Pair, inside: bool) -> None:
         pair.sensor = inside
@@ -621,7 +665,7 @@ class EventEngine:
     def _pair_of(self, e: Event) -> _Pair | None:
         version: cython.long
         _t, _kind, a_id, b_id, _seq, version = cython.cast(tuple, e)
-        a: _Aircraft | None = self.air.get(a_id)
+        a: _Aircraft | None = self.space.air.get(a_id)
         if a is None:
             return None
         pair: _Pair | None = a.pairs.get(b_id)
@@ -651,10 +695,10 @@ class EventEngine:
             return False
         self._account(pair, e.t)
         self._set_sensor(pair, True)
-        if self.sensor_trigger:
+        if self.cfg.sensor_trigger:
             self._ask_both(pair, e.t)
         else:
-            self._predict_conflict(pair, e.t, min(pair.a.end, pair.b.end, self.next_refresh))
+            self._predict_conflict(pair, e.t, min(pair.a.end, pair.b.end, self.space.next_refresh))
         return True
 
     def _sensor_out(self, e: Event) -> bool:
@@ -663,7 +707,7 @@ class EventEngine:
             return False
         self._account(pair, e.t)
         self._set_sensor(pair, False)
-        if self.sensor_trigger:
+        if self.cfg.sensor_trigger:
             self._ask_both(pair, e.t)
         else:
             self._lost_threat(pair.a, pair.b.ident, e.t)
@@ -698,7 +742,7 @@ class EventEngine:
 
     def _lost_threat(self, ac: _Aircraft, gone: cython.long, t: float) -> None:
         """``gone`` left the neighbours of ``ac``: re-decide if it was the threat avoided."""
-        if (self.conflict_trigger and ac.avoiding and ac.threat == gone
+        if (self.cfg.conflict_trigger and ac.avoiding and ac.threat == gone
                 and self._may_decide(ac, t)):
             self._decide(ac, t)
 
@@ -707,14 +751,14 @@ class EventEngine:
         t: float
         version: cython.long
         t, _kind, a_id, _b, _seq, version = cython.cast(tuple, e)
-        ac: _Aircraft | None = self.air.get(a_id)
+        ac: _Aircraft | None = self.space.air.get(a_id)
         if ac is None or ac.version != version:
             return False
         self._decide(ac, t)
         return True
 
     def _arrival(self, e: Event) -> bool:
-        ac = self.air.get(e.a)
+        ac = self.space.air.get(e.a)
         if ac is None or ac.version != e.version:
             return False
         t = e.t
@@ -723,16 +767,16 @@ class EventEngine:
             self._account(pair, t)
             if pair.incident is not None:
                 self._close(pair, t, censored=False)
-            other = self.air[other_id]
+            other = self.space.air[other_id]
             del other.pairs[ac.ident]
             other.nbrs.discard(ac.ident)
             partners.append(other)
-        if self.record:
+        if self.cfg.keep:
             self._chain_append(ac, t)
-        del self.air[ac.ident]
+        del self.space.air[ac.ident]
         for other in partners:
             self._lost_threat(other, ac.ident, t)
-        record_arrival(self.flights, ac.ident, t)
+        record_arrival(self.rec.flights, ac.ident, t)
         if self.traffic.replacing:
             self.q.push(t, SPAWN, -1)
         return True
@@ -746,20 +790,19 @@ class EventEngine:
         born = []
         while True:
             born.append(self._enter(t))
-            nxt, starts = self.traffic.after_spawn(t, len(self.air))
-            if starts:
-                self.window_start = t
-                self.window_end = t + self.p.window
+            nxt, starts = self.traffic.after_spawn(t, len(self.space.air))
+            if starts:  # the traffic notes the window's start, here t
+                self.window_end = t + self.cfg.p.window
                 self.q.push(self.window_end, WINDOW_END, -1)
             if nxt is None or nxt != t:
                 break
         ac: _Aircraft
         for ac in born:
             self._decide(ac, t)
-        if self.sensor_trigger:
+        if self.cfg.sensor_trigger:
             for ac in born:
                 for j in sorted(ac.nbrs):
-                    other = self.air[j]
+                    other = self.space.air[j]
                     if self._may_decide(other, t):
                         self._decide(other, t)
         if nxt is not None:
@@ -769,10 +812,10 @@ class EventEngine:
     def _enter(self, t: float) -> _Aircraft:
         """Let the next flight enter at t, with its pairs; it has not decided yet."""
         flight = self.traffic.take(t)
-        ac = _Aircraft(self.next_id, flight, t, self.p, self.seed)
-        self.next_id += 1
-        record_spawn(self.flights, ac, t, flight, self.p)
-        track = self.watch + 2.0 * self.vmax * max(0.0, self.next_refresh - t) + 1e-6
+        ac = _Aircraft(self.space.next_id, flight, t, self.cfg.p, self.cfg.seed)
+        self.space.next_id += 1
+        record_spawn(self.rec.flights, ac, t, flight, self.cfg.p)
+        track = self.cfg.watch + 2.0 * self.cfg.vmax * max(0.0, self.space.next_refresh - t) + 1e-6
         other: _Aircraft
         for other in self._spawn_candidates(flight.x, flight.y, t, track):
             xo, yo, _ = other.track.pose(t)
@@ -781,12 +824,12 @@ class EventEngine:
                 pair = _Pair(ac, other, t)
                 ac.pairs[other.ident] = pair
                 other.pairs[ac.ident] = pair
-                if d < self.r_sen:
+                if d < self.cfg.r_sen:
                     self._set_sensor(pair, True)
-                if d < self.near_miss:
+                if d < self.cfg.near_miss:
                     self._open(pair, t, spawn_born=True)
-        self.air[ac.ident] = ac
-        self.recent.append(ac.ident)
+        self.space.air[ac.ident] = ac
+        self.space.recent.append(ac.ident)
         return ac
 
     def _spawn_candidates(self, x: float, y: float, t: float, track: float) -> list[_Aircraft]:
@@ -798,38 +841,38 @@ class EventEngine:
         that entered after it: a superset of the aircraft within ``track`` (the caller
         tests each exactly), found without a pass in Python over every aircraft.
         """
-        if self.snapshot is None or len(self.air) <= DENSE_MAX:
-            return list(self.air.values())  # in id order: ids are given increasing
-        snap_ids, snap_x, snap_y, snap_t = self.snapshot
-        reach = track + self.vmax * (t - snap_t)
+        if self.space.snapshot is None or len(self.space.air) <= DENSE_MAX:
+            return list(self.space.air.values())  # in id order: ids are given increasing
+        snap_ids, snap_x, snap_y, snap_t = self.space.snapshot
+        reach = track + self.cfg.vmax * (t - snap_t)
         reach = reach * (1.0 + 1e-9) + 1e-9  # a margin for the rounding of the screen
         ids = snap_ids[near_point(snap_x, snap_y, x, y, reach)].tolist()
-        ids.extend(self.recent)  # none of them in snap_ids
+        ids.extend(self.space.recent)  # none of them in snap_ids
         ids.sort()
-        return [self.air[i] for i in ids if i in self.air]  # those not yet arrived
+        return [self.space.air[i] for i in ids if i in self.space.air]  # those not yet arrived
 
     def _broadphase(self, e: Event) -> bool:
         t = e.t
-        self.next_refresh = t + self.broadphase_period
-        self.q.push(self.next_refresh, BROADPHASE, -1)
-        track = self.watch + 2.0 * self.vmax * self.broadphase_period + 1e-6
-        ids = sorted(self.air)
-        pos = [self.air[i].seg.position(t) for i in ids]
+        self.space.next_refresh = t + self.cfg.broadphase_period
+        self.q.push(self.space.next_refresh, BROADPHASE, -1)
+        track = self.cfg.watch + 2.0 * self.cfg.vmax * self.cfg.broadphase_period + 1e-6
+        ids = sorted(self.space.air)
+        pos = [self.space.air[i].seg.position(t) for i in ids]
         xs = np.fromiter((pt.x for pt in pos), float, len(pos))
         ys = np.fromiter((pt.y for pt in pos), float, len(pos))
-        self.snapshot = (np.array(ids), xs, ys, t)
-        self.recent = []
+        self.space.snapshot = (np.array(ids), xs, ys, t)
+        self.space.recent = []
         ii, jj, _ = close_pairs(xs, ys, track)
         near = {(ids[i], ids[j]) for i, j in zip(ii.tolist(), jj.tolist(), strict=True)}
-        for i in sorted(self.air):
-            ac = self.air[i]
+        for i in sorted(self.space.air):
+            ac = self.space.air[i]
             for j in sorted(ac.pairs):
                 if i < j and (i, j) not in near:
                     self._account(ac.pairs[j], t)
                     del ac.pairs[j]
-                    del self.air[j].pairs[i]
+                    del self.space.air[j].pairs[i]
         for i, j in sorted(near):
-            a, b = self.air[i], self.air[j]
+            a, b = self.space.air[i], self.space.air[j]
             tracked = a.pairs.get(j)
             if tracked is None:
                 tracked = _Pair(a, b, t)

@@ -14,10 +14,11 @@ cdef class LawView(View):
     cdef double va, vb, r_des, w_floor, zem_margin
 
 
-cdef LawView law_view(Track ta, Track tb, double va, double vb, double r_des,
-                      double w_floor, double zem_margin)
-cdef object _first_conflict(Relative rel, View view, double r_des, double t_lo,
-                            double t_hi, double tol, double zem_margin, double w_floor,
-                            double flat_zem, double flat_w, double grid_t0,
-                            double grid_tau)
+cdef class Search:
+    cdef readonly double r_des, tol, zem_margin, w_floor, flat_zem, flat_w, grid_t0, grid_tau
+
+
+cdef LawView law_view(Track ta, Track tb, double va, double vb, Search search)
+cdef object _first_conflict(Relative rel, View view, Search search, double t_lo,
+                            double t_hi)
 cpdef long tick_index(double t0, double tau, double t)

@@ -33,7 +33,7 @@ else:
     from .segments import Track
     from .zem import in_conflict, relative_state
 
-__all__ = ["LawView", "View", "first_conflict", "tick_index"]
+__all__ = ["LawView", "Search", "View", "first_conflict", "tick_index"]
 
 _Onset = float | None  # a conflict's start (s) or None: to Cython a Python object, as the .pxd says
 _MAX_NODES = cython.declare(cython.long, MAX_NODES)
@@ -89,6 +89,31 @@ class _RelativeView(View):
                            self.zem_margin)
 
 
+class Search:
+    """How a conflict-onset search runs: the law's thresholds, its tolerance, its grid.
+
+    ``r_des`` (mi), ``w_floor`` (mi/s) and ``zem_margin`` are the conflict predicate's
+    (:func:`~ripna_events.geometry.zem.in_conflict`); ``tol`` (s) the search's time
+    tolerance; ``flat_zem`` and ``flat_w`` the relative widths of the sliding boundaries
+    (docs/design.md); ``grid_tau`` > 0 the period of a grid ``grid_t0 + k grid_tau`` (s)
+    on which the law is sampled, 0 for none. A value: built once per run, read-only.
+
+    >>> Search(3.0).r_des, Search(3.0).grid_tau
+    (3.0, 0.0)
+    """
+
+    __slots__ = ("flat_w", "flat_zem", "grid_t0", "grid_tau", "r_des", "tol", "w_floor",
+                 "zem_margin")
+
+    def __init__(self, r_des: float, tol: float = 1e-9, zem_margin: float = ZEM_MARGIN,
+                 w_floor: float = W_FLOOR, flat_zem: float = FLAT_ZEM,
+                 flat_w: float = FLAT_W, grid_t0: float = 0.0,
+                 grid_tau: float = 0.0) -> None:
+        self.r_des, self.tol, self.zem_margin, self.w_floor = r_des, tol, zem_margin, w_floor
+        self.flat_zem, self.flat_w = flat_zem, flat_w
+        self.grid_t0, self.grid_tau = grid_t0, grid_tau
+
+
 class LawView(View):
     """A pair's conflict predicate as a law computes it from the two poses.
 
@@ -119,14 +144,14 @@ class LawView(View):
 
 @cython.cfunc
 def law_view(ta: Track, tb: Track, va: cython.double, vb: cython.double,
-             r_des: cython.double, w_floor: cython.double,
-             zem_margin: cython.double) -> LawView:
+             search: Search) -> LawView:
     """Return the :class:`LawView` of two segments from their :class:`Track` s.
 
-    A caller that keeps one :class:`Track` per segment builds each only once.
+    The predicate's thresholds are the search's. A caller that keeps one :class:`Track`
+    per segment builds each only once.
     """
     view: LawView = LawView.__new__(LawView)
-    _set_view(view, ta, tb, va, vb, r_des, w_floor, zem_margin)
+    _set_view(view, ta, tb, va, vb, search.r_des, search.w_floor, search.zem_margin)
     return view
 
 
@@ -230,26 +255,29 @@ def first_conflict(sa: Segment, sb: Segment, r_des: float, t_lo: float, t_hi: fl
         view = holds
     else:
         view = _FunctionView(holds)
-    return _first_conflict(rel, view, r_des, t_lo, t_hi, tol, zem_margin, w_floor,
-                           flat_zem, flat_w, 0.0, 0.0)
+    return _first_conflict(rel, view, Search(r_des, tol, zem_margin, w_floor, flat_zem,
+                                             flat_w), t_lo, t_hi)
 
 
 @cython.cfunc
-def _first_conflict(rel: Relative, view: View, r_des: cython.double, t_lo: cython.double,
-                    t_hi: cython.double, tol: cython.double, zem_margin: cython.double,
-                    w_floor: cython.double, flat_zem: cython.double,
-                    flat_w: cython.double, grid_t0: cython.double,
-                    grid_tau: cython.double) -> _Onset:
-    """Run :func:`first_conflict` with its predicate as a :class:`View`.
+def _first_conflict(rel: Relative, view: View, search: Search, t_lo: cython.double,
+                    t_hi: cython.double) -> _Onset:
+    """Run :func:`first_conflict` with its predicate as a :class:`View`, as ``search`` says.
 
-    ``grid_tau`` > 0 is the period of a grid t0 + k tau on which the law is sampled (see
-    the flat case).
+    ``search.grid_tau`` > 0 is the period of a grid t0 + k tau on which the law is
+    sampled (see the flat case).
     """
+    tol: cython.double = search.tol
+    w_floor: cython.double = search.w_floor
+    flat_w: cython.double = search.flat_w
+    flat_zem: cython.double = search.flat_zem
+    grid_t0: cython.double = search.grid_t0
+    grid_tau: cython.double = search.grid_tau
     if view.holds(t_lo):
         return t_lo
     if rel.straight or not t_hi > t_lo:
         return None  # ZEM is constant and t_go only decreases: no onset
-    rd: cython.double = r_des * (1.0 - zem_margin)
+    rd: cython.double = search.r_des * (1.0 - search.zem_margin)
     rd2: cython.double = rd * rd
     snap: cython.double = rel.snap
     # f2 = (|r|^2)' / 2: for two arcs its derivatives are bounded by the waves of |r|^2
