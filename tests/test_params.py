@@ -124,3 +124,89 @@ def test_unknown_law_and_engine_are_refused() -> None:
         validate_run(DEFAULT, "telepathy", "event")
     with pytest.raises(ParameterError, match="unknown engine"):
         validate_run(DEFAULT, "ripna", "warp")
+
+
+# ---------------------------------------------------------------------------------------
+# validation happens once, at the boundary
+# ---------------------------------------------------------------------------------------
+
+QUICK_RUN = ["--density", "3", "--window", "20", "--quiet", "--workers", "1"]
+
+
+def _count_validations(monkeypatch: pytest.MonkeyPatch) -> list[int]:
+    calls = [0]
+    original = Params.validate
+
+    def counting(self: Params) -> Params:
+        calls[0] += 1
+        return original(self)
+
+    monkeypatch.setattr(Params, "validate", counting)
+    return calls
+
+
+@pytest.mark.parametrize("runs", ["1", "3"])
+def test_a_command_line_run_or_sweep_validates_its_params_once(monkeypatch, capsys, runs):
+    """The command line validates Params once, for one run as for a sweep of three."""
+    from ripna_events.app.cli import main
+
+    calls = _count_validations(monkeypatch)
+    for engine in ("event", "stepped"):
+        calls[0] = 0
+        assert main([*QUICK_RUN, "--runs", runs, "--engine", engine]) == 0
+        assert calls[0] == 1
+    capsys.readouterr()
+
+
+def test_the_api_entry_points_validate_once(monkeypatch):
+    """simulate, run_one and run_many each validate their Params once, however many runs."""
+    from ripna_events.app.runner import run_many, run_one
+    from ripna_events.engines.event import simulate
+
+    p = dataclasses.replace(DEFAULT, density=3, window=20.0)
+    calls = _count_validations(monkeypatch)
+    for run in (lambda: simulate(p), lambda: run_one(p, 0, engine="stepped"),
+                lambda: run_many(p, [0, 1, 2], workers=1)):
+        calls[0] = 0
+        run()
+        assert calls[0] == 1
+
+
+def test_the_entry_points_refuse_what_the_engines_would_trust():
+    """Bad Params, flights or dt are refused by simulate, run_one and run_many alike."""
+    from ripna_events.app.runner import run_many, run_one
+    from ripna_events.engines.event import simulate
+    from ripna_events.model.scenario import ScenarioError
+
+    bad = dataclasses.replace(DEFAULT, tau=-1.0)
+    for run in (lambda: simulate(bad), lambda: run_one(bad, 0), lambda: run_many(bad, [0])):
+        with pytest.raises(ParameterError, match="tau"):
+            run()
+    with pytest.raises(ScenarioError, match="no flights"):
+        run_one(DEFAULT, 0, flights=[])
+    with pytest.raises(ParameterError, match=r"k_gain \* dt"):
+        run_many(dataclasses.replace(DEFAULT, dt=2.0), [0], engine="stepped")
+
+
+def test_a_scenario_run_checks_its_flights_once(monkeypatch, capsys, tmp_path):
+    """The command line checks a scenario's flights once; the engines trust them."""
+    import json
+
+    from ripna_events.app import cli, runner
+    from ripna_events.engines import common
+    from ripna_events.model import scenario
+
+    calls = [0]
+
+    def counting(flights, params):  # type: ignore[no-untyped-def]
+        calls[0] += 1
+        scenario.validate_flights(flights, params)
+
+    for module in (cli, runner, common):
+        monkeypatch.setattr(module, "validate_flights", counting)
+    path = tmp_path / "two.json"
+    path.write_text(json.dumps([{"x": 0, "y": 0, "dest_x": 20, "dest_y": 0},
+                                {"x": 20, "y": 1, "dest_x": 0, "dest_y": 1}]))
+    assert cli.main(["--scenario", str(path), "--quiet", "--runs", "2", "--workers", "1"]) == 0
+    assert calls[0] == 1
+    capsys.readouterr()

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import re
 import sys
 from collections.abc import Callable, Sequence
@@ -23,7 +22,14 @@ from typing import Any, NoReturn, cast
 from ..engines.common import RunResult, SimulationError
 from ..laws import LAWS
 from ..laws.ripna import RULES, RipnaOptions
-from ..model.params import MPH, ParameterError, Params, canonical_name, default_value
+from ..model.params import (
+    MPH,
+    RANGES,
+    ParameterError,
+    Params,
+    canonical_name,
+    default_value,
+)
 from ..model.scenario import Flight, ScenarioError, load_flights, validate_flights
 from .progress import RunProgress, SweepProgress
 from .report import bounds, general
@@ -141,17 +147,13 @@ def _check_types(parser: argparse.ArgumentParser, ns: argparse.Namespace) -> Non
 
 
 def params_from_args(ns: argparse.Namespace) -> Params:
-    """Return the Params that a parsed command line asks for (validated)."""
-    if ns.density is None or ns.density < 1:
-        raise UsageError(f"--density must be a whole number >= 1, got {ns.density}")
+    """Return the Params that a parsed command line asks for (not yet validated)."""
     values: dict[str, Any] = {
         "density": ns.density, "ripna.rule": ns.rule, "dt": ns.dt, "pos_noise": ns.pos_noise,
         "heading_noise_deg": ns.heading_noise, "tau": ns.tau, "capture": ns.capture,
         "window": ns.window, "r_sen": ns.r_sen, "r_des": ns.r_des, "ripna.lam": ns.lam,
     }
     if ns.speed is not None:
-        if not (math.isfinite(ns.speed) and 0.0 < ns.speed <= 3600.0):
-            raise UsageError(f"--speed must be in (0, 3600] mph, got {ns.speed}")
         values["speed"] = ns.speed * MPH
     for item in ns.set:
         name, sep, text = item.partition("=")
@@ -164,7 +166,19 @@ def params_from_args(ns: argparse.Namespace) -> Params:
             raise UsageError("--set expects NAME=VALUE with a parameter name such as r_sen "
                              f"or sgta.q, got {item!r}")
         values[canonical] = _coerce(name, text.strip())  # a later setting wins
-    return Params().updated(values).validate()
+    return Params().updated(values)
+
+
+def _validate(ns: argparse.Namespace, params: Params) -> None:
+    """Validate the run once (:func:`validate_run`); a bad --speed is told in mph."""
+    try:
+        validate_run(params, ns.law, ns.engine)
+    except ParameterError as exc:
+        if ns.speed is not None and str(exc).startswith("speed "):
+            low, high, _ = RANGES["speed"]
+            raise UsageError(f"--speed must be in ({low / MPH:g}, {high / MPH:g}] mph, "
+                             f"got {ns.speed}") from None
+        raise
 
 
 _LABELS = {
@@ -276,7 +290,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         ns = parser.parse_args(argv)
         _check_types(parser, ns)
         params = params_from_args(ns)
-        validate_run(params, ns.law, ns.engine)
+        _validate(ns, params)
         _check_counts(ns)
         flights = load_flights(ns.scenario) if ns.scenario else None
         if flights is not None:
@@ -371,7 +385,7 @@ def _run(ns: argparse.Namespace, params: Params, plan: Plan, seeds: Sequence[int
                                                 f"seed {plan.missing[0]}")
         try:
             keep(run_one(params, plan.missing[0], ns.law, ns.engine, flights, record=record,
-                         progress=bar))
+                         progress=bar, checked=True))
         finally:
             if bar is not None:
                 bar.close()
@@ -388,7 +402,7 @@ def _run(ns: argparse.Namespace, params: Params, plan: Plan, seeds: Sequence[int
 
     try:
         run_many(params, plan.missing, ns.law, ns.engine, flights, ns.workers, ns.scheduler,
-                 finished, record=record)
+                 finished, record=record, checked=True)
     finally:
         if sweep is not None:
             sweep.close()

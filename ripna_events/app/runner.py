@@ -14,9 +14,10 @@ from typing import Any
 
 from ..engines.common import Progress, RunResult
 from ..engines.event import EventEngine
+from ..laws.base import LawSpec
 from ..model.metrics import Metrics, estimate
 from ..model.params import ParameterError, Params, legacy_flat, recorded_params
-from ..model.scenario import Flight
+from ..model.scenario import Flight, validate_flights
 
 ENGINES = ("event", "stepped")
 
@@ -27,7 +28,7 @@ SUMMARY_FIELDS = ("near_misses", "near_misses_spawn_born", "distinct_pairs", "pa
                   "cpu_s")
 
 
-def validate_run(params: Params, law: str, engine: str) -> Params:
+def validate_run(params: Params, law: str | LawSpec, engine: str) -> Params:
     """Check everything a run needs before any starts.
 
     The parameters, the law and the engine, and what the engine itself would refuse
@@ -37,23 +38,33 @@ def validate_run(params: Params, law: str, engine: str) -> Params:
     from ..laws import LAWS
 
     params.validate()
-    if law not in LAWS:
+    if isinstance(law, str) and law not in LAWS:  # a LawSpec is a law of its own
         raise ParameterError(f"unknown law {law!r}; known laws: {', '.join(sorted(LAWS))}")
     if engine not in ENGINES:
         raise ParameterError(f"unknown engine {engine!r}; known engines: {', '.join(ENGINES)}")
-    if engine == "stepped" and params.k_gain * params.dt >= 2.0:
-        raise ParameterError(
-            f"k_gain * dt = {params.k_gain * params.dt:g} >= 2: the stepped proportional "
-            "tail would oscillate; lower dt or k_gain")
+    if engine == "stepped":
+        from ..engines.stepped import check_step
+
+        check_step(params)
     return params
 
 
-def run_one(params: Params, seed: int, law: str = "ripna", engine: str = "event",
+def _check(params: Params, law: str | LawSpec, engine: str,
+           flights: Sequence[Flight] | None) -> None:
+    """Validate a run's inputs once, at the boundary (the engines then trust them)."""
+    validate_run(params, law, engine)
+    if flights is not None:
+        validate_flights(flights, params)
+
+
+def run_one(params: Params, seed: int, law: str | LawSpec = "ripna", engine: str = "event",
             flights: Sequence[Flight] | None = None, record: bool = False,
-            progress: Progress | None = None) -> RunResult:
+            progress: Progress | None = None, *, checked: bool = False) -> RunResult:
     """Make one run of ``engine`` ("event" or "stepped", the latter with ``params.dt``).
 
-    ``progress`` as in :data:`ripna_events.engines.common.Progress`.
+    ``progress`` as in :data:`ripna_events.engines.common.Progress`. The inputs are
+    validated first (:func:`validate_run`, and the flights), unless ``checked`` says
+    that the caller has done so.
 
     >>> from ripna_events.model.scenario import toward
     >>> head_on = [toward(0.0, 0.0, 50.0, 0.0), toward(50.0, 1.0, 0.0, 1.0)]
@@ -61,18 +72,20 @@ def run_one(params: Params, seed: int, law: str = "ripna", engine: str = "event"
     ...  for e in ENGINES]
     [0, 0]
     """
+    if not checked:
+        _check(params, law, engine, flights)
     if engine == "event":
-        return EventEngine(params, seed, flights, law, record, progress).run()
+        return EventEngine(params, seed, flights, law, record, progress, checked=True).run()
     if engine == "stepped":
         from ..engines.stepped import SteppedEngine
 
-        return SteppedEngine(params, seed, flights, law, record, progress).run()
+        return SteppedEngine(params, seed, flights, law, record, progress, checked=True).run()
     raise ValueError(f"unknown engine {engine!r}; known engines: {', '.join(ENGINES)}")
 
 
 def _job(args: tuple[Params, int, str, str, Sequence[Flight] | None, bool]) -> RunResult:
     params, seed, law, engine, flights, record = args
-    return run_one(params, seed, law, engine, flights, record)
+    return run_one(params, seed, law, engine, flights, record, checked=True)
 
 
 def default_workers() -> int:
@@ -87,15 +100,18 @@ def run_many(params: Params, seeds: Sequence[int], law: str = "ripna",
              engine: str = "event", flights: Sequence[Flight] | None = None,
              workers: int | None = None, scheduler: str | None = None,
              progress: Callable[[int, int, RunResult], None] | None = None,
-             record: bool = False) -> list[RunResult]:
+             record: bool = False, *, checked: bool = False) -> list[RunResult]:
     """Run every seed and return the results in seed order.
 
     ``workers`` processes on this machine (default: its cores; 1 runs in this process),
     or, with ``scheduler`` (a Dask scheduler address such as "tcp://host:8786"), on a
     Dask cluster. ``progress(done, total, result)`` is called as runs finish. ``record``
     keeps every run's segment chains and mode log (for replays); it changes no result.
+    The inputs are validated once, before any run (unless ``checked``, as in
+    :func:`run_one`).
     """
-    params.validate()
+    if not checked:
+        _check(params, law, engine, flights)
     if any(int(s) < 0 for s in seeds):
         raise ParameterError("seeds must be whole numbers >= 0")
     jobs = [(params, int(s), law, engine, flights, record) for s in seeds]

@@ -21,7 +21,7 @@ from ..geometry.segments import Line, Point, Segment
 from ..laws.base import Command, LawSpec, Observation, Own
 from ..model.metrics import FlightRecord, Incident, Metrics, ideal_time, summarize
 from ..model.params import Params
-from ..model.scenario import Flight
+from ..model.scenario import Flight, validate_flights
 from .sensing import noise_stream, observe
 
 if cython.compiled:
@@ -31,7 +31,8 @@ else:
 
 __all__ = [
     "NOT_PROCESSED", "PROGRESS_EVENTS", "PROGRESS_STEPS", "Chain", "Craft", "OpenIncident",
-    "Progress", "RunResult", "SimulationError", "aircraft_limits", "ask_law", "decide",
+    "Progress", "RunResult", "SimulationError", "aircraft_limits", "ask_law", "check_inputs",
+    "decide",
     "flight_record", "make_result", "record_arrival", "record_spawn",
 ]
 
@@ -115,6 +116,17 @@ class Craft:
         self.seg_t0 = t
         self.rng = noise_stream(seed, ident) if params.noisy else None
         self.committed_until = _NEVER_COMMITTED  # a committed command holds to here
+
+
+def check_inputs(params: Params, flights: Sequence[Flight] | None) -> None:
+    """Validate a run's parameters and explicit flights, which the engines then trust.
+
+    Raises ParameterError or ScenarioError. An engine built with ``checked=True`` skips
+    this: its caller (``run_one``, ``run_many``, the command line) has validated them once.
+    """
+    params.validate()
+    if flights is not None:
+        validate_flights(flights, params)
 
 
 def aircraft_limits(flight: Flight, params: Params) -> tuple[float, float]:

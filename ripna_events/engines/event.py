@@ -37,6 +37,7 @@ from .common import (
     Progress,
     RunResult,
     SimulationError,
+    check_inputs,
     make_result,
     record_arrival,
     record_spawn,
@@ -229,6 +230,10 @@ class EventEngine:
     returns the :class:`RunResult`; :meth:`observe` registers a callback that sees every
     event processed. :func:`simulate` builds one and runs it.
 
+    The parameters and explicit flights are validated here, once, unless ``checked``
+    says that the caller has (the runner and the command line do); the engine then
+    trusts them. ``queue`` replaces the event queue (a benchmark records one).
+
     >>> from ripna_events.model.scenario import toward
     >>> eng = EventEngine(Params(), seed=0, flights=[toward(0.0, 0.0, 30.0, 0.0)])
     >>> seen = []
@@ -248,8 +253,9 @@ class EventEngine:
     def __init__(self, params: Params, seed: int = 0,
                  flights: Sequence[Flight] | None = None, law: str | LawSpec = "ripna",
                  record: bool = False, progress: Progress | None = None, *,
-                 queue: EventQueue | None = None):
-        params.validate()
+                 queue: EventQueue | None = None, checked: bool = False):
+        if not checked:
+            check_inputs(params, flights)
         self.progress = progress
         self.traffic = Traffic(params, seed, flights)
         self.cfg = _Config(params, law if isinstance(law, LawSpec) else get_law(law), seed,

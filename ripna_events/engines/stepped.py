@@ -53,13 +53,14 @@ from .common import (
     Progress,
     RunResult,
     SimulationError,
+    check_inputs,
     decide,
     make_result,
     record_arrival,
     record_spawn,
 )
 
-__all__ = ["NEVER", "SNAP", "StepObserver", "SteppedEngine"]
+__all__ = ["NEVER", "SNAP", "StepObserver", "SteppedEngine", "check_step"]
 
 NEVER = math.inf
 SNAP = 1e-9  # s: a spawn this close to a step boundary joins that boundary's decision
@@ -87,6 +88,18 @@ class _Snapshot(NamedTuple):
     nbrs: dict[int, list[int]]
 
 
+def check_step(params: Params) -> None:
+    """Refuse a step too long for the proportional tail: k_gain * dt must stay below 2.
+
+    Sampled every dt, the tail's heading error is multiplied by 1 - k_gain dt per step,
+    which oscillates without decaying from 2 on. Raises ParameterError naming dt.
+    """
+    if params.k_gain * params.dt >= 2.0:
+        raise ParameterError(
+            f"k_gain * dt = {params.k_gain * params.dt:g} >= 2: the stepped proportional "
+            "tail would oscillate; lower dt or k_gain")
+
+
 StepObserver = Callable[[float], None]
 """``observer(t)``: called after each step, t (s) the boundary it began at."""
 
@@ -107,13 +120,13 @@ class SteppedEngine:
 
     def __init__(self, params: Params, seed: int = 0,
                  flights: Sequence[Flight] | None = None, law: str | LawSpec = "ripna",
-                 record: bool = False, progress: Progress | None = None):
-        self.p = params.validate()
+                 record: bool = False, progress: Progress | None = None, *,
+                 checked: bool = False):
+        if not checked:
+            check_inputs(params, flights)
+            check_step(params)
+        self.p = params
         self.progress = progress
-        if params.k_gain * params.dt >= 2.0:
-            raise ParameterError(
-                f"k_gain * dt = {params.k_gain * params.dt:g} >= 2: the stepped "
-                "proportional tail would oscillate; lower dt or k_gain")
         self.seed = seed
         self.law = law if isinstance(law, LawSpec) else get_law(law)
         self.record = record

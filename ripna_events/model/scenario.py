@@ -162,14 +162,13 @@ class Traffic:
     every spawn_interval after until ``density`` are airborne; the window starts then;
     afterwards every arrival is replaced at the same instant. Explicit flights: each
     spawns at its own time, none is replaced, and the window starts at the first spawn.
+    The flights must have been validated (:func:`validate_flights`), as the engines do.
     """
 
     def __init__(self, params: Params, seed: int, flights: Sequence[Flight] | None = None):
         self.params = params
         self.explicit = None if flights is None else sorted(
             enumerate(flights), key=lambda kf: (kf[1].spawn_time, kf[0]))
-        if self.explicit is not None:
-            validate_flights(flights or [], params)
         self._rng = flight_stream(seed)
         self._next = 0
         self.window_start: float | None = None
