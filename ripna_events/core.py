@@ -42,6 +42,8 @@ COMPILED = (
     "ripna_events.engines.sensing",
     "ripna_events.engines.queue",
     "ripna_events.engines.common",
+    "ripna_events.engines.pairs",
+    "ripna_events.engines.aircraft",
     "ripna_events.engines.event",
 )
 """The modules compiled when the package is built with a C compiler."""

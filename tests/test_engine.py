@@ -20,7 +20,7 @@ from hypothesis import strategies as st
 from ripna_events.app.cli import main
 from ripna_events.app.runner import run_many, run_one, summarize_runs
 from ripna_events.engines import EventEngine, RunResult, SimulationError, simulate
-from ripna_events.engines import event as event_module
+from ripna_events.engines import aircraft as aircraft_module
 from ripna_events.engines.broadphase import DENSE_MAX
 from ripna_events.geometry import W_FLOOR, Arc, Segment, wrap_angle
 from ripna_events.laws import none
@@ -504,17 +504,17 @@ class _SpawnScreen:
 
     def __enter__(self) -> _SpawnScreen:
         self.calls = 0
-        self.near_point = event_module.near_point
+        self.near_point = aircraft_module.near_point
 
         def counted(*args: Any) -> np.ndarray:
             self.calls += 1
             return self.near_point(*args)
 
-        event_module.DENSE_MAX, event_module.near_point = 0, counted
+        aircraft_module.DENSE_MAX, aircraft_module.near_point = 0, counted
         return self
 
     def __exit__(self, *exc: object) -> None:
-        event_module.DENSE_MAX, event_module.near_point = DENSE_MAX, self.near_point
+        aircraft_module.DENSE_MAX, aircraft_module.near_point = DENSE_MAX, self.near_point
 
 
 @pytest.mark.parametrize(("law", "noise"), [("ripna", 0.0), ("sgta", 0.0), ("ripna", 0.1)])

@@ -88,6 +88,62 @@ class _Snapshot(NamedTuple):
     nbrs: dict[int, list[int]]
 
 
+class _Samples:
+    """The stepped engine's record of sampled separations.
+
+    The incidents under way (by pair, a < b ids) and closed, and the window's least
+    sample (mi).
+    """
+
+    __slots__ = ("below", "incidents", "min_sep", "open")
+
+    def __init__(self, below: float) -> None:
+        self.below = below  # the near-miss radius (mi)
+        self.open: dict[tuple[int, int], OpenIncident] = {}
+        self.incidents: list[Incident] = []
+        self.min_sep = math.inf
+
+    def sample(self, t: float, near: list[tuple[int, int, float]], in_window: bool) -> None:
+        """Fold one sample of every pair closer than ``watch`` (a < b ids) at t (s)."""
+        seen = set()
+        for a, b, d in near:
+            if d < self.below:
+                key = (a, b)
+                seen.add(key)
+                inc = self.open.get(key)
+                if inc is None:
+                    self.open[key] = OpenIncident(t, d, False)
+                else:
+                    inc.fold(d, t)
+        for key in [k for k in self.open if k not in seen]:
+            self.close(key, t, censored=False)
+        if in_window:
+            for _, _, d in near:
+                if d < self.min_sep:
+                    self.min_sep = d
+
+    def close(self, key: tuple[int, int], t: float, censored: bool) -> None:
+        """Close the incident of the pair ``key`` at t (s)."""
+        self.incidents.append(self.open.pop(key).close(key[0], key[1], t, censored))
+
+
+def _arrival_time(ac: _Craft, lo: float, hi: float, params: Params) -> float | None:
+    """Return the first time in [lo, hi] at which ``ac`` reaches its capture radius.
+
+    The rule of :func:`ripna_events.geometry.approach.first_arrival`, shared with the
+    event engine.
+    """
+    return first_arrival(ac.seg, ac.dest.x, ac.dest.y, params.capture, lo, hi,
+                         params.root_tol)
+
+
+def _close_chain(ac: _Craft, t: float, chains: dict[int, Chain]) -> None:
+    """End the recorded chain of ``ac`` at t (s), in ``chains``."""
+    if t > ac.seg_t0:
+        ac.chain.append((ac.seg, ac.seg_t0, t))
+    chains[ac.ident] = tuple(ac.chain)
+
+
 def check_step(params: Params) -> None:
     """Refuse a step too long for the proportional tail: k_gain * dt must stay below 2.
 
@@ -136,14 +192,12 @@ class SteppedEngine:
         self.next_id = 0
         self.pending: list[float] = []  # spawn times, a heap
         self.t0 = 0.0
-        self.window_start: float | None = None
+        self.window_start: float | None = None  # when the window opened (s)
         self.window_end = NEVER
-        self.open: dict[tuple[int, int], OpenIncident] = {}
-        self.incidents: list[Incident] = []
+        self.samples = _Samples(params.near_miss)
         self.flights: dict[int, FlightRecord] = {}
         self.chains: dict[int, Chain] = {}
         self.modes: dict[int, list[tuple[float, str, int]]] = {}
-        self.min_sep = math.inf
         self.counts = {"steps": 0, "decisions": 0, "spawn": 0, "arrival": 0}
         self.stop: float | None = None  # set when explicit traffic has all arrived
         # the kernel: the next step's index, its observers, where the run ended
@@ -245,12 +299,13 @@ class SteppedEngine:
                           self.counts["decisions"])
 
     def _finish(self, end: float, wall: float, cpu: float) -> RunResult:
-        for key in sorted(self.open):
-            self._close(key, end, censored=True)
+        for key in sorted(self.samples.open):
+            self.samples.close(key, end, censored=True)
         for ac in sorted(self.air.values(), key=lambda a: a.ident):
-            self._chain_close(ac, end)
-        return make_result(self.seed, self.name, self.law.name, self.p, self.incidents,
-                           self.flights, self.window_start, end, self.min_sep,
+            if self.record:
+                _close_chain(ac, end, self.chains)
+        return make_result(self.seed, self.name, self.law.name, self.p, self.samples.incidents,
+                           self.flights, self.window_start, end, self.samples.min_sep,
                            dict(self.counts), wall, cpu,
                            self.chains if self.record else None,
                            self.modes if self.record else None)
@@ -264,13 +319,14 @@ class SteppedEngine:
             states.append(ac.seg.pose(t))
         nbrs: dict[int, list[int]] = {}
         if len(crafts) < 2:
-            self._sample(t, [])
+            self.samples.sample(t, [], self._in_window(t))
             return _Snapshot(crafts, states, nbrs)
         xs = np.fromiter((s[0] for s in states), float, len(states))
         ys = np.fromiter((s[1] for s in states), float, len(states))
         ii, jj, dd = close_pairs(xs, ys, self.watch)
         pairs = list(zip(ii.tolist(), jj.tolist(), dd.tolist(), strict=True))
-        self._sample(t, [(crafts[i].ident, crafts[j].ident, d) for i, j, d in pairs])
+        self.samples.sample(t, [(crafts[i].ident, crafts[j].ident, d) for i, j, d in pairs],
+                            self._in_window(t))
         r_sen = self.p.r_sen
         for i, j, d in pairs:
             if d < r_sen:
@@ -278,26 +334,9 @@ class SteppedEngine:
                 nbrs.setdefault(j, []).append(i)
         return _Snapshot(crafts, states, nbrs)
 
-    def _sample(self, t: float, near: list[tuple[int, int, float]]) -> None:
-        """Fold one sample of every pair closer than ``watch`` (a < b ids) into the metrics."""
-        below = self.p.near_miss
-        seen = set()
-        for a, b, d in near:
-            if d < below:
-                key = (a, b)
-                seen.add(key)
-                inc = self.open.get(key)
-                if inc is None:
-                    self.open[key] = OpenIncident(t, d, False)
-                else:
-                    inc.fold(d, t)
-        for key in [k for k in self.open if k not in seen]:
-            self._close(key, t, censored=False)
+    def _in_window(self, t: float) -> bool:
         ws = self.window_start
-        if ws is not None and ws <= t <= self.window_end:
-            for _, _, d in near:
-                if d < self.min_sep:
-                    self.min_sep = d
+        return ws is not None and ws <= t <= self.window_end
 
     def _decide_all(self, t: float, snap: _Snapshot) -> None:
         """Every aircraft's command from the one snapshot, then all of them flown."""
@@ -342,7 +381,7 @@ class SteppedEngine:
         """Arrivals and spawns inside (t, t_next], in time order (arrivals first)."""
         arrivals: list[tuple[float, int]] = []
         for ac in crafts:
-            ta = self._arrival_time(ac, t, t_next)
+            ta = _arrival_time(ac, t, t_next, self.p)
             if ta is not None:
                 arrivals.append((ta, ac.ident))
         heapq.heapify(arrivals)
@@ -360,23 +399,15 @@ class SteppedEngine:
             else:
                 heapq.heappop(self.pending)
                 ac = self._spawn(ts, now=True)
-                tb = self._arrival_time(ac, ts, t_next)
+                tb = _arrival_time(ac, ts, t_next, self.p)
                 if tb is not None:
                     heapq.heappush(arrivals, (tb, ac.ident))
 
-    def _arrival_time(self, ac: _Craft, lo: float, hi: float) -> float | None:
-        """Return the first time in [lo, hi] at which ``ac`` reaches its capture radius.
-
-        The rule of :func:`ripna_events.geometry.approach.first_arrival`, shared with the
-        event engine.
-        """
-        return first_arrival(ac.seg, ac.dest.x, ac.dest.y, self.p.capture, lo, hi,
-                             self.p.root_tol)
-
     def _arrive(self, ac: _Craft, t: float) -> None:
-        for key in sorted(k for k in self.open if ac.ident in k):
-            self._close(key, t, censored=False)
-        self._chain_close(ac, t)
+        for key in sorted(k for k in self.samples.open if ac.ident in k):
+            self.samples.close(key, t, censored=False)
+        if self.record:
+            _close_chain(ac, t, self.chains)
         del self.air[ac.ident]
         record_arrival(self.flights, ac.ident, t)
         self.counts["arrival"] += 1
@@ -410,12 +441,13 @@ class SteppedEngine:
         if starts:
             self.window_start = t
             self.window_end = t + self.p.window
-        ws = self.window_start
+        in_window = self._in_window(t)
+        samples = self.samples
         for j, d in sample:  # the pair's first sample: spawn-born if below
             if d < self.p.near_miss:
-                self.open[(j, ac.ident)] = OpenIncident(t, d, True)
-            if ws is not None and ws <= t <= self.window_end and d < self.min_sep:
-                self.min_sep = d
+                samples.open[(j, ac.ident)] = OpenIncident(t, d, True)
+            if in_window and d < samples.min_sep:
+                samples.min_sep = d
         if now:
             truth: list[Observation] | None = None
             if self.law.uses_neighbours:
@@ -425,14 +457,3 @@ class SteppedEngine:
             self.counts["decisions"] += 1
             self._fly(ac, t, (flight.x, flight.y, flight.psi), cmd)
         return ac
-
-    # ------------------------------------------------------------------ bookkeeping
-    def _close(self, key: tuple[int, int], t: float, censored: bool) -> None:
-        self.incidents.append(self.open.pop(key).close(key[0], key[1], t, censored))
-
-    def _chain_close(self, ac: _Craft, t: float) -> None:
-        if not self.record:
-            return
-        if t > ac.seg_t0:
-            ac.chain.append((ac.seg, ac.seg_t0, t))
-        self.chains[ac.ident] = tuple(ac.chain)

@@ -94,9 +94,9 @@ class Search:
 
     ``r_des`` (mi), ``w_floor`` (mi/s) and ``zem_margin`` are the conflict predicate's
     (:func:`~ripna_events.geometry.zem.in_conflict`); ``tol`` (s) the search's time
-    tolerance; ``flat_zem`` and ``flat_w`` the relative widths of the sliding boundaries
-    (docs/design.md); ``grid_tau`` > 0 the period of a grid ``grid_t0 + k grid_tau`` (s)
-    on which the law is sampled, 0 for none. A value: built once per run, read-only.
+    tolerance; ``flat_zem``, ``flat_w`` the relative widths of the sliding boundaries;
+    ``grid_tau`` > 0 the period of a grid ``grid_t0 + k grid_tau`` (s) on which the law
+    is sampled, 0 for none. A value, built once per run; compiled, read-only.
 
     >>> Search(3.0).r_des, Search(3.0).grid_tau
     (3.0, 0.0)
@@ -106,9 +106,8 @@ class Search:
                  "zem_margin")
 
     def __init__(self, r_des: float, tol: float = 1e-9, zem_margin: float = ZEM_MARGIN,
-                 w_floor: float = W_FLOOR, flat_zem: float = FLAT_ZEM,
-                 flat_w: float = FLAT_W, grid_t0: float = 0.0,
-                 grid_tau: float = 0.0) -> None:
+                 w_floor: float = W_FLOOR, flat_zem: float = FLAT_ZEM, flat_w: float = FLAT_W,
+                 grid_t0: float = 0.0, grid_tau: float = 0.0) -> None:
         self.r_des, self.tol, self.zem_margin, self.w_floor = r_des, tol, zem_margin, w_floor
         self.flat_zem, self.flat_w = flat_zem, flat_w
         self.grid_t0, self.grid_tau = grid_t0, grid_tau
@@ -267,12 +266,6 @@ def _first_conflict(rel: Relative, view: View, search: Search, t_lo: cython.doub
     ``search.grid_tau`` > 0 is the period of a grid t0 + k tau on which the law is
     sampled (see the flat case).
     """
-    tol: cython.double = search.tol
-    w_floor: cython.double = search.w_floor
-    flat_w: cython.double = search.flat_w
-    flat_zem: cython.double = search.flat_zem
-    grid_t0: cython.double = search.grid_t0
-    grid_tau: cython.double = search.grid_tau
     if view.holds(t_lo):
         return t_lo
     if rel.straight or not t_hi > t_lo:
@@ -321,10 +314,11 @@ def _first_conflict(rel: Relative, view: View, search: Search, t_lo: cython.doub
         hw = 0.5 * (hi - lo)
         k = rel.at(m)
         rmax, wmax, amax, jmax = rel.local(k, hw)
-        if wmax < w_floor:
+        if wmax < search.w_floor:
             continue
         wmin = max(hypot(k[2], k[3]) - amax * hw, rel.speed_floor)
-        if wmax <= w_floor * (1.0 + flat_w) and wmin >= w_floor * (1.0 - flat_w):
+        if (wmax <= search.w_floor * (1.0 + search.flat_w)
+                and wmin >= search.w_floor * (1.0 - search.flat_w)):
             # |w| equals the floor to 1e-6 on the whole interval: two aircraft flying the
             # same turn side by side settle there (RIPNA turns until |w| drops below it),
             # the boundary itself, whose sign is rounding
@@ -335,28 +329,28 @@ def _first_conflict(rel: Relative, view: View, search: Search, t_lo: cython.doub
         f1, s1, falling1 = _range_f1(k, rmax, wmax, amax, jmax, snap, rd2, hw)
         if f1 - s1 > 0.0:
             continue
-        if abs(f1) + s1 <= flat_zem * rd2 * wmax * wmax:
+        if abs(f1) + s1 <= search.flat_zem * rd2 * wmax * wmax:
             # ZEM equals the threshold to 1e-7 on the whole interval (a sliding pair, or
             # mirror-image turns that keep it constant): the boundary itself, where
             # ZEM < r_des holds only by the rounding of the law's own test. A law sampled
             # on a grid meets that rounding at its ticks: the first tick at which its
             # view holds is the onset. Without a grid there is none.
-            if grid_tau > 0.0:
-                found, tc = _first_tick(view, lo, hi, grid_t0, grid_tau)
+            if search.grid_tau > 0.0:
+                found, tc = _first_tick(view, lo, hi, search.grid_t0, search.grid_tau)
                 if found:
                     return tc
             continue
-        if wmin > w_floor:  # |w| >= w_floor throughout
+        if wmin > search.w_floor:  # |w| >= w_floor throughout
             found = False
             if f2 + s2 < 0.0 and falling1:
                 # closing throughout, ZEM falls through r_des
-                found, tc = _onset(f1_fn, view, lo, hi, tol)
+                found, tc = _onset(f1_fn, view, lo, hi, search.tol)
             elif f1 + s1 < 0.0 and falling2:
                 # ZEM below r_des throughout, starts closing
-                found, tc = _onset(f2_fn, view, lo, hi, tol)
+                found, tc = _onset(f2_fn, view, lo, hi, search.tol)
             if found:
                 return tc
-        if hw < 0.5 * tol:
+        if hw < 0.5 * search.tol:
             if view.holds(hi):
                 return hi
             continue

@@ -171,7 +171,7 @@ class Traffic:
             enumerate(flights), key=lambda kf: (kf[1].spawn_time, kf[0]))
         self._rng = flight_stream(seed)
         self._next = 0
-        self.window_start: float | None = None
+        self.opened = False  # whether the window has started (the engine keeps when)
         self.replacing = False
 
     @property
@@ -199,22 +199,22 @@ class Traffic:
         measurement window starts now).
         """
         starts = False
-        if (self.explicit is None and self.window_start is None
+        if (self.explicit is None and not self.opened
                 and t > RAMP_LIMIT * self.params.spawn_interval * self.params.density):
             raise ScenarioError(
                 f"density {self.params.density} is never reached: after {t:g} s of spawns "
                 f"every {self.params.spawn_interval:g} s only {airborne} are airborne "
                 "(flights arrive faster than they spawn; use larger circles or a lower "
                 "density)")
-        if self.window_start is None and (
+        if not self.opened and (
             (self.explicit is None and airborne >= self.params.density)
             or (self.explicit is not None and self._next == 1)
         ):
-            self.window_start = t
+            self.opened = True
             self.replacing = self.explicit is None
             starts = True
         if self.explicit is None:
-            return (None if self.window_start is not None
+            return (None if self.opened
                     else t + self.params.spawn_interval), starts
         if self._next < len(self.explicit):
             return self.explicit[self._next][1].spawn_time, starts

@@ -1,0 +1,1 @@
+from ripna_events.engines.aircraft import AircraftWork as AircraftWork
