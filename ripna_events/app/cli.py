@@ -30,6 +30,7 @@ from ..laws import LAWS
 from ..model.encounters import BUILTIN, PREFIX, builtin, describe
 from ..model.params import (
     MPH,
+    RANGES,
     ParameterError,
     Params,
     canonical_name,
@@ -301,16 +302,23 @@ def _given(ns: argparse.Namespace) -> dict[str, Any]:
 
 
 def params_from_args(ns: argparse.Namespace) -> Params:
-    """Return the Params that a parsed command line asks for (validated)."""
-    density = getattr(ns, _dest("density"))
-    if density is not None and density < 1:
-        raise UsageError(f"--density must be a whole number >= 1, got {density}")
+    """Return the Params that a parsed command line asks for (validated by :func:`_validate`)."""
     values = _given(ns)
     if ns.speed is not None:
-        if not (math.isfinite(ns.speed) and 0.0 < ns.speed <= 3600.0):
-            raise UsageError(f"--speed must be in (0, 3600] mph, got {ns.speed}")
         values.setdefault("speed", ns.speed * MPH)
-    return Params().updated(values).validate()
+    return Params().updated(values)
+
+
+def _validate(ns: argparse.Namespace, params: Params) -> None:
+    """Validate the run once (:func:`validate_run`); a bad --speed is told in mph."""
+    try:
+        validate_run(params, ns.law, ns.engine)
+    except ParameterError as exc:
+        if ns.speed is not None and str(exc).startswith("speed "):
+            low, high, _ = RANGES["speed"]
+            raise UsageError(f"--speed must be in ({low / MPH:g}, {high / MPH:g}] mph, "
+                             f"got {ns.speed}") from None
+        raise
 
 
 _RANDOM_ONLY = ("density", "outer_radius", "inner_radius", "spawn_interval")  # not for a scenario
@@ -533,7 +541,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 0
         _check_types(parser, ns)
         params = params_from_args(ns)
-        validate_run(params, ns.law, ns.engine)
+        _validate(ns, params)
         _check_counts(ns)
         flights = _flights(ns.scenario) if ns.scenario else None
         if flights is not None:
@@ -669,7 +677,7 @@ def _run(ns: argparse.Namespace, params: Params, plan: Plan, seeds: Sequence[int
                                                 f"seed {plan.missing[0]}")
         try:
             keep(run_one(params, plan.missing[0], ns.law, ns.engine, flights, record=record,
-                         progress=bar))
+                         progress=bar, checked=True))
         finally:
             if bar is not None:
                 bar.close()
@@ -686,7 +694,7 @@ def _run(ns: argparse.Namespace, params: Params, plan: Plan, seeds: Sequence[int
 
     try:
         run_many(params, plan.missing, ns.law, ns.engine, flights, ns.workers, ns.scheduler,
-                 finished, record=record)
+                 finished, record=record, checked=True)
     finally:
         if sweep is not None:
             sweep.close()

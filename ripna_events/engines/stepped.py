@@ -32,7 +32,7 @@ from __future__ import annotations
 import heapq
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import NamedTuple
 
 import numpy as np
@@ -52,13 +52,15 @@ from .common import (
     OpenIncident,
     Progress,
     RunResult,
+    SimulationError,
+    check_inputs,
     decide,
     make_result,
     record_arrival,
     record_spawn,
 )
 
-__all__ = ["NEVER", "SNAP", "SteppedEngine"]
+__all__ = ["NEVER", "SNAP", "StepObserver", "SteppedEngine", "check_step"]
 
 NEVER = math.inf
 SNAP = 1e-9  # s: a spawn this close to a step boundary joins that boundary's decision
@@ -86,8 +88,83 @@ class _Snapshot(NamedTuple):
     nbrs: dict[int, list[int]]
 
 
+class _Samples:
+    """The stepped engine's record of sampled separations.
+
+    The incidents under way (by pair, a < b ids) and closed, and the window's least
+    sample (mi).
+    """
+
+    __slots__ = ("below", "incidents", "min_sep", "open")
+
+    def __init__(self, below: float) -> None:
+        self.below = below  # the near-miss radius (mi)
+        self.open: dict[tuple[int, int], OpenIncident] = {}
+        self.incidents: list[Incident] = []
+        self.min_sep = math.inf
+
+    def sample(self, t: float, near: list[tuple[int, int, float]], in_window: bool) -> None:
+        """Fold one sample of every pair closer than ``watch`` (a < b ids) at t (s)."""
+        seen = set()
+        for a, b, d in near:
+            if d < self.below:
+                key = (a, b)
+                seen.add(key)
+                inc = self.open.get(key)
+                if inc is None:
+                    self.open[key] = OpenIncident(t, d, False)
+                else:
+                    inc.fold(d, t)
+        for key in [k for k in self.open if k not in seen]:
+            self.close(key, t, censored=False)
+        if in_window:
+            for _, _, d in near:
+                if d < self.min_sep:
+                    self.min_sep = d
+
+    def close(self, key: tuple[int, int], t: float, censored: bool) -> None:
+        """Close the incident of the pair ``key`` at t (s)."""
+        self.incidents.append(self.open.pop(key).close(key[0], key[1], t, censored))
+
+
+def _arrival_time(ac: _Craft, lo: float, hi: float, params: Params) -> float | None:
+    """Return the first time in [lo, hi] at which ``ac`` reaches its capture radius.
+
+    The rule of :func:`ripna_events.geometry.approach.first_arrival`, shared with the
+    event engine.
+    """
+    return first_arrival(ac.seg, ac.dest.x, ac.dest.y, params.capture, lo, hi,
+                         params.root_tol)
+
+
+def _close_chain(ac: _Craft, t: float, chains: dict[int, Chain]) -> None:
+    """End the recorded chain of ``ac`` at t (s), in ``chains``."""
+    if t > ac.seg_t0:
+        ac.chain.append((ac.seg, ac.seg_t0, t))
+    chains[ac.ident] = tuple(ac.chain)
+
+
+def check_step(params: Params) -> None:
+    """Refuse a step too long for the proportional tail: k_gain * dt must stay below 2.
+
+    Sampled every dt, the tail's heading error is multiplied by 1 - k_gain dt per step,
+    which oscillates without decaying from 2 on. Raises ParameterError naming dt.
+    """
+    if params.k_gain * params.dt >= 2.0:
+        raise ParameterError(
+            f"k_gain * dt = {params.k_gain * params.dt:g} >= 2: the stepped proportional "
+            "tail would oscillate; lower dt or k_gain")
+
+
+StepObserver = Callable[[float], None]
+"""``observer(t)``: called after each step, t (s) the boundary it began at."""
+
+
 class SteppedEngine:
-    """One run of the time-stepped engine; the constructor is EventEngine's.
+    """One run of the time-stepped engine; the constructor and the kernel are EventEngine's.
+
+    ``now``, :meth:`peek`, :meth:`run` and :meth:`observe` are as the event engine's;
+    :meth:`step` takes one time step of ``params.dt``.
 
     >>> from ripna_events.model.scenario import toward
     >>> r = SteppedEngine(Params(), 0, flights=[toward(0.0, 0.0, 50.0, 0.0)]).run()
@@ -97,15 +174,15 @@ class SteppedEngine:
 
     name = "stepped"
 
-    def __init__(self, params: Params, seed: int, flights: Sequence[Flight] | None = None,
-                 law: str | LawSpec = "ripna", record: bool = False,
-                 progress: Progress | None = None):
-        self.p = params.validate()
+    def __init__(self, params: Params, seed: int = 0,
+                 flights: Sequence[Flight] | None = None, law: str | LawSpec = "ripna",
+                 record: bool = False, progress: Progress | None = None, *,
+                 checked: bool = False):
+        if not checked:
+            check_inputs(params, flights)
+            check_step(params)
+        self.p = params
         self.progress = progress
-        if params.k_gain * params.dt >= 2.0:
-            raise ParameterError(
-                f"k_gain * dt = {params.k_gain * params.dt:g} >= 2: the stepped "
-                "proportional tail would oscillate; lower dt or k_gain")
         self.seed = seed
         self.law = law if isinstance(law, LawSpec) else get_law(law)
         self.record = record
@@ -115,56 +192,120 @@ class SteppedEngine:
         self.next_id = 0
         self.pending: list[float] = []  # spawn times, a heap
         self.t0 = 0.0
-        self.window_start: float | None = None
+        self.window_start: float | None = None  # when the window opened (s)
         self.window_end = NEVER
-        self.open: dict[tuple[int, int], OpenIncident] = {}
-        self.incidents: list[Incident] = []
+        self.samples = _Samples(params.near_miss)
         self.flights: dict[int, FlightRecord] = {}
         self.chains: dict[int, Chain] = {}
         self.modes: dict[int, list[tuple[float, str, int]]] = {}
-        self.min_sep = math.inf
         self.counts = {"steps": 0, "decisions": 0, "spawn": 0, "arrival": 0}
         self.stop: float | None = None  # set when explicit traffic has all arrived
+        # the kernel: the next step's index, its observers, where the run ended
+        self.k = 0
+        self.now = 0.0
+        self.observers: list[StepObserver] = []
+        self.started = False
+        self.end: float | None = None
+        self.result: RunResult | None = None
+        self.wall = self.cpu = 0.0  # the clocks at the start, then the run's durations
+        if progress is not None:
+            self.observe(self._progress)
 
-    # ------------------------------------------------------------------ main loop
-    def run(self) -> RunResult:
-        """Simulate until the window ends (or explicit traffic has all arrived)."""
-        wall0, cpu0 = time.perf_counter(), time.process_time()
+    # ------------------------------------------------------------------ the kernel
+    def observe(self, callback: StepObserver) -> None:
+        """Call ``callback(t)`` after each step, t (s) the boundary it began at."""
+        self.observers.append(callback)
+
+    def peek(self) -> float:
+        """Return the time (s) of the next step's boundary, ``math.inf`` once ended."""
+        if self.end is not None:
+            return NEVER
+        self._start()
+        return min(self.t0 + self.k * self.p.dt, self.window_end)
+
+    def step(self) -> None:
+        """Take one time step: decide at its boundary, fly to the next one.
+
+        The step at the window's end only samples, and ends the run. Raises
+        SimulationError when the run has already ended.
+        """
+        if self.end is not None:
+            raise SimulationError("the run has ended: no step left")
+        self._start()
         p = self.p
+        k = self.k
+        t = min(self.t0 + k * p.dt, self.window_end)
+        self.now = t
+        while (self.pending and self.pending[0] <= t + SNAP
+               and self.pending[0] <= self.window_end):
+            self._spawn(heapq.heappop(self.pending), now=False)
+        snap = self._snapshot(t)
+        if t >= self.window_end:
+            self._end_at(t)
+            return
+        t_next = min(self.t0 + (k + 1) * p.dt, self.window_end)
+        self._decide_all(t, snap)
+        self.counts["steps"] += 1
+        self._advance(t, t_next, snap.crafts)
+        for callback in self.observers:
+            callback(t)
+        if self.stop is not None:
+            self._end_at(self.stop)
+            return
+        k += 1
+        if not self.air and self.pending:  # nobody airborne: go to the next spawn
+            k = max(k, math.floor((self.pending[0] - self.t0) / p.dt))
+        self.k = k
+
+    def run(self, until: float | None = None) -> RunResult:
+        """Step until the run ends, or past ``until`` (s); return its result.
+
+        As :meth:`EventEngine.run <ripna_events.engines.event.EventEngine.run>`: with
+        ``until`` every step whose boundary is at or before it is taken, and the run
+        then ends at ``until``.
+        """
+        if self.result is None:
+            if until is None:
+                while self.end is None:
+                    self.step()
+            else:
+                while self.end is None and self.peek() <= until:
+                    self.step()
+                if self.end is None:
+                    self.now = max(self.now, until)
+                    self._end_at(self.now)
+            assert self.end is not None
+            self.result = self._finish(self.end, self.wall, self.cpu)
+        return self.result
+
+    def _start(self) -> None:
+        """Schedule the first spawn, once, and start the clocks."""
+        if self.started:
+            return
+        self.started = True
+        self.wall, self.cpu = time.perf_counter(), time.process_time()
         self.t0 = self.traffic.first_spawn_time()
         heapq.heappush(self.pending, self.t0)
-        k = 0
-        while True:
-            t = min(self.t0 + k * p.dt, self.window_end)
-            while (self.pending and self.pending[0] <= t + SNAP
-                   and self.pending[0] <= self.window_end):
-                self._spawn(heapq.heappop(self.pending), now=False)
-            snap = self._snapshot(t)
-            if t >= self.window_end:
-                end = t
-                break
-            t_next = min(self.t0 + (k + 1) * p.dt, self.window_end)
-            self._decide_all(t, snap)
-            self.counts["steps"] += 1
-            if self.progress is not None and self.counts["steps"] % PROGRESS_STEPS == 0:
-                self.progress(t, self.window_end if self.window_end < NEVER else None,
-                              self.counts["decisions"])
-            self._advance(t, t_next, snap.crafts)
-            if self.stop is not None:
-                end = self.stop
-                break
-            k += 1
-            if not self.air and self.pending:  # nobody airborne: go to the next spawn
-                k = max(k, math.floor((self.pending[0] - self.t0) / p.dt))
-        return self._finish(end, time.perf_counter() - wall0, time.process_time() - cpu0)
+
+    def _end_at(self, end: float) -> None:
+        self.end = end
+        self.wall = time.perf_counter() - self.wall
+        self.cpu = time.process_time() - self.cpu
+
+    def _progress(self, t: float) -> None:
+        """Report to ``progress`` once per PROGRESS_STEPS steps (an observer)."""
+        if self.progress is not None and self.counts["steps"] % PROGRESS_STEPS == 0:
+            self.progress(t, self.window_end if self.window_end < NEVER else None,
+                          self.counts["decisions"])
 
     def _finish(self, end: float, wall: float, cpu: float) -> RunResult:
-        for key in sorted(self.open):
-            self._close(key, end, censored=True)
+        for key in sorted(self.samples.open):
+            self.samples.close(key, end, censored=True)
         for ac in sorted(self.air.values(), key=lambda a: a.ident):
-            self._chain_close(ac, end)
-        return make_result(self.seed, self.name, self.law.name, self.p, self.incidents,
-                           self.flights, self.window_start, end, self.min_sep,
+            if self.record:
+                _close_chain(ac, end, self.chains)
+        return make_result(self.seed, self.name, self.law.name, self.p, self.samples.incidents,
+                           self.flights, self.window_start, end, self.samples.min_sep,
                            dict(self.counts), wall, cpu,
                            self.chains if self.record else None,
                            self.modes if self.record else None)
@@ -178,13 +319,14 @@ class SteppedEngine:
             states.append(ac.seg.pose(t))
         nbrs: dict[int, list[int]] = {}
         if len(crafts) < 2:
-            self._sample(t, [])
+            self.samples.sample(t, [], self._in_window(t))
             return _Snapshot(crafts, states, nbrs)
         xs = np.fromiter((s[0] for s in states), float, len(states))
         ys = np.fromiter((s[1] for s in states), float, len(states))
         ii, jj, dd = close_pairs(xs, ys, self.watch)
         pairs = list(zip(ii.tolist(), jj.tolist(), dd.tolist(), strict=True))
-        self._sample(t, [(crafts[i].ident, crafts[j].ident, d) for i, j, d in pairs])
+        self.samples.sample(t, [(crafts[i].ident, crafts[j].ident, d) for i, j, d in pairs],
+                            self._in_window(t))
         r_sen = self.p.r_sen
         for i, j, d in pairs:
             if d < r_sen:
@@ -192,26 +334,9 @@ class SteppedEngine:
                 nbrs.setdefault(j, []).append(i)
         return _Snapshot(crafts, states, nbrs)
 
-    def _sample(self, t: float, near: list[tuple[int, int, float]]) -> None:
-        """Fold one sample of every pair closer than ``watch`` (a < b ids) into the metrics."""
-        below = self.p.near_miss
-        seen = set()
-        for a, b, d in near:
-            if d < below:
-                key = (a, b)
-                seen.add(key)
-                inc = self.open.get(key)
-                if inc is None:
-                    self.open[key] = OpenIncident(t, d, False)
-                else:
-                    inc.fold(d, t)
-        for key in [k for k in self.open if k not in seen]:
-            self._close(key, t, censored=False)
+    def _in_window(self, t: float) -> bool:
         ws = self.window_start
-        if ws is not None and ws <= t <= self.window_end:
-            for _, _, d in near:
-                if d < self.min_sep:
-                    self.min_sep = d
+        return ws is not None and ws <= t <= self.window_end
 
     def _decide_all(self, t: float, snap: _Snapshot) -> None:
         """Every aircraft's command from the one snapshot, then all of them flown."""
@@ -256,7 +381,7 @@ class SteppedEngine:
         """Arrivals and spawns inside (t, t_next], in time order (arrivals first)."""
         arrivals: list[tuple[float, int]] = []
         for ac in crafts:
-            ta = self._arrival_time(ac, t, t_next)
+            ta = _arrival_time(ac, t, t_next, self.p)
             if ta is not None:
                 arrivals.append((ta, ac.ident))
         heapq.heapify(arrivals)
@@ -274,23 +399,15 @@ class SteppedEngine:
             else:
                 heapq.heappop(self.pending)
                 ac = self._spawn(ts, now=True)
-                tb = self._arrival_time(ac, ts, t_next)
+                tb = _arrival_time(ac, ts, t_next, self.p)
                 if tb is not None:
                     heapq.heappush(arrivals, (tb, ac.ident))
 
-    def _arrival_time(self, ac: _Craft, lo: float, hi: float) -> float | None:
-        """Return the first time in [lo, hi] at which ``ac`` reaches its capture radius.
-
-        The rule of :func:`ripna_events.geometry.approach.first_arrival`, shared with the
-        event engine.
-        """
-        return first_arrival(ac.seg, ac.dest.x, ac.dest.y, self.p.capture, lo, hi,
-                             self.p.root_tol)
-
     def _arrive(self, ac: _Craft, t: float) -> None:
-        for key in sorted(k for k in self.open if ac.ident in k):
-            self._close(key, t, censored=False)
-        self._chain_close(ac, t)
+        for key in sorted(k for k in self.samples.open if ac.ident in k):
+            self.samples.close(key, t, censored=False)
+        if self.record:
+            _close_chain(ac, t, self.chains)
         del self.air[ac.ident]
         record_arrival(self.flights, ac.ident, t)
         self.counts["arrival"] += 1
@@ -324,12 +441,13 @@ class SteppedEngine:
         if starts:
             self.window_start = t
             self.window_end = t + self.p.window
-        ws = self.window_start
+        in_window = self._in_window(t)
+        samples = self.samples
         for j, d in sample:  # the pair's first sample: spawn-born if below
             if d < self.p.near_miss:
-                self.open[(j, ac.ident)] = OpenIncident(t, d, True)
-            if ws is not None and ws <= t <= self.window_end and d < self.min_sep:
-                self.min_sep = d
+                samples.open[(j, ac.ident)] = OpenIncident(t, d, True)
+            if in_window and d < samples.min_sep:
+                samples.min_sep = d
         if now:
             truth: list[Observation] | None = None
             if self.law.uses_neighbours:
@@ -339,14 +457,3 @@ class SteppedEngine:
             self.counts["decisions"] += 1
             self._fly(ac, t, (flight.x, flight.y, flight.psi), cmd)
         return ac
-
-    # ------------------------------------------------------------------ bookkeeping
-    def _close(self, key: tuple[int, int], t: float, censored: bool) -> None:
-        self.incidents.append(self.open.pop(key).close(key[0], key[1], t, censored))
-
-    def _chain_close(self, ac: _Craft, t: float) -> None:
-        if not self.record:
-            return
-        if t > ac.seg_t0:
-            ac.chain.append((ac.seg, ac.seg_t0, t))
-        self.chains[ac.ident] = tuple(ac.chain)
