@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import IO, Any
 
 from ripna_events import Estimate, Params, RunResult, estimate, run_many
+from ripna_events.app.faults import OutputError, writing
 from ripna_events.app.runner import result_from_row
 from ripna_events.app.store import RunStore, resume_plan
 
@@ -124,7 +125,7 @@ def markdown_table(header: Sequence[Any], rows: Iterable[Sequence[Any]]) -> str:
 
 def write_csv(path: Path, header: Sequence[Any], rows: Iterable[Sequence[Any]]) -> None:
     """Write a CSV file of a header line and ``rows`` (None is written as an empty field)."""
-    with path.open("w", newline="", encoding="utf-8") as fh:
+    with writing(path), path.open("w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)
         w.writerow(header)
         w.writerows(rows)
@@ -133,7 +134,7 @@ def write_csv(path: Path, header: Sequence[Any], rows: Iterable[Sequence[Any]]) 
 def write_dict_csv(path: Path, fields: Sequence[str],
                    rows: Iterable[Mapping[str, Any]]) -> None:
     """Write a CSV file with the columns ``fields``, one line per mapping in ``rows``."""
-    with path.open("w", newline="", encoding="utf-8") as fh:
+    with writing(path), path.open("w", newline="", encoding="utf-8") as fh:
         w = csv.DictWriter(fh, fieldnames=fields)
         w.writeheader()
         w.writerows(rows)
@@ -147,7 +148,8 @@ def write_table(out: Path, name: str, title: str, header: Sequence[Any],
     cells.
     """
     text = f"**{title}**\n\n{markdown_table(header, rows)}\n"
-    (out / f"{name}.md").write_text(text, encoding="utf-8")
+    with writing(out / f"{name}.md"):
+        (out / f"{name}.md").write_text(text, encoding="utf-8")
     write_csv(out / f"{name}.csv", header, rows)
     return text
 
@@ -158,7 +160,9 @@ def write_json(path: Path, doc: Mapping[str, Any]) -> None:
     Values JSON lacks are written as strings. This is how every script records its seeds
     and parameters.
     """
-    path.write_text(json.dumps(doc, indent=1, sort_keys=True, default=str), encoding="utf-8")
+    with writing(path):
+        path.write_text(json.dumps(doc, indent=1, sort_keys=True, default=str),
+                        encoding="utf-8")
 
 
 class JsonLines:
@@ -171,16 +175,28 @@ class JsonLines:
 
     def __init__(self, path: Path) -> None:
         self.path = path
-        self._fh: IO[str] = path.open("a", encoding="utf-8")
+        with writing(path):
+            self._fh: IO[str] = path.open("a", encoding="utf-8")
+        self._failed = False
 
     def append(self, row: Mapping[str, Any]) -> None:
         """Write ``row`` as one line (keys sorted) and flush it."""
-        self._fh.write(json.dumps(row, sort_keys=True) + "\n")
-        self._fh.flush()
+        try:
+            with writing(self.path):
+                self._fh.write(json.dumps(row, sort_keys=True) + "\n")
+                self._fh.flush()
+        except OutputError:
+            self._failed = True
+            raise
 
     def close(self) -> None:
-        """Close the file."""
-        self._fh.close()
+        """Close the file (a second failure after a failed append is not reported)."""
+        try:
+            with writing(self.path):
+                self._fh.close()
+        except OutputError:
+            if not self._failed:
+                raise
 
     def __enter__(self) -> JsonLines:
         return self

@@ -44,6 +44,7 @@ from functools import partial
 from pathlib import Path
 from typing import Any, cast
 
+from ripna_events.app.faults import guarded, writing
 from ripna_events.app.replay import compare_incidents, exact_incidents
 from ripna_events.app.report import adaptive, fixed, interval
 from ripna_events.app.runner import run_many, run_one
@@ -380,7 +381,8 @@ def plot(path: Path, summaries: Sequence[dict[str, Any]]) -> None:
         ax.set_xlabel("tau (event) / dt (stepped), s")
         ax.set_title(LABELS[m])
     axes.flat[0].legend(fontsize=7)
-    fig.savefig(path, dpi=120)
+    with writing(path):
+        fig.savefig(path, dpi=120)
     plt.close(fig)
 
 
@@ -414,6 +416,10 @@ def probe(ns: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the comparison, print the tables, write the outputs; returns the exit code."""
+    return guarded("compare_engines", lambda: _main(argv))
+
+
+def _main(argv: Sequence[str] | None) -> int:
     ns = _parser().parse_args(argv)
     if ns.seeds < 2:
         print("compare_engines: --seeds must be >= 2 for intervals", file=sys.stderr)
@@ -477,9 +483,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     out = Path(ns.out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "compare_engines.md").write_text(
-        f"{header}\n\ncommand: python -m analysis.compare_engines {' '.join(command)}\n\n"
-        f"{table}\n{matches}\n", encoding="utf-8")
+    with writing(out / "compare_engines.md"):
+        (out / "compare_engines.md").write_text(
+            f"{header}\n\ncommand: python -m analysis.compare_engines {' '.join(command)}\n\n"
+            f"{table}\n{matches}\n", encoding="utf-8")
     write_csv(out / "compare_engines.csv", summaries, seeds, ns.window)
     doc = {"command": command, "seeds": seeds, "densities": ns.densities,
            "taus": ns.taus, "dts": ns.dts, "window": ns.window, "law": LAW,

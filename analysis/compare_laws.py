@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import Any
 
 from ripna_events import Params, RunResult, estimate
+from ripna_events.app.faults import guarded, writing
 from ripna_events.app.report import fixed, interval
 from ripna_events.app.store import StoreError
 from ripna_events.model.params import flatten
@@ -144,13 +145,18 @@ def figure(path: Path, cells: dict[tuple[int, str], list[RunResult]], seeds: int
     if seen:
         ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    with writing(path):
+        fig.savefig(path, dpi=120)
     plt.close(fig)
     print(f"figure written to {path}")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the comparison; returns an exit code."""
+    return guarded("compare_laws", lambda: _main(argv))
+
+
+def _main(argv: Sequence[str] | None) -> int:
     ap = argparse.ArgumentParser(prog="python -m analysis.compare_laws",
                                  description=__doc__.split("\n\n")[0])
     ap.add_argument("--seeds", type=int, default=20, help="runs per cell (default 20)")

@@ -34,6 +34,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
+from ripna_events.app.faults import guarded, writing
 from ripna_events.app.runner import run_one
 from ripna_events.model.params import REACTIONS, Params
 from ripna_events.model.scenario import ring_encounter
@@ -269,6 +270,10 @@ def ladder(cases: Sequence[tuple[int, int, str]], dts: Sequence[float], taus: Se
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Command line; see the module docstring."""
+    return guarded("convergence", lambda: _main(argv))
+
+
+def _main(argv: Sequence[str] | None) -> int:
     ap = argparse.ArgumentParser(prog="python -m analysis.convergence",
                                  description=__doc__.split("\n\n")[0])
     ap.add_argument("--encounters", type=int, default=50, help="encounters (default 50)")
@@ -305,7 +310,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     store = out_dir / "cases.jsonl"
     done = read_json_lines(store) if ns.resume and store.exists() else []
     if not ns.resume:
-        store.write_text("", encoding="utf-8")
+        with writing(store):
+            store.write_text("", encoding="utf-8")
     lent: list[dict[str, Any]] = []
     if ns.stepped_from is not None:
         source = Path(ns.stepped_from)
@@ -320,7 +326,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         table = ladder(encounter_cases(ns.ladder, ns.ladder_first), (0.04, 0.02, 0.01, 0.005),
                        (0.1, 0.05, 0.02, 0.01), ns.radius)
         report += "\n\n" + table
-    (out_dir / "convergence.md").write_text(report + "\n", encoding="utf-8")
+    with writing(out_dir / "convergence.md"):
+        (out_dir / "convergence.md").write_text(report + "\n", encoding="utf-8")
     print(report)
     return 0
 

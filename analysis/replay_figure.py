@@ -26,6 +26,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import ripna_events as rp
+from ripna_events.app.faults import guarded
 
 FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
          "--disable-background-networking", "--disable-component-update", "--disable-sync",
@@ -34,6 +35,10 @@ FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Take the screenshot; returns an exit code."""
+    return guarded("replay_figure", lambda: _main(argv))
+
+
+def _main(argv: Sequence[str] | None) -> int:
     ap = argparse.ArgumentParser(prog="python -m analysis.replay_figure",
                                  description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", default="docs/figures/replay.png")

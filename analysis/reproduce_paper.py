@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from ripna_events import LAWS, Params, RunResult, estimate
+from ripna_events.app.faults import guarded, writing
 from ripna_events.app.report import fixed, interval
 from ripna_events.app.store import StoreError
 from ripna_events.engines import EventEngine
@@ -232,7 +233,8 @@ def fig4(run: CellRunner, base: Params, r_sens: Sequence[float], r_dess: Sequenc
         ax.legend(fontsize=8)
     fig.suptitle(f"N = 20, lambda = 0.5, {len(run.seeds)} runs per point (95 % intervals)")
     fig.tight_layout()
-    fig.savefig(run.out / "fig4.png", dpi=120)
+    with writing(run.out / "fig4.png"):
+        fig.savefig(run.out / "fig4.png", dpi=120)
     print(f"Fig. 4 written to {run.out / 'fig4.png'}")
 
 
@@ -274,7 +276,8 @@ def fig5(out: Path, base: Params, seed: int, at: float | None, plot: bool) -> No
     ax.set(xlim=(-130, 130), ylim=(-130, 130), xlabel="x (mi)", ylabel="y (mi)",
            title=f"Random flights, N = 40, t = {t:.0f} s (red: avoiding; tracks: last 300 s)")
     fig.tight_layout()
-    fig.savefig(out / "fig5.png", dpi=120)
+    with writing(out / "fig5.png"):
+        fig.savefig(out / "fig5.png", dpi=120)
     print(f"Fig. 5 written to {out / 'fig5.png'}")
 
 
@@ -297,6 +300,10 @@ def _mode_at(log: Sequence[tuple[float, str, int]], t: float) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the selected tables and figures; returns an exit code."""
+    return guarded("reproduce_paper", lambda: _main(argv))
+
+
+def _main(argv: Sequence[str] | None) -> int:
     ap = argparse.ArgumentParser(prog="python -m analysis.reproduce_paper",
                                  description=__doc__.split("\n\n")[0])
     ap.add_argument("--seeds", type=int, default=20, help="runs per cell (default 20)")

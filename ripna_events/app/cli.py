@@ -25,6 +25,7 @@ from ..laws import LAWS
 from ..laws.ripna import RULES, RipnaOptions
 from ..model.params import MPH, ParameterError, Params, canonical_name, default_value
 from ..model.scenario import Flight, ScenarioError, load_flights, validate_flights
+from .faults import OutputError, guarded, write_stdout
 from .progress import RunProgress, SweepProgress
 from .report import bounds, general
 from .runner import ENGINES, SUMMARY_FIELDS, run_many, run_one, summarize_rows, validate_run
@@ -270,7 +271,15 @@ def replay_paths(path: str, seeds: Sequence[int]) -> dict[int, Path]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point; returns the exit code (0 ok, 2 bad input, 1 simulation failure)."""
+    """Entry point; returns the exit code (0 ok, 2 bad input, 1 a failed run or output).
+
+    An output that cannot be written (a full disk, a locked path) is one line on stderr
+    and exit 1; a closed stdout ends quietly (:func:`ripna_events.app.faults.guarded`).
+    """
+    return guarded("ripna_events", lambda: _main(argv))
+
+
+def _main(argv: Sequence[str] | None) -> int:
     try:
         parser = _parser()
         ns = parser.parse_args(argv)
@@ -332,9 +341,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     summary = summarize_rows(runs)
     if ns.json:
         doc = {"params": record, "runs": runs, "summary": summary}
-        print(json.dumps(json_ready(doc), sort_keys=True, indent=1))
+        write_stdout(json.dumps(json_ready(doc), sort_keys=True, indent=1))
     else:
-        print(_table(params, ns.law, ns.engine, seeds, summary, ns.scenario))
+        write_stdout(_table(params, ns.law, ns.engine, seeds, summary, ns.scenario))
     return 0
 
 
@@ -344,7 +353,7 @@ def _run_row(row: dict[str, Any]) -> dict[str, Any]:
 
 
 def _write_replay(res: RunResult, path: Path, ns: argparse.Namespace, params: Params) -> None:
-    """Write the replay page of a recorded run; UsageError when the file cannot be written."""
+    """Write the replay page of a recorded run; OutputError when the file cannot be written."""
     from .viewer import write_replay
 
     title = (f"ripna_events replay: {ns.scenario or f'density {params.density}'}, "
@@ -352,7 +361,7 @@ def _write_replay(res: RunResult, path: Path, ns: argparse.Namespace, params: Pa
     try:
         write_replay(res, path, title)
     except OSError as exc:
-        raise UsageError(f"--replay: cannot write {path}: {exc.strerror or exc}") from None
+        raise OutputError(f"--replay: cannot write {path}: {exc.strerror or exc}") from None
     if not ns.quiet:
         print(f"replay written to {path}", file=sys.stderr, flush=True)
 

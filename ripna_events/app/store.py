@@ -136,6 +136,7 @@ class RunStore:
         self._fh = fh
         self.rows: list[dict[str, Any]] = list(rows)
         self.torn = torn
+        self._failed = False  # a write failed: what is still buffered is lost anyway
 
     @property
     def torn_note(self) -> str:
@@ -200,14 +201,24 @@ class RunStore:
                 if exc.errno not in (errno.EINVAL, errno.ENOTSUP):
                     raise
         except OSError as exc:
+            self._failed = True
             raise StoreError(f"cannot write {self.path}: {exc.strerror}") from None
         out: dict[str, Any] = json.loads(line)
         self.rows.append(out)
         return out
 
     def close(self) -> None:
-        """Close the file (every row is already on disk)."""
-        self._fh.close()
+        """Close the file (every row is already on disk).
+
+        A failed write leaves its line in the buffer, and closing tries it again: that
+        second failure is not news (the first raised StoreError). Any other failure to
+        close raises StoreError.
+        """
+        try:
+            self._fh.close()
+        except OSError as exc:
+            if not self._failed:
+                raise StoreError(f"cannot write {self.path}: {exc.strerror}") from None
 
     def __enter__(self) -> RunStore:
         return self
