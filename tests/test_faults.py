@@ -70,7 +70,8 @@ def test_a_closed_stdout_pipe_ends_quietly(extra: list[str]) -> None:
     """A reader that went away before the output: no line at all, exit 128 + SIGPIPE."""
     proc = subprocess.Popen([sys.executable, "-m", "ripna_events.run", *TINY, *extra],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=ROOT)
-    assert proc.stdout is not None and proc.stderr is not None
+    assert proc.stdout is not None
+    assert proc.stderr is not None
     proc.stdout.close()  # the reader is gone before a byte is written
     err = proc.stderr.read().decode()
     assert proc.wait(timeout=120) == CLOSED_PIPE

@@ -33,10 +33,14 @@ else:
     from .segments import Track
     from .zem import in_conflict, relative_state
 
-__all__ = ["LawView", "View", "first_conflict", "tick_index"]
+__all__ = ["TICKS_MAX", "LawView", "View", "first_conflict", "tick_index"]
 
 _Onset = float | None  # a conflict's start (s) or None: to Cython a Python object, as the .pxd says
 _MAX_NODES = cython.declare(cython.long, MAX_NODES)
+TICKS_MAX = 2.0**50
+"""The most ticks :func:`tick_index` counts from t0; also tau * TICKS_MAX must reach |t0|
+and |t|, so that each tick is at least two units in the last place from the next."""
+_TICKS_MAX = cython.declare(cython.double, TICKS_MAX)
 _STACK = cython.declare(cython.int, 256)  # intervals held at once (depth ~ log2(span / tol))
 
 
@@ -348,10 +352,28 @@ def tick_index(t0: cython.double, tau: cython.double, t: cython.double) -> cytho
     a neighbour tick plus or minus tau (which can round to another float), so a time
     found at a tick is recognised as that tick.
 
+    A grid whose ticks the floats near t0 and t cannot tell apart (tau below about
+    four units in the last place there, or more than :data:`TICKS_MAX` ticks from t0)
+    raises ValueError: its k would not fit a C long, or the search below would step
+    through ticks that round to one float. Both builds refuse alike (the parameter
+    ranges keep every run far from this).
+
     >>> k = tick_index(0.0, 0.01, 83.71); (k, 0.0 + k * 0.01)
     (8371, 83.71000000000001)
+    >>> tick_index(0.0, 1e-17, 1000.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: tick_index: ticks of 1e-17 s from 0.0 s are not distinct floats near 1000.0 s
     """
-    k: cython.long = cython.cast(cython.long, ceil((t - t0) / tau))
+    ratio: cython.double = 0.0
+    if tau > 0.0:
+        ratio = (t - t0) / tau
+    # written so that nan fails too
+    if not (tau > 0.0 and -_TICKS_MAX <= ratio <= _TICKS_MAX
+            and tau * _TICKS_MAX >= max(abs(t0), abs(t))):
+        raise ValueError(f"tick_index: ticks of {tau!r} s from {t0!r} s are not distinct "
+                         f"floats near {t!r} s")
+    k: cython.long = cython.cast(cython.long, ceil(ratio))
     while t0 + k * tau < t:
         k += 1
     while t0 + (k - 1) * tau >= t:

@@ -449,7 +449,7 @@ RANGES: dict[str, Range] = {
     "k_gain": (0.0, 100.0, False),
     "straight_tol": (0.0, 0.1, True),
     "capture": (0.0, 1000.0, False),
-    "tau": (0.0, 60.0, False),
+    "tau": (1e-3, 60.0, True),  # a floor: below it a run is millions of decisions per s
     "near_miss": (0.0, 1000.0, False),
     "density": (1, 10_000, True),
     "outer_radius": (0.0, 1e5, False),
@@ -458,10 +458,10 @@ RANGES: dict[str, Range] = {
     "window": (0.0, 1e6, False),
     "pos_noise": (0.0, 100.0, True),
     "heading_noise_deg": (0.0, 180.0, True),
-    "dt": (0.0, 60.0, False),
+    "dt": (1e-3, 60.0, True),  # a floor, as for tau
     "broadphase_period": (0.0, 3600.0, False),
-    "root_tol": (0.0, 1e-3, False),
-    "max_events_per_instant": (1, 10**9, True),
+    "root_tol": (1e-12, 1e-3, True),  # a floor: below it, beyond float resolution
+    "max_events_per_instant": (1, 10**6, True),  # a Zeno loop is stopped within seconds
 }
 
 
