@@ -23,7 +23,15 @@ from typing import IO, Any
 from ripna_events import Estimate, Params, RunResult, estimate, run_many
 from ripna_events.app.faults import OutputError, writing
 from ripna_events.app.runner import result_from_row
-from ripna_events.app.store import RunStore, resume_plan
+from ripna_events.app.store import (
+    RUN_FIELDS,
+    RunStore,
+    StoreError,
+    check_rows,
+    read_rows,
+    resume_plan,
+)
+from ripna_events.core import code_identity
 
 # ---------------------------------------------------------------------------------------
 # option lists
@@ -180,10 +188,11 @@ class JsonLines:
         self._failed = False
 
     def append(self, row: Mapping[str, Any]) -> None:
-        """Write ``row`` as one line (keys sorted) and flush it."""
+        """Write ``row`` and this code's ``code`` as one line (keys sorted) and flush it."""
         try:
             with writing(self.path):
-                self._fh.write(json.dumps(row, sort_keys=True) + "\n")
+                line = json.dumps({**row, "code": code_identity()}, sort_keys=True)
+                self._fh.write(line + "\n")
                 self._fh.flush()
         except OutputError:
             self._failed = True
@@ -203,6 +212,39 @@ class JsonLines:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def resumable_lines(path: Path, kinds: Mapping[str, str],
+                    same: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """Return the rows of a JSON-lines file that a resumed study keeps: all, or none.
+
+    As :func:`ripna_events.app.store.check_rows` does for sweep files: every row must be
+    of this code (``code``), hold the fields of ``kinds`` and equal ``same`` on its
+    keys (the study's settings); otherwise :class:`StoreError` names the first line that
+    is not. A torn last line (no newline: a kill mid-write) is dropped with a note on
+    stderr, as :func:`read_json_lines` does.
+    """
+    contents = read_rows(path)
+    if contents.torn:
+        print(f"{path}: dropped an incomplete last line", file=sys.stderr)
+    check_rows(path, contents, kinds)
+    for line, row in zip(contents.lines, contents.rows, strict=True):
+        for name, want in same.items():
+            if row.get(name) != want:
+                raise StoreError(f"{path}: line {line}: {name} is {row.get(name)!r}, not "
+                                 f"{want!r} as now; the file was left as it is")
+    return [dict(r) for r in contents.rows]
+
+
+def refuse_to_replace(path: Path) -> None:
+    """Raise :class:`StoreError` if ``path`` holds lines.
+
+    A study neither resumed nor overwritten must not silently replace one.
+    """
+    if path.is_file() and path.stat().st_size > 0:
+        held = sum(1 for line in path.read_bytes().splitlines() if line.strip())
+        raise StoreError(f"{path} already holds {held} line(s): --resume continues that "
+                         "study, --overwrite replaces it")
 
 
 def read_json_lines(path: Path) -> list[Any]:
@@ -242,9 +284,14 @@ def estimate_of(results: Iterable[RunResult], key: str, scale: float = 1.0) -> E
     return estimate(None if v is None else v * scale for v in vals)
 
 
-def open_runs(path: Path, resume: bool, prog: str) -> RunStore:
-    """:meth:`RunStore.open`, telling stderr (as ``prog``) when a torn line was dropped."""
-    store = RunStore.open(path, resume=resume)
+def open_runs(path: Path, resume: bool, prog: str, overwrite: bool = False,
+              kinds: Mapping[str, str] = RUN_FIELDS) -> RunStore:
+    """:meth:`RunStore.open`, telling stderr (as ``prog``) when a torn line was dropped.
+
+    As on the command line, a file that holds runs is refused unless ``resume`` (then
+    every row must be of this code and hold the fields of ``kinds``) or ``overwrite``.
+    """
+    store = RunStore.open(path, resume=resume, overwrite=overwrite, kinds=kinds)
     if store.torn:
         print(f"{prog}: {store.torn_note}", file=sys.stderr)
     return store
@@ -262,14 +309,14 @@ class CellRunner:
 
     def __init__(self, seeds: Sequence[int], workers: int | None, out: Path, quiet: bool,
                  resume: bool, prog: str, configs: Mapping[str, tuple[str, str, dict[str, Any]]],
-                 tag_width: int = 24) -> None:
+                 tag_width: int = 24, overwrite: bool = False) -> None:
         self.seeds = list(seeds)
         self.workers = workers
         self.out = out
         self.quiet = quiet
         self.configs = configs
         self.tag_width = tag_width
-        self.store = open_runs(out / "runs.jsonl", resume, prog)
+        self.store = open_runs(out / "runs.jsonl", resume, prog, overwrite)
 
     def cell(self, tag: str, config: str, params: Params) -> list[RunResult]:
         """Return every seed of column ``config`` at ``params`` (its overrides applied).

@@ -48,7 +48,7 @@ from ripna_events.app.faults import guarded, writing
 from ripna_events.app.replay import compare_incidents, exact_incidents
 from ripna_events.app.report import adaptive, fixed, interval
 from ripna_events.app.runner import run_many, run_one
-from ripna_events.app.store import RunStore, StoreError, resume_plan
+from ripna_events.app.store import RUN_FIELDS, RunStore, StoreError, resume_plan
 from ripna_events.engines import RunResult
 from ripna_events.laws.ripna import RipnaOptions
 from ripna_events.model.metrics import estimate
@@ -70,6 +70,11 @@ from ._report import (
 
 METRICS = ("near_misses", "distinct_pairs", "pair_seconds", "min_separation", "efficiency",
            "efficiency_median")
+# the fields every stored row holds, and their kinds (ripna_events.app.store.RUN_FIELDS)
+ROW_FIELDS = {"density": "int", "engine": "str", "setting": "number", "seed": "int",
+              "wall_s": "number", "cpu_s": "number",
+              **{m: RUN_FIELDS[m] for m in (*METRICS, "flights_counted", "airborne_at_end")},
+              "longest_incident_s": "number", "censored_incidents": "int"}
 LABELS = {"near_misses": "near misses", "distinct_pairs": "distinct pairs",
           "pair_seconds": "pair-s < 5 mi", "min_separation": "min sep (mi)",
           "efficiency": "eff. mean", "efficiency_median": "eff. median"}
@@ -100,6 +105,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="re-analyse the runs of an earlier compare_engines.json instead of "
                         "running (its seeds, densities, taus, dts and window are used)")
     p.add_argument("--no-plot", action="store_true", help="write data only, no figure")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an OUT_DIR/runs.jsonl that already holds runs (without "
+                        "it, and without --resume, such a file is refused)")
     p.add_argument("--resume", action="store_true",
                    help="keep the runs already in OUT_DIR/runs.jsonl and run only the rest")
     p.add_argument("--probe", action="store_true",
@@ -446,7 +454,8 @@ def _main(argv: Sequence[str] | None) -> int:
         out = Path(ns.out_dir)
         try:
             out.mkdir(parents=True, exist_ok=True)
-            store = open_runs(out / "runs.jsonl", ns.resume, "compare_engines")
+            store = open_runs(out / "runs.jsonl", ns.resume, "compare_engines", ns.overwrite,
+                              ROW_FIELDS)
         except (OSError, StoreError) as exc:
             print(f"compare_engines: {exc}", file=sys.stderr)
             return 2

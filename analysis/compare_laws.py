@@ -172,6 +172,9 @@ def _main(argv: Sequence[str] | None) -> int:
                     help="figure path (default OUT_DIR/compare_laws.png)")
     ap.add_argument("--no-plot", action="store_true", help="write data only, no PNG")
     ap.add_argument("--quiet", action="store_true")
+    ap.add_argument("--overwrite", action="store_true",
+                    help="replace an OUT_DIR/runs.jsonl that already holds runs (without "
+                         "it, and without --resume, such a file is refused)")
     ap.add_argument("--resume", action="store_true",
                     help="keep the runs already in OUT_DIR/runs.jsonl and run only the rest")
     ns = ap.parse_args(argv)
@@ -199,7 +202,7 @@ def _main(argv: Sequence[str] | None) -> int:
     t0 = time.perf_counter()
     try:
         run = CellRunner(seeds, ns.workers, out, ns.quiet, ns.resume, "compare_laws", CONFIGS,
-                         tag_width=6)
+                         tag_width=6, overwrite=ns.overwrite)
         cells: dict[tuple[int, str], list[RunResult]] = {}
         try:
             for n in densities:

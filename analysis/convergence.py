@@ -36,10 +36,17 @@ from typing import Any
 
 from ripna_events.app.faults import guarded, writing
 from ripna_events.app.runner import run_one
+from ripna_events.app.store import StoreError
 from ripna_events.model.params import REACTIONS, Params
 from ripna_events.model.scenario import ring_encounter
 
-from ._report import JsonLines, markdown_table, read_json_lines
+from ._report import (
+    JsonLines,
+    markdown_table,
+    read_json_lines,
+    refuse_to_replace,
+    resumable_lines,
+)
 
 SEP_TOL = 0.02  # mi: minimum separations this close agree
 EFF_TOL = 0.003  # efficiencies this close agree
@@ -152,6 +159,14 @@ def compare_case(case: tuple[int, int, str], radius: float = RADIUS,
             "d_sep": d_sep, "d_eff": d_eff,
             "agrees": within(d_sep, d_eff),
             "stepped_reused": stepped is not None}
+
+
+# the fields of a stored case that a resumed study reads, and their kinds
+# (ripna_events.app.store.RUN_FIELDS)
+CASE_FIELDS = {"n": "int", "seed": "int", "rule": "str", "radius": "number",
+               "reaction": "str", "event_tau": "number", "check_dt": "number",
+               "coarse": "dict", "fine": "dict", "event": "dict", "converged": "bool",
+               "agrees": "bool"}
 
 
 def _key(row: dict[str, Any]) -> tuple[int, int, str]:
@@ -287,6 +302,9 @@ def _main(argv: Sequence[str] | None) -> int:
                     help="seed of the first encounter of the ladder (default 0)")
     ap.add_argument("--out-dir", default="results/convergence", help="output folder")
     ap.add_argument("--resume", action="store_true", help="keep the cases already in cases.jsonl")
+    ap.add_argument("--overwrite", action="store_true",
+                    help="replace a cases.jsonl that already holds cases (without it, and "
+                         "without --resume, such a file is refused)")
     ap.add_argument("--stepped-from", default=None, metavar="CASES_JSONL",
                     help="take the stepped answers from this earlier cases.jsonl (valid while "
                          "the stepped engine is unchanged) and fly only the event engine")
@@ -308,7 +326,17 @@ def _main(argv: Sequence[str] | None) -> int:
     out_dir = Path(ns.out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     store = out_dir / "cases.jsonl"
-    done = read_json_lines(store) if ns.resume and store.exists() else []
+    try:
+        done: list[dict[str, Any]] = []
+        if ns.resume and store.exists():
+            same = {"radius": ns.radius, "reaction": ns.reaction, "event_tau": ns.event_tau,
+                    "check_dt": ns.check_dt}
+            done = resumable_lines(store, CASE_FIELDS, same)
+        elif not ns.overwrite:
+            refuse_to_replace(store)
+    except StoreError as exc:
+        print(f"convergence: {exc}", file=sys.stderr)
+        return 2
     if not ns.resume:
         with writing(store):
             store.write_text("", encoding="utf-8")

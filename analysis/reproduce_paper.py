@@ -322,6 +322,9 @@ def _main(argv: Sequence[str] | None) -> int:
     ap.add_argument("--out-dir", default="results/paper", help="where outputs go")
     ap.add_argument("--no-plot", action="store_true", help="write data only, no PNGs")
     ap.add_argument("--quiet", action="store_true")
+    ap.add_argument("--overwrite", action="store_true",
+                    help="replace an OUT_DIR/runs.jsonl that already holds runs (without "
+                         "it, and without --resume, such a file is refused)")
     ap.add_argument("--resume", action="store_true",
                     help="keep the runs already in OUT_DIR/runs.jsonl and run only the rest")
     ns = ap.parse_args(argv)
@@ -337,7 +340,8 @@ def _main(argv: Sequence[str] | None) -> int:
     seeds = [ns.seed + k for k in range(ns.seeds)]
     base = Params()
     try:
-        run = CellRunner(seeds, ns.workers, out, ns.quiet, ns.resume, "reproduce_paper", CONFIGS)
+        run = CellRunner(seeds, ns.workers, out, ns.quiet, ns.resume, "reproduce_paper", CONFIGS,
+                         overwrite=ns.overwrite)
     except StoreError as exc:
         print(f"reproduce_paper: {exc}", file=sys.stderr)
         return 2

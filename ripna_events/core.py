@@ -26,8 +26,8 @@ from importlib.machinery import EXTENSION_SUFFIXES
 from pathlib import Path
 from types import ModuleType
 
-__all__ = ["COMPILED", "SHARED", "UNTYPED", "compiled", "source_of", "stale_modules",
-           "use_fresh_sources"]
+__all__ = ["COMPILED", "RESULT_CODE", "SHARED", "UNTYPED", "code_digest", "code_identity",
+           "compiled", "source_of", "stale_modules", "use_fresh_sources"]
 
 COMPILED = (
     "ripna_events.geometry.segments",
@@ -55,6 +55,52 @@ UNTYPED = frozenset({"ripna_events.laws.navigation", "ripna_events.laws.ripna",
 """Compiled modules whose annotations are for type checkers only: Cython would read
 ``float`` there as a C double and ``tuple[...]`` as a C tuple. The other modules'
 annotations are C types by design."""
+
+
+RESULT_CODE = ("core.py", "engines", "geometry", "laws", "model")
+"""The parts of the package (files and folders under it) whose code decides a run's
+results; :func:`code_identity` digests their sources."""
+
+_IDENTITY: dict[str, str] = {}
+
+
+def code_digest(root: Path) -> str:
+    """Return the digest (16 hex digits) of the result-deciding code of the package at ``root``.
+
+    The SHA-256 of the ``.py`` and ``.pxd`` sources of :data:`RESULT_CODE` under the
+    package folder ``root``, each as its relative path and its bytes, in path order.
+    """
+    import hashlib  # here: its OpenSSL costs ~3.6 MB that a run without --out need not pay
+
+    files: list[Path] = []
+    for part in RESULT_CODE:
+        where = root / part
+        files += [where] if where.is_file() else [
+            f for f in where.rglob("*") if f.suffix in (".py", ".pxd")]
+    digest = hashlib.sha256()
+    for f in sorted(files, key=lambda f: f.relative_to(root).as_posix()):
+        digest.update(f.relative_to(root).as_posix().encode() + b"\0")
+        digest.update(f.read_bytes() + b"\0")
+    return digest.hexdigest()[:16]
+
+
+def code_identity() -> dict[str, str]:
+    """Return what a sweep file records as a run's ``code``: version and source digest.
+
+    ``{"version": "0.1.0", "digest": "<16 hex digits>"}`` (:func:`code_digest`): it
+    changes with any edit to the engines, laws, geometry or model, and with nothing
+    else (the command line, the docs). The compiled and the plain build of one source
+    share it: they give the same results bit for bit.
+    """
+    if not _IDENTITY:
+        from importlib import metadata
+
+        try:
+            version = metadata.version("ripna_events")
+        except metadata.PackageNotFoundError:
+            version = "unknown"
+        _IDENTITY.update(version=version, digest=code_digest(Path(__file__).parent))
+    return dict(_IDENTITY)
 
 
 def compiled() -> dict[str, bool]:

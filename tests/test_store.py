@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-import os
+import re
 import tempfile
 from pathlib import Path
 
@@ -12,19 +12,23 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from ripna_events.app.store import (
+    RUN_FIELDS,
     RunStore,
     StoreError,
+    check_rows,
     differing_fields,
     normalized,
     read_rows,
     resume_plan,
 )
+from ripna_events.core import code_identity
 
 PARAMS = {"density": 4, "lam": 0.5, "law": "ripna", "seeds": [0, 1, 2]}
 
 
 def _row(seed: int, **params: object) -> dict[str, object]:
-    return {"seed": seed, "params": {**PARAMS, **params}, "near_misses": seed % 2}
+    return {"seed": seed, "params": {**PARAMS, **params}, "near_misses": seed % 2,
+            "code": code_identity()}
 
 
 def test_append_writes_one_line_per_row_and_reads_back(tmp_path: Path) -> None:
@@ -106,7 +110,7 @@ def test_resume_cuts_the_torn_line_and_appends_after_it(tmp_path: Path) -> None:
     """Opening with resume drops a torn last line, so appended rows start a clean line."""
     path = tmp_path / "runs.jsonl"
     path.write_text(json.dumps(_row(0)) + "\n" + json.dumps(_row(1))[:20], encoding="utf-8")
-    with RunStore.open(path, resume=True) as store:
+    with RunStore.open(path, resume=True, kinds=None) as store:
         assert store.torn
         assert [r["seed"] for r in store.rows] == [0]
         store.append(_row(1))
@@ -115,13 +119,71 @@ def test_resume_cuts_the_torn_line_and_appends_after_it(tmp_path: Path) -> None:
     assert [r["seed"] for r in contents.rows] == [0, 1]
 
 
-def test_open_without_resume_empties_the_file(tmp_path: Path) -> None:
-    """A new sweep on an existing file starts it afresh."""
+def test_open_with_overwrite_empties_the_file(tmp_path: Path) -> None:
+    """A new sweep with overwrite on a file that holds runs starts it afresh."""
     path = tmp_path / "runs.jsonl"
     path.write_text(json.dumps(_row(0)) + "\n", encoding="utf-8")
-    with RunStore.open(path) as store:
+    with RunStore.open(path, overwrite=True) as store:
         assert store.rows == []
     assert path.read_text(encoding="utf-8") == ""
+
+
+def test_open_without_resume_or_overwrite_refuses_a_file_with_runs(tmp_path: Path) -> None:
+    """A file that holds runs is neither resumed nor replaced unless asked: StoreError."""
+    path = tmp_path / "runs.jsonl"
+    text = json.dumps(_row(0)) + "\n" + json.dumps(_row(1)) + "\n"
+    path.write_text(text, encoding="utf-8")
+    with pytest.raises(StoreError, match="already holds 2 line"):
+        RunStore.open(path)
+    assert path.read_text(encoding="utf-8") == text
+    path.write_text("", encoding="utf-8")  # an empty file holds nothing to lose
+    RunStore.open(path).close()
+
+
+def _full_row(seed: int) -> dict[str, object]:
+    row: dict[str, object] = {name: 0 for name in RUN_FIELDS}
+    row.update(seed=seed, engine="event", law="ripna", event_counts={}, params=PARAMS,
+               code=code_identity())
+    return row
+
+
+@pytest.mark.parametrize(("change", "says"), [
+    ({"code": {"version": "0.0.9", "digest": "0123456789abcdef"}}, "code"),
+    ({"code": None}, "no code"),
+    ({"near_misses": "3"}, "near_misses is '3', not a whole number"),
+    ({"efficiency": True}, "efficiency is True, not a number"),
+    ({"seed": -1}, "seed is -1"),
+    ({"params": [1]}, "no params"),
+    ({"engine": 3}, "engine is 3, not a name"),
+])
+def test_resume_refuses_a_row_of_other_code_or_shape_naming_its_line(
+        tmp_path: Path, change: dict[str, object], says: str) -> None:
+    """A row of another code, or with a field missing or of the wrong kind: its line named."""
+    path = tmp_path / "runs.jsonl"
+    bad = {**_full_row(1), **change}
+    text = "".join(json.dumps(r) + "\n" for r in (_full_row(0), bad, _full_row(2)))
+    path.write_text(text, encoding="utf-8")
+    with pytest.raises(StoreError, match=r"line 2: .*" + re.escape(says)):
+        RunStore.open(path, resume=True)
+    assert path.read_text(encoding="utf-8") == text
+
+
+def test_resume_refuses_a_row_missing_a_metric(tmp_path: Path) -> None:
+    """A row without one of the run's fields is refused by check_rows, naming the field."""
+    path = tmp_path / "runs.jsonl"
+    row = _full_row(0)
+    del row["min_separation"]
+    path.write_text(json.dumps(_full_row(1)) + "\n" + json.dumps(row) + "\n",
+                    encoding="utf-8")
+    with pytest.raises(StoreError, match="line 2: no min_separation"):
+        check_rows(path, read_rows(path))
+    check_rows(path, read_rows(path), belongs=lambda r: r["seed"] == 1)  # only the good one
+
+
+def test_nullable_fields_may_be_null() -> None:
+    """min_separation and the efficiencies may be null (no pair seen, no arrival)."""
+    nullable = sorted(n for n, k in RUN_FIELDS.items() if k.endswith("?"))
+    assert nullable == ["efficiency", "efficiency_median", "min_separation"]
 
 
 @pytest.mark.parametrize("where", ["folder", "slash", "missing parent", "parent is a file"])
@@ -135,17 +197,14 @@ def test_unusable_paths_are_refused_at_open(tmp_path: Path, where: str) -> None:
         RunStore.open(path)
 
 
-@pytest.mark.skipif(os.geteuid() == 0, reason="root may write anywhere")
-def test_unwritable_folder_is_refused_at_open(tmp_path: Path) -> None:
-    """A folder without write permission raises StoreError at open."""
-    locked = tmp_path / "locked"
-    locked.mkdir()
-    locked.chmod(0o500)
-    try:
-        with pytest.raises(StoreError, match="cannot write"):
-            RunStore.open(locked / "runs.jsonl")
-    finally:
-        locked.chmod(0o700)
+def test_a_path_that_cannot_be_opened_is_refused_at_open(tmp_path: Path) -> None:
+    """A path the system will not open, even for root (a 300-byte name), raises StoreError.
+
+    It replaces a check of a folder without write permission, which root bypasses.
+    """
+    target = tmp_path / ("x" * 300 + ".jsonl")
+    with pytest.raises(StoreError, match=r"cannot write .*: File name too long"):
+        RunStore.open(target)
 
 
 def test_resume_plan_lists_the_missing_seeds() -> None:

@@ -29,7 +29,16 @@ from .faults import OutputError, guarded, write_stdout
 from .progress import RunProgress, SweepProgress
 from .report import bounds, general
 from .runner import ENGINES, SUMMARY_FIELDS, run_many, run_one, summarize_rows, validate_run
-from .store import Plan, RunStore, StoreError, json_ready, normalized, read_rows, resume_plan
+from .store import (
+    Plan,
+    RunStore,
+    StoreError,
+    check_rows,
+    json_ready,
+    normalized,
+    read_rows,
+    resume_plan,
+)
 
 __all__ = [
     "DETAIL", "RUNS_MAX", "SCHEDULER", "SEED_MAX", "WORKERS_MAX", "UsageError", "main",
@@ -108,6 +117,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", action="store_true",
                    help="with --out: keep the runs already in FILE.jsonl (same parameters "
                         "required), run only the missing seeds and append them")
+    p.add_argument("--overwrite", action="store_true",
+                   help="with --out: replace a file that already holds runs (without it, "
+                        "and without --resume, such a file is refused)")
     p.add_argument("--json", action="store_true",
                    help="print one JSON document (params, runs, summary) on stdout")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
@@ -204,7 +216,7 @@ SCHEDULER = re.compile(r"^(local|[a-z][a-z0-9+.-]*://[^\s/]+|[^\s/:]+:\d{1,5})$"
 SEED_MAX = 2**63 - 1  # numpy seeds any non-negative integer; this keeps them 64-bit
 RUNS_MAX = 1_000_000
 WORKERS_MAX = 1024
-DETAIL = ("params", "incidents", "flights")  # keys of a stored line beyond RunResult.to_dict()
+DETAIL = ("params", "code", "incidents", "flights")  # keys of a stored line beyond to_dict()
 
 
 def _check_counts(ns: argparse.Namespace) -> None:
@@ -221,6 +233,8 @@ def _check_counts(ns: argparse.Namespace) -> None:
                          f"tcp://host:8786, got {ns.scheduler!r}")
     if ns.resume and not ns.out:
         raise UsageError("--resume needs --out FILE.jsonl (the sweep file to continue)")
+    if ns.overwrite and (ns.resume or not ns.out):
+        raise UsageError("--overwrite needs --out FILE.jsonl, and not --resume")
 
 
 def _digest(path: str) -> str:
@@ -243,6 +257,14 @@ def _t_end_guess(params: Params, flights: Sequence[Flight] | None) -> float:
     return min(f.spawn_time for f in flights) + params.window
 
 
+def _is_file(path: str) -> bool:
+    """Whether ``path`` is a file; False for a path that cannot even be looked at."""
+    try:
+        return Path(path).is_file()
+    except OSError:  # RunStore.open says why
+        return False
+
+
 def _error(exc: BaseException | str) -> int:
     print(f"ripna_events: error: {exc}", file=sys.stderr)
     return 2
@@ -263,10 +285,14 @@ def replay_paths(path: str, seeds: Sequence[int]) -> dict[int, Path]:
     else:
         paths = {s: base.with_name(f"{base.stem}-seed{s}{base.suffix}") for s in seeds}
     for target in paths.values():
-        if target.is_dir() or not base.name:
-            raise UsageError(f"--replay: {target} is a folder; give a file name such as run.html")
-        if not target.parent.is_dir():
-            raise UsageError(f"--replay: folder {target.parent} does not exist")
+        try:
+            if target.is_dir() or not base.name:
+                raise UsageError(f"--replay: {target} is a folder; give a file name such as "
+                                 "run.html")
+            if not target.parent.is_dir():
+                raise UsageError(f"--replay: folder {target.parent} does not exist")
+        except OSError as exc:  # a name too long, a loop of links: unwritable for anyone
+            raise UsageError(f"--replay: cannot write {target}: {exc.strerror}") from None
     return paths
 
 
@@ -295,13 +321,19 @@ def _main(argv: Sequence[str] | None) -> int:
                   "scenario": ns.scenario,
                   "scenario_sha256": _digest(ns.scenario) if ns.scenario else None}
         plan = Plan({}, list(seeds))
-        if ns.resume and Path(ns.out).is_file():
+        if ns.resume and _is_file(ns.out):
             # check the stored runs before the file is touched
-            plan = resume_plan(read_rows(ns.out).rows, record, seeds)
+            contents = read_rows(ns.out)
+            check_rows(ns.out, contents)
+            plan = resume_plan(contents.rows, record, seeds)
         replays = replay_paths(ns.replay, seeds) if ns.replay else {}
-        store = RunStore.open(ns.out, resume=ns.resume) if ns.out else None
+        store = (RunStore.open(ns.out, resume=ns.resume, overwrite=ns.overwrite)
+                 if ns.out else None)
     except (UsageError, ParameterError, ScenarioError, StoreError) as exc:
         return _error(exc)
+    if ns.resume and not ns.quiet:
+        print(f"ripna_events: {ns.out}: kept {len(plan.done)} of {len(seeds)} runs, "
+              f"running {len(plan.missing)}", file=sys.stderr, flush=True)
     if store is not None and store.torn:
         print(f"ripna_events: {store.torn_note}", file=sys.stderr)
     rows: dict[int, dict[str, Any]] = {s: _run_row(row) for s, row in plan.done.items()}

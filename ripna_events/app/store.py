@@ -20,15 +20,17 @@ import json
 import math
 import os
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import IO, Any
 
+from ..core import code_identity
+from ..model.metrics import Metrics
 from ..model.params import ParameterError, flatten
 
 __all__ = [
-    "Contents", "Plan", "RunStore", "StoreError", "differing_fields", "dump_line", "json_ready",
-    "normalized", "read_rows", "resume_plan",
+    "RUN_FIELDS", "Contents", "Plan", "RunStore", "StoreError", "check_rows",
+    "differing_fields", "dump_line", "json_ready", "normalized", "read_rows", "resume_plan",
 ]
 
 
@@ -77,6 +79,7 @@ class Contents:
     rows: tuple[dict[str, Any], ...]
     torn: bool
     good_bytes: int
+    lines: tuple[int, ...] = ()  # the line number (from 1) of each row
 
 
 def read_rows(path: str | Path) -> Contents:
@@ -96,6 +99,7 @@ def read_rows(path: str | Path) -> Contents:
     except OSError as exc:
         raise StoreError(f"cannot read {p}: {exc.strerror}") from None
     rows: list[dict[str, Any]] = []
+    lines: list[int] = []
     pos = 0  # bytes of complete, parsed lines so far
     chunks = data.split(b"\n")
     for k, chunk in enumerate(chunks):
@@ -113,11 +117,77 @@ def read_rows(path: str | Path) -> Contents:
                 row = None
         if not isinstance(row, dict):
             if last and not complete:  # cut off by a kill mid-write: no newline yet
-                return Contents(tuple(rows), True, pos)
+                return Contents(tuple(rows), True, pos, tuple(lines))
             raise StoreError(f"{p}: line {k + 1} is not a JSON object; not a sweep file")
         rows.append(row)
+        lines.append(k + 1)
         pos += len(chunk) + 1
-    return Contents(tuple(rows), False, pos)
+    return Contents(tuple(rows), False, pos, tuple(lines))
+
+
+def _kind(annotation: str) -> str:
+    """Return the kind of a Metrics field ("int", "number", "number?") from its annotation."""
+    base = "int" if annotation.startswith("int") else "number"
+    return base + ("?" if "None" in annotation else "")
+
+
+RUN_FIELDS: dict[str, str] = {
+    "seed": "int", "engine": "str", "law": "str",
+    **{f.name: _kind(str(f.type)) for f in fields(Metrics)},
+    "window_start": "number", "window_end": "number", "events": "int",
+    "stale_events": "int", "event_counts": "dict", "wall_s": "number", "cpu_s": "number",
+}
+"""Every field of a run's stored row (:meth:`RunResult.to_dict`) and its kind: "int", "number"
+(an int or a float), "bool", "str", "dict", or with "?" also null (JSON's null stands for a
+missing value or a non-finite float)."""
+
+
+def _problem(row: Mapping[str, Any], code: Mapping[str, str],
+             kinds: Mapping[str, str]) -> str | None:
+    """Return what is wrong with a stored row (None if nothing): its code, or a field."""
+    if row.get("code") != code:
+        stored = row.get("code")
+        made = "no code (written before rows recorded it)" if stored is None else (
+            f"code {stored!r}")
+        return f"a run of {made}, not of this code {dict(code)!r}"
+    if not isinstance(row.get("params"), dict):
+        return "no params"
+    for name, kind in kinds.items():
+        if name not in row:
+            return f"no {name}"
+        v = row[name]
+        base = kind.rstrip("?")
+        if v is None and kind.endswith("?"):
+            continue
+        ok = {"int": isinstance(v, int) and not isinstance(v, bool),
+              "number": isinstance(v, int | float) and not isinstance(v, bool),
+              "bool": isinstance(v, bool), "str": isinstance(v, str),
+              "dict": isinstance(v, dict)}[base]
+        if not ok or (name == "seed" and v < 0):
+            want = {"int": "a whole number", "number": "a number", "bool": "true or false",
+                    "str": "a name", "dict": "an object"}[base]
+            return f"{name} is {v!r}, not {want}"
+    return None
+
+
+def check_rows(path: str | Path, contents: Contents, kinds: Mapping[str, str] = RUN_FIELDS,
+               belongs: Callable[[Mapping[str, Any]], bool] | None = None) -> None:
+    """Raise :class:`StoreError` naming the first line of ``contents`` that cannot be kept.
+
+    A row is kept only if it was written by this code (its ``code`` equals
+    :func:`ripna_events.core.code_identity`), holds its ``params`` and every field of
+    ``kinds`` with a value of its kind. ``belongs`` picks the rows to check (default
+    all).
+    """
+    code = code_identity()
+    numbers = contents.lines or tuple(range(1, len(contents.rows) + 1))
+    for line, row in zip(numbers, contents.rows, strict=True):
+        if belongs is not None and not belongs(row):
+            continue
+        problem = _problem(row, code, kinds)
+        if problem is not None:
+            raise StoreError(f"{path}: line {line}: {problem}; the file was left as it is "
+                             "(--resume keeps only complete runs of this code)")
 
 
 class RunStore:
@@ -133,6 +203,7 @@ class RunStore:
 
     def __init__(self, path: Path, fh: IO[str], rows: Sequence[dict[str, Any]], torn: bool):
         self.path = path
+        self.code = code_identity()
         self._fh = fh
         self.rows: list[dict[str, Any]] = list(rows)
         self.torn = torn
@@ -149,17 +220,34 @@ class RunStore:
                 "is done again")
 
     @classmethod
-    def open(cls, path: str | Path, resume: bool = False) -> RunStore:
+    def open(cls, path: str | Path, resume: bool = False, overwrite: bool = False,
+             kinds: Mapping[str, str] | None = RUN_FIELDS,
+             belongs: Callable[[Mapping[str, Any]], bool] | None = None) -> RunStore:
         """Open ``path`` for a sweep.
 
-        A new (or emptied) file, or with ``resume`` the rows already there, a torn last
-        line cut off, new rows appended after them.
+        A new file, or with ``overwrite`` an emptied one, or with ``resume`` the rows
+        already there, a torn last line cut off, new rows appended after them. Each row
+        appended records this code (:func:`ripna_events.core.code_identity`) as
+        ``code``; resuming, every stored row (of those ``belongs`` picks) must be of this
+        code and hold the fields of ``kinds`` (:func:`check_rows`; None checks the code
+        and params alone).
 
-        Raises :class:`StoreError` at once for a folder, a missing parent folder or a
-        path that cannot be written, so that no run is wasted.
+        Raises :class:`StoreError` at once for a folder, a missing parent folder, a
+        path that cannot be written, a file that already holds rows (without ``resume``
+        or ``overwrite``) or a row that cannot be kept, so that no run is wasted and no
+        run is lost.
         """
         p = Path(path)
-        if p.is_dir() or str(path).endswith(("/", os.sep)):
+        try:
+            return cls._open(p, str(path), resume, overwrite, kinds, belongs)
+        except OSError as exc:  # a name too long, a loop of links, ...: even for root
+            raise StoreError(f"cannot write {p}: {exc.strerror}") from None
+
+    @classmethod
+    def _open(cls, p: Path, path: str, resume: bool, overwrite: bool,
+              kinds: Mapping[str, str] | None,
+              belongs: Callable[[Mapping[str, Any]], bool] | None) -> RunStore:
+        if p.is_dir() or path.endswith(("/", os.sep)):
             raise StoreError(f"{p} is a folder; give a file name such as {p / 'runs.jsonl'}")
         if not p.parent.exists():
             raise StoreError(f"folder {p.parent} does not exist")
@@ -170,6 +258,7 @@ class RunStore:
         mode = "w"
         if resume and p.exists():
             contents = read_rows(p)
+            check_rows(p, contents, kinds or {}, belongs)
             rows, torn = contents.rows, contents.torn
             mode = "a"
             if torn:
@@ -178,6 +267,13 @@ class RunStore:
                 except OSError as exc:
                     raise StoreError(f"cannot cut the torn line off {p}: {exc.strerror}"
                                      ) from None
+        elif not overwrite and p.is_file() and p.stat().st_size > 0:
+            try:
+                held = sum(1 for line in p.read_bytes().splitlines() if line.strip())
+            except OSError as exc:
+                raise StoreError(f"cannot read {p}: {exc.strerror}") from None
+            raise StoreError(f"{p} already holds {held} line(s): --resume continues that "
+                             "sweep, --overwrite replaces it")
         try:
             fh = p.open(mode, encoding="utf-8")
         except OSError as exc:
@@ -190,8 +286,11 @@ class RunStore:
         return cls(p, fh, rows, torn)
 
     def append(self, row: Mapping[str, Any]) -> dict[str, Any]:
-        """Write ``row`` as one line, flush and fsync it; return it as it reads back."""
-        line = dump_line(row)
+        """Write ``row`` and this code's ``code`` as one line, flush and fsync it.
+
+        Returns the row as it reads back.
+        """
+        line = dump_line({**row, "code": self.code})
         try:
             self._fh.write(line + "\n")
             self._fh.flush()
