@@ -9,6 +9,12 @@ core").
 
 ``RIPNA_EVENTS_PURE=1 pip install -e .`` skips compiling: for working on these modules,
 where a compiled copy next to the source would shadow every edit.
+
+pip shows nothing of a build that succeeds, not even its warnings (with ``-q`` or
+without; only ``-v`` does), so a plain-Python install cannot announce itself here: the
+package says so at run time instead (``ripna_events.compiled().reason``, and one line
+on the command line's stderr). ``RIPNA_EVENTS_REQUIRE_COMPILED=1 pip install .`` makes
+a core that cannot be compiled fail the install, with the reason, which pip does show.
 """
 
 from __future__ import annotations
@@ -43,6 +49,14 @@ CORE = _core()
 # -O1: as fast here as -O2 (the time goes to calls between Python objects), and compiles
 # in two thirds of the time
 FLAGS = [] if sys.platform == "win32" else ["-O1", "-g0", "-ffp-contract=off"]
+REQUIRE = os.environ.get("RIPNA_EVENTS_REQUIRE_COMPILED", "") not in ("", "0")
+
+
+def _plain(reason: str) -> str:
+    """Return the warning for a plain-Python build; stop the build if one is refused."""
+    if REQUIRE:
+        raise SystemExit(f"ripna_events: {reason}, and RIPNA_EVENTS_REQUIRE_COMPILED is set")
+    return f"{reason}; the package runs as plain Python"
 
 
 class OptionalBuildExt(build_ext):
@@ -66,7 +80,7 @@ class OptionalBuildExt(build_ext):
         try:
             super().run()
         except Exception as exc:  # no compiler at all: plain Python
-            self.warn(f"compiled core not built ({exc}); the package runs as plain Python")
+            self.warn(_plain(f"compiled core not built ({exc})"))
 
     def build_extension(self, ext: Extension) -> None:
         """Build one extension; if it fails, warn and note it."""
@@ -87,8 +101,7 @@ class OptionalBuildExt(build_ext):
         if self.failed:
             for ext in self.extensions:
                 Path(self.get_ext_fullpath(ext.name)).unlink(missing_ok=True)
-            self.warn(f"compiled core not built ({', '.join(self.failed)} failed); "
-                      "the package runs as plain Python")
+            self.warn(_plain(f"compiled core not built ({', '.join(self.failed)} failed)"))
 
     def copy_extensions_to_source(self) -> None:
         """Copy the built core next to its sources (editable installs), if it was built."""
@@ -103,6 +116,7 @@ def extensions() -> list[Extension]:
     try:
         from Cython.Build import cythonize
     except ImportError:
+        _plain("Cython is not installed, so the compiled core is not built")
         return []
     modules = [Extension(name, [name.replace(".", "/") + ".py"], extra_compile_args=FLAGS)
                for name in CORE.COMPILED]

@@ -26,8 +26,8 @@ from importlib.machinery import EXTENSION_SUFFIXES
 from pathlib import Path
 from types import ModuleType
 
-__all__ = ["COMPILED", "RESULT_CODE", "SHARED", "UNTYPED", "code_digest", "code_identity",
-           "compiled", "source_of", "stale_modules", "use_fresh_sources"]
+__all__ = ["COMPILED", "RESULT_CODE", "SHARED", "UNTYPED", "Build", "code_digest",
+           "code_identity", "compiled", "source_of", "stale_modules", "use_fresh_sources"]
 
 COMPILED = (
     "ripna_events.geometry.segments",
@@ -103,10 +103,45 @@ def code_identity() -> dict[str, str]:
     return dict(_IDENTITY)
 
 
-def compiled() -> dict[str, bool]:
-    """For each module of :data:`COMPILED`, whether it was loaded as compiled code."""
-    return {name: str(importlib.import_module(name).__file__).endswith(
-        tuple(EXTENSION_SUFFIXES)) for name in COMPILED}
+class Build(dict[str, bool]):
+    """What :func:`compiled` returns: each core module's name, and whether it is compiled.
+
+    ``reason`` says why the core runs as plain Python (None when it is compiled).
+    """
+
+    reason: str | None = None
+
+
+_STALE: list[str] = []  # the sources use_fresh_sources found edited since their build
+
+
+def compiled() -> Build:
+    """For each module of :data:`COMPILED`, whether it was loaded as compiled code.
+
+    The result's ``reason`` says why the core is not compiled, if it is not:
+
+    >>> compiled().reason is None or "plain Python" in compiled().reason
+    True
+    """
+    out = Build({name: str(importlib.import_module(name).__file__).endswith(
+        tuple(EXTENSION_SUFFIXES)) for name in COMPILED})
+    if all(out.values()):
+        return out
+    root = Path(__file__).parent
+    built = [name for name in COMPILED
+             if any(source_of(root, name).with_suffix(suffix).exists()
+                    for suffix in EXTENSION_SUFFIXES)]
+    if _STALE:
+        out.reason = (f"{', '.join(_STALE)} changed since the core was compiled, so the "
+                      "core runs as plain Python from its sources (rebuild it)")
+    elif not built:
+        out.reason = ("this installation has no compiled core (installed without Cython "
+                      "or a working C compiler, or with RIPNA_EVENTS_PURE=1), so it runs as "
+                      "plain Python: same results, several times slower")
+    else:
+        out.reason = (f"only {len(built)} of the {len(COMPILED)} core modules are compiled, "
+                      "so the core runs as plain Python (reinstall to rebuild it)")
+    return out
 
 
 class _Sources:
@@ -165,6 +200,7 @@ def use_fresh_sources(root: Path) -> None:
     sources = {name: source_of(root, name) for name in COMPILED}
     sys.meta_path.insert(0, _Sources(sources))
     names = ", ".join(sorted(str(p.relative_to(root)) for p in stale.values()))
+    _STALE.append(names)
     warnings.warn(f"ripna_events: {names} changed since the core was compiled; running "
                   "the core as plain Python (same results, slower). Rebuild it with "
                   "`python -m pip install -e .`.", stacklevel=2)

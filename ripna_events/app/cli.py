@@ -257,6 +257,18 @@ def _t_end_guess(params: Params, flights: Sequence[Flight] | None) -> float:
     return min(f.spawn_time for f in flights) + params.window
 
 
+def _note_plain_core() -> None:
+    """Say in one line on stderr that the core is not compiled, and why (if it is not).
+
+    An edited source already got its warning when the package was imported.
+    """
+    from ..core import _STALE, compiled
+
+    reason = compiled().reason
+    if reason is not None and not _STALE:
+        print(f"ripna_events: note: {reason}", file=sys.stderr, flush=True)
+
+
 def _is_file(path: str) -> bool:
     """Whether ``path`` is a file; False for a path that cannot even be looked at."""
     try:
@@ -334,6 +346,7 @@ def _main(argv: Sequence[str] | None) -> int:
     if ns.resume and not ns.quiet:
         print(f"ripna_events: {ns.out}: kept {len(plan.done)} of {len(seeds)} runs, "
               f"running {len(plan.missing)}", file=sys.stderr, flush=True)
+    _note_plain_core()
     if store is not None and store.torn:
         print(f"ripna_events: {store.torn_note}", file=sys.stderr)
     rows: dict[int, dict[str, Any]] = {s: _run_row(row) for s, row in plan.done.items()}
