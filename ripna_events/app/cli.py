@@ -164,7 +164,7 @@ def params_from_args(ns: argparse.Namespace) -> Params:
     }
     if ns.speed is not None:
         if not (math.isfinite(ns.speed) and 0.0 < ns.speed <= 3600.0):
-            raise UsageError(f"--speed must be in (0, 3600] mph, got {ns.speed}")
+            raise UsageError(f"--speed must be in (0, 3600] mph, got {ns.speed} mph")
         values["speed"] = ns.speed * MPH
     for item in ns.set:
         name, sep, text = item.partition("=")

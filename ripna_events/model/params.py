@@ -25,7 +25,8 @@ from dataclasses import MISSING, dataclass, fields, is_dataclass, replace
 from typing import TYPE_CHECKING, Any, ClassVar, Self
 
 __all__ = [
-    "CHOICES", "GLOBAL_FIELDS", "IDEAL_TIMES", "MPH", "RANGES", "REACTIONS", "LawOptions",
+    "CHOICES", "GLOBAL_FIELDS", "IDEAL_TIMES", "MPH", "RANGES", "REACTIONS", "UNITS",
+    "LawOptions",
     "ParameterError", "Params", "Range", "canonical_name", "default_value", "flatten",
     "legacy_flat", "option_ranges", "parameter_names", "recorded_params", "register_options",
 ]
@@ -465,6 +466,19 @@ RANGES: dict[str, Range] = {
 }
 
 
+# the unit of every numeric shared field, as messages name it ("" for a pure number)
+UNITS: dict[str, str] = {
+    "speed": "mi/s", "omega_max": "rad/s", "r_sen": "mi", "r_des": "mi", "w_floor": "mi/s",
+    "zem_margin": "", "flat_zem": "", "flat_w": "", "epsilon": "rad", "k_gain": "1/s",
+    "straight_tol": "rad", "capture": "mi", "tau": "s", "near_miss": "mi", "density": "",
+    "outer_radius": "mi", "inner_radius": "mi", "spawn_interval": "s", "window": "s",
+    "pos_noise": "mi", "heading_noise_deg": "deg", "dt": "s", "broadphase_period": "s",
+    "root_tol": "s", "max_events_per_instant": "",
+}
+
+# what a message adds where a flag takes a field in other units than --set does
+_OTHER_UNITS = {"speed": " (--speed takes mph: 1 mi/s is 3600 mph)"}
+
 # the named choices of the shared fields
 CHOICES: dict[str, tuple[str, ...]] = {"reaction": REACTIONS, "ideal_time": IDEAL_TIMES}
 
@@ -505,4 +519,6 @@ def _check_range(name: str, value: float, bounds: Range) -> None:
     if name == "epsilon":
         raise ParameterError(f"epsilon must be in [0, pi/2) rad, got {value!r}")
     lo = "[" if closed else "("
-    raise ParameterError(f"{name} must be in {lo}{low:g}, {high:g}], got {value!r}")
+    unit = f" {UNITS[name]}" if UNITS.get(name) else ""
+    raise ParameterError(f"{name} must be in {lo}{low:g}, {high:g}]{unit}, got {value!r}"
+                         f"{unit}{_OTHER_UNITS.get(name, '')}")

@@ -129,15 +129,16 @@ def validate_flights(flights: Sequence[Flight], params: Params) -> None:
         if not 0.0 <= f.spawn_time <= SPAWN_MAX:
             raise ScenarioError(
                 f"flight {k}: spawn_time must be in [0, {SPAWN_MAX:g}] s, got {f.spawn_time}")
-        for name in ("speed", "r_min"):
+        for name, unit, scale in (("speed", "mph", 1.0 / MPH), ("r_min", "mi", 1.0)):
             v = getattr(f, name)
             if v is not None and not (isinstance(v, int | float) and math.isfinite(v)
                                       and v > 0.0):
-                raise ScenarioError(f"flight {k}: {name} must be positive, got {v}")
+                shown = f"{v * scale:.6g}" if isinstance(v, int | float) else repr(v)
+                raise ScenarioError(f"flight {k}: {name} must be positive, got {shown} {unit}")
         v, r_min = f.speed if f.speed is not None else params.speed, f.r_min
         if v > SPEED_MAX:
             raise ScenarioError(f"flight {k}: speed must be at most {SPEED_MAX * 3600:g} mph, "
-                                f"got {v * 3600:g}")
+                                f"got {v * 3600:g} mph")
         if r_min is not None and not v / TURN_RATE_MAX <= r_min <= COORD_MAX:
             raise ScenarioError(
                 f"flight {k}: r_min must be in [{v / TURN_RATE_MAX:.4g}, {COORD_MAX:g}] mi "
