@@ -6,15 +6,25 @@ Valid values are drawn from cheap ranges (two or three aircraft, windows of at m
 30 s) so that a run takes a fraction of a second; invalid ones are out of range, not
 finite, not numbers or unknown names. The default tier runs a few hundred cases; the
 ``slow`` tier ten times more.
+
+Fuzzed calls (:func:`fuzzed_calls`) add the world outside the arguments: a full or
+closed stdout, an ``--out`` on a full device or below a regular file, a ``--replay``
+below a regular file; and values at the accepted ends of the ranges (tau and dt of a
+millisecond, R_sen of 1000 mi, ...), on windows of 3 s. Each must end in exit 0, 1
+(a run or an output failed) or 2 with one line, or 141 and no line for a closed
+stdout, within :data:`CALL_BOUND_S`. ``benchmarks/soak_cli.py`` runs 10,000 of them.
 """
 
 from __future__ import annotations
 
 import contextlib
+import errno
 import io
 import json
 import math
+import re
 import tempfile
+import time
 from pathlib import Path
 from typing import Any
 
@@ -23,6 +33,7 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from ripna_events.app.cli import main
+from ripna_events.app.faults import CLOSED_PIPE
 from ripna_events.app.runner import ENGINES
 from ripna_events.laws import LAWS
 from ripna_events.laws.ripna import RULES
@@ -128,16 +139,56 @@ def _refuse_constant(name: str) -> None:
     raise AssertionError(f"non-finite {name} in the JSON output")
 
 
-def check_exit(argv: list[str]) -> int:
+class _FullStdout(io.StringIO):
+    """A stdout on a full disk: every write fails with ENOSPC."""
+
+    def write(self, s: str) -> int:
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+
+class _ClosedStdout(io.StringIO):
+    """A stdout whose reader went away: every write fails with EPIPE."""
+
+    def write(self, s: str) -> int:
+        raise BrokenPipeError(errno.EPIPE, "Broken pipe")
+
+
+STDOUTS = {"full stdout": _FullStdout, "closed stdout": _ClosedStdout}
+CALL_BOUND_S = 10.0  # s: the longest any fuzzed call may take
+PROGRESS = re.compile(r"^(run \d+/\d+ done \(seed \d+, |seed \d+: |replay written to )")
+
+
+def check_exit(argv: list[str], fault: str = "none") -> int:
     """Run main and return its exit code, checking what it printed.
 
     Exit 0 must print one finite JSON document, exit 2 exactly one
-    ``ripna_events: error:`` line on stderr and nothing on stdout.
+    ``ripna_events: error:`` line on stderr and nothing on stdout. With a ``fault``
+    (:data:`STDOUTS`, or a fault of a path already in ``argv``) exit 0 is wrong: a
+    failed output is exit 1 with one ``output failed`` line, a closed stdout exit 141
+    with none. Exit 1 otherwise is a run refused while it ran (a Zeno guard at the
+    accepted end of ``max_events_per_instant``), with one line.
     """
-    out, err = io.StringIO(), io.StringIO()
+    out = STDOUTS.get(fault, io.StringIO)()
+    err = io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
         code = main(argv)
     assert "Traceback" not in err.getvalue(), err.getvalue()
+    # progress lines (without --quiet) aside, and the note of a plain-Python core
+    said = err.getvalue().splitlines()
+    lines = [line for line in said if not PROGRESS.match(line)
+             and not line.startswith("ripna_events: note: ")]
+    if fault != "none":
+        assert code != 0, (fault, argv)
+    if code == CLOSED_PIPE:
+        assert fault == "closed stdout", (code, lines)
+        assert lines == []
+        return code
+    if code == 1:
+        assert len(lines) == 1, lines
+        assert lines[0].startswith(("ripna_events: output failed: ",
+                                    "ripna_events: simulation failed: ")), lines
+        assert fault != "none" or "simulation failed" in lines[0], lines
+        return code
     if code == 0:
         doc = json.loads(out.getvalue(), parse_constant=_refuse_constant)
         assert _finite(doc)
@@ -145,10 +196,68 @@ def check_exit(argv: list[str]) -> int:
     else:
         assert code == 2, (code, err.getvalue())
         assert out.getvalue() == ""
-        lines = err.getvalue().splitlines()
         assert len(lines) == 1, lines
         assert lines[0].startswith("ripna_events: error: "), lines
     return code
+
+
+# the accepted ends of the ranges that decide how much work a run does; a call with
+# them flies 3 s of window after a ramp of density x 1 s, so that it stays cheap
+EXTREME_VALUES: dict[str, list[str]] = {
+    "--tau": ["0.001", "60"], "--dt": ["0.001", "60"], "--r-sen": ["1000", "0.001"],
+    "--r-des": ["1000", "0.001"], "--capture": ["0.001"], "--lam": ["10", "0"],
+    "--pos-noise": ["100"], "--heading-noise": ["180"], "--speed": ["3600", "0.001"],
+    "--seed": ["9223372036854775807"], "--engine": list(ENGINES),
+    "--law": sorted(LAWS),
+}
+EXTREME_SETS = ["root_tol=1e-12", "root_tol=0.001", "max_events_per_instant=1",
+                "max_events_per_instant=1000000", "omega_max=1.5707963", "omega_max=1e-6",
+                "broadphase_period=0.001", "k_gain=100", "k_gain=1e-9", "epsilon=1.5707",
+                "straight_tol=0.1", "w_floor=1", "zem_margin=0.01", "near_miss=1000",
+                "outer_radius=100000", "inner_radius=1e-3", "sgta.horizon=1e-3"]
+CHEAP_END = ["--window", "3", "--set", "spawn_interval=1"]
+
+
+@st.composite
+def extreme_lines(draw: st.DrawFn) -> list[str]:
+    """Draw a tiny run with up to four values at the accepted ends of their ranges."""
+    argv = ["--density", str(draw(st.integers(1, 3))), "--json"]
+    for flag in draw(st.lists(st.sampled_from(sorted(EXTREME_VALUES)), max_size=4,
+                              unique=True)):
+        argv += [flag, draw(st.sampled_from(EXTREME_VALUES[flag]))]
+    for item in draw(st.lists(st.sampled_from(EXTREME_SETS), max_size=2, unique=True)):
+        argv += ["--set", item]
+    if draw(st.booleans()):
+        argv.append("--quiet")
+    return [*argv, *CHEAP_END]
+
+
+PATH_FAULTS = ("out on a full device", "out below a file", "replay below a file")
+
+
+@st.composite
+def fuzzed_calls(draw: st.DrawFn) -> tuple[list[str], str]:
+    """Draw a command line (generated or extreme) and a fault of the world around it."""
+    argv = draw(st.one_of(command_lines(), extreme_lines()))
+    fault = draw(st.sampled_from(["none", "none", *STDOUTS, *PATH_FAULTS]))
+    return argv, fault
+
+
+def check_call(argv: list[str], fault: str) -> tuple[int, float]:
+    """Run one fuzzed call (:func:`check_exit`); return its exit code and wall time (s).
+
+    Path faults get their paths here: /dev/full, or a name below a regular file in a
+    fresh temporary folder (unwritable even for root).
+    """
+    with tempfile.TemporaryDirectory() as tmp:
+        plain = Path(tmp) / "plain.txt"
+        plain.write_text("x", encoding="utf-8")
+        extra = {"out on a full device": ["--out", "/dev/full"],
+                 "out below a file": ["--out", str(plain / "runs.jsonl")],
+                 "replay below a file": ["--replay", str(plain / "run.html")]}.get(fault, [])
+        t0 = time.perf_counter()
+        code = check_exit([*argv, *extra], fault)
+        return code, time.perf_counter() - t0
 
 
 @settings(max_examples=200)
@@ -172,6 +281,29 @@ def test_every_command_line_exits_0_with_finite_json_or_2_with_one_line(argv):
 def test_every_command_line_exits_cleanly_at_length(argv):
     """The command-line law over ten times more generated cases."""
     check_exit(argv)
+
+
+@settings(max_examples=150, deadline=None)
+@given(fuzzed_calls())
+@example(([*BASE, "--tau", "1e-300"], "none"))  # used to hang both builds
+@example((BASE, "full stdout"))  # used to end in a traceback
+@example((BASE, "closed stdout"))
+@example((BASE, "out on a full device"))
+@example(([*BASE, "--engine", "stepped", "--dt", "0.001", *CHEAP_END], "none"))
+def test_every_fuzzed_call_ends_cleanly_within_its_bound(call: tuple[list[str], str]) -> None:
+    """Fuzzed calls with I/O faults and extreme values: one line or none, in bounded time."""
+    _, seconds = check_call(*call)
+    assert seconds < CALL_BOUND_S
+
+
+@pytest.mark.slow
+@settings(max_examples=1000, deadline=None)
+@given(fuzzed_calls())
+def test_a_thousand_fuzzed_calls_end_cleanly_within_their_bound(
+        call: tuple[list[str], str]) -> None:
+    """The fuzzed-call law over 1,000 calls (benchmarks/soak_cli.py runs 10,000)."""
+    _, seconds = check_call(*call)
+    assert seconds < CALL_BOUND_S
 
 
 @pytest.mark.parametrize(("argv", "words"), [
