@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import pytest
 
 from ripna_events.app.cli import main
-from ripna_events.model.params import RANGES, UNITS, ParameterError, Params
+from ripna_events.model.params import RANGES, UNITS, ParameterError, Params, option_ranges
 
 
 def _error(capsys: pytest.CaptureFixture[str], argv: list[str]) -> str:
@@ -56,3 +57,24 @@ def test_every_shared_range_has_a_unit_and_its_message_names_it() -> None:
         unit = UNITS[name]
         if unit and name != "epsilon":
             assert f"got {value!r} {unit}" in str(err.value), name
+
+
+def test_a_law_option_is_reported_in_its_unit(capsys: pytest.CaptureFixture[str]) -> None:
+    """A law's option out of range is named with its unit (sgta.period in s)."""
+    assert _error(capsys, ["--set", "sgta.period=0"]) == (
+        "ripna_events: error: sgta.period must be in (0, 600] s, got 0.0 s")
+
+
+def test_the_units_of_messages_are_those_of_the_reference_table() -> None:
+    """Every unit a message names is the one docs/cli.md's parameter table gives."""
+    table = (Path(__file__).resolve().parent.parent / "docs" / "cli.md").read_text(
+        encoding="utf-8")
+    documented = dict(re.findall(r"^\| `([a-z_.]+)` \| ([^|]+?) \|", table, re.M))
+    named = dict(UNITS)
+    for law, block in Params().law_options:
+        named.update({f"{law}.{k}": v for k, v in type(block).UNITS.items()})
+    for name, unit in named.items():
+        assert documented[name] == (unit or "-"), name
+    for name, unit in documented.items():
+        if unit != "-" and name in option_ranges():
+            assert named.get(name) == unit, name

@@ -57,6 +57,7 @@ class MvpOptions(LawOptions):
         "rpz": (0.0, 1000.0, False),
         "margin": (1.0, 10.0, True),  # below 1 would defend less than the zone
         "lookahead": (0.0, 1e5, False)}
+    UNITS: ClassVar[Mapping[str, str]] = {"rpz": "mi", "lookahead": "s"}
     FLAT_PREFIX = "mvp_"
 
 

@@ -81,6 +81,7 @@ class SgtaOptions(LawOptions):
         "power": (0.0, 10.0, False), "chords": (1, 100, True),
         "floor": (0.0, 1.0, True), "right_margin": (0.0, 1.0, True)}
     CHOICES: ClassVar[Mapping[str, tuple[str, ...]]] = {"order": ORDERS}
+    UNITS: ClassVar[Mapping[str, str]] = {"period": "s", "horizon": "s"}
     FLAT_PREFIX = "sgta_"
 
     def check(self, law: str) -> None:

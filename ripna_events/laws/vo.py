@@ -62,6 +62,7 @@ class VoOptions(LawOptions):
 
     RANGES: ClassVar[Mapping[str, Range]] = {
         "lookahead": (0.0, 1e5, False), "keep_right": (0.0, math.pi, True)}
+    UNITS: ClassVar[Mapping[str, str]] = {"lookahead": "s", "keep_right": "rad"}
     FLAT_PREFIX = "vo_"
 
 

@@ -59,6 +59,7 @@ class LawOptions:
 
     RANGES: ClassVar[Mapping[str, Range]] = {}
     CHOICES: ClassVar[Mapping[str, tuple[str, ...]]] = {}
+    UNITS: ClassVar[Mapping[str, str]] = {}  # by field name, as messages name them
     FLAT_PREFIX: ClassVar[str | None] = None
 
     def validate(self, law: str) -> Self:
@@ -70,7 +71,8 @@ class LawOptions:
         """
         for f in fields(self):
             _check_value(f"{law}.{f.name}", getattr(self, f.name), type(f.default),
-                         self.RANGES.get(f.name), self.CHOICES.get(f.name))
+                         self.RANGES.get(f.name), self.CHOICES.get(f.name),
+                         self.UNITS.get(f.name, ""))
         self.check(law)
         return self
 
@@ -267,7 +269,7 @@ class Params:
         for f in fields(self):
             if f.name != "law_options":
                 _check_value(f.name, getattr(self, f.name), type(f.default),
-                             RANGES.get(f.name), CHOICES.get(f.name))
+                             RANGES.get(f.name), CHOICES.get(f.name), UNITS.get(f.name, ""))
         if self.k_gain * self.tau >= 2.0:
             raise ParameterError(
                 f"k_gain * tau = {self.k_gain * self.tau:g} >= 2: the sampled proportional "
@@ -470,7 +472,7 @@ RANGES: dict[str, Range] = {
 UNITS: dict[str, str] = {
     "speed": "mi/s", "omega_max": "rad/s", "r_sen": "mi", "r_des": "mi", "w_floor": "mi/s",
     "zem_margin": "", "flat_zem": "", "flat_w": "", "epsilon": "rad", "k_gain": "1/s",
-    "straight_tol": "rad", "capture": "mi", "tau": "s", "near_miss": "mi", "density": "",
+    "straight_tol": "rad", "capture": "mi", "tau": "s", "near_miss": "mi", "density": "aircraft",
     "outer_radius": "mi", "inner_radius": "mi", "spawn_interval": "s", "window": "s",
     "pos_noise": "mi", "heading_noise_deg": "deg", "dt": "s", "broadphase_period": "s",
     "root_tol": "s", "max_events_per_instant": "",
@@ -486,7 +488,7 @@ _OPEN_TOP = {"epsilon"}  # the handover needs a heading error below a right angl
 
 
 def _check_value(name: str, value: Any, kind: type, bounds: Range | None,
-                 choices: tuple[str, ...] | None) -> None:
+                 choices: tuple[str, ...] | None, unit: str = "") -> None:
     """Raise ParameterError naming ``name`` unless ``value`` is valid.
 
     Valid means of ``kind`` (the type of the field's default), finite, inside ``bounds``
@@ -506,12 +508,12 @@ def _check_value(name: str, value: Any, kind: type, bounds: Range | None,
     elif not isinstance(value, str):
         raise ParameterError(f"{name} must be a name, got {value!r}")
     if bounds is not None:
-        _check_range(name, value, bounds)
+        _check_range(name, value, bounds, unit)
     if choices is not None and value not in choices:
         raise ParameterError(f"{name} must be one of {', '.join(choices)}, got {value!r}")
 
 
-def _check_range(name: str, value: float, bounds: Range) -> None:
+def _check_range(name: str, value: float, bounds: Range, unit: str = "") -> None:
     low, high, closed = bounds
     below_top = value < high if name in _OPEN_TOP else value <= high
     if (low <= value if closed else low < value) and below_top:
@@ -519,6 +521,6 @@ def _check_range(name: str, value: float, bounds: Range) -> None:
     if name == "epsilon":
         raise ParameterError(f"epsilon must be in [0, pi/2) rad, got {value!r}")
     lo = "[" if closed else "("
-    unit = f" {UNITS[name]}" if UNITS.get(name) else ""
+    unit = f" {unit}" if unit else ""
     raise ParameterError(f"{name} must be in {lo}{low:g}, {high:g}]{unit}, got {value!r}"
                          f"{unit}{_OTHER_UNITS.get(name, '')}")
