@@ -71,8 +71,8 @@ from ._report import (
 METRICS = ("near_misses", "distinct_pairs", "pair_seconds", "min_separation", "efficiency",
            "efficiency_median")
 # the fields every stored row holds, and their kinds (ripna_events.app.store.RUN_FIELDS)
-ROW_FIELDS = {"density": "int", "engine": "str", "setting": "number", "seed": "int",
-              "wall_s": "number", "cpu_s": "number",
+ROW_FIELDS = {"params": "dict", "density": "int", "engine": "str", "setting": "number",
+              "seed": "int", "wall_s": "number", "cpu_s": "number",
               **{m: RUN_FIELDS[m] for m in (*METRICS, "flights_counted", "airborne_at_end")},
               "longest_incident_s": "number", "censored_incidents": "int"}
 LABELS = {"near_misses": "near misses", "distinct_pairs": "distinct pairs",

@@ -153,7 +153,7 @@ def _full_row(seed: int) -> dict[str, object]:
     ({"near_misses": "3"}, "near_misses is '3', not a whole number"),
     ({"efficiency": True}, "efficiency is True, not a number"),
     ({"seed": -1}, "seed is -1"),
-    ({"params": [1]}, "no params"),
+    ({"params": [1]}, "params is [1], not an object"),
     ({"engine": 3}, "engine is 3, not a name"),
 ])
 def test_resume_refuses_a_row_of_other_code_or_shape_naming_its_line(

@@ -9,7 +9,8 @@ from pathlib import Path
 import pytest
 
 import ripna_events
-from analysis import reproduce_paper
+from analysis import convergence, reproduce_paper
+from analysis._report import JsonLines
 from ripna_events.app.cli import main
 from ripna_events.core import code_digest, code_identity
 
@@ -119,3 +120,41 @@ def test_an_analysis_script_follows_the_same_rules(tmp_path: Path,
     capsys.readouterr()
     assert reproduce_paper.main([*PAPER, "--out-dir", str(tmp_path), "--resume"]) == 2
     assert f"{runs}: line 3: a run of code" in capsys.readouterr().err
+
+
+def _case(seed: int) -> dict[str, object]:
+    """A stored case of the convergence study as compare_case writes it, in brief."""
+    answer = {"min_separation": 5.0, "efficiencies": [1.0], "cpu_s": 0.1}
+    return {"n": 2, "seed": seed, "rule": "paper", "radius": convergence.RADIUS,
+            "reaction": "grid", "event_tau": convergence.EVENT_TAU,
+            "check_dt": convergence.CHECK_DT, "coarse": answer, "fine": answer,
+            "event": answer, "converged": True, "agrees": True}
+
+
+def test_the_convergence_study_follows_the_same_rules(tmp_path: Path,
+                                                      capsys: pytest.CaptureFixture[str]) -> None:
+    """The convergence study's cases.jsonl follows the sweep files' rules.
+
+    Its lines carry the code; it is refused without --resume or --overwrite; --resume
+    keeps the cases of this code and settings, and refuses a case of another launch
+    radius or of another code, naming its line.
+    """
+    cases = tmp_path / "cases.jsonl"
+    with JsonLines(cases) as sink:
+        for seed in range(3):
+            sink.append(_case(seed))
+    rows = _lines(cases)
+    assert [r["code"] for r in rows] == [code_identity()] * 3
+    args = ["--encounters", "0", "--out-dir", str(tmp_path)]  # no case to run
+    assert convergence.main(args) == 2
+    assert "cases.jsonl already holds 3 line(s)" in capsys.readouterr().err
+    assert convergence.main([*args, "--resume"]) == 0
+    for change, says in [({"radius": 99.0}, "line 2: radius is 99.0"),
+                         ({"code": None}, "line 2: a run of no code")]:
+        bad = [rows[0], {**rows[1], **change}, rows[2]]
+        cases.write_text("".join(json.dumps(r) + "\n" for r in bad), encoding="utf-8")
+        capsys.readouterr()
+        assert convergence.main([*args, "--resume"]) == 2
+        assert f"{cases}: {says}" in capsys.readouterr().err
+    assert convergence.main([*args, "--overwrite"]) == 0
+    assert cases.read_text(encoding="utf-8") == ""

@@ -132,12 +132,13 @@ def _kind(annotation: str) -> str:
 
 
 RUN_FIELDS: dict[str, str] = {
-    "seed": "int", "engine": "str", "law": "str",
+    "params": "dict", "seed": "int", "engine": "str", "law": "str",
     **{f.name: _kind(str(f.type)) for f in fields(Metrics)},
     "window_start": "number", "window_end": "number", "events": "int",
     "stale_events": "int", "event_counts": "dict", "wall_s": "number", "cpu_s": "number",
 }
-"""Every field of a run's stored row (:meth:`RunResult.to_dict`) and its kind: "int", "number"
+"""Every field of a run's stored row (its ``params`` and :meth:`RunResult.to_dict`) and its
+kind: "int", "number"
 (an int or a float), "bool", "str", "dict", or with "?" also null (JSON's null stands for a
 missing value or a non-finite float)."""
 
@@ -150,8 +151,6 @@ def _problem(row: Mapping[str, Any], code: Mapping[str, str],
         made = "no code (written before rows recorded it)" if stored is None else (
             f"code {stored!r}")
         return f"a run of {made}, not of this code {dict(code)!r}"
-    if not isinstance(row.get("params"), dict):
-        return "no params"
     for name, kind in kinds.items():
         if name not in row:
             return f"no {name}"
@@ -175,8 +174,8 @@ def check_rows(path: str | Path, contents: Contents, kinds: Mapping[str, str] = 
     """Raise :class:`StoreError` naming the first line of ``contents`` that cannot be kept.
 
     A row is kept only if it was written by this code (its ``code`` equals
-    :func:`ripna_events.core.code_identity`), holds its ``params`` and every field of
-    ``kinds`` with a value of its kind. ``belongs`` picks the rows to check (default
+    :func:`ripna_events.core.code_identity`) and holds every field of ``kinds`` with a
+    value of its kind. ``belongs`` picks the rows to check (default
     all).
     """
     code = code_identity()
