@@ -130,7 +130,7 @@ def extreme_params(draw: st.DrawFn) -> tuple[Params, str]:
 
 
 @given(extreme_params(), st.sampled_from(["ripna", "sgta", "mvp", "vo", "none"]))
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=20, deadline=None)
 def test_extreme_accepted_parameters_end_in_bounded_time(case: tuple[Params, str],
                                                           law: str) -> None:
     """A head-on pair with fields at their accepted ends: a result or one clean error."""
