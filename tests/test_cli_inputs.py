@@ -165,8 +165,9 @@ def check_exit(argv: list[str], fault: str = "none") -> int:
     ``ripna_events: error:`` line on stderr and nothing on stdout. With a ``fault``
     (:data:`STDOUTS`, or a fault of a path already in ``argv``) exit 0 is wrong: a
     failed output is exit 1 with one ``output failed`` line, a closed stdout exit 141
-    with none. Exit 1 otherwise is a run refused while it ran (a Zeno guard at the
-    accepted end of ``max_events_per_instant``), with one line.
+    with none. Exit 1 without a fault is allowed only for values at the ends of their
+    ranges (a line ending in :data:`CHEAP_END`): a run refused while it ran (a Zeno guard
+    at ``max_events_per_instant=1``), with one line.
     """
     out = STDOUTS.get(fault, io.StringIO)()
     err = io.StringIO()
@@ -187,7 +188,11 @@ def check_exit(argv: list[str], fault: str = "none") -> int:
         assert len(lines) == 1, lines
         assert lines[0].startswith(("ripna_events: output failed: ",
                                     "ripna_events: simulation failed: ")), lines
-        assert fault != "none" or "simulation failed" in lines[0], lines
+        # a failed run only where values sit at the ends of their ranges (a Zeno guard
+        # of one event per instant); a failed output only under a fault
+        failed_run = "simulation failed" in lines[0]
+        assert (failed_run and argv[-len(CHEAP_END):] == CHEAP_END) or (
+            not failed_run and fault != "none"), (argv, fault, lines)
         return code
     if code == 0:
         doc = json.loads(out.getvalue(), parse_constant=_refuse_constant)
@@ -256,7 +261,7 @@ def check_call(argv: list[str], fault: str) -> tuple[int, float]:
                  "out below a file": ["--out", str(plain / "runs.jsonl")],
                  "replay below a file": ["--replay", str(plain / "run.html")]}.get(fault, [])
         t0 = time.perf_counter()
-        code = check_exit([*argv, *extra], fault)
+        code = check_exit([*extra, *argv], fault)  # argv's own end stays last
         return code, time.perf_counter() - t0
 
 
