@@ -21,8 +21,17 @@ from pathlib import Path
 from typing import IO, Any
 
 from ripna_events import Estimate, Params, RunResult, estimate, method_of, run_many
+from ripna_events.app.faults import OutputError, writing
 from ripna_events.app.runner import result_from_row
-from ripna_events.app.store import RunStore, resume_plan
+from ripna_events.app.store import (
+    RUN_FIELDS,
+    RunStore,
+    StoreError,
+    check_rows,
+    read_rows,
+    resume_plan,
+)
+from ripna_events.core import code_identity
 
 # ---------------------------------------------------------------------------------------
 # option lists
@@ -132,7 +141,7 @@ def markdown_table(header: Sequence[Any], rows: Iterable[Sequence[Any]]) -> str:
 
 def write_csv(path: Path, header: Sequence[Any], rows: Iterable[Sequence[Any]]) -> None:
     """Write a CSV file of a header line and ``rows`` (None is written as an empty field)."""
-    with path.open("w", newline="", encoding="utf-8") as fh:
+    with writing(path), path.open("w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)
         w.writerow(header)
         w.writerows(rows)
@@ -141,7 +150,7 @@ def write_csv(path: Path, header: Sequence[Any], rows: Iterable[Sequence[Any]]) 
 def write_dict_csv(path: Path, fields: Sequence[str],
                    rows: Iterable[Mapping[str, Any]]) -> None:
     """Write a CSV file with the columns ``fields``, one line per mapping in ``rows``."""
-    with path.open("w", newline="", encoding="utf-8") as fh:
+    with writing(path), path.open("w", newline="", encoding="utf-8") as fh:
         w = csv.DictWriter(fh, fieldnames=fields)
         w.writeheader()
         w.writerows(rows)
@@ -155,7 +164,8 @@ def write_table(out: Path, name: str, title: str, header: Sequence[Any],
     cells.
     """
     text = f"**{title}**\n\n{markdown_table(header, rows)}\n"
-    (out / f"{name}.md").write_text(text, encoding="utf-8")
+    with writing(out / f"{name}.md"):
+        (out / f"{name}.md").write_text(text, encoding="utf-8")
     write_csv(out / f"{name}.csv", header, rows)
     return text
 
@@ -166,7 +176,9 @@ def write_json(path: Path, doc: Mapping[str, Any]) -> None:
     Values JSON lacks are written as strings. This is how every script records its seeds
     and parameters.
     """
-    path.write_text(json.dumps(doc, indent=1, sort_keys=True, default=str), encoding="utf-8")
+    with writing(path):
+        path.write_text(json.dumps(doc, indent=1, sort_keys=True, default=str),
+                        encoding="utf-8")
 
 
 class JsonLines:
@@ -179,22 +191,68 @@ class JsonLines:
 
     def __init__(self, path: Path) -> None:
         self.path = path
-        self._fh: IO[str] = path.open("a", encoding="utf-8")
+        with writing(path):
+            self._fh: IO[str] = path.open("a", encoding="utf-8")
+        self._failed = False
 
     def append(self, row: Mapping[str, Any]) -> None:
-        """Write ``row`` as one line (keys sorted) and flush it."""
-        self._fh.write(json.dumps(row, sort_keys=True) + "\n")
-        self._fh.flush()
+        """Write ``row`` and this code's ``code`` as one line (keys sorted) and flush it."""
+        try:
+            with writing(self.path):
+                line = json.dumps({**row, "code": code_identity()}, sort_keys=True)
+                self._fh.write(line + "\n")
+                self._fh.flush()
+        except OutputError:
+            self._failed = True
+            raise
 
     def close(self) -> None:
-        """Close the file."""
-        self._fh.close()
+        """Close the file (a second failure after a failed append is not reported)."""
+        try:
+            with writing(self.path):
+                self._fh.close()
+        except OutputError:
+            if not self._failed:
+                raise
 
     def __enter__(self) -> JsonLines:
         return self
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def resumable_lines(path: Path, kinds: Mapping[str, str],
+                    same: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """Return the rows of a JSON-lines file that a resumed study keeps: all, or none.
+
+    As :func:`ripna_events.app.store.check_rows` does for sweep files: every row must be
+    of this code (``code``), hold the fields of ``kinds`` and equal ``same`` on its
+    keys (the study's settings); otherwise :class:`StoreError` names the first line that
+    is not. A torn last line (no newline: a kill mid-write) is dropped with a note on
+    stderr, as :func:`read_json_lines` does.
+    """
+    contents = read_rows(path)
+    if contents.torn:
+        print(f"{path}: dropped an incomplete last line", file=sys.stderr)
+    check_rows(path, contents, kinds)
+    for line, row in zip(contents.lines, contents.rows, strict=True):
+        for name, want in same.items():
+            if row.get(name) != want:
+                raise StoreError(f"{path}: line {line}: {name} is {row.get(name)!r}, not "
+                                 f"{want!r} as now; the file was left as it is")
+    return [dict(r) for r in contents.rows]
+
+
+def refuse_to_replace(path: Path) -> None:
+    """Raise :class:`StoreError` if ``path`` holds lines.
+
+    A study neither resumed nor overwritten must not silently replace one.
+    """
+    if path.is_file() and path.stat().st_size > 0:
+        held = sum(1 for line in path.read_bytes().splitlines() if line.strip())
+        raise StoreError(f"{path} already holds {held} line(s): --resume continues that "
+                         "study, --overwrite replaces it")
 
 
 def read_json_lines(path: Path) -> list[Any]:
@@ -253,9 +311,14 @@ def paired_of(results: Sequence[RunResult], others: Sequence[RunResult], key: st
     return estimate(diffs, method_of(key, paired=True)).scaled(scale)
 
 
-def open_runs(path: Path, resume: bool, prog: str) -> RunStore:
-    """:meth:`RunStore.open`, telling stderr (as ``prog``) when a torn line was dropped."""
-    store = RunStore.open(path, resume=resume)
+def open_runs(path: Path, resume: bool, prog: str, overwrite: bool = False,
+              kinds: Mapping[str, str] = RUN_FIELDS) -> RunStore:
+    """:meth:`RunStore.open`, telling stderr (as ``prog``) when a torn line was dropped.
+
+    As on the command line, a file that holds runs is refused unless ``resume`` (then
+    every row must be of this code and hold the fields of ``kinds``) or ``overwrite``.
+    """
+    store = RunStore.open(path, resume=resume, overwrite=overwrite, kinds=kinds)
     if store.torn:
         print(f"{prog}: {store.torn_note}", file=sys.stderr)
     return store
@@ -273,14 +336,14 @@ class CellRunner:
 
     def __init__(self, seeds: Sequence[int], workers: int | None, out: Path, quiet: bool,
                  resume: bool, prog: str, configs: Mapping[str, tuple[str, str, dict[str, Any]]],
-                 tag_width: int = 24) -> None:
+                 tag_width: int = 24, overwrite: bool = False) -> None:
         self.seeds = list(seeds)
         self.workers = workers
         self.out = out
         self.quiet = quiet
         self.configs = configs
         self.tag_width = tag_width
-        self.store = open_runs(out / "runs.jsonl", resume, prog)
+        self.store = open_runs(out / "runs.jsonl", resume, prog, overwrite)
 
     def cell(self, tag: str, config: str, params: Params) -> list[RunResult]:
         """Return every seed of column ``config`` at ``params`` (its overrides applied).

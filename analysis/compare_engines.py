@@ -46,10 +46,11 @@ from functools import partial
 from pathlib import Path
 from typing import Any, cast
 
+from ripna_events.app.faults import guarded, writing
 from ripna_events.app.replay import compare_incidents, exact_incidents
 from ripna_events.app.report import adaptive, fixed, interval
 from ripna_events.app.runner import run_many, run_one, summarize_paired
-from ripna_events.app.store import RunStore, StoreError, resume_plan
+from ripna_events.app.store import RUN_FIELDS, RunStore, StoreError, resume_plan
 from ripna_events.engines import RunResult
 from ripna_events.laws.ripna import RipnaOptions
 from ripna_events.model.metrics import MIN_RUNS, estimate, method_of
@@ -71,6 +72,11 @@ from ._report import (
 
 METRICS = ("near_misses", "distinct_pairs", "pair_seconds", "min_separation", "efficiency",
            "efficiency_median")
+# the fields every stored row holds, and their kinds (ripna_events.app.store.RUN_FIELDS)
+ROW_FIELDS = {"params": "dict", "density": "int", "engine": "str", "setting": "number",
+              "seed": "int", "wall_s": "number", "cpu_s": "number",
+              **{m: RUN_FIELDS[m] for m in (*METRICS, "flights_counted", "airborne_at_end")},
+              "longest_incident_s": "number", "censored_incidents": "int"}
 LABELS = {"near_misses": "near misses", "distinct_pairs": "distinct pairs",
           "pair_seconds": "pair-s < 5 mi", "min_separation": "min sep (mi)",
           "efficiency": "eff. mean", "efficiency_median": "eff. median"}
@@ -116,6 +122,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--no-plot", action="store_true",
                    help="write data only, no figure (default: a figure where matplotlib "
                         "is installed)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an OUT_DIR/runs.jsonl that already holds runs (without "
+                        "it, and without --resume, such a file is refused; default: refuse)")
     p.add_argument("--resume", action="store_true",
                    help="keep the runs already in OUT_DIR/runs.jsonl and run only the rest "
                         "(default: start afresh)")
@@ -457,7 +466,8 @@ def plot(path: Path, summaries: Sequence[dict[str, Any]], title: str) -> None:
         ax.grid(alpha=0.3, which="both")
     axes.flat[0].legend(fontsize=7)
     fig.suptitle(title, fontsize=10)
-    fig.savefig(path, dpi=120)
+    with writing(path):
+        fig.savefig(path, dpi=120)
     plt.close(fig)
 
 
@@ -504,6 +514,10 @@ def figure_title(seeds: Sequence[int], window: float) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the comparison, print the tables, write the outputs; returns the exit code."""
+    return guarded("compare_engines", lambda: _main(argv))
+
+
+def _main(argv: Sequence[str] | None) -> int:
     ns = _parser().parse_args(argv)
     if ns.seeds < MIN_RUNS:
         print(f"compare_engines: --seeds must be >= {MIN_RUNS} for intervals", file=sys.stderr)
@@ -530,7 +544,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         out = Path(ns.out_dir)
         try:
             out.mkdir(parents=True, exist_ok=True)
-            store = open_runs(out / "runs.jsonl", ns.resume, "compare_engines")
+            store = open_runs(out / "runs.jsonl", ns.resume, "compare_engines", ns.overwrite,
+                              ROW_FIELDS)
         except (OSError, StoreError) as exc:
             print(f"compare_engines: {exc}", file=sys.stderr)
             return 2
@@ -567,9 +582,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     out = Path(ns.out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "compare_engines.md").write_text(
-        f"{header}\n\ncommand: python -m analysis.compare_engines {' '.join(command)}\n\n"
-        f"{table}\n{matches}\n", encoding="utf-8")
+    with writing(out / "compare_engines.md"):
+        (out / "compare_engines.md").write_text(
+            f"{header}\n\ncommand: python -m analysis.compare_engines {' '.join(command)}\n\n"
+            f"{table}\n{matches}\n", encoding="utf-8")
     write_csv(out / "compare_engines.csv", summaries, seeds, ns.window)
     doc = {"command": command, "seeds": seeds, "densities": ns.densities,
            "taus": ns.taus, "dts": ns.dts, "window": ns.window, "law": LAW,

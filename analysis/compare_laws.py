@@ -32,6 +32,7 @@ from pathlib import Path
 from typing import Any
 
 from ripna_events import Params, RunResult
+from ripna_events.app.faults import guarded, writing
 from ripna_events.app.report import fixed, interval
 from ripna_events.app.store import StoreError
 from ripna_events.model.params import flatten
@@ -186,13 +187,18 @@ def figure(path: Path, cells: dict[tuple[int, str], list[RunResult]], seeds: int
     if seen:
         ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    with writing(path):
+        fig.savefig(path, dpi=120)
     plt.close(fig)
     print(f"figure written to {path}")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the comparison; returns an exit code."""
+    return guarded("compare_laws", lambda: _main(argv))
+
+
+def _main(argv: Sequence[str] | None) -> int:
     ap = argparse.ArgumentParser(prog="python -m analysis.compare_laws",
                                  description=__doc__.split("\n\n")[0])
     ap.add_argument("--seeds", type=int, default=20, help="runs per cell (default 20)")
@@ -213,6 +219,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                          "installed)")
     ap.add_argument("--quiet", action="store_true",
                     help="no progress on stderr (default: progress)")
+    ap.add_argument("--overwrite", action="store_true",
+                    help="replace an OUT_DIR/runs.jsonl that already holds runs (without "
+                         "it, and without --resume, such a file is refused; default: refuse)")
     ap.add_argument("--resume", action="store_true",
                     help="keep the runs already in OUT_DIR/runs.jsonl and run only the rest "
                          "(default: start afresh)")
@@ -241,7 +250,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     t0 = time.perf_counter()
     try:
         run = CellRunner(seeds, ns.workers, out, ns.quiet, ns.resume, "compare_laws", CONFIGS,
-                         tag_width=6)
+                         tag_width=6, overwrite=ns.overwrite)
         cells: dict[tuple[int, str], list[RunResult]] = {}
         try:
             for n in densities:

@@ -34,11 +34,19 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
+from ripna_events.app.faults import guarded, writing
 from ripna_events.app.runner import run_one
+from ripna_events.app.store import StoreError
 from ripna_events.model.params import REACTIONS, Params
 from ripna_events.model.scenario import ring_encounter
 
-from ._report import JsonLines, markdown_table, read_json_lines
+from ._report import (
+    JsonLines,
+    markdown_table,
+    read_json_lines,
+    refuse_to_replace,
+    resumable_lines,
+)
 
 SEP_TOL = 0.02  # mi: minimum separations this close agree
 EFF_TOL = 0.003  # efficiencies this close agree
@@ -151,6 +159,14 @@ def compare_case(case: tuple[int, int, str], radius: float = RADIUS,
             "d_sep": d_sep, "d_eff": d_eff,
             "agrees": within(d_sep, d_eff),
             "stepped_reused": stepped is not None}
+
+
+# the fields of a stored case that a resumed study reads, and their kinds
+# (ripna_events.app.store.RUN_FIELDS)
+CASE_FIELDS = {"n": "int", "seed": "int", "rule": "str", "radius": "number",
+               "reaction": "str", "event_tau": "number", "check_dt": "number",
+               "coarse": "dict", "fine": "dict", "event": "dict", "converged": "bool",
+               "agrees": "bool"}
 
 
 def _key(row: dict[str, Any]) -> tuple[int, int, str]:
@@ -269,6 +285,10 @@ def ladder(cases: Sequence[tuple[int, int, str]], dts: Sequence[float], taus: Se
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Command line; see the module docstring."""
+    return guarded("convergence", lambda: _main(argv))
+
+
+def _main(argv: Sequence[str] | None) -> int:
     ap = argparse.ArgumentParser(prog="python -m analysis.convergence",
                                  description=__doc__.split("\n\n")[0])
     ap.add_argument("--encounters", type=int, default=50, help="encounters (default 50)")
@@ -288,6 +308,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--resume", action="store_true",
                     help="keep the cases already in OUT_DIR/cases.jsonl (default: start "
                          "afresh)")
+    ap.add_argument("--overwrite", action="store_true",
+                    help="replace a cases.jsonl that already holds cases (without it, and "
+                         "without --resume, such a file is refused; default: refuse)")
     ap.add_argument("--stepped-from", default=None, metavar="CASES_JSONL",
                     help="take the stepped answers from this earlier cases.jsonl (valid while "
                          "the stepped engine is unchanged) and fly only the event engine "
@@ -310,9 +333,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     out_dir = Path(ns.out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     store = out_dir / "cases.jsonl"
-    done = read_json_lines(store) if ns.resume and store.exists() else []
+    try:
+        done: list[dict[str, Any]] = []
+        if ns.resume and store.exists():
+            same = {"radius": ns.radius, "reaction": ns.reaction, "event_tau": ns.event_tau,
+                    "check_dt": ns.check_dt}
+            done = resumable_lines(store, CASE_FIELDS, same)
+        elif not ns.overwrite:
+            refuse_to_replace(store)
+    except StoreError as exc:
+        print(f"convergence: {exc}", file=sys.stderr)
+        return 2
     if not ns.resume:
-        store.write_text("", encoding="utf-8")
+        with writing(store):
+            store.write_text("", encoding="utf-8")
     lent: list[dict[str, Any]] = []
     if ns.stepped_from is not None:
         source = Path(ns.stepped_from)
@@ -327,7 +361,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         table = ladder(encounter_cases(ns.ladder, ns.ladder_first), (0.04, 0.02, 0.01, 0.005),
                        (0.1, 0.05, 0.02, 0.01), ns.radius)
         report += "\n\n" + table
-    (out_dir / "convergence.md").write_text(report + "\n", encoding="utf-8")
+    with writing(out_dir / "convergence.md"):
+        (out_dir / "convergence.md").write_text(report + "\n", encoding="utf-8")
     print(report)
     return 0
 

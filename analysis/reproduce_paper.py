@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from ripna_events import LAWS, Params, RunResult, estimate, method_of
+from ripna_events.app.faults import guarded, writing
 from ripna_events.app.report import fixed, interval
 from ripna_events.app.store import StoreError
 from ripna_events.engines import EventEngine
@@ -235,7 +236,8 @@ def fig4(run: CellRunner, base: Params, r_sens: Sequence[float], r_dess: Sequenc
     if NEAR_MISS in r_dess:
         fig.text(0.5, 0.01, FIG4_NOTE, ha="center", va="bottom", fontsize=8, wrap=True)
     fig.tight_layout(rect=(0.0, 0.08 if NEAR_MISS in r_dess else 0.0, 1.0, 1.0))
-    fig.savefig(run.out / "fig4.png", dpi=120)
+    with writing(run.out / "fig4.png"):
+        fig.savefig(run.out / "fig4.png", dpi=120)
     print(f"Fig. 4 written to {run.out / 'fig4.png'}")
 
 
@@ -285,7 +287,8 @@ def fig5(out: Path, base: Params, seed: int, at: float | None, plot: bool) -> No
     ax.set(xlim=(-130, 130), ylim=(-130, 130), xlabel="x (mi)", ylabel="y (mi)",
            title=f"Random flights, N = 40, t = {t:.0f} s (red: avoiding; tracks: last 300 s)")
     fig.tight_layout()
-    fig.savefig(out / "fig5.png", dpi=120)
+    with writing(out / "fig5.png"):
+        fig.savefig(out / "fig5.png", dpi=120)
     print(f"Fig. 5 written to {out / 'fig5.png'}")
 
 
@@ -308,6 +311,10 @@ def _mode_at(log: Sequence[tuple[float, str, int]], t: float) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the selected tables and figures; returns an exit code."""
+    return guarded("reproduce_paper", lambda: _main(argv))
+
+
+def _main(argv: Sequence[str] | None) -> int:
     ap = argparse.ArgumentParser(prog="python -m analysis.reproduce_paper",
                                  description=__doc__.split("\n\n")[0])
     ap.add_argument("--seeds", type=int, default=20, help="runs per cell (default 20)")
@@ -336,6 +343,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                          "installed)")
     ap.add_argument("--quiet", action="store_true",
                     help="no progress on stderr (default: progress)")
+    ap.add_argument("--overwrite", action="store_true",
+                    help="replace an OUT_DIR/runs.jsonl that already holds runs (without "
+                         "it, and without --resume, such a file is refused; default: refuse)")
     ap.add_argument("--resume", action="store_true",
                     help="keep the runs already in OUT_DIR/runs.jsonl and run only the rest "
                          "(default: start afresh)")
@@ -352,7 +362,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     seeds = [ns.seed + k for k in range(ns.seeds)]
     base = Params()
     try:
-        run = CellRunner(seeds, ns.workers, out, ns.quiet, ns.resume, "reproduce_paper", CONFIGS)
+        run = CellRunner(seeds, ns.workers, out, ns.quiet, ns.resume, "reproduce_paper", CONFIGS,
+                         overwrite=ns.overwrite)
     except StoreError as exc:
         print(f"reproduce_paper: {exc}", file=sys.stderr)
         return 2

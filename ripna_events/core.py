@@ -26,8 +26,8 @@ from importlib.machinery import EXTENSION_SUFFIXES
 from pathlib import Path
 from types import ModuleType
 
-__all__ = ["COMPILED", "SHARED", "UNTYPED", "compiled", "source_of", "stale_modules",
-           "use_fresh_sources"]
+__all__ = ["COMPILED", "RESULT_CODE", "SHARED", "UNTYPED", "Build", "code_digest",
+           "code_identity", "compiled", "source_of", "stale_modules", "use_fresh_sources"]
 
 COMPILED = (
     "ripna_events.geometry.segments",
@@ -59,10 +59,91 @@ UNTYPED = frozenset({"ripna_events.laws.navigation", "ripna_events.laws.ripna",
 annotations are C types by design."""
 
 
-def compiled() -> dict[str, bool]:
-    """For each module of :data:`COMPILED`, whether it was loaded as compiled code."""
-    return {name: str(importlib.import_module(name).__file__).endswith(
-        tuple(EXTENSION_SUFFIXES)) for name in COMPILED}
+RESULT_CODE = ("core.py", "engines", "geometry", "laws", "model")
+"""The parts of the package (files and folders under it) whose code decides a run's
+results; :func:`code_identity` digests their sources."""
+
+_IDENTITY: dict[str, str] = {}
+
+
+def code_digest(root: Path) -> str:
+    """Return the digest (16 hex digits) of the result-deciding code of the package at ``root``.
+
+    The SHA-256 of the ``.py`` and ``.pxd`` sources of :data:`RESULT_CODE` under the
+    package folder ``root``, each as its relative path and its bytes, in path order.
+    """
+    import hashlib  # here: its OpenSSL costs ~3.6 MB that a run without --out need not pay
+
+    files: list[Path] = []
+    for part in RESULT_CODE:
+        where = root / part
+        files += [where] if where.is_file() else [
+            f for f in where.rglob("*") if f.suffix in (".py", ".pxd")]
+    digest = hashlib.sha256()
+    for f in sorted(files, key=lambda f: f.relative_to(root).as_posix()):
+        digest.update(f.relative_to(root).as_posix().encode() + b"\0")
+        digest.update(f.read_bytes() + b"\0")
+    return digest.hexdigest()[:16]
+
+
+def code_identity() -> dict[str, str]:
+    """Return what a sweep file records as a run's ``code``: version and source digest.
+
+    ``{"version": "0.1.0", "digest": "<16 hex digits>"}`` (:func:`code_digest`): it
+    changes with any edit to the engines, laws, geometry or model, and with nothing
+    else (the command line, the docs). The compiled and the plain build of one source
+    share it: they give the same results bit for bit.
+    """
+    if not _IDENTITY:
+        from importlib import metadata
+
+        try:
+            version = metadata.version("ripna_events")
+        except metadata.PackageNotFoundError:
+            version = "unknown"
+        _IDENTITY.update(version=version, digest=code_digest(Path(__file__).parent))
+    return dict(_IDENTITY)
+
+
+class Build(dict[str, bool]):
+    """What :func:`compiled` returns: each core module's name, and whether it is compiled.
+
+    ``reason`` says why the core runs as plain Python (None when it is compiled).
+    """
+
+    reason: str | None = None
+
+
+_STALE: list[str] = []  # the sources use_fresh_sources found edited since their build
+
+
+def compiled() -> Build:
+    """For each module of :data:`COMPILED`, whether it was loaded as compiled code.
+
+    The result's ``reason`` says why the core is not compiled, if it is not:
+
+    >>> compiled().reason is None or "plain Python" in compiled().reason
+    True
+    """
+    out = Build({name: str(importlib.import_module(name).__file__).endswith(
+        tuple(EXTENSION_SUFFIXES)) for name in COMPILED})
+    if all(out.values()):
+        return out
+    root = Path(__file__).parent
+    built = [name for name in COMPILED
+             if any(source_of(root, name).with_suffix(suffix).exists()
+                    for suffix in EXTENSION_SUFFIXES)]
+    if _STALE:
+        out.reason = (f"{', '.join(_STALE)} changed since the core was compiled, so the "
+                      "core runs as plain Python from its sources (rebuild it)")
+    elif not built:
+        out.reason = ("this installation has no compiled core (installed without Cython "
+                      "or a working C compiler, or with RIPNA_EVENTS_PURE=1), so it runs as "
+                      "plain Python: same results, several times slower")
+    else:
+        out.reason = (f"only {len(built)} of the {len(COMPILED)} core modules are compiled, "
+                      "so the core runs as plain Python (reinstall to rebuild it)")
+    return out
 
 
 class _Sources:
@@ -121,6 +202,7 @@ def use_fresh_sources(root: Path) -> None:
     sources = {name: source_of(root, name) for name in COMPILED}
     sys.meta_path.insert(0, _Sources(sources))
     names = ", ".join(sorted(str(p.relative_to(root)) for p in stale.values()))
+    _STALE.append(names)
     warnings.warn(f"ripna_events: {names} changed since the core was compiled; running "
                   "the core as plain Python (same results, slower). Rebuild it with "
                   "`python -m pip install -e .`.", stacklevel=2)

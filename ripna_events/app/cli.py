@@ -41,6 +41,7 @@ from ..model.params import (
     unit_of,
 )
 from ..model.scenario import Flight, ScenarioError, load_flights, validate_flights
+from .faults import OutputError, guarded, write_stdout
 from .progress import RunProgress, SweepProgress
 from .report import bounds, general
 from .runner import (
@@ -53,7 +54,16 @@ from .runner import (
     summarize_rows,
     validate_run,
 )
-from .store import Plan, RunStore, StoreError, json_ready, normalized, read_rows, resume_plan
+from .store import (
+    Plan,
+    RunStore,
+    StoreError,
+    check_rows,
+    json_ready,
+    normalized,
+    read_rows,
+    resume_plan,
+)
 
 __all__ = [
     "DETAIL", "RUNS_MAX", "SCHEDULER", "SEED_MAX", "WORKERS_MAX", "LawFlag", "UsageError",
@@ -215,6 +225,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", action="store_true",
                    help="with --out: keep the runs already in FILE.jsonl (same parameters "
                         "required), run only the missing seeds and append them")
+    p.add_argument("--overwrite", action="store_true",
+                   help="with --out: replace a file that already holds runs (without it, "
+                        "and without --resume, such a file is refused)")
     p.add_argument("--json", action="store_true",
                    help="print one JSON document (params, runs, summary) on stdout")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
@@ -317,7 +330,7 @@ def _validate(ns: argparse.Namespace, params: Params) -> None:
         if ns.speed is not None and str(exc).startswith("speed "):
             low, high, _ = RANGES["speed"]
             raise UsageError(f"--speed must be in ({low / MPH:g}, {high / MPH:g}] mph, "
-                             f"got {ns.speed}") from None
+                             f"got {ns.speed} mph") from None
         raise
 
 
@@ -445,7 +458,7 @@ SCHEDULER = re.compile(r"^(local|[a-z][a-z0-9+.-]*://[^\s/]+|[^\s/:]+:\d{1,5})$"
 SEED_MAX = 2**63 - 1  # numpy seeds any non-negative integer; this keeps them 64-bit
 RUNS_MAX = 1_000_000
 WORKERS_MAX = 1024
-DETAIL = ("params", "incidents", "flights")  # keys of a stored line beyond RunResult.to_dict()
+DETAIL = ("params", "code", "incidents", "flights")  # keys of a stored line beyond to_dict()
 
 
 def _check_counts(ns: argparse.Namespace) -> None:
@@ -462,6 +475,8 @@ def _check_counts(ns: argparse.Namespace) -> None:
                          f"tcp://host:8786, got {ns.scheduler!r}")
     if ns.resume and not ns.out:
         raise UsageError("--resume needs --out FILE.jsonl (the sweep file to continue)")
+    if ns.overwrite and (ns.resume or not ns.out):
+        raise UsageError("--overwrite needs --out FILE.jsonl, and not --resume")
     if ns.vs is not None:
         if ns.vs not in LAWS:
             raise UsageError(f"--vs: unknown law {ns.vs!r}; known laws: "
@@ -504,6 +519,26 @@ def _t_end_guess(params: Params, flights: Sequence[Flight] | None) -> float:
     return min(f.spawn_time for f in flights) + params.window
 
 
+def _note_plain_core() -> None:
+    """Say in one line on stderr that the core is not compiled, and why (if it is not).
+
+    An edited source already got its warning when the package was imported.
+    """
+    from ..core import _STALE, compiled
+
+    reason = compiled().reason
+    if reason is not None and not _STALE:
+        print(f"ripna_events: note: {reason}", file=sys.stderr, flush=True)
+
+
+def _is_file(path: str) -> bool:
+    """Whether ``path`` is a file; False for a path that cannot even be looked at."""
+    try:
+        return Path(path).is_file()
+    except OSError:  # RunStore.open says why
+        return False
+
+
 def _error(exc: BaseException | str) -> int:
     print(f"ripna_events: error: {exc}", file=sys.stderr)
     return 2
@@ -524,15 +559,27 @@ def replay_paths(path: str, seeds: Sequence[int]) -> dict[int, Path]:
     else:
         paths = {s: base.with_name(f"{base.stem}-seed{s}{base.suffix}") for s in seeds}
     for target in paths.values():
-        if target.is_dir() or not base.name:
-            raise UsageError(f"--replay: {target} is a folder; give a file name such as run.html")
-        if not target.parent.is_dir():
-            raise UsageError(f"--replay: folder {target.parent} does not exist")
+        try:
+            if target.is_dir() or not base.name:
+                raise UsageError(f"--replay: {target} is a folder; give a file name such as "
+                                 "run.html")
+            if not target.parent.is_dir():
+                raise UsageError(f"--replay: folder {target.parent} does not exist")
+        except OSError as exc:  # a name too long, a loop of links: unwritable for anyone
+            raise UsageError(f"--replay: cannot write {target}: {exc.strerror}") from None
     return paths
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point; returns the exit code (0 ok, 2 bad input, 1 simulation failure)."""
+    """Entry point; returns the exit code (0 ok, 2 bad input, 1 a failed run or output).
+
+    An output that cannot be written (a full disk, a locked path) is one line on stderr
+    and exit 1; a closed stdout ends quietly (:func:`ripna_events.app.faults.guarded`).
+    """
+    return guarded("ripna_events", lambda: _main(argv))
+
+
+def _main(argv: Sequence[str] | None) -> int:
     try:
         parser = _parser()
         ns = parser.parse_args(argv)
@@ -553,9 +600,11 @@ def main(argv: Sequence[str] | None = None) -> int:
                   "scenario": ns.scenario,
                   "scenario_sha256": _digest(ns.scenario) if ns.scenario else None}
         plan = Plan({}, list(seeds))
-        if ns.resume and Path(ns.out).is_file():
+        if ns.resume and _is_file(ns.out):
             # check the stored runs before the file is touched
-            plan = resume_plan(read_rows(ns.out).rows, record, seeds)
+            contents = read_rows(ns.out)
+            check_rows(ns.out, contents)
+            plan = resume_plan(contents.rows, record, seeds)
         replays = replay_paths(ns.replay, seeds) if ns.replay else {}
         if ns.replay and Path(ns.replay).suffix.lower() in (".mp4", ".gif"):
             from .movie import problem
@@ -564,13 +613,18 @@ def main(argv: Sequence[str] | None = None) -> int:
                 raise UsageError(why)
         elif ns.movie_range is not None or ns.movie_speed is not None:
             raise UsageError("--movie-range and --movie-speed need --replay FILE.mp4 or .gif")
-        store = RunStore.open(ns.out, resume=ns.resume) if ns.out else None
+        store = (RunStore.open(ns.out, resume=ns.resume, overwrite=ns.overwrite)
+                 if ns.out else None)
     except (UsageError, ParameterError, ScenarioError, StoreError) as exc:
         return _error(exc)
     ignored = not_applicable(ns)
     if ignored:
         print(f"ripna_events: warning: not used by law {ns.law} on the {ns.engine} engine, "
               f"ignored: {', '.join(ignored)}", file=sys.stderr)
+    if ns.resume and not ns.quiet:
+        print(f"ripna_events: {ns.out}: kept {len(plan.done)} of {len(seeds)} runs, "
+              f"running {len(plan.missing)}", file=sys.stderr, flush=True)
+    _note_plain_core()
     if store is not None and store.torn:
         print(f"ripna_events: {store.torn_note}", file=sys.stderr)
     rows: dict[int, dict[str, Any]] = {s: _run_row(row) for s, row in plan.done.items()}
@@ -630,9 +684,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 0
     if ns.json:
         doc = {"params": record, "runs": runs, "summary": summary}
-        print(json.dumps(json_ready(doc), sort_keys=True, indent=1))
+        write_stdout(json.dumps(json_ready(doc), sort_keys=True, indent=1))
     else:
-        print(_table(params, ns.law, ns.engine, seeds, summary, ns.scenario))
+        write_stdout(_table(params, ns.law, ns.engine, seeds, summary, ns.scenario))
     return 0
 
 
@@ -642,7 +696,7 @@ def _run_row(row: dict[str, Any]) -> dict[str, Any]:
 
 
 def _write_replay(res: RunResult, path: Path, ns: argparse.Namespace, params: Params) -> None:
-    """Write the replay page of a recorded run; UsageError when the file cannot be written."""
+    """Write the replay page of a recorded run; OutputError when the file cannot be written."""
     from .viewer import write_replay
 
     title = (f"ripna_events replay: {ns.scenario or f'density {params.density}'}, "
@@ -657,7 +711,7 @@ def _write_replay(res: RunResult, path: Path, ns: argparse.Namespace, params: Pa
         else:
             write_replay(res, path, title)
     except OSError as exc:
-        raise UsageError(f"--replay: cannot write {path}: {exc.strerror or exc}") from None
+        raise OutputError(f"--replay: cannot write {path}: {exc.strerror or exc}") from None
     if not ns.quiet:
         what = "movie" if path.suffix.lower() in (".mp4", ".gif") else "replay"
         print(f"{what} written to {path}", file=sys.stderr, flush=True)

@@ -81,8 +81,8 @@ class SgtaOptions(LawOptions):
         "power": (0.0, 10.0, False), "chords": (1, 100, True),
         "floor": (0.0, 1.0, True), "right_margin": (0.0, 1.0, True)}
     CHOICES: ClassVar[Mapping[str, tuple[str, ...]]] = {"order": ORDERS}
-    FLAT_PREFIX = "sgta_"
     UNITS: ClassVar[Mapping[str, str]] = {"period": "s", "horizon": "s"}
+    FLAT_PREFIX = "sgta_"
 
     def check(self, law: str) -> None:
         """Require an odd option count and a horizon of at least one period.

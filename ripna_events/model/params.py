@@ -82,8 +82,8 @@ class LawOptions:
 
     RANGES: ClassVar[Mapping[str, Range]] = {}
     CHOICES: ClassVar[Mapping[str, tuple[str, ...]]] = {}
+    UNITS: ClassVar[Mapping[str, str]] = {}  # by field name, as messages name them
     FLAT_PREFIX: ClassVar[str | None] = None
-    UNITS: ClassVar[Mapping[str, str]] = {}
     FLAGS: ClassVar[Mapping[str, str]] = {}
 
     def validate(self, law: str) -> Self:
@@ -95,7 +95,8 @@ class LawOptions:
         """
         for f in fields(self):
             _check_value(f"{law}.{f.name}", getattr(self, f.name), type(f.default),
-                         self.RANGES.get(f.name), self.CHOICES.get(f.name))
+                         self.RANGES.get(f.name), self.CHOICES.get(f.name),
+                         self.UNITS.get(f.name, ""))
         self.check(law)
         return self
 
@@ -292,7 +293,7 @@ class Params:
         for f in fields(self):
             if f.name != "law_options":
                 _check_value(f.name, getattr(self, f.name), type(f.default),
-                             RANGES.get(f.name), CHOICES.get(f.name))
+                             RANGES.get(f.name), CHOICES.get(f.name), UNITS.get(f.name, ""))
         if self.k_gain * self.tau >= 2.0:
             raise ParameterError(
                 f"k_gain * tau = {self.k_gain * self.tau:g} >= 2: the sampled proportional "
@@ -417,7 +418,7 @@ def unit_of(name: str) -> str:
     """
     law, _, option = canonical_name(name).rpartition(".")
     units = _OPTION_TYPES[law].UNITS if law else UNITS
-    return units.get(option, "-")
+    return units.get(option) or "-"  # "" in UNITS: a pure number
 
 
 def choices_of(name: str) -> tuple[str, ...] | None:
@@ -496,7 +497,7 @@ RANGES: dict[str, Range] = {
     "k_gain": (0.0, 100.0, False),
     "straight_tol": (0.0, 0.1, True),
     "capture": (0.0, 1000.0, False),
-    "tau": (0.0, 60.0, False),
+    "tau": (1e-3, 60.0, True),  # a floor: below it a run is millions of decisions per s
     "near_miss": (0.0, 1000.0, False),
     "density": (1, 10_000, True),
     "outer_radius": (0.0, 1e5, False),
@@ -505,23 +506,25 @@ RANGES: dict[str, Range] = {
     "window": (0.0, 1e6, False),
     "pos_noise": (0.0, 100.0, True),
     "heading_noise_deg": (0.0, 180.0, True),
-    "dt": (0.0, 60.0, False),
+    "dt": (1e-3, 60.0, True),  # a floor, as for tau
     "broadphase_period": (0.0, 3600.0, False),
-    "root_tol": (0.0, 1e-3, False),
-    "max_events_per_instant": (1, 10**9, True),
+    "root_tol": (1e-12, 1e-3, True),  # a floor: below it, beyond float resolution
+    "max_events_per_instant": (1, 10**6, True),  # a Zeno loop is stopped within seconds
 }
 
 
-# the unit of every shared field that has one (the others are pure numbers, names or
-# switches); each law's block has its own UNITS
+# the unit of every numeric shared field, as messages name it ("" for a pure number)
 UNITS: dict[str, str] = {
     "speed": "mi/s", "omega_max": "rad/s", "r_sen": "mi", "r_des": "mi", "w_floor": "mi/s",
-    "epsilon": "rad", "k_gain": "1/s", "straight_tol": "rad", "capture": "mi", "tau": "s",
-    "near_miss": "mi", "density": "aircraft", "outer_radius": "mi", "inner_radius": "mi",
-    "spawn_interval": "s", "window": "s", "pos_noise": "mi", "heading_noise_deg": "deg",
-    "dt": "s", "broadphase_period": "s", "root_tol": "s",
+    "zem_margin": "", "flat_zem": "", "flat_w": "", "epsilon": "rad", "k_gain": "1/s",
+    "straight_tol": "rad", "capture": "mi", "tau": "s", "near_miss": "mi", "density": "aircraft",
+    "outer_radius": "mi", "inner_radius": "mi", "spawn_interval": "s", "window": "s",
+    "pos_noise": "mi", "heading_noise_deg": "deg", "dt": "s", "broadphase_period": "s",
+    "root_tol": "s", "max_events_per_instant": "",
 }
 
+# what a message adds where a flag takes a field in other units than --set does
+_OTHER_UNITS = {"speed": " (--speed takes mph: 1 mi/s is 3600 mph)"}
 
 # the named choices of the shared fields
 CHOICES: dict[str, tuple[str, ...]] = {"reaction": REACTIONS, "ideal_time": IDEAL_TIMES}
@@ -530,7 +533,7 @@ _OPEN_TOP = {"epsilon"}  # the handover needs a heading error below a right angl
 
 
 def _check_value(name: str, value: Any, kind: type, bounds: Range | None,
-                 choices: tuple[str, ...] | None) -> None:
+                 choices: tuple[str, ...] | None, unit: str = "") -> None:
     """Raise ParameterError naming ``name`` unless ``value`` is valid.
 
     Valid means of ``kind`` (the type of the field's default), finite, inside ``bounds``
@@ -550,12 +553,12 @@ def _check_value(name: str, value: Any, kind: type, bounds: Range | None,
     elif not isinstance(value, str):
         raise ParameterError(f"{name} must be a name, got {value!r}")
     if bounds is not None:
-        _check_range(name, value, bounds)
+        _check_range(name, value, bounds, unit)
     if choices is not None and value not in choices:
         raise ParameterError(f"{name} must be one of {', '.join(choices)}, got {value!r}")
 
 
-def _check_range(name: str, value: float, bounds: Range) -> None:
+def _check_range(name: str, value: float, bounds: Range, unit: str = "") -> None:
     low, high, closed = bounds
     below_top = value < high if name in _OPEN_TOP else value <= high
     if (low <= value if closed else low < value) and below_top:
@@ -563,4 +566,6 @@ def _check_range(name: str, value: float, bounds: Range) -> None:
     if name == "epsilon":
         raise ParameterError(f"epsilon must be in [0, pi/2) rad, got {value!r}")
     lo = "[" if closed else "("
-    raise ParameterError(f"{name} must be in {lo}{low:g}, {high:g}], got {value!r}")
+    unit = f" {unit}" if unit else ""
+    raise ParameterError(f"{name} must be in {lo}{low:g}, {high:g}]{unit}, got {value!r}"
+                         f"{unit}{_OTHER_UNITS.get(name, '')}")
