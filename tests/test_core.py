@@ -12,6 +12,7 @@ import importlib.util
 import json
 import math
 import os
+import pickle
 import random
 import shutil
 import struct
@@ -28,7 +29,15 @@ from hypothesis import strategies as st
 import ripna_events
 from ripna_events import LawSpec, Params
 from ripna_events.app.runner import result_digest, run_one
-from ripna_events.core import COMPILED, compiled
+from ripna_events.core import (
+    ANNOTATIONS_ARE_C_TYPES,
+    ANNOTATIONS_ARE_HINTS,
+    COMPILED,
+    UNTYPED,
+    compiled,
+    source_of,
+)
+from ripna_events.engines.common import Decision
 from ripna_events.engines.queue import Event
 from ripna_events.geometry.dubins import DubinsPlan
 from ripna_events.geometry.relative import hypot
@@ -130,7 +139,7 @@ def test_a_plain_python_law_flies_exactly_as_the_compiled_one(rule: str) -> None
 
 
 # the NamedTuples that the hot path builds with record()
-RECORDS = (Line, Arc, Event, Own, Observation, Command, Prediction, DubinsPlan)
+RECORDS = (Line, Arc, Event)
 FIELD_VALUES = st.one_of(st.floats(allow_nan=False), st.integers(), st.text(max_size=3),
                          st.booleans())
 
@@ -156,26 +165,78 @@ def test_record_holds_one_reference_to_each_value() -> None:
     """A record holds one reference per field, and gives it back when it goes."""
     value = object()
     before = sys.getrefcount(value)
-    made = [record(Own, (value,) * 7) for _ in range(100)]
-    assert sys.getrefcount(value) == before + 700
+    made = [record(Line, (value,) * 5) for _ in range(100)]
+    assert sys.getrefcount(value) == before + 500
     del made
     assert sys.getrefcount(value) == before
 
 
-def test_the_hot_path_unpacks_each_record_in_its_field_order() -> None:
-    """The field orders the core unpacks by position (``fields``, ``cython.cast(tuple, ...)``).
+# the records with C fields (segments.Record), each with valid values for its fields
+C_RECORDS = (
+    (Own, (3, 1.5, -2.0, 4.25, 0.5, 0.1, 1.5)),
+    (Observation, (7, 1.0, 2.0, -3.0, 0.125, 0.01)),
+    (Command, (-0.05, math.inf, "avoid", True, True, 7)),
+    (Prediction, (12.0, 3.5, -0.002)),
+    (DubinsPlan, ("CS", -1, 2.0, 1.5, 10.625)),
+)
 
-    A reordered NamedTuple would be read wrongly there without an error, so a change of
-    order must come with a change of those unpackings.
+
+@pytest.mark.parametrize(("cls", "values"), C_RECORDS, ids=lambda c: getattr(c, "__name__", ""))
+def test_a_c_record_behaves_as_the_namedtuple_it_replaced(cls: type, values: tuple) -> None:
+    """Built by position, keyword or record(); read, compared, copied and pickled by value."""
+    made = cls(*values)
+    by_name = cls(**dict(zip(cls._fields, values, strict=True)))  # type: ignore[attr-defined]
+    assert made == by_name == record(cls, values) == pickle.loads(pickle.dumps(made))
+    assert hash(made) == hash(by_name)
+    assert tuple(made) == values
+    assert made._asdict() == dict(zip(cls._fields, values, strict=True))  # type: ignore[attr-defined]
+    assert [getattr(made, name) for name in cls._fields] == list(values)  # type: ignore[attr-defined]
+    inner = ", ".join(f"{n}={v!r}" for n, v in zip(cls._fields, values, strict=True))  # type: ignore[attr-defined]
+    assert repr(made) == f"{cls.__name__}({inner})"
+    first = cls._fields[0]  # type: ignore[attr-defined]
+    changed = made._replace(**{first: values[0]})  # type: ignore[attr-defined]
+    assert changed == made
+    assert changed is not made
+    assert made != values  # not a tuple
+    with pytest.raises(AttributeError, match="read-only"):
+        setattr(made, first, values[0])
+
+
+def test_own_and_command_keep_their_defaults_and_derived_values() -> None:
+    """Command's last three fields default to (False, False, -1); Own derives omega_max."""
+    assert Command(0.1, 2.0, "tail") == Command(0.1, 2.0, "tail", False, False, -1)
+    assert Own(0, 0.0, 0.0, 0.0, 0.0, 0.1, 2.0).omega_max == 0.05
+    assert Command(0.1, 2.0, "avoid", avoiding=True) != Command(0.1, 2.0, "avoid")
+
+
+def test_the_positional_order_of_each_record_stays() -> None:
+    """The field orders that positional construction and unpacking by position rely on.
+
+    The engines unpack Events, segments and a law's Decision by position
+    (``cython.cast(tuple, ...)``); users build Own, Observation and Command by position.
+    A reordered record would be read wrongly there without an error.
     """
     assert Own._fields == ("ident", "t", "x", "y", "psi", "v", "r_min")
     assert Observation._fields == ("ident", "x", "y", "psi", "v", "u")
     assert Command._fields == ("u", "hold", "mode", "commit", "avoiding", "threat")
+    assert Decision._fields == Command._fields
     assert Prediction._fields == ("t_go", "zem", "los_rate")
     assert Point._fields == ("x", "y")
-    assert LawSpec._fields[:2] == ("name", "decide")
     assert DubinsPlan._fields == ("kind", "sense", "first_arc", "handover", "length")
     assert Event._fields == ("t", "kind", "a", "b", "seq", "version")
+
+
+def test_every_compiled_module_says_what_its_annotations_mean() -> None:
+    """The first line of each compiled module: annotations are C types, or (UNTYPED) hints.
+
+    setup.py compiles the modules of core.UNTYPED with annotation typing off and the
+    others with it on, so the line is what the compiler does with the file.
+    """
+    # engines/event.py gets its line with the engine's restructuring, which is under way
+    for name in sorted(set(COMPILED) - {"ripna_events.engines.event"}):
+        first = source_of(PACKAGE, name).read_text(encoding="utf-8").splitlines()[0]
+        assert first == (ANNOTATIONS_ARE_HINTS if name in UNTYPED
+                         else ANNOTATIONS_ARE_C_TYPES), name
 
 
 def test_every_compiled_module_exists() -> None:

@@ -14,7 +14,7 @@ import sys
 from collections.abc import Iterator
 from dataclasses import dataclass, replace
 from pathlib import Path
-from types import ModuleType
+from types import FunctionType, ModuleType
 
 import pytest
 
@@ -71,6 +71,21 @@ def test_a_registered_law_flies_and_its_options_are_recorded(veer: ModuleType) -
     assert res.params["sgta"] == p.to_dict()["sgta"]  # every other block is still there
     assert any(mode == "avoid" for _, mode, _ in res.modes[0])
     blind = rp.simulate(close, flights=HEAD_ON, law="none")
+    assert res.metrics.min_separation > blind.metrics.min_separation + 1.0
+
+
+@pytest.mark.parametrize("engine", ["event", "stepped"])
+def test_a_plain_python_law_flies_through_both_engines(veer: ModuleType, engine: str) -> None:
+    """The toy law, plain Python reading the records' attributes, steers in either engine.
+
+    It avoids, and keeps the head-on pair farther apart than flying without a law does.
+    """
+    assert isinstance(veer.decide, FunctionType)  # interpreted, not compiled
+    close = Params().updated({"veer.radius": 20.0})
+    res = rp.run_one(close, 0, "veer", engine, HEAD_ON, True)
+    assert res.modes is not None
+    assert any(mode == "avoid" for _, mode, _ in res.modes[0])
+    blind = rp.run_one(close, 0, "none", engine, HEAD_ON)
     assert res.metrics.min_separation > blind.metrics.min_separation + 1.0
 
 

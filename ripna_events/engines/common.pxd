@@ -7,6 +7,9 @@ cdef class Craft:
     cdef public object dest, seg, seg_t0, rng
 
 
-cpdef object ask_law(object law, object own, object dest, object observations, object params)
+from ripna_events.laws.base cimport Command, Own
+
+
+cpdef Command ask_law(object law, Own own, object dest, object observations, object params)
 cpdef tuple decide(object law, Craft ac, double t, double x, double y, double psi,
                    object truth, object params)

@@ -1,3 +1,4 @@
+# Compiled by Cython (core.COMPILED, core.UNTYPED): annotations are type hints only here.
 """What both engines share.
 
 Asking a law for a command, flight records, near-miss incidents, the run result.
@@ -13,24 +14,27 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import Any, NamedTuple
 
 import cython
 
 from ..geometry.segments import Line, Point, Segment
-from ..laws.base import Command, LawSpec, Observation, Own
+from ..laws.base import LawSpec
 from ..model.metrics import FlightRecord, Incident, Metrics, ideal_time, summarize
 from ..model.params import Params
 from ..model.scenario import Flight
 from .sensing import noise_stream, observe
 
-if cython.compiled:
-    from cython.cimports.ripna_events.geometry.segments import fields, record
+if cython.compiled:  # the records, with C fields
+    from cython.cimports.ripna_events.geometry.segments import record
+    from cython.cimports.ripna_events.laws.base import Command, Observation, Own
 else:
-    from ..geometry.segments import fields, record
+    from ..geometry.segments import record
+    from ..laws.base import Command, Observation, Own
 
 __all__ = [
-    "NOT_PROCESSED", "PROGRESS_EVENTS", "PROGRESS_STEPS", "Chain", "Craft", "OpenIncident",
+    "NOT_PROCESSED", "PROGRESS_EVENTS", "PROGRESS_STEPS", "Chain", "Craft", "Decision",
+    "OpenIncident",
     "Progress", "RunResult", "SimulationError", "aircraft_limits", "ask_law", "decide",
     "flight_record", "make_result", "record_arrival", "record_spawn",
 ]
@@ -45,6 +49,21 @@ NOT_PROCESSED = ("stale", "repairs")  # event_counts entries that count no proce
 PROGRESS_EVENTS = 4096  # the event engine reports progress once per this many events
 PROGRESS_STEPS = 200  # the stepped engine reports once per this many steps
 _NEVER_COMMITTED = -math.inf  # Craft.committed_until without a committed command
+
+
+class Decision(NamedTuple):
+    """A law's checked :class:`~ripna_events.laws.base.Command`, as the engines read it.
+
+    The command's fields in its order, in a tuple, which the compiled event engine
+    unpacks at once (``cython.cast(tuple, ...)``).
+    """
+
+    u: float
+    hold: float
+    mode: str
+    commit: bool
+    avoiding: bool
+    threat: int
 
 
 class SimulationError(RuntimeError):
@@ -138,6 +157,7 @@ def flight_record(ident: int, t: float, flight: Flight, v: float,
                         ideal_time(dist, v, params.capture, params.ideal_time), None)
 
 
+@cython.locals(checked=Command)
 def ask_law(law: LawSpec, own: Own, dest: Point, observations: Sequence[Observation],
             params: Params) -> Command:
     """Return the law's command, checked: a Command, with hold > 0 s and |u| in limits.
@@ -145,23 +165,22 @@ def ask_law(law: LawSpec, own: Own, dest: Point, observations: Sequence[Observat
     |u| must be within the aircraft's maximum turn rate. Raises SimulationError naming
     the law (and the aircraft) otherwise.
     """
-    cmd = fields(law)[1](own, dest, observations, params)  # law.decide(...), read at C level
+    cmd = law.decide(own, dest, observations, params)
     if not isinstance(cmd, Command):
         raise SimulationError(f"law {law.name!r} returned {cmd!r}, not a Command")
-    # its fields at once (compiled: read straight from the tuple)
-    u, hold, mode, _commit, _avoiding, _threat = cython.cast(tuple, cmd)
-    if not isinstance(mode, str):
-        raise SimulationError(f"law {law.name!r} returned mode = {mode!r} (must be a str)")
-    _ident, _t, _x, _y, _psi, v, r_min = fields(own)
-    omega = v / r_min
-    if not abs(u) <= omega * (1.0 + 1e-12):
+    checked = cmd
+    if not isinstance(checked.mode, str):
         raise SimulationError(
-            f"law {law.name!r} commanded u = {u!r} rad/s to aircraft "
+            f"law {law.name!r} returned mode = {checked.mode!r} (must be a str)")
+    omega = own.v / own.r_min  # own.omega_max, read at C level
+    if not abs(checked.u) <= omega * (1.0 + 1e-12):
+        raise SimulationError(
+            f"law {law.name!r} commanded u = {checked.u!r} rad/s to aircraft "
             f"{own.ident}, beyond its limit {omega!r}")
-    if not hold > 0.0:
+    if not checked.hold > 0.0:
         raise SimulationError(
-            f"law {law.name!r} returned hold = {hold!r} s (must be > 0)")
-    return cmd
+            f"law {law.name!r} returned hold = {checked.hold!r} s (must be > 0)")
+    return checked
 
 
 def record_spawn(flights: dict[int, FlightRecord], ac: Craft, t: float, flight: Flight,
@@ -175,23 +194,27 @@ def record_arrival(flights: dict[int, FlightRecord], ident: int, t: float) -> No
     flights[ident] = replace(flights[ident], arrival=t)
 
 
+@cython.locals(own=Own, cmd=Command)
 def decide(law: LawSpec, ac: Craft, t: float, x: float, y: float, psi: float,
            truth: Sequence[Observation] | None, params: Params
-           ) -> tuple[Command, tuple[Observation, ...]]:
+           ) -> tuple[Decision, tuple[Observation, ...]]:
     """Ask ``law`` for the command of ``ac`` at t (s) from its pose (x, y, psi).
 
     ``truth`` is the true neighbour states the aircraft observes (through
     :func:`ripna_events.engines.sensing.observe`, with its noise stream), or None for no
     observations at all (then the noise stream is not touched). A committed command
     (``Command.commit``) is noted in ``ac.committed_until``. Returns the checked command
-    (:func:`ask_law`) and the observations it was decided on.
+    (:func:`ask_law`) as a :class:`Decision` and the observations it was decided on.
     """
     obs = observe(truth, params, ac.rng) if truth is not None else ()
-    own = record(Own, (ac.ident, t, x, y, psi, ac.v, ac.r_min))  # Own(...), faster
+    # Own(ac.ident, t, x, y, psi, ac.v, ac.r_min), its fields filled at C level
+    own = Own.__new__(Own)
+    own.ident, own.t, own.x, own.y, own.psi = ac.ident, t, x, y, psi
+    own.v, own.r_min = ac.v, ac.r_min
     cmd = ask_law(law, own, ac.dest, obs, params)
-    _u, hold, _mode, commit, _avoiding, _threat = cython.cast(tuple, cmd)  # checked
-    ac.committed_until = t + hold if commit else _NEVER_COMMITTED
-    return cmd, obs
+    ac.committed_until = t + cmd.hold if cmd.commit else _NEVER_COMMITTED
+    return record(Decision, (cmd.u, cmd.hold, cmd.mode, cmd.commit, cmd.avoiding,
+                             cmd.threat)), obs
 
 
 class OpenIncident:

@@ -1,3 +1,4 @@
+# Compiled by Cython (core.COMPILED): annotations are C types here (float: a C double).
 """The event queue: a binary heap with a total, deterministic order.
 
 Events compare as tuples ``(t, kind, a, b, seq)``: time first, then the kind (a

@@ -1,3 +1,4 @@
+# Compiled by Cython (core.COMPILED, core.UNTYPED): annotations are type hints only here.
 """What an aircraft observes of its neighbours (docs/model.md, 'Sensing and noise').
 
 Each observation adds independent N(0, pos_noise^2) miles to x and to y and
@@ -10,6 +11,7 @@ increasing id order: x, y (if pos_noise > 0), then heading (if heading_noise > 0
 from __future__ import annotations
 
 from collections.abc import Iterable
+from operator import attrgetter
 
 import numpy as np
 
@@ -17,6 +19,8 @@ from ..laws.base import Observation
 from ..model.params import Params
 
 __all__ = ["noise_stream", "observe"]
+
+_IDENT = attrgetter("ident")  # the order of observations: by neighbour id
 
 
 def noise_stream(seed: int, ident: int) -> np.random.Generator:
@@ -32,7 +36,9 @@ def observe(truth: Iterable[Observation], params: Params,
     >>> observe([o], Params(), None) == (o,)
     True
     """
-    ordered = sorted(truth)
+    ordered = list(truth)
+    if len(ordered) > 1:
+        ordered.sort(key=_IDENT)
     if rng is None or not params.noisy:
         return tuple(ordered)
     sp = params.pos_noise

@@ -7,5 +7,9 @@ cdef extern from *:
        tuple.__new__ allocates one: by cls's own tp_alloc */
     #define ripna_tuple_alloc(cls, n) \
         (((PyTypeObject *)(cls))->tp_alloc((PyTypeObject *)(cls), (n)))
+    /* whether cls is tuple or a subclass of it: one test of the type's flags */
+    #define ripna_is_tuple_type(cls) \
+        (PyType_Check(cls) && PyType_FastSubclass((PyTypeObject *)(cls), Py_TPFLAGS_TUPLE_SUBCLASS))
     """
     object tuple_alloc "ripna_tuple_alloc"(object cls, Py_ssize_t n)
+    bint is_tuple_type "ripna_is_tuple_type"(object cls)

@@ -1,3 +1,4 @@
+# Compiled by Cython (core.COMPILED): annotations are C types here (float: a C double).
 """When two exact segments come to a given separation, and how close they get.
 
 Units: miles and seconds. The separation of two aircraft a, b is |r(t)| with

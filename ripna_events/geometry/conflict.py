@@ -1,3 +1,4 @@
+# Compiled by Cython (core.COMPILED): annotations are C types here (float: a C double).
 """The onset of a conflict (ZEM < R_des with t_go > 0) while at least one aircraft turns.
 
 Units: miles and seconds. The predicate itself is closed form (:func:`.zem.in_conflict`);

@@ -1,3 +1,4 @@
+# Compiled by Cython (core.COMPILED): annotations are C types here (float: a C double).
 """Shortest path to a point with free terminal heading (Algorithm 1), in closed form.
 
 Units: miles, seconds, radians. The aircraft is at p with heading psi, speed v and
@@ -18,7 +19,6 @@ on C- (centre c-) D lies on the moving C+ when cos(phi - beta-) = (rho-^2 + 3 r^
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
 
 import cython
 from cython.cimports.libc.math import acos, asin, atan2, cos, fmod, sin, sqrt
@@ -27,10 +27,10 @@ from .segments import TWO_PI
 
 if cython.compiled:
     from cython.cimports.ripna_events.geometry.relative import hypot
-    from cython.cimports.ripna_events.geometry.segments import record, wrap_angle
+    from cython.cimports.ripna_events.geometry.segments import Record, wrap_angle
 else:
     from .relative import hypot
-    from .segments import record, wrap_angle
+    from .segments import Record, wrap_angle
 
 __all__ = ["INSIDE_TOL", "DubinsPlan", "path_length", "plan"]
 
@@ -39,14 +39,18 @@ _HALF_PI = cython.declare(cython.double, math.pi / 2)
 INSIDE_TOL = 1e-9  # relative: D counts as strictly inside C+ when rho < r (1 - INSIDE_TOL)
 
 
-class DubinsPlan(NamedTuple):
+class DubinsPlan(Record):
     """Plan from the current state.
 
     kind: "S", "CS" or "CC"; sense: +1 left / -1 right for the first arc (0 for "S");
     first_arc: time (s) along the first arc until its switch (CS: tangent point, CC: D on
     C+); handover: time (s) until the heading error first falls to ``eps`` (0 if already
     below it, ``inf`` if never on this path); length: path length to D (mi).
+
+    A record with read-only C fields (``dubins.pxd``; :class:`segments.Record`).
     """
+
+    _fields = ("kind", "sense", "first_arc", "handover", "length")
 
     kind: str
     sense: int
@@ -54,12 +58,20 @@ class DubinsPlan(NamedTuple):
     handover: float
     length: float
 
+    def __init__(self, kind: str, sense: int, first_arc: float, handover: float,
+                 length: float) -> None:
+        self.kind, self.sense, self.first_arc = kind, sense, first_arc
+        self.handover, self.length = handover, length
+
 
 @cython.cfunc
-def _plan(kind: str, sense: int, first_arc: float, handover: float,
+def _plan(kind: str, sense: cython.long, first_arc: float, handover: float,
           length: float) -> DubinsPlan:
-    """DubinsPlan(...) without the Python-level __new__ of a NamedTuple."""
-    return record(DubinsPlan, (kind, sense, first_arc, handover, length))
+    """Return DubinsPlan(kind, sense, ...), filled at C level when compiled."""
+    made: DubinsPlan = DubinsPlan.__new__(DubinsPlan)
+    made.kind, made.sense, made.first_arc = kind, sense, first_arc
+    made.handover, made.length = handover, length
+    return made
 
 
 @cython.cfunc

@@ -1,3 +1,4 @@
+# Compiled by Cython (core.COMPILED): annotations are C types here (float: a C double).
 """Relative motion of two exact segments, with bounds on its derivatives.
 
 Units: miles and seconds. For aircraft a, b flying segments sa, sb the relative position

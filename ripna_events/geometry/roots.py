@@ -1,3 +1,4 @@
+# Compiled by Cython (core.COMPILED): annotations are C types here (float: a C double).
 """Generic guaranteed root isolation of a smooth function on an interval.
 
 Units: seconds for times. For a smooth f on [a, b] with midpoint m and half-width w,

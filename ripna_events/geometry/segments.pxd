@@ -1,6 +1,10 @@
 # C declarations of segments.py, for the compiled modules that cimport it; see
 # docs/design.md, "The compiled core".
 
+cdef class Record:
+    pass
+
+
 cpdef object record(object cls, tuple values)
 cpdef tuple fields(object value)
 cpdef double wrap_angle(double a)

@@ -1,3 +1,4 @@
+# Compiled by Cython (core.COMPILED): annotations are C types here (float: a C double).
 """Exact trajectory segments: straight lines and circular arcs parametrised by absolute time.
 
 Units: miles, seconds, radians; headings counter-clockwise from +x; a positive turn rate
@@ -11,7 +12,8 @@ backwards for ``t < t0``).
 from __future__ import annotations
 
 import math
-from typing import Any, NamedTuple, TypeVar
+from collections.abc import Iterator
+from typing import Any, ClassVar, NamedTuple, TypeVar
 
 import cython
 from cython.cimports.libc.math import cos, fmod, sin
@@ -19,10 +21,10 @@ from cython.cimports.libc.math import cos, fmod, sin
 if cython.compiled:
     from cython.cimports.cpython.ref import Py_INCREF
     from cython.cimports.cpython.tuple import PyTuple_SET_ITEM
-    from cython.cimports.ripna_events.geometry._capi import tuple_alloc
+    from cython.cimports.ripna_events.geometry._capi import is_tuple_type, tuple_alloc
 
 __all__ = [
-    "TWO_PI", "Arc", "Kinematics", "Line", "Point", "Segment", "Track", "fields",
+    "TWO_PI", "Arc", "Kinematics", "Line", "Point", "Record", "Segment", "Track", "fields",
     "fixed_point", "record", "segment_from_state", "wrap_angle",
 ]
 
@@ -30,25 +32,88 @@ TWO_PI = 2.0 * math.pi
 _PI = cython.declare(cython.double, math.pi)
 _TWO_PI = cython.declare(cython.double, 2.0 * math.pi)
 _HALF_PI = cython.declare(cython.double, math.pi / 2)
-_R = TypeVar("_R", bound=tuple[Any, ...])  # the NamedTuple class that record() builds
+_R = TypeVar("_R")  # the record class that record() builds
+_S = TypeVar("_S", bound="Record")
+
+
+class Record:
+    """An immutable value with C fields: the base of the records laws read and build.
+
+    ``Own``, ``Observation``, ``Command`` (laws.base), ``Prediction`` (zem) and
+    ``DubinsPlan`` (dubins) derive from it. Compiled, each is a class with read-only C
+    fields (declared in the module's .pxd), which compiled code reads and fills at C
+    level; plain, a class with the same attributes. Either way it behaves as the
+    NamedTuple it replaced does where that is relied on: built by position or keyword,
+    fields read as attributes, equal and hashed by value, its repr, ``_replace``,
+    ``_asdict``, ``_fields``, unpacking (iteration) and pickling. It is not a tuple: no
+    indexing, and it never equals a plain tuple.
+
+    A subclass names its fields in order in ``_fields`` and fills them in ``__init__``.
+    """
+
+    _fields: ClassVar[tuple[str, ...]] = ()
+
+    def __setattr__(self, name: str, value: object) -> None:
+        # compiled, the fields are set at C level and a field always has a value; plain,
+        # __init__ sets each field once, through here
+        if name in type(self)._fields and not hasattr(self, name):
+            object.__setattr__(self, name, value)
+            return
+        raise AttributeError(f"{type(self).__name__}.{name} is read-only")
+
+    def _values(self) -> tuple[Any, ...]:
+        return tuple([getattr(self, name) for name in type(self)._fields])
+
+    def __iter__(self) -> Iterator[Any]:
+        return iter(self._values())
+
+    def __eq__(self, other: object) -> bool:
+        if type(other) is not type(self):
+            return NotImplemented
+        return self._values() == cython.cast(Record, other)._values()
+
+    def __ne__(self, other: object) -> bool:
+        if type(other) is not type(self):
+            return NotImplemented
+        return self._values() != cython.cast(Record, other)._values()
+
+    def __hash__(self) -> int:
+        return hash(self._values())
+
+    def __repr__(self) -> str:
+        inner = ", ".join([f"{name}={getattr(self, name)!r}" for name in type(self)._fields])
+        return f"{type(self).__name__}({inner})"
+
+    def __reduce__(self) -> tuple[type, tuple[Any, ...]]:
+        return type(self), self._values()
+
+    def _asdict(self) -> dict[str, Any]:
+        """Return the fields as a dict, in their order."""
+        return dict(zip(type(self)._fields, self._values(), strict=True))
+
+    def _replace(self: _S, **changes: Any) -> _S:
+        """Return a copy with the fields named in ``changes`` replaced."""
+        return type(self)(**{**self._asdict(), **changes})
 
 
 @cython.ccall
 def record(cls: type[_R], values: tuple[Any, ...]) -> _R:
-    """Return ``tuple.__new__(cls, values)``, the NamedTuple ``cls(*values)``.
+    """Return ``cls(*values)``; for a NamedTuple ``cls``, ``tuple.__new__(cls, values)``.
 
-    The hot path builds its NamedTuples (segments, events, observations, commands) this
-    way, without calling their Python-level constructors. Compiled, the instance is
-    allocated and filled directly, as CPython's own ``tuple.__new__`` does for a tuple
-    subclass without a ``__dict__``, skipping the lookup of ``__new__`` and the copy of
-    ``values`` that calling it costs.
+    The hot path builds its NamedTuples (segments, events) this way, without calling
+    their Python-level constructors. Compiled, the instance is allocated and filled
+    directly, as CPython's own ``tuple.__new__`` does for a tuple subclass without a
+    ``__dict__``, skipping the lookup of ``__new__`` and the copy of ``values`` that
+    calling it costs. Any other class (a :class:`Record`) is called.
 
     >>> seg = record(Line, (0.0, 1.0, 2.0, 0.5, 0.1))
     >>> seg == Line(0.0, 1.0, 2.0, 0.5, 0.1), type(seg) is Line
     (True, True)
     """
     if not cython.compiled:
-        return tuple.__new__(cls, values)
+        return tuple.__new__(cls, values) if issubclass(cls, tuple) else cls(*values)
+    if not is_tuple_type(cls):
+        return cls(*values)
     made = tuple_alloc(cls, len(values))
     i: cython.Py_ssize_t = 0
     for item in values:

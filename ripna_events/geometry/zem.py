@@ -1,3 +1,4 @@
+# Compiled by Cython (core.COMPILED): annotations are C types here (float: a C double).
 """Collision prediction under straight-line extrapolation: time-to-go, ZEM and LOS rate.
 
 Eqs. (2)-(4) of George & Ghose. With r = p_j - p_i (mi) and w = v_j - v_i (mi/s):
@@ -22,15 +23,13 @@ the compiler and no-ops for the interpreter, and both give the same results bit 
 
 from __future__ import annotations
 
-from typing import NamedTuple
-
 import cython
 from cython.cimports.libc.math import cos, sin, sqrt
 
 if cython.compiled:
-    from cython.cimports.ripna_events.geometry.segments import record
+    from cython.cimports.ripna_events.geometry.segments import Record
 else:
-    from .segments import record
+    from .segments import Record
 
 __all__ = [
     "FLAT_W", "FLAT_ZEM", "W_FLOOR", "ZEM_MARGIN", "Prediction", "in_conflict", "predict",
@@ -38,12 +37,20 @@ __all__ = [
 ]
 
 
-class Prediction(NamedTuple):
-    """Predicted closest approach: t_go (s), ZEM (mi) and LOS rate (rad/s, CCW positive)."""
+class Prediction(Record):
+    """Predicted closest approach: t_go (s), ZEM (mi) and LOS rate (rad/s, CCW positive).
+
+    A record with read-only C fields (``zem.pxd``; :class:`segments.Record`).
+    """
+
+    _fields = ("t_go", "zem", "los_rate")
 
     t_go: float
     zem: float
     los_rate: float
+
+    def __init__(self, t_go: float, zem: float, los_rate: float) -> None:
+        self.t_go, self.zem, self.los_rate = t_go, zem, los_rate
 
 
 @cython.ccall
@@ -57,12 +64,19 @@ def predict(rx: float, ry: float, wx: float, wy: float) -> Prediction:
     rr = rx * rx + ry * ry
     cross = rx * wy - ry * wx
     los = cross / rr if rr > 0.0 else 0.0
-    # record(Prediction, ...) is Prediction(...) without its Python-level __new__
     if ww == 0.0:
-        return record(Prediction, (0.0, sqrt(rr), los))
+        return _prediction(0.0, sqrt(rr), los)
     t_go = -(rx * wx + ry * wy) / ww
     # |r + w t_go| = |r x w| / |w|: exact and free of cancellation
-    return record(Prediction, (t_go, abs(cross) / sqrt(ww), los))
+    return _prediction(t_go, abs(cross) / sqrt(ww), los)
+
+
+@cython.cfunc
+def _prediction(t_go: float, zem: float, los_rate: float) -> Prediction:
+    """Return Prediction(t_go, zem, los_rate), filled at C level when compiled."""
+    made: Prediction = Prediction.__new__(Prediction)
+    made.t_go, made.zem, made.los_rate = t_go, zem, los_rate
+    return made
 
 
 W_FLOOR = 1e-6  # mi/s: default floor of the relative speed of a conflict (Params.w_floor)

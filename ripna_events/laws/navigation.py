@@ -1,3 +1,4 @@
+# Compiled by Cython (core.COMPILED): annotations are C types here (float: a C double).
 """Flying to the destination: Dubins path (Algorithm 1), epsilon handover, proportional tail.
 
 Every law uses this when it has nothing to avoid. The handover follows the paper: once
@@ -15,17 +16,18 @@ import cython
 
 from ..geometry.segments import Point
 from ..model.params import Params
-from .base import Command, Own
 
-if cython.compiled:  # the same functions, called at C level
+if cython.compiled:  # the same functions and records, at C level
     from cython.cimports.libc.math import atan2  # what math.atan2 calls, for finite numbers
     from cython.cimports.ripna_events.geometry.dubins import plan as dubins_plan
-    from cython.cimports.ripna_events.geometry.segments import fields, record, wrap_angle
+    from cython.cimports.ripna_events.geometry.segments import wrap_angle
+    from cython.cimports.ripna_events.laws.base import Command, Own
 else:
     from math import atan2
 
     from ..geometry.dubins import plan as dubins_plan
-    from ..geometry.segments import fields, record, wrap_angle
+    from ..geometry.segments import wrap_angle
+    from .base import Command, Own
 
 __all__ = ["MIN_HOLD", "navigate", "steer"]
 
@@ -33,57 +35,42 @@ MIN_HOLD = 1e-9  # s: a Dubins phase shorter than this is taken as already finis
 
 
 @cython.ccall  # compiled: called at C level by the laws compiled with it
-@cython.locals(x=cython.double, y=cython.double, psi=cython.double, v=cython.double,
-               r_min=cython.double, dest_x=cython.double, dest_y=cython.double,
-               epsilon=cython.double, straight_tol=cython.double, err=cython.double,
-               omega=cython.double, first_arc=cython.double, handover=cython.double)
 def navigate(own: Own, dest: Point, params: Params) -> Command:
     """Return the command that flies ``own`` to ``dest`` by the shortest free-heading path.
 
+    >>> from ripna_events.laws.base import Own
     >>> from ripna_events.model.params import Params
     >>> c = navigate(Own(0, 0.0, 0.0, 0.0, 0.0, 0.1, 1.0), Point(10.0, 0.0), Params())
     >>> c.u, c.mode
     (0.0, 'straight')
     """
-    _ident, _t, x, y, psi, v, r_min = fields(own)  # compiled: read at C level
-    dest_x, dest_y = fields(dest)
     epsilon, straight_tol = params.epsilon, params.straight_tol
-    err = wrap_angle(atan2(dest_y - y, dest_x - x) - psi)
+    dest_x, dest_y = dest.x, dest.y
+    err = wrap_angle(atan2(dest_y - own.y, dest_x - own.x) - own.psi)
     if abs(err) <= straight_tol:
-        return _command(0.0, math.inf, "straight")
-    omega = v / r_min  # own.omega_max, without calling the property
+        return Command(0.0, math.inf, "straight")
+    omega = own.v / own.r_min  # own.omega_max
     if abs(err) < epsilon:
         return _tail(err, omega, params)
-    # the DubinsPlan's fields at once (compiled: read straight from the tuple)
-    kind, sense, first_arc, handover, _length = cython.cast(tuple, dubins_plan(
-        x, y, psi, v, r_min, dest_x, dest_y, epsilon, straight_tol))
-    if kind == "CC" and first_arc > MIN_HOLD:
-        return _command(sense * omega, first_arc, "dubins")
-    if kind == "CC":  # D already on C+: the second arc, re-asked after half a turn
-        return _command(-sense * omega, math.pi / omega, "dubins")
+    plan = dubins_plan(own.x, own.y, own.psi, own.v, own.r_min, dest_x, dest_y, epsilon,
+                       straight_tol)
+    if plan.kind == "CC" and plan.first_arc > MIN_HOLD:
+        return Command(plan.sense * omega, plan.first_arc, "dubins")
+    if plan.kind == "CC":  # D already on C+: the second arc, re-asked after half a turn
+        return Command(-plan.sense * omega, math.pi / omega, "dubins")
     if epsilon > 0.0:
-        if handover <= MIN_HOLD:
+        if plan.handover <= MIN_HOLD:
             return _tail(err, omega, params)
-        return _command(sense * omega, handover, "dubins")
-    if first_arc <= MIN_HOLD:
-        return _command(0.0, math.inf, "straight")
-    return _command(sense * omega, first_arc, "dubins")
-
-
-@cython.cfunc  # compiled: a C function of this module (and plain Python otherwise)
-def _command(u: float, hold: float, mode: str) -> Command:
-    """Return Command(u, hold, mode), skipping its Python-level constructor.
-
-    The tuple is the one ``Command(u, hold, mode)`` builds, with the defaults of the
-    other fields; the law's constructor is a Python function, called at every decision.
-    """
-    return record(Command, (u, hold, mode, False, False, -1))
+        return Command(plan.sense * omega, plan.handover, "dubins")
+    if plan.first_arc <= MIN_HOLD:
+        return Command(0.0, math.inf, "straight")
+    return Command(plan.sense * omega, plan.first_arc, "dubins")
 
 
 @cython.ccall  # compiled: called at C level within this module
 def _tail(err: float, omega: float, params: Params) -> Command:
-    u = max(-omega, min(omega, params.k_gain * err))
-    return _command(u, params.tau, "tail")
+    """Return the tail's command: psi_dot = k err, saturated at the turn rate omega (rad/s)."""
+    return Command(max(-omega, min(omega, params.k_gain * err)), params.tau, "tail")
 
 
 def steer(own: Own, heading: float, params: Params) -> float:
@@ -92,6 +79,7 @@ def steer(own: Own, heading: float, params: Params) -> float:
     The heading error times ``params.k_gain``, saturated at the maximum turn rate (the
     tail's controller).
 
+    >>> from ripna_events.laws.base import Own
     >>> from ripna_events.model.params import Params
     >>> own = Own(0, 0.0, 0.0, 0.0, 0.0, 0.1, 1.0)
     >>> round(steer(own, 0.05, Params()), 9), steer(own, -2.0, Params())

@@ -1,3 +1,4 @@
+# Compiled by Cython (core.COMPILED): annotations are C types here (float: a C double).
 """RIPNA, the reactive inverse proportional-navigation law (Algorithm 2; docs/model.md, 'RIPNA').
 
 For each observed neighbour j: r = p_j - p_i, w = v_j - v_i, t_go and ZEM by straight-line
@@ -26,20 +27,24 @@ from typing import ClassVar, cast
 import cython
 
 from ..geometry.segments import Point
-from ..geometry.zem import Prediction
 from ..model.params import LawOptions, Params, Range
-from .base import Command, LawSpec, Observation, Own
+from .base import LawSpec
 
-if cython.compiled:  # the same functions, called at C level
+if cython.compiled:  # the same functions and records, at C level
     from cython.cimports.libc.math import exp  # what math.exp calls
-    from cython.cimports.ripna_events.geometry.segments import fields, record
-    from cython.cimports.ripna_events.geometry.zem import in_conflict, predict, relative_state
+    from cython.cimports.ripna_events.geometry.zem import (
+        Prediction,
+        in_conflict,
+        predict,
+        relative_state,
+    )
+    from cython.cimports.ripna_events.laws.base import Command, Observation, Own
     from cython.cimports.ripna_events.laws.navigation import navigate
 else:
     from math import exp
 
-    from ..geometry.segments import fields, record
-    from ..geometry.zem import in_conflict, predict, relative_state
+    from ..geometry.zem import Prediction, in_conflict, predict, relative_state
+    from .base import Command, Observation, Own
     from .navigation import navigate
 
 __all__ = [
@@ -70,47 +75,37 @@ def conflict(own: Own, obs: Observation, params: Params) -> Prediction | None:
     Conflict: t_go > 0 and ZEM < R_des (with the numerical edges of
     :func:`ripna_events.geometry.zem.in_conflict`).
     """
-    return _conflict(own.x, own.y, own.psi, own.v, obs, params.r_des, params.w_floor,
-                     params.zem_margin)
+    return _conflict(own, obs, params.r_des, params.w_floor, params.zem_margin)
 
 
 @cython.cfunc
-@cython.locals(x=cython.double, y=cython.double, psi=cython.double, v=cython.double,
-               r_des=cython.double, w_floor=cython.double, zem_margin=cython.double)
-def _conflict(x: float, y: float, psi: float, v: float, obs: Observation, r_des: float,
-              w_floor: float, zem_margin: float) -> Prediction | None:
-    """Return :func:`conflict` of ``obs`` with the own state (x, y, psi, v).
-
-    The own state and the predicate's parameters are given as numbers: compiled, C
-    doubles, read once per decision.
-    """
-    _ident, ox, oy, opsi, ov, _u = fields(obs)  # compiled: read at C level
-    rx, ry, wx, wy = relative_state(x, y, psi, v, ox, oy, opsi, ov)
+def _conflict(own: Own, obs: Observation, r_des: float, w_floor: float,
+              zem_margin: float) -> Prediction | None:
+    """Return :func:`conflict` of ``obs`` with ``own``, given the predicate's parameters."""
+    rx, ry, wx, wy = relative_state(own.x, own.y, own.psi, own.v, obs.x, obs.y, obs.psi,
+                                    obs.v)
     if not in_conflict(rx, ry, wx, wy, r_des, w_floor, zem_margin):
         return None
     return predict(rx, ry, wx, wy)
 
 
 @cython.ccall
-@cython.locals(x=cython.double, y=cython.double, psi=cython.double, v=cython.double,
-               r_des=cython.double, w_floor=cython.double, zem_margin=cython.double,
-               t_go=cython.double, best_t=cython.double, ident=cython.long,
-               best_id=cython.long)
 def threat(own: Own, observations: Sequence[Observation],
            params: Params) -> tuple[Observation, Prediction] | None:
     """Return the neighbour in conflict with least t_go (ties: lowest id), and its prediction."""
-    _ident, _t, x, y, psi, v, _r_min = fields(own)  # compiled: read at C level
-    r_des, w_floor, zem_margin = params.r_des, params.w_floor, params.zem_margin
+    # the predicate's parameters, read once per decision
+    r_des: float = params.r_des
+    w_floor: float = params.w_floor
+    zem_margin: float = params.zem_margin
     found: tuple[Observation, Prediction] | None = None
-    best_t, best_id = 0.0, 0
+    best_t, best_id = 0.0, 0  # found's t_go and ident
     for o in observations:
-        pred = _conflict(x, y, psi, v, o, r_des, w_floor, zem_margin)
+        pred = _conflict(own, o, r_des, w_floor, zem_margin)
         if pred is None:
             continue
-        t_go, ident = cython.cast(tuple, pred)[0], fields(o)[0]  # pred.t_go, o.ident
         # the least (t_go, ident), as tuples compare
-        if found is None or t_go < best_t or (t_go == best_t and ident < best_id):
-            best_t, best_id, found = t_go, ident, (o, pred)
+        if found is None or pred.t_go < best_t or (pred.t_go == best_t and o.ident < best_id):
+            best_t, best_id, found = pred.t_go, o.ident, (o, pred)
     return found
 
 
@@ -121,6 +116,7 @@ def preempts(own: Own, new: Observation, current: Observation, params: Params) -
     longer in conflict, or ``new`` comes first in the threat order (least t_go, ties:
     lowest id).
 
+    >>> from ripna_events.laws.base import Observation, Own
     >>> from ripna_events.model.params import Params
     >>> own = Own(0, 0.0, 0.0, 0.0, 0.0, 0.1, 1.5)
     >>> near = Observation(1, 4.0, 1.0, math.pi, 0.1, 0.0)
@@ -150,6 +146,7 @@ def decide(own: Own, dest: Point, observations: Sequence[Observation],
            params: Params) -> Command:
     """RIPNA's command for ``own`` given its observations (units: mi, s, rad).
 
+    >>> from ripna_events.laws.base import Observation, Own
     >>> from ripna_events.model.params import Params
     >>> own = Own(0, 0.0, 0.0, 0.0, 0.0, 0.1, 1.5)
     >>> head_on = Observation(1, 9.0, 0.0, math.pi, 0.1, 0.0)
@@ -161,15 +158,11 @@ def decide(own: Own, dest: Point, observations: Sequence[Observation],
     if found is None:
         return navigate(own, dest, params)
     obs, pred = found
-    _t_go, zem, los_rate = cython.cast(tuple, pred)  # the Prediction's fields at once
-    _ident, _t, _x, _y, _psi, v, r_min = fields(own)  # and the Own's
     opts = _options(params)
-    radius = r_min * exp(opts.lam * zem / params.r_des)
-    sense = turn_sense(own, obs, los_rate, opts.rule)
-    # Command(sense * own.v / radius, params.tau, "avoid", avoiding=True, threat=obs.ident),
-    # skipping its Python-level constructor, which would be called at every decision
-    return record(Command, (sense * v / radius, params.tau, "avoid", False, True,
-                            fields(obs)[0]))
+    radius = own.r_min * exp(opts.lam * pred.zem / params.r_des)  # eq. (5)
+    sense = turn_sense(own, obs, pred.los_rate, opts.rule)
+    # Command(u, hold, mode, commit, avoiding, threat)
+    return Command(sense * own.v / radius, params.tau, "avoid", False, True, obs.ident)
 
 
 @cython.cfunc

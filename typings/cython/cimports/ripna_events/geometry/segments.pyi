@@ -1,3 +1,4 @@
+from ripna_events.geometry.segments import Record as Record
 from ripna_events.geometry.segments import Track as Track
 from ripna_events.geometry.segments import fields as fields
 from ripna_events.geometry.segments import record as record
