@@ -9,6 +9,8 @@ cdef class DubinsPlan(Record):
     cdef readonly long sense
     cdef readonly double first_arc, handover, length
 
+    cdef void _set(self, tuple values) except *
+
 
 cpdef DubinsPlan plan(double x, double y, double psi, double v, double r, double dx, double dy,
            double eps=*, double straight_tol=*)

@@ -19,6 +19,7 @@ on C- (centre c-) D lies on the moving C+ when cos(phi - beta-) = (rho-^2 + 3 r^
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import cython
 from cython.cimports.libc.math import acos, asin, atan2, cos, fmod, sin, sqrt
@@ -62,6 +63,9 @@ class DubinsPlan(Record):
                  length: float) -> None:
         self.kind, self.sense, self.first_arc = kind, sense, first_arc
         self.handover, self.length = handover, length
+
+    def _set(self, values: tuple[Any, ...]) -> None:
+        self.kind, self.sense, self.first_arc, self.handover, self.length = values
 
 
 @cython.cfunc

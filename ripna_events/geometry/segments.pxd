@@ -2,7 +2,7 @@
 # docs/design.md, "The compiled core".
 
 cdef class Record:
-    pass
+    cdef void _set(self, tuple values) except *
 
 
 cpdef object record(object cls, tuple values)

@@ -21,7 +21,12 @@ from cython.cimports.libc.math import cos, fmod, sin
 if cython.compiled:
     from cython.cimports.cpython.ref import Py_INCREF
     from cython.cimports.cpython.tuple import PyTuple_SET_ITEM
-    from cython.cimports.ripna_events.geometry._capi import is_tuple_type, tuple_alloc
+    from cython.cimports.ripna_events.geometry._capi import (
+        is_subtype,
+        is_tuple_type,
+        new_instance,
+        tuple_alloc,
+    )
 
 __all__ = [
     "TWO_PI", "Arc", "Kinematics", "Line", "Point", "Record", "Segment", "Track", "fields",
@@ -48,7 +53,8 @@ class Record:
     ``_asdict``, ``_fields``, unpacking (iteration) and pickling. It is not a tuple: no
     indexing, and it never equals a plain tuple.
 
-    A subclass names its fields in order in ``_fields`` and fills them in ``__init__``.
+    A subclass names its fields in order in ``_fields`` and fills them in ``__init__``,
+    and, compiled, from a tuple of values in its C method ``_set`` (:func:`record`).
     """
 
     _fields: ClassVar[tuple[str, ...]] = ()
@@ -60,6 +66,10 @@ class Record:
             object.__setattr__(self, name, value)
             return
         raise AttributeError(f"{type(self).__name__}.{name} is read-only")
+
+    def _set(self, values: tuple[Any, ...]) -> None:
+        """Fill the fields from ``values``, in their order (compiled: at C level)."""
+        raise NotImplementedError(type(self).__name__)
 
     def _values(self) -> tuple[Any, ...]:
         return tuple([getattr(self, name) for name in type(self)._fields])
@@ -104,7 +114,9 @@ def record(cls: type[_R], values: tuple[Any, ...]) -> _R:
     their Python-level constructors. Compiled, the instance is allocated and filled
     directly, as CPython's own ``tuple.__new__`` does for a tuple subclass without a
     ``__dict__``, skipping the lookup of ``__new__`` and the copy of ``values`` that
-    calling it costs. Any other class (a :class:`Record`) is called.
+    calling it costs. A :class:`Record` class is, compiled, allocated by its own
+    ``tp_new`` and filled by its ``_set`` at C level, without its constructor's argument
+    parsing; any other class is called.
 
     >>> seg = record(Line, (0.0, 1.0, 2.0, 0.5, 0.1))
     >>> seg == Line(0.0, 1.0, 2.0, 0.5, 0.1), type(seg) is Line
@@ -113,7 +125,11 @@ def record(cls: type[_R], values: tuple[Any, ...]) -> _R:
     if not cython.compiled:
         return tuple.__new__(cls, values) if issubclass(cls, tuple) else cls(*values)
     if not is_tuple_type(cls):
-        return cls(*values)
+        if not is_subtype(cls, Record):
+            return cls(*values)
+        filled = new_instance(cls, ())
+        cython.cast(Record, filled)._set(values)
+        return filled
     made = tuple_alloc(cls, len(values))
     i: cython.Py_ssize_t = 0
     for item in values:

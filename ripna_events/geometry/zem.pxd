@@ -7,6 +7,8 @@ from ripna_events.geometry.segments cimport Record
 cdef class Prediction(Record):
     cdef readonly double t_go, zem, los_rate
 
+    cdef void _set(self, tuple values) except *
+
 
 cpdef bint in_conflict(double rx, double ry, double wx, double wy, double r_des,
                        double w_floor=*, double zem_margin=*)

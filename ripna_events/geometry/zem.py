@@ -23,6 +23,8 @@ the compiler and no-ops for the interpreter, and both give the same results bit 
 
 from __future__ import annotations
 
+from typing import Any
+
 import cython
 from cython.cimports.libc.math import cos, sin, sqrt
 
@@ -51,6 +53,9 @@ class Prediction(Record):
 
     def __init__(self, t_go: float, zem: float, los_rate: float) -> None:
         self.t_go, self.zem, self.los_rate = t_go, zem, los_rate
+
+    def _set(self, values: tuple[Any, ...]) -> None:
+        self.t_go, self.zem, self.los_rate = values
 
 
 @cython.ccall

@@ -9,10 +9,14 @@ cdef class Own(Record):
     cdef readonly long ident
     cdef readonly double t, x, y, psi, v, r_min
 
+    cdef void _set(self, tuple values) except *
+
 
 cdef class Observation(Record):
     cdef readonly long ident
     cdef readonly double x, y, psi, v, u
+
+    cdef void _set(self, tuple values) except *
 
 
 cdef class Command(Record):
@@ -20,3 +24,5 @@ cdef class Command(Record):
     cdef readonly object mode
     cdef readonly bint commit, avoiding
     cdef readonly long threat
+
+    cdef void _set(self, tuple values) except *

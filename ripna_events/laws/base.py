@@ -14,7 +14,7 @@ record is built. Plain, they are ordinary classes with the same behaviour.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from typing import Literal, NamedTuple
+from typing import Any, Literal, NamedTuple
 
 import cython
 
@@ -47,6 +47,9 @@ class Own(Record):
         self.ident, self.t, self.x, self.y, self.psi = ident, t, x, y, psi
         self.v, self.r_min = v, r_min
 
+    def _set(self, values: tuple[Any, ...]) -> None:
+        self.ident, self.t, self.x, self.y, self.psi, self.v, self.r_min = values
+
     @property
     def omega_max(self) -> float:
         """Maximum turn rate v / r_min in rad/s."""
@@ -72,6 +75,9 @@ class Observation(Record):
     def __init__(self, ident: int, x: float, y: float, psi: float, v: float,
                  u: float) -> None:
         self.ident, self.x, self.y, self.psi, self.v, self.u = ident, x, y, psi, v, u
+
+    def _set(self, values: tuple[Any, ...]) -> None:
+        self.ident, self.x, self.y, self.psi, self.v, self.u = values
 
 
 class Command(Record):
@@ -99,6 +105,9 @@ class Command(Record):
                  avoiding: bool = False, threat: int = -1) -> None:
         self.u, self.hold, self.mode = u, hold, mode
         self.commit, self.avoiding, self.threat = commit, avoiding, threat
+
+    def _set(self, values: tuple[Any, ...]) -> None:
+        self.u, self.hold, self.mode, self.commit, self.avoiding, self.threat = values
 
 
 Decide = Callable[[Own, Point, Sequence[Observation], Params], Command]
