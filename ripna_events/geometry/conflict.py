@@ -394,15 +394,7 @@ def _range_f1(k: tuple[cython.double, cython.double, cython.double, cython.doubl
     shrinks as hw^3 and clears such intervals near the top of the search tree. When the
     second-order bound already proves f1 > 0 the rest is skipped (``falling`` False).
     """
-    rx: cython.double
-    ry: cython.double
-    wx: cython.double
-    wy: cython.double
-    ax: cython.double
-    ay: cython.double
-    jx: cython.double
-    jy: cython.double
-    rx, ry, wx, wy, ax, ay, jx, jy = k
+    rx, ry, wx, wy, ax, ay, jx, jy = k  # C doubles, as k's items are
     # c = r x w: c' = r x a, c'' = w x a + r x j, c''' = 2 w x j + r x s;
     # (|w|^2)' = 2 w.a, (|w|^2)'' = 2 (|a|^2 + w.j), (|w|^2)''' = 2 (3 a.j + w.s)
     c: cython.double = rx * wy - ry * wx
@@ -439,15 +431,7 @@ def _range_f2(k: tuple[cython.double, cython.double, cython.double, cython.doubl
 
     ``waves3``/``waves4`` bound f2'' and f2''' (infinite unless both segments are arcs).
     """
-    rx: cython.double
-    ry: cython.double
-    wx: cython.double
-    wy: cython.double
-    ax: cython.double
-    ay: cython.double
-    jx: cython.double
-    jy: cython.double
-    rx, ry, wx, wy, ax, ay, jx, jy = k
+    rx, ry, wx, wy, ax, ay, jx, jy = k  # C doubles, as k's items are
     # f2' = |w|^2 + r.a, f2'' = 3 w.a + r.j, f2''' = 3 |a|^2 + 4 w.j + r.s
     f2: cython.double = rx * wx + ry * wy
     df2: cython.double = wx * wx + wy * wy + rx * ax + ry * ay

@@ -372,15 +372,7 @@ class Relative:
               hw: cython.double
               ) -> tuple[cython.double, cython.double, cython.double, cython.double]:
         """Bounds on |r|, |w|, |a|, |j| over [m - hw, m + hw], from k = self.at(m)."""
-        rx: cython.double
-        ry: cython.double
-        wx: cython.double
-        wy: cython.double
-        ax: cython.double
-        ay: cython.double
-        jx: cython.double
-        jy: cython.double
-        rx, ry, wx, wy, ax, ay, jx, jy = k
+        rx, ry, wx, wy, ax, ay, jx, jy = k  # C doubles, as k's items are
         jmax: cython.double = min(self.jerk, hypot(jx, jy) + self.snap * hw)
         amax: cython.double = min(self.accel, hypot(ax, ay) + jmax * hw)
         wmax: cython.double = min(self.lipschitz, hypot(wx, wy) + amax * hw)
