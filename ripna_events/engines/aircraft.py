@@ -1,3 +1,4 @@
+# Compiled by Cython (core.COMPILED): annotations are C types here (float: a C double).
 """What the event engine does to an aircraft: decisions, entries, arrivals, the broad phase.
 
 :class:`AircraftWork` extends :class:`~ripna_events.engines.pairs.PairWork` with the

@@ -1,3 +1,4 @@
+# Compiled by Cython (core.COMPILED): annotations are C types here (float: a C double).
 """The exact event-driven engine (docs/model.md, 'The two engines').
 
 Every aircraft flies a chain of exact segments (lines and arcs). A guidance law is asked

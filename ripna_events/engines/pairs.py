@@ -1,3 +1,4 @@
+# Compiled by Cython (core.COMPILED): annotations are C types here (float: a C double).
 """The event engine's state, and what it does to pairs: predictions and accounting.
 
 The configuration a run reads (:class:`Config`, built once), the aircraft and pairs it
