@@ -25,6 +25,7 @@ from analysis import compare_engines, compare_laws
 from ripna_events.app import report
 from ripna_events.app.report import adaptive, bounds, fixed, general, interval
 from ripna_events.app.store import StoreError
+from ripna_events.core import code_identity
 from ripna_events.model.metrics import Estimate, estimate, method_of, t_quantile
 
 NAN, INF = float("nan"), float("inf")
@@ -211,8 +212,9 @@ def test_json_lines_round_trip_keeps_inf_and_earlier_rows(tmp_path: Path):
         sink.append({"seed": 0, "d_eff": INF})
     with rep.JsonLines(path) as sink:
         sink.append({"seed": 1, "d_eff": 0.25, "check": None})
-    assert rep.read_json_lines(path) == [{"seed": 0, "d_eff": INF},
-                                         {"check": None, "d_eff": 0.25, "seed": 1}]
+    rows = rep.read_json_lines(path)
+    assert [r.pop("code") for r in rows] == [code_identity()] * 2  # each row says its code
+    assert rows == [{"seed": 0, "d_eff": INF}, {"check": None, "d_eff": 0.25, "seed": 1}]
     assert path.read_text(encoding="utf-8").splitlines()[1].startswith('{"check": null')
 
 
