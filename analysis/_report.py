@@ -14,15 +14,19 @@ from __future__ import annotations
 
 import csv
 import json
+import os
+import platform
+import shlex
+import subprocess
 import sys
 import time
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, Any, Protocol
 
 from ripna_events import Estimate, Params, RunResult, estimate, run_many
 from ripna_events.app.runner import result_from_row
-from ripna_events.app.store import RunStore, resume_plan
+from ripna_events.app.store import RunStore, read_rows, resume_plan
 
 # ---------------------------------------------------------------------------------------
 # option lists
@@ -161,6 +165,47 @@ def write_json(path: Path, doc: Mapping[str, Any]) -> None:
     path.write_text(json.dumps(doc, indent=1, sort_keys=True, default=str), encoding="utf-8")
 
 
+ROOT = Path(__file__).resolve().parent.parent  # the project's folder
+
+
+def commit() -> str:
+    """Return the checkout's commit (short hash), ``+dirty`` if the package differs from it.
+
+    Only the package and its build count: what computes the results and their timings.
+    ``unknown`` outside a git checkout.
+    """
+    try:
+        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, check=True,
+                              capture_output=True, text=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no",
+                                "--", "ripna_events", "setup.py"], cwd=ROOT,
+                               check=True, capture_output=True, text=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+    return head + ("+dirty" if dirty else "")
+
+
+def machine() -> dict[str, Any]:
+    """Return the machine a measurement runs on: cores, Python version and platform."""
+    return {"cores": os.cpu_count(), "python": platform.python_version(),
+            "platform": platform.platform(terse=True)}
+
+
+def provenance(command: str) -> dict[str, Any]:
+    """Return what a stored output records of how it was made: commit, command, machine."""
+    return {"commit": commit(), "command": command, "machine": machine(),
+            "date": time.strftime("%Y-%m-%d", time.gmtime())}
+
+
+def write_provenance(out: Path, prog: str, argv: Sequence[str] | None) -> None:
+    """Write ``out/provenance.json``: the commit, the command ``python -m PROG ARGV``, the machine.
+
+    ``argv`` None stands for the process's own arguments.
+    """
+    args = list(sys.argv[1:] if argv is None else argv)
+    write_json(out / "provenance.json", provenance(f"python -m {prog} {shlex.join(args)}"))
+
+
 class JsonLines:
     """A JSON-lines file that rows are appended to, each line flushed as it is written.
 
@@ -232,6 +277,53 @@ def open_runs(path: Path, resume: bool, prog: str) -> RunStore:
     if store.torn:
         print(f"{prog}: {store.torn_note}", file=sys.stderr)
     return store
+
+
+class Cells(Protocol):
+    """Where a study's tables get their cells: a :class:`CellRunner` or :class:`StoredCells`."""
+
+    seeds: list[int]
+
+    @property
+    def out(self) -> Path | None:
+        """Where the tables are written; None: they are only returned."""
+        ...
+
+    def cell(self, tag: str, config: str, params: Params) -> list[RunResult]:
+        """Every seed of column ``config`` at ``params`` (its overrides applied)."""
+        ...
+
+
+class StoredCells:
+    """The cells of a study read back from its ``runs.jsonl``; nothing is run.
+
+    This is how the docs re-render a study's tables from the data kept under docs/data.
+    ``out`` is None: the tables are returned, not written. A cell that the file does not
+    hold in full raises :class:`KeyError` naming it.
+    """
+
+    def __init__(self, path: Path, seeds: Sequence[int],
+                 configs: Mapping[str, tuple[str, str, dict[str, Any]]]) -> None:
+        self.path = path
+        self.seeds = list(seeds)
+        self.configs = configs
+        self.rows = read_rows(path).rows
+
+    @property
+    def out(self) -> Path | None:
+        """None: a stored study's tables are returned, not written."""
+        return None
+
+    def cell(self, tag: str, config: str, params: Params) -> list[RunResult]:
+        """Return every seed of column ``config`` at ``params``, as stored."""
+        _, law, over = self.configs[config]
+        record = {**params.updated(over).to_dict(), "law": law}
+        plan = resume_plan(self.rows, record, self.seeds, ignore=(),
+                           belongs=lambda r: r.get("cell") == tag and r.get("config") == config)
+        if plan.missing:
+            raise KeyError(f"{self.path}: cell {tag!r} column {config!r} lacks seeds "
+                           f"{list(plan.missing)}")
+        return [result_from_row(plan.done[s]) for s in self.seeds]
 
 
 class CellRunner:

@@ -65,6 +65,7 @@ from ._report import (
     pyplot,
     write_dict_csv,
     write_json,
+    write_provenance,
 )
 
 METRICS = ("near_misses", "distinct_pairs", "pair_seconds", "min_separation", "efficiency",
@@ -487,6 +488,7 @@ def main(argv: Sequence[str] | None = None) -> int:
            "elapsed_s": elapsed, "workers": ns.workers,
            **({"reanalysed_with": argv_list} if ns.from_json else {})}
     write_json(out / "compare_engines.json", doc)
+    write_provenance(out, "analysis.compare_engines", argv)
     if not ns.no_plot:
         try:
             plot(out / "compare_engines.png", summaries)

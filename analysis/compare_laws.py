@@ -43,6 +43,7 @@ from ._report import (
     value,
     write_csv,
     write_json,
+    write_provenance,
     write_table,
 )
 from .reproduce_paper import PAPER_T1, paper_pair
@@ -210,6 +211,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     meta = {"seeds": seeds, "densities": densities, "configs": configs,
             "params": base.to_dict(), "elapsed_s": time.perf_counter() - t0}
     write_json(out / "meta.json", meta)
+    write_provenance(out, "analysis.compare_laws", argv)
     print(f"done in {meta['elapsed_s']:.0f} s; outputs in {out}")
     return 0
 

@@ -17,7 +17,8 @@ again (docs/validation.md).
     python -m analysis.convergence --ladder 4 --out-dir results/convergence
 
 ``--ladder K`` also prints, for the first K encounters, the minimum separation over a
-ladder of steps and periods (the convergence table of docs/validation.md). Each case's
+ladder of steps and periods (the convergence table of docs/validation.md), and writes
+it to ``ladder.json``. Each case's
 result is written to ``cases.jsonl`` as soon as it is known; ``--resume`` keeps the cases
 already there and runs only the missing ones. ``--stepped-from FILE`` takes the stepped
 answers from an earlier ``cases.jsonl`` and flies only the event engine: valid while the
@@ -38,7 +39,7 @@ from ripna_events.app.runner import run_one
 from ripna_events.model.params import REACTIONS, Params
 from ripna_events.model.scenario import ring_encounter
 
-from ._report import JsonLines, markdown_table, read_json_lines
+from ._report import JsonLines, markdown_table, read_json_lines, write_json, write_provenance
 
 SEP_TOL = 0.02  # mi: minimum separations this close agree
 EFF_TOL = 0.003  # efficiencies this close agree
@@ -249,11 +250,11 @@ def summary(rows: Sequence[dict[str, Any]]) -> str:
 
 
 def ladder(cases: Sequence[tuple[int, int, str]], dts: Sequence[float], taus: Sequence[float],
-           radius: float = RADIUS) -> str:
+           radius: float = RADIUS) -> tuple[list[str], list[list[Any]]]:
     """Return the minimum separation (mi) of each case over steps and periods.
 
     Over steps ``dts`` (stepped engine) and periods ``taus`` (event engine, both
-    reactions).
+    reactions): the header and rows of a table.
     """
     head = ([f"stepped dt {d:g}" for d in dts] + [f"grid tau {t:g}" for t in taus]
             + [f"onset tau {t:g}" for t in taus])
@@ -264,7 +265,7 @@ def ladder(cases: Sequence[tuple[int, int, str]], dts: Sequence[float], taus: Se
             seps += [fly(n, seed, rule, "event", t, radius, reaction)["min_separation"]
                      for t in taus]
         rows.append([n, seed, rule, *[f"{s:.4f}" for s in seps]])
-    return markdown_table(["aircraft", "seed", "rule", *head], rows)
+    return ["aircraft", "seed", "rule", *head], rows
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -317,10 +318,12 @@ def main(argv: Sequence[str] | None = None) -> int:
                      lent, ns.check_dt, ns.reaction, ns.event_tau)
     report = summary(rows)
     if ns.ladder:
-        table = ladder(encounter_cases(ns.ladder, ns.ladder_first), (0.04, 0.02, 0.01, 0.005),
-                       (0.1, 0.05, 0.02, 0.01), ns.radius)
-        report += "\n\n" + table
+        header, lines = ladder(encounter_cases(ns.ladder, ns.ladder_first),
+                               (0.04, 0.02, 0.01, 0.005), (0.1, 0.05, 0.02, 0.01), ns.radius)
+        write_json(out_dir / "ladder.json", {"header": header, "rows": lines})
+        report += "\n\n" + markdown_table(header, lines)
     (out_dir / "convergence.md").write_text(report + "\n", encoding="utf-8")
+    write_provenance(out_dir, "analysis.convergence", argv)
     print(report)
     return 0
 

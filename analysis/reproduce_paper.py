@@ -30,13 +30,16 @@ from ripna_events.engines import EventEngine
 
 from ._report import (
     CellRunner,
+    Cells,
     error_bars,
     estimate_of,
     floats,
     ints,
+    markdown_table,
     pyplot_or_skip,
     write_csv,
     write_json,
+    write_provenance,
     write_table,
 )
 
@@ -70,8 +73,11 @@ def _avoidable(results: Sequence[RunResult]) -> str:
     return interval(e, fixed)
 
 
-def _write(out: Path, name: str, header: Sequence[str], rows: Sequence[Sequence[Any]],
+def _write(out: Path | None, name: str, header: Sequence[str], rows: Sequence[Sequence[Any]],
            title: str) -> str:
+    """Write and print table ``name`` in folder ``out``; with ``out`` None only return it."""
+    if out is None:
+        return f"**{title}**\n\n{markdown_table(header, rows)}\n"
     text = write_table(out, name, title, header, rows)
     print(text)
     return text
@@ -93,9 +99,9 @@ def paper_pair(values: tuple[float, float, float, float] | None,
     return "-", "-"
 
 
-def table1(run: CellRunner, base: Params, densities: Sequence[int], configs: Sequence[str],
-           ) -> dict[tuple[int, str], list[RunResult]]:
-    """Table I (near misses, efficiency) and the data for Table II."""
+def table1(run: Cells, base: Params, densities: Sequence[int], configs: Sequence[str],
+           ) -> tuple[dict[tuple[int, str], list[RunResult]], str]:
+    """Table I (near misses, efficiency) and the data for Table II: (cells, the table)."""
     cells: dict[tuple[int, str], list[RunResult]] = {}
     rows = []
     for n in densities:
@@ -106,16 +112,16 @@ def table1(run: CellRunner, base: Params, densities: Sequence[int], configs: Seq
             rows.append([n, CONFIGS[c][0], p_nm, _est(res, "near_misses"), _avoidable(res),
                          p_eff, _est(res, "efficiency", 100.0),
                          _est(res, "efficiency_median", 100.0)])
-    _write(run.out, "table1",
+    text = _write(run.out, "table1",
            ["N", "law", "paper near misses", "near misses", "not spawn-born",
             "paper eff. %", "efficiency %", "median eff. %"], rows,
            f"Table I: random flights, {len(run.seeds)} runs per cell (mean [95 % interval])")
-    return cells
+    return cells, text
 
 
-def table2(run: CellRunner, cells: dict[tuple[int, str], list[RunResult]],
-           densities: Sequence[int]) -> None:
-    """Table II: computation time per run (from the Table I runs)."""
+def table2(run: Cells, cells: dict[tuple[int, str], list[RunResult]],
+           densities: Sequence[int]) -> str:
+    """Table II: computation time per run (from the Table I runs); returns the table."""
     rows = []
     for n in densities:
         row: list[Any] = [n]
@@ -129,19 +135,20 @@ def table2(run: CellRunner, cells: dict[tuple[int, str], list[RunResult]],
         ratio = (cpu["sgta"] / cpu["ripna"]) if cpu["sgta"] and cpu["ripna"] else None
         row.append("-" if ratio is None else f"{ratio:.2f}")
         rows.append(row)
-    _write(run.out, "table2",
-           ["N", "paper SGTA s", "SGTA wall s", "SGTA CPU s", "paper RIPNA s", "RIPNA wall s",
-            "RIPNA CPU s", "SGTA/RIPNA CPU"], rows,
-           "Table II: computation time per run (wall and CPU seconds, this machine)")
+    return _write(run.out, "table2",
+                  ["N", "paper SGTA s", "SGTA wall s", "SGTA CPU s", "paper RIPNA s",
+                   "RIPNA wall s", "RIPNA CPU s", "SGTA/RIPNA CPU"], rows,
+                  "Table II: computation time per run (wall and CPU seconds, this machine)")
 
 
-def noise_table(run: CellRunner, base: Params, field: str, levels: Sequence[float],
+def noise_table(run: Cells, base: Params, field: str, levels: Sequence[float],
                 paper: dict[float, tuple[float, float, float, float]], name: str,
                 unit: str, configs: Sequence[str],
-                done: dict[tuple[int, str], list[RunResult]]) -> None:
+                done: dict[tuple[int, str], list[RunResult]]) -> str:
     """Tables III (position noise) and IV (heading noise) at N = 20.
 
     The noise-free row reuses the Table I runs at N = 20 when they were made (``done``).
+    Returns the table.
     """
     rows = []
     for lev in levels:
@@ -154,10 +161,10 @@ def noise_table(run: CellRunner, base: Params, field: str, levels: Sequence[floa
             rows.append([f"{lev:g}", CONFIGS[c][0], p_nm, _est(res, "near_misses"),
                          _avoidable(res), p_eff, _est(res, "efficiency", 100.0)])
     title = {"table3": "Table III: position noise", "table4": "Table IV: heading noise"}[name]
-    _write(run.out, name,
-           [f"sigma ({unit})", "law", "paper near misses", "near misses", "not spawn-born",
-            "paper eff. %", "efficiency %"], rows,
-           f"{title}, N = 20, {len(run.seeds)} runs per cell")
+    return _write(run.out, name,
+                  [f"sigma ({unit})", "law", "paper near misses", "near misses",
+                   "not spawn-born", "paper eff. %", "efficiency %"], rows,
+                  f"{title}, N = 20, {len(run.seeds)} runs per cell")
 
 
 # (label, column, overrides): RIPNA, one change from the defaults
@@ -175,8 +182,8 @@ SENSITIVITY: tuple[tuple[str, str, dict[str, Any]], ...] = (
 )
 
 
-def sensitivity(run: CellRunner, base: Params, densities: Sequence[int]) -> None:
-    """RIPNA's answers under each unstated choice, one change at a time."""
+def sensitivity(run: Cells, base: Params, densities: Sequence[int]) -> str:
+    """RIPNA's answers under each unstated choice, one change at a time; returns the table."""
     rows = []
     for n in densities:
         for label, column, over in SENSITIVITY:
@@ -188,11 +195,11 @@ def sensitivity(run: CellRunner, base: Params, densities: Sequence[int]) -> None
                          _est(res, "efficiency", 100.0), _est(res, "efficiency_median", 100.0),
                          _est(res, "overdue_at_end"), _est(res, "min_separation"),
                          _est(res, "cpu_s")])
-    _write(run.out, "sensitivity",
-           ["N", "RIPNA setting", "near misses", "not spawn-born", "efficiency %",
-            "median eff. %", "overdue at end", "min sep. (mi)", "CPU s"], rows,
-           f"Sensitivity of RIPNA to the choices the paper leaves open, "
-           f"{len(run.seeds)} runs per cell")
+    return _write(run.out, "sensitivity",
+                  ["N", "RIPNA setting", "near misses", "not spawn-born", "efficiency %",
+                   "median eff. %", "overdue at end", "min sep. (mi)", "CPU s"], rows,
+                  f"Sensitivity of RIPNA to the choices the paper leaves open, "
+                  f"{len(run.seeds)} runs per cell")
 
 
 def fig4(run: CellRunner, base: Params, r_sens: Sequence[float], r_dess: Sequence[float],
@@ -352,6 +359,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             "densities": densities, "configs": configs, "params": base.to_dict(),
             "elapsed_s": time.perf_counter() - t0}
     write_json(out / "meta.json", meta)
+    write_provenance(out, "analysis.reproduce_paper", argv)
     print(f"done in {meta['elapsed_s']:.0f} s; outputs in {out}")
     return 0
 
@@ -362,7 +370,7 @@ def _tables(run: CellRunner, base: Params, tables: set[str], densities: Sequence
     figs = set(ns.figs.split(",")) if ns.figs else set()
     cells: dict[tuple[int, str], list[RunResult]] = {}
     if "1" in tables or "2" in tables:
-        cells = table1(run, base, densities, configs)
+        cells, _ = table1(run, base, densities, configs)
     if "2" in tables:
         table2(run, cells, densities)
     noisy = [c for c in configs if c != "none"]
