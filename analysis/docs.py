@@ -47,8 +47,9 @@ from pathlib import Path
 from typing import Any
 
 from ripna_events.app import cli
-from ripna_events.app.report import fixed
+from ripna_events.app.report import fixed, interval
 from ripna_events.engines import simulate
+from ripna_events.model.metrics import estimate
 from ripna_events.model.params import Params
 from ripna_events.model.scenario import toward
 
@@ -299,6 +300,30 @@ def headon_ladder() -> str:
             + f"\n\n{source(folder)}")
 
 
+SGTA_SETTINGS = ("defaults", "sgta_q=0", "sgta_q=0.5", "sgta_q=2", "sgta_options=3",
+                 "sgta_options=7", "sgta_period=2.5", "sgta_period=10")
+
+
+def sgta_sensitivity() -> str:
+    """Render SGTA's sensitivity table from the command line's stored --json documents."""
+    folder = DATA / "sgta_sens"
+    rows = []
+    for name in SGTA_SETTINGS:
+        runs = json.loads((folder / f"{name}.json").read_text(encoding="utf-8"))["runs"]
+
+        def est(key: str, scale: float = 1.0, runs: list[dict[str, Any]] = runs) -> str:
+            return interval(estimate(scale * r[key] for r in runs if r[key] is not None),
+                            fixed)
+
+        avoidable = estimate(r["near_misses"] - r["near_misses_spawn_born"] for r in runs)
+        rows.append([name, est("near_misses"), fixed(avoidable.mean),
+                     est("efficiency", 100.0), est("overdue_at_end"), est("cpu_s")])
+    table = markdown_table(["SGTA setting", "near misses", "not spawn-born (mean)",
+                            "efficiency %", "overdue at end", "CPU s"], rows)
+    what = "one --json document per setting; the CPU column was measured with the data"
+    return f"{table}\n\n{source(folder, what)}"
+
+
 def bench_process() -> str:
     """Render a stored whole-process benchmark: bench_engine.py's output as it printed it."""
     folder = DATA / "bench"
@@ -338,6 +363,7 @@ BLOCKS: dict[str, Block] = {
     "headon/ladder": Block(headon_ladder, "the head-on pair over tau"),
     "engines/table": Block(engines_table, "event against stepped engine"),
     "bench/process": Block(bench_process, "whole processes against 8fe1459"),
+    "sgta/sensitivity": Block(sgta_sensitivity, "SGTA's options at N = 20"),
     "laws/table": Block(laws_table, "six laws at three densities"),
     "convergence/counts": Block(convergence_counts, "converged stepped answers"),
     "convergence/table": Block(convergence_table, "the faithful limit, per reaction"),
