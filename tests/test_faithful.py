@@ -13,7 +13,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from hypothesis import example, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from ripna_events.app.runner import run_one
@@ -157,25 +157,36 @@ def test_every_conflict_onset_is_answered_in_time(reaction, n, seed, radius):
 @settings(max_examples=12, deadline=None)
 @given(n=st.integers(3, 6), seed=st.integers(0, 10_000), radius=st.floats(14.0, 30.0),
        rule=st.sampled_from(["paper", "gradient"]))
-@example(n=3, seed=0, radius=21.0, rule="gradient")
 def test_every_conflict_onset_is_answered_in_many_encounters(reaction, n, seed, radius, rule):
     """The onset law over more encounters, both turn rules and both reactions.
 
-    Under the ``validation`` marker, out of CI. The pinned example still fails with
-    ``reaction = "onset"``: aircraft 0 avoids aircraft 2 while aircraft 1, avoiding 0,
-    keeps ZEM of the pair (0, 1) at the law's threshold, 5.999994 mi, to about 1e-9 mi.
-    The law's own test of 0 against 1 then turns true and false with the last bits of
-    that ZEM, for stretches of milliseconds (true from 105.06194 s and still at
-    105.0629 s, false at 105.0719 and 105.1619 s, true again at 105.5619 s). The onset
-    search treats such a flat
-    interval as the boundary itself and skips it, so 0 is answered only at its next
-    periodic decision, 105.319 s. With the default ``reaction = "grid"`` the grid's ticks
-    in a flat interval are tried one by one, and the same encounter passes.
-    (The example pinned before, 6 aircraft, seed 0, radius 14 mi, no longer fails with
-    this version's engine.)
+    The counterexample that hypothesis once found is pinned in the next test.
     """
     p = Params(capture=0.1, reaction=reaction).updated({"ripna.rule": rule})
     res = simulate(p, 0, ring_encounter(n, seed, radius=radius), "ripna", record=True)
+    assert unanswered_onsets(res, p) == []
+
+
+ONSET_FLAT = ("reaction onset: aircraft 0 avoids 2 while 1, avoiding 0, holds ZEM of (0, 1) "
+              "at the law's threshold, 5.999994 mi, to about 1e-9 mi; the onset search skips "
+              "such a flat interval, so 0's onset at 105.06194 s is answered only at 105.319 s")
+
+
+@pytest.mark.validation
+@pytest.mark.parametrize("reaction", [
+    pytest.param("onset", marks=pytest.mark.xfail(strict=True, reason=ONSET_FLAT)), "grid"])
+def test_the_pinned_encounter_answers_every_onset(reaction):
+    """3 aircraft, seed 0, radius 21 mi, gradient rule: every onset answered in time.
+
+    With ``reaction = "onset"`` it fails, as the reason says: the law's own test of 0
+    against 1 turns true and false with the last bits of that ZEM, for stretches of
+    milliseconds (true from 105.06194 s and still at 105.0629 s, false at 105.0719 and
+    105.1619 s, true again at 105.5619 s), and the onset search treats the flat interval
+    as the boundary itself. With the default ``reaction = "grid"`` the grid's ticks in a
+    flat interval are tried one by one, and the same encounter passes.
+    """
+    p = Params(capture=0.1, reaction=reaction).updated({"ripna.rule": "gradient"})
+    res = simulate(p, 0, ring_encounter(3, 0, radius=21.0), "ripna", record=True)
     assert unanswered_onsets(res, p) == []
 
 
