@@ -26,7 +26,8 @@ compare_laws, compare_engines, convergence; each block's source line names the o
 ``--record`` makes the small measurements the pages quote: ``readme`` runs the README's
 first command and keeps its run, ``headon`` flies the canonical head-on pair over a
 ladder of tau with both reactions, ``bench`` keeps what the whole-process benchmark
-against commit 8fe1459 prints (a few minutes).
+against commit 8fe1459 prints (a few minutes), ``tier`` what one run of the validation
+tier prints, with its times.
 """
 
 from __future__ import annotations
@@ -324,6 +325,13 @@ def sgta_sensitivity() -> str:
     return f"{table}\n\n{source(folder, what)}"
 
 
+def validation_tier() -> str:
+    """Render the stored output of one run of the validation tier (pytest and ``time``)."""
+    folder = DATA / "validation"
+    text = (folder / "tier.txt").read_text(encoding="utf-8")
+    return f"```text\n{text.rstrip()}\n```\n\n{source(folder, 'its output, tier.txt')}"
+
+
 def bench_process() -> str:
     """Render a stored whole-process benchmark: bench_engine.py's output as it printed it."""
     folder = DATA / "bench"
@@ -363,6 +371,7 @@ BLOCKS: dict[str, Block] = {
     "headon/ladder": Block(headon_ladder, "the head-on pair over tau"),
     "engines/table": Block(engines_table, "event against stepped engine"),
     "bench/process": Block(bench_process, "whole processes against 8fe1459"),
+    "validation/tier": Block(validation_tier, "one run of pytest -m validation"),
     "sgta/sensitivity": Block(sgta_sensitivity, "SGTA's options at N = 20"),
     "laws/table": Block(laws_table, "six laws at three densities"),
     "convergence/counts": Block(convergence_counts, "converged stepped answers"),
@@ -419,6 +428,20 @@ def record_headon(folder: Path = DATA / "headon") -> None:
     write_json(folder / "provenance.json", made_by("python -m analysis.docs --record headon"))
 
 
+TIER_COMMAND = "python -m pytest -m validation -q -p no:cacheprovider --durations=12"
+
+
+def record_tier(folder: Path = DATA / "validation") -> None:
+    """Run the validation tier under bash's ``time`` and keep what it prints (minutes)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    done = subprocess.run(["bash", "-c", f"time {TIER_COMMAND}"], cwd=ROOT, check=False,
+                          capture_output=True, text=True)
+    (folder / "tier.txt").write_text(done.stdout + done.stderr, encoding="utf-8")
+    write_json(folder / "provenance.json", made_by(f"time {TIER_COMMAND}"))
+    if done.returncode != 0:
+        raise DocsError(f"the validation tier exited {done.returncode}; see {folder}/tier.txt")
+
+
 BENCH_COMMAND = ["benchmarks/bench_engine.py", "--process-against", "8fe1459", "--repeats", "3"]
 
 
@@ -434,7 +457,7 @@ def record_bench(folder: Path = DATA / "bench") -> None:
 
 
 RECORDS: dict[str, Callable[[], None]] = {"readme": record_readme, "headon": record_headon,
-                                          "bench": record_bench}
+                                          "bench": record_bench, "tier": record_tier}
 
 
 # ---------------------------------------------------------------------------------------
