@@ -328,8 +328,11 @@ def sgta_sensitivity() -> str:
 def validation_tier() -> str:
     """Render the stored output of one run of the validation tier (pytest and ``time``)."""
     folder = DATA / "validation"
-    text = (folder / "tier.txt").read_text(encoding="utf-8")
-    return f"```text\n{text.rstrip()}\n```\n\n{source(folder, 'its output, tier.txt')}"
+    lines = (folder / "tier.txt").read_text(encoding="utf-8").rstrip().split("\n")
+    slowest = next((k for k, line in enumerate(lines) if "slowest" in line), 0)
+    shown = [lines[0], *lines[slowest:]] if slowest else lines
+    what = "its output, tier.txt; shown: the progress line, the durations and the times"
+    return f"```text\n{chr(10).join(shown)}\n```\n\n{source(folder, what)}"
 
 
 def bench_process() -> str:
