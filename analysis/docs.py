@@ -38,7 +38,6 @@ import functools
 import io
 import json
 import re
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -49,9 +48,11 @@ from typing import Any
 
 from ripna_events.app import cli
 from ripna_events.app.report import fixed, interval
+from ripna_events.app.runner import summarize_rows
+from ripna_events.app.store import StoreError, read_rows
 from ripna_events.engines import simulate
-from ripna_events.model.metrics import estimate
-from ripna_events.model.params import Params
+from ripna_events.model.metrics import estimate, method_of
+from ripna_events.model.params import Params, recorded_params
 from ripna_events.model.scenario import toward
 
 from . import compare_engines, compare_laws, convergence, reproduce_paper
@@ -313,10 +314,11 @@ def sgta_sensitivity() -> str:
         runs = json.loads((folder / f"{name}.json").read_text(encoding="utf-8"))["runs"]
 
         def est(key: str, scale: float = 1.0, runs: list[dict[str, Any]] = runs) -> str:
-            return interval(estimate(scale * r[key] for r in runs if r[key] is not None),
-                            fixed)
+            values = [r[key] for r in runs if r[key] is not None]
+            return interval(estimate(values, method_of(key)).scaled(scale), fixed)
 
-        avoidable = estimate(r["near_misses"] - r["near_misses_spawn_born"] for r in runs)
+        avoidable = estimate((r["near_misses"] - r["near_misses_spawn_born"] for r in runs),
+                             method_of("near_misses"))
         rows.append([name, est("near_misses"), fixed(avoidable.mean),
                      est("efficiency", 100.0), est("overdue_at_end"), est("cpu_s")])
     table = markdown_table(["SGTA setting", "near misses", "not spawn-born (mean)",
@@ -345,15 +347,17 @@ def bench_process() -> str:
 def readme_sample() -> str:
     """Render the README's sample: the command line's own table of its stored first run."""
     folder = DATA / "readme"
-    with tempfile.TemporaryDirectory() as tmp:
-        runs = Path(tmp) / "runs.jsonl"
-        shutil.copyfile(folder / "runs.jsonl", runs)
-        out = io.StringIO()
-        with contextlib.redirect_stdout(out):
-            code = cli.main(["--density", "60", "--out", str(runs), "--resume", "--quiet"])
-        if code != 0:
-            raise DocsError(f"the command line exited {code} on {folder / 'runs.jsonl'}")
-    return f"```text\n{out.getvalue().rstrip()}\n```\n\n{source(folder, 'its one run')}"
+    try:
+        row, = read_rows(folder / "runs.jsonl").rows
+    except (StoreError, ValueError) as exc:
+        raise DocsError(f"{folder / 'runs.jsonl'}: not the one run of the first command "
+                        f"({exc})") from None
+    # the table as the command line prints it today, of the run as it was stored
+    params = Params.from_dict(recorded_params(dict(row["params"])))
+    summary = summarize_rows([cli.stored_run(row)])
+    table = cli.table(params, str(row["law"]), str(row["engine"]), [int(row["seed"])],
+                      summary, None)
+    return f"```text\n{table}\n```\n\n{source(folder, 'its one run')}"
 
 
 @dataclass(frozen=True)

@@ -44,14 +44,14 @@ def test_an_edited_generated_number_fails_the_check(tmp_path, capsys):
     lines = page.read_text(encoding="utf-8").split("\n")
     span = next(s for s in docs.spans(lines, "docs/validation.md") if s.name == "paper/table1")
     k = next(j for j in range(span.first, span.end) if "| 20 | SGTA |" in lines[j])
-    lines[k] = lines[k].replace("2.60 [1.87, 3.33]", "2.61 [1.87, 3.33]", 1)
-    assert "2.61 [1.87" in lines[k]
+    lines[k] = lines[k].replace("2.60 [1.96, 3.45]", "2.61 [1.96, 3.45]", 1)
+    assert "2.61 [1.96" in lines[k]
     page.write_text("\n".join(lines), encoding="utf-8")
     assert docs.main(["--check", "--root", str(root)]) == 1
     err = capsys.readouterr().err
     assert f"docs/validation.md: block paper/table1 differs at line {k + 1}" in err
-    assert "2.61 [1.87, 3.33]" in err
-    assert "2.60 [1.87, 3.33]" in err
+    assert "2.61 [1.96, 3.45]" in err
+    assert "2.60 [1.96, 3.45]" in err
 
 
 def test_the_rewrite_restores_an_edited_block(tmp_path):

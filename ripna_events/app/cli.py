@@ -68,7 +68,7 @@ from .store import (
 __all__ = [
     "DETAIL", "RUNS_MAX", "SCHEDULER", "SEED_MAX", "WORKERS_MAX", "LawFlag", "UsageError",
     "law_flags", "list_params", "list_scenarios", "main", "not_applicable", "params_from_args",
-    "replay_paths",
+    "replay_paths", "stored_run", "table",
 ]
 
 
@@ -435,8 +435,9 @@ def _paired_table(params: Params, law: str, vs: str, engine: str, seeds: Sequenc
     return "\n".join(lines)
 
 
-def _table(params: Params, law: str, engine: str, seeds: Sequence[int],
-           summary: dict[str, dict[str, Any]], scenario: str | None) -> str:
+def table(params: Params, law: str, engine: str, seeds: Sequence[int],
+          summary: dict[str, dict[str, Any]], scenario: str | None) -> str:
+    """Return the table the command line prints for ``summary`` (:func:`summarize_rows`)."""
     head = _head(params, f"{law}{_law_options(params, law)}", engine, seeds, scenario)
     lines = [head, f"{'metric':42s} {'mean':>10s}   {'95% interval':24s} method"]
     for name in SUMMARY_FIELDS:
@@ -627,7 +628,7 @@ def _main(argv: Sequence[str] | None) -> int:
     _note_plain_core()
     if store is not None and store.torn:
         print(f"ripna_events: {store.torn_note}", file=sys.stderr)
-    rows: dict[int, dict[str, Any]] = {s: _run_row(row) for s, row in plan.done.items()}
+    rows: dict[int, dict[str, Any]] = {s: stored_run(row) for s, row in plan.done.items()}
     # a line holds its own seed; the sweep's list of seeds would make lines grow with it
     line_params = {k: v for k, v in record.items() if k != "seeds"}
 
@@ -635,7 +636,7 @@ def _main(argv: Sequence[str] | None) -> int:
         if res.seed in replays:
             _write_replay(res, replays[res.seed], ns, params)
         if store is not None:
-            rows[res.seed] = _run_row(store.append({"params": line_params,
+            rows[res.seed] = stored_run(store.append({"params": line_params,
                                                     **res.to_dict(detail=True)}))
         else:
             rows[res.seed] = normalized(res.to_dict())
@@ -677,20 +678,20 @@ def _main(argv: Sequence[str] | None) -> int:
         if ns.json:
             doc = {"params": record, "runs": runs, "summary": summary, "vs": vs,
                    "paired": paired}
-            print(json.dumps(json_ready(doc), sort_keys=True, indent=1))
+            write_stdout(json.dumps(json_ready(doc), sort_keys=True, indent=1))
         else:
-            print(_paired_table(params, ns.law, ns.vs, ns.engine, seeds, summary,
-                                vs["summary"], paired, ns.scenario))
+            write_stdout(_paired_table(params, ns.law, ns.vs, ns.engine, seeds, summary,
+                                       vs["summary"], paired, ns.scenario))
         return 0
     if ns.json:
         doc = {"params": record, "runs": runs, "summary": summary}
         write_stdout(json.dumps(json_ready(doc), sort_keys=True, indent=1))
     else:
-        write_stdout(_table(params, ns.law, ns.engine, seeds, summary, ns.scenario))
+        write_stdout(table(params, ns.law, ns.engine, seeds, summary, ns.scenario))
     return 0
 
 
-def _run_row(row: dict[str, Any]) -> dict[str, Any]:
+def stored_run(row: dict[str, Any]) -> dict[str, Any]:
     """Return a stored line without the detail that ``--json``'s runs leave out."""
     return {k: v for k, v in row.items() if k not in DETAIL}
 
