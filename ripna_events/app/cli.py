@@ -24,7 +24,8 @@ from ..engines.common import RunResult, SimulationError
 from ..laws import LAWS
 from ..laws.ripna import RULES, RipnaOptions
 from ..model.params import MPH, ParameterError, Params, canonical_name, default_value
-from ..model.scenario import Flight, ScenarioError, load_flights, validate_flights
+from ..model.scenario import Flight, ScenarioError, validate_flights
+from . import scn
 from .progress import RunProgress, SweepProgress
 from .report import bounds, general
 from .runner import ENGINES, SUMMARY_FIELDS, run_many, run_one, summarize_rows, validate_run
@@ -96,7 +97,9 @@ def _parser() -> argparse.ArgumentParser:
                         "(the older flat names such as sgta_q work too); internal units: "
                         "mi, s, rad; may be repeated")
     p.add_argument("--scenario", default=None, metavar="FILE",
-                   help="fly the flights of a .json or .csv file instead of random flights")
+                   help="fly the flights of a .json, .csv or BlueSky .scn file instead of "
+                        "random flights")
+    scn.add_arguments(p)
     p.add_argument("--out", default=None, metavar="FILE.jsonl",
                    help="write one JSON line per run (with incidents and flights) as each "
                         "run finishes")
@@ -278,7 +281,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         params = params_from_args(ns)
         validate_run(params, ns.law, ns.engine)
         _check_counts(ns)
-        flights = load_flights(ns.scenario) if ns.scenario else None
+        flights = scn.load(ns)
         if flights is not None:
             validate_flights(flights, params)
         seeds = [ns.seed + k for k in range(ns.runs)]
@@ -302,6 +305,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     def keep(res: RunResult) -> None:
         if res.seed in replays:
             _write_replay(res, replays[res.seed], ns, params)
+        if ns.export_scn:
+            scn.export(ns, params, flights, res)
         if store is not None:
             rows[res.seed] = _run_row(store.append({"params": line_params,
                                                     **res.to_dict(detail=True)}))

@@ -4,7 +4,8 @@ Units: miles, seconds, radians. Both engines draw their traffic from a :class:`T
 so the same seed gives the same sequence of flights for every law and engine (common
 random numbers; docs/model.md, 'The random-flights test case').
 
-File format of an explicit scenario (JSON ``{"flights": [...]}`` or a CSV with a header)::
+File format of an explicit scenario (JSON ``{"flights": [...]}`` or a CSV with a header;
+a BlueSky ``.scn`` file is read by :mod:`.bluesky` into the same fields)::
 
     x, y            start position (mi)
     dest_x, dest_y  destination (mi)
@@ -19,17 +20,23 @@ from __future__ import annotations
 import csv
 import json
 import math
+import warnings
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
 
+from .bluesky import ScnError, read_scn
 from .params import MPH, ParameterError, Params
 
 
 class ScenarioError(ValueError):
     """A scenario that cannot be flown; the message says which flight and why."""
+
+
+class ScenarioNotice(UserWarning):
+    """Something a scenario file asked for that was ignored or adjusted (one per kind)."""
 
 
 class Flight(NamedTuple):
@@ -281,9 +288,25 @@ def flights_from_records(records: Iterable[dict[str, Any]], text: bool = True) -
     return out
 
 
-def load_flights(path: str | Path) -> list[Flight]:
-    """Read an explicit scenario from a .json or .csv file (see the module docstring)."""
+def load_flights(path: str | Path, band: tuple[float, float] | None = None) -> list[Flight]:
+    """Read an explicit scenario from a .json, .csv or BlueSky .scn file.
+
+    The fields are those of the module docstring; a ``.scn`` file is read by
+    :func:`.bluesky.read_scn`, which keeps only the flights created inside the altitude
+    ``band`` (ft) when one is given, and each of its notices (settings ignored, the
+    altitudes' spread) is issued as a :class:`ScenarioNotice` warning.
+    """
     p = Path(path)
+    if p.suffix.lower() == ".scn":
+        try:
+            scn = read_scn(p, band)
+        except ScnError as exc:
+            raise ScenarioError(str(exc)) from None
+        for notice in scn.notices:
+            warnings.warn(notice, ScenarioNotice, stacklevel=2)
+        fields = set(_FIELDS)
+        return flights_from_records([{k: v for k, v in rec.items() if k in fields}
+                                     for rec in scn.records], text=False)
     try:
         text = p.read_text(encoding="utf-8-sig")  # a leading byte-order mark is not data
     except OSError as exc:
@@ -312,6 +335,6 @@ def load_flights(path: str | Path) -> list[Flight]:
 
 __all__ = [
     "COORD_MAX", "RAMP_LIMIT", "SPAWN_MAX", "SPEED_MAX", "TURN_RATE_MAX", "Flight",
-    "ScenarioError", "Traffic", "flight_stream", "flights_from_records", "load_flights",
-    "random_flight", "ring_encounter", "toward", "validate_flights",
+    "ScenarioError", "ScenarioNotice", "Traffic", "flight_stream", "flights_from_records",
+    "load_flights", "random_flight", "ring_encounter", "toward", "validate_flights",
 ]
