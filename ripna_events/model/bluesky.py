@@ -8,8 +8,9 @@ counter-clockwise from +x, speed in mph); :func:`write_scn` writes flights the o
 
 The conversions (docs/model.md, "BlueSky scenario files"):
 
-* positions: an azimuthal equidistant projection about the scenario's centre, on the
-  sphere of radius :data:`EARTH_RADIUS` (the sphere BlueSky moves its aircraft on).
+* positions: an azimuthal equidistant projection about the scenario's centre (the
+  file's first ``PAN lat,lon``, else the mean direction of its starts and destinations),
+  on the sphere of radius :data:`EARTH_RADIUS` (the sphere BlueSky moves its aircraft on).
   Distances and bearings from the centre are exact; other distances are stretched by at
   most a factor 1 + (d/R)^2 / 6 for points within d of the centre, which is below
   :data:`SCALE_ERROR_MAX` inside :data:`EXTENT_MAX`; points farther out are refused;
@@ -237,7 +238,8 @@ IGNORED: dict[str, str] = {
     **dict.fromkeys(("LOG", "CRELOG", "CONFLOG", "FLSTLOG", "LOSLOG", "SNAPLOG", "SKYLOG",
                      "PLUGIN", "PLUGINS", "IMPL", "PERF", "PLOT"),
                     "logging, plug-ins and performance models do not apply"),
-    **dict.fromkeys(("VNAV", "ORIG"), "the model is 2-D and starts each flight at its CRE"),
+    **dict.fromkeys(("VNAV", "ORIG"), "the model is 2-D and starts each flight at its CRE "
+                    "(VNAV acid OFF, level flight, is read without a notice)"),
     "PAN": "display only (the first PAN lat,lon is the local plane's origin)",
 }
 
@@ -394,6 +396,8 @@ def read_scn(source: str | Path, band: tuple[float, float] | None = None,
             _create(flights, args[1:], number, t, command, refuse)
         elif cmd in ("DEST", "ADDWPT"):
             _destination(flights, cmd, args[1:], number, command, refuse)
+        elif cmd == "VNAV" and len(args) == 3 and args[2].upper() in ("OFF", "FALSE", "0"):
+            pass  # level flight: what this 2-D model flies anyway
         elif cmd == "LNAV":
             if len(args) != 3 or args[2].upper() not in ("ON", "TRUE", "1"):
                 raise refuse(number, command, "only LNAV acid ON is understood (a flight "
@@ -553,6 +557,9 @@ def scn_text(flights: Iterable[FlightLike], default_speed: float,
              level: int = DEFAULT_LEVEL, header: Sequence[str] = ()) -> str:
     """Return a BlueSky scenario of ``flights``: a CRE and a DEST for each, in spawn order.
 
+    Each DEST is followed by ``VNAV acid OFF``, without which BlueSky descends toward
+    the destination as toward an airport.
+
     The plane's origin lies at ``reference`` (lat, lon in deg); every flight flies at
     flight level ``level`` with its speed (``default_speed`` mi/s where it has none)
     written as the CAS (knots) that gives that true airspeed there in the ISA atmosphere.
@@ -581,6 +588,7 @@ def scn_text(flights: Iterable[FlightLike], default_speed: float,
         lines.append(f"{stamp}>CRE {acid},B744,{lat:.10f},{lon:.10f},{hdg:.9f},"
                      f"FL{level:03d},{cas:.9f}")
         lines.append(f"{stamp}>DEST {acid} {dlat:.10f},{dlon:.10f}")
+        lines.append(f"{stamp}>VNAV {acid} OFF")  # BlueSky would descend toward a DEST
     return "\n".join(lines) + "\n"
 
 
