@@ -280,3 +280,19 @@ def test_cli_export_reads_back(tmp_path: Path, capsys: pytest.CaptureFixture[str
     assert len(read(out)[0]) == text.count(">CRE ")
     assert main(["--density", "5", "--runs", "2", "--export-scn", str(out)]) == 2
     assert "--runs 1" in capsys.readouterr().err
+
+
+def test_peer_benchmark_without_bluesky(monkeypatch: pytest.MonkeyPatch,
+                                        capsys: pytest.CaptureFixture[str]) -> None:
+    """Without BlueSky installed the peer benchmark says so in one line and exits 0."""
+    import importlib.util
+
+    from benchmarks import vs_bluesky
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec",
+                        lambda name, *a: None if name == "bluesky" else real(name, *a))
+    assert vs_bluesky.main(["--no-write"]) == 0
+    out = capsys.readouterr().out
+    assert out.count("\n") == 1
+    assert "BlueSky is not installed" in out
