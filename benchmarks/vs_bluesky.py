@@ -14,7 +14,10 @@ BlueSky (TU Delft's open air-traffic simulator, ``pip install '.[peers]'``, vers
 
 Both are scored alike over the whole file (from the first spawn, ``ramp + window`` s):
 a near miss is a maximal interval in which a pair is closer than 5 mi; a flight arrives
-when it comes within the capture radius (1 mi) of its destination and is then removed;
+when it comes within the capture radius (1 mi) of its destination and is then removed
+(in BlueSky also when its route ends, its waypoint logic having passed the destination
+farther out, after an avoidance manoeuvre: BlueSky would fly it on straight for ever;
+the table counts these arrivals apart);
 efficiency is the mean over arrived flights of (|D - start| - capture) / V over the time
 flown. BlueSky's separations are those of its positions at every time step (0.05 s),
 projected onto the scenario's plane (model/bluesky.py).
@@ -110,7 +113,8 @@ def bluesky_worker(job_path: str) -> None:
     seen: set[str] = set()
     arrived: dict[str, float] = {}
     below: set[tuple[str, str]] = set()
-    incidents, min_sep, bookkeeping = 0, math.inf, 0.0
+    incidents, min_sep, bookkeeping, by_route = 0, math.inf, 0.0, 0
+    routed: set[str] = set()  # flights whose LNAV was on (their route is under way)
     known = 0
     cpu0 = time.process_time()
     while True:
@@ -136,6 +140,15 @@ def bluesky_worker(job_path: str) -> None:
             ids = list(traf.id)
             dxy = np.array([dest[a] for a in ids])
             home = np.hypot(dxy[:, 0] - x, dxy[:, 1] - y) <= CAPTURE
+            lnav = np.asarray(traf.swlnav, dtype=bool)
+            for k in np.nonzero(lnav)[0]:
+                routed.add(ids[k])
+            # BlueSky's route ended (its waypoint logic passed the destination) outside
+            # the capture radius: the flight arrived by BlueSky's own rule
+            passed = ~lnav & ~home & np.array([a in routed for a in ids], dtype=bool)
+            if passed.any():
+                by_route += int(passed.sum())
+                home |= passed
             if n > 1:
                 d = np.hypot(x[:, None] - x[None, :], y[:, None] - y[None, :])
                 iu = np.triu_indices(n, 1)
@@ -162,6 +175,7 @@ def bluesky_worker(job_path: str) -> None:
     print(json.dumps({
         "near_misses": incidents, "min_separation": min_sep,
         "efficiency": sum(eff) / len(eff) if eff else None, "arrived": len(arrived),
+        "arrived_by_route_end": by_route,
         "spawned": len(seen), "loop_cpu_s": loop_cpu, "bookkeeping_cpu_s": bookkeeping,
         "sim_t": t,
     }), file=sys.__stdout__)
@@ -321,9 +335,10 @@ def _table(rows: dict[str, dict[str, Any]], ns: argparse.Namespace, until: float
     head = (f"density {ns.density}, seed {ns.seed}, {until:g} simulated s "
             f"({ns.density * 5} s ramp-up + {ns.window:g} s), {flights} flights, "
             f"BlueSky bank {ns.bank}\n\n"
-            "| row | near misses | efficiency % | min sep. (mi) | arrived | process CPU s | "
-            "loop CPU s | BlueSky MVP's process CPU / this row's | loop CPU ratio |\n"
-            "|---|---|---|---|---|---|---|---|---|")
+            "| row | near misses | efficiency % | min sep. (mi) | arrived | of which at route "
+            "end | process CPU s | loop CPU s | BlueSky MVP's process CPU / this row's "
+            "| loop CPU ratio |\n"
+            "|---|---|---|---|---|---|---|---|---|---|")
     lines = [head]
     order = [("MVP (like for like)", "ours mvp", "BlueSky MVP"),
              ("RIPNA", "ours ripna", None), ("no avoidance", "ours none", "BlueSky none")]
@@ -336,7 +351,8 @@ def _table(rows: dict[str, dict[str, Any]], ns: argparse.Namespace, until: float
             lines.append(
                 f"| {label}: {'BlueSky' if name.startswith('BlueSky') else 'ripna_events'} "
                 f"| {r['near_misses']} | {_fmt(eff)} | {_fmt(r['min_separation'])} "
-                f"| {r['arrived']} | {_fmt(r['net_process_cpu_s'])} "
+                f"| {r['arrived']} | {r.get('arrived_by_route_end', '-')} "
+                f"| {_fmt(r['net_process_cpu_s'])} "
                 f"| {_fmt(r['net_loop_cpu_s'], 3)} | {_fmt(ref / r['net_process_cpu_s'], 1)} "
                 f"| {_fmt(ref_loop / r['net_loop_cpu_s'], 1)} |")
     bk = rows["BlueSky MVP"]["bookkeeping_cpu_s"]
