@@ -296,3 +296,30 @@ def test_peer_benchmark_without_bluesky(monkeypatch: pytest.MonkeyPatch,
     out = capsys.readouterr().out
     assert out.count("\n") == 1
     assert "BlueSky is not installed" in out
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["--scenario", str(DATA / "mixed.scn"), "--scn-band", "FL300"], "--scn-band expects"),
+    (["--scenario", str(DATA / "mixed.scn"), "--scn-band", "FL340:FL300"], "LOW <= HIGH"),
+    (["--scn-band", "0:1000"], "needs --scenario FILE.scn"),
+    (["--scn-ref", "10,20"], "need --export-scn"),
+    (["--export-scn", "x.scn", "--scn-ref", "95,0"], "--scn-ref expects"),
+    (["--export-scn", "x.scn", "--scn-level", "900"], "--scn-level must be"),
+    (["--export-scn", "/nonexistent-folder/x.scn"], "cannot write"),
+])
+def test_cli_bad_scn_options(capsys: pytest.CaptureFixture[str], args: list[str],
+                             message: str) -> None:
+    """Bad BlueSky options are exit 2 with one line, before any run."""
+    assert main([*args, "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert message in err
+
+
+def test_cli_band_flies_the_band(capsys: pytest.CaptureFixture[str]) -> None:
+    """--scn-band flies only the flights created in the band, and notes how many."""
+    assert main(["--scenario", str(DATA / "mixed.scn"), "--scn-band", "FL300:FL350",
+                 "--law", "none", "--json", "--quiet"]) == 0
+    captured = capsys.readouterr()
+    assert '"spawned": 1' in captured.out
+    assert "kept the 1 of 3 flights" in captured.err
