@@ -41,6 +41,7 @@ from ..model.params import (
     unit_of,
 )
 from ..model.scenario import Flight, ScenarioError, load_flights, validate_flights
+from . import scn
 from .faults import OutputError, guarded, write_stdout
 from .progress import RunProgress, SweepProgress
 from .report import bounds, general
@@ -206,8 +207,9 @@ def _parser() -> argparse.ArgumentParser:
                         "(the older flat names such as sgta_q work too); internal units: "
                         "mi, s, rad; may be repeated; --list-params lists the names")
     p.add_argument("--scenario", default=None, metavar="FILE",
-                   help="fly the flights of a .json or .csv file, or a built-in scenario "
-                        "builtin:NAME (--list-scenarios), instead of random flights")
+                   help="fly the flights of a .json, .csv or BlueSky .scn file, or a built-in "
+                        "scenario builtin:NAME (--list-scenarios), instead of random flights")
+    scn.add_arguments(p)
     p.add_argument("--out", default=None, metavar="FILE.jsonl",
                    help="write one JSON line per run (with incidents and flights) as each "
                         "run finishes (default: none)")
@@ -491,11 +493,14 @@ def _check_counts(ns: argparse.Namespace) -> None:
                                  "own for that")
 
 
-def _flights(scenario: str) -> list[Flight]:
-    """Return the flights of ``--scenario``: a built-in one (``builtin:NAME``) or a file's."""
+def _flights(scenario: str, band: tuple[float, float] | None = None) -> list[Flight]:
+    """Return the flights of ``--scenario``: a built-in one (``builtin:NAME``) or a file's.
+
+    ``band`` is a BlueSky file's altitude band, ft (:func:`load_flights`).
+    """
     if scenario.startswith(PREFIX):
         return builtin(scenario.removeprefix(PREFIX))
-    return load_flights(scenario)
+    return load_flights(scenario, band)
 
 
 def _digest(path: str) -> str:
@@ -591,7 +596,7 @@ def _main(argv: Sequence[str] | None) -> int:
         params = params_from_args(ns)
         _validate(ns, params)
         _check_counts(ns)
-        flights = _flights(ns.scenario) if ns.scenario else None
+        flights = scn.load(ns, _flights)
         if flights is not None:
             validate_flights(flights, params)
         if ns.vs is not None:
@@ -635,6 +640,8 @@ def _main(argv: Sequence[str] | None) -> int:
     def keep(res: RunResult) -> None:
         if res.seed in replays:
             _write_replay(res, replays[res.seed], ns, params)
+        if ns.export_scn:
+            scn.export(ns, params, flights, res)
         if store is not None:
             rows[res.seed] = stored_run(store.append({"params": line_params,
                                                     **res.to_dict(detail=True)}))
