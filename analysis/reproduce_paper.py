@@ -37,6 +37,7 @@ from ._report import (
     floats,
     ints,
     markdown_table,
+    paired_of,
     pyplot_or_skip,
     write_csv,
     write_json,
@@ -103,22 +104,40 @@ def paper_pair(values: tuple[float, float, float, float] | None,
 
 def table1(run: Cells, base: Params, densities: Sequence[int], configs: Sequence[str],
            ) -> tuple[dict[tuple[int, str], list[RunResult]], str]:
-    """Table I (near misses, efficiency) and the data for Table II: (cells, the table)."""
-    cells: dict[tuple[int, str], list[RunResult]] = {}
+    """Table I (near misses, efficiency) and the data for Table II: (cells, the table).
+
+    Every law flies the same seeds, so each law's row also gives its paired difference
+    from SGTA, seed by seed (this law minus SGTA), where SGTA is among ``configs``.
+    """
+    cells = {(n, c): run.cell(f"table1 N={n}", c, replace(base, density=n))
+             for n in densities for c in configs}
     rows = []
     for n in densities:
         for c in configs:
-            res = run.cell(f"table1 N={n}", c, replace(base, density=n))
-            cells[(n, c)] = res
+            res = cells[(n, c)]
             p_nm, p_eff = paper_pair(PAPER_T1.get(n), c)
+            sgta = cells.get((n, "sgta")) if c != "sgta" else None
             rows.append([n, CONFIGS[c][0], p_nm, _est(res, "near_misses"), _avoidable(res),
                          p_eff, _est(res, "efficiency", 100.0),
-                         _est(res, "efficiency_median", 100.0)])
+                         _est(res, "efficiency_median", 100.0),
+                         _paired(res, sgta, "near_misses"),
+                         _paired(res, sgta, "efficiency", 100.0)])
     text = _write(run.out, "table1",
            ["N", "law", "paper near misses", "near misses", "not spawn-born",
-            "paper eff. %", "efficiency %", "median eff. %"], rows,
-           f"Table I: random flights, {len(run.seeds)} runs per cell (mean [95 % interval])")
+            "paper eff. %", "efficiency %", "median eff. %", "near misses - SGTA (paired)",
+            "eff. % - SGTA (paired)"], rows,
+           f"Table I: random flights, {len(run.seeds)} runs per cell (mean [95 % interval]; "
+           "the paired columns: this law minus SGTA, seed by seed)")
     return cells, text
+
+
+def _paired(results: Sequence[RunResult], others: Sequence[RunResult] | None, key: str,
+            scale: float = 1.0) -> str:
+    """Return the paired difference ``results - others`` of ``key`` as ``mean [low, high]``.
+
+    Without ``others`` (SGTA's own row, or no SGTA in the table), ``-``.
+    """
+    return "-" if others is None else interval(paired_of(results, others, key, scale), fixed)
 
 
 def table2(run: Cells, cells: dict[tuple[int, str], list[RunResult]],
