@@ -233,9 +233,7 @@ def test_commands_stay_within_the_turn_rate(scene: Scene) -> None:
     assert c.hold > 0.0
 
 
-# derandomized: the same 300 scenes every run, so that the default tier does not stumble,
-# one run in a few, on the defect pinned by the next test
-@settings(max_examples=300, derandomize=True)
+@settings(max_examples=300)
 @given(scenes(), angles, st.floats(-100.0, 100.0), st.floats(-100.0, 100.0),
        st.booleans())
 def test_command_is_invariant_under_a_rigid_motion(scene: Scene, angle: float, dx: float,
