@@ -12,6 +12,7 @@ seconds.
 
 from __future__ import annotations
 
+import argparse
 import csv
 import json
 import os
@@ -354,6 +355,20 @@ def paired_of(results: Sequence[RunResult], others: Sequence[RunResult], key: st
         if a is not None and b is not None:
             diffs.append(a - b)
     return estimate(diffs, method_of(key, paired=True)).scaled(scale)
+
+
+def add_resume_flags(ap: argparse.ArgumentParser, file: str = "OUT_DIR/runs.jsonl",
+                     what: str = "runs") -> None:
+    """Add ``--overwrite`` and ``--resume``, the flags of a resumable output ``file``.
+
+    ``what`` names what each of its lines holds (runs, cases), as the help says it.
+    """
+    ap.add_argument("--overwrite", action="store_true",
+                    help=f"replace an {file} that already holds {what} (without it, and "
+                         "without --resume, such a file is refused; default: refuse)")
+    ap.add_argument("--resume", action="store_true",
+                    help=f"keep the {what} already in {file} and run only the rest "
+                         "(default: start afresh)")
 
 
 def open_runs(path: Path, resume: bool, prog: str, overwrite: bool = False,

@@ -58,6 +58,7 @@ from ripna_events.model.params import Params
 
 from ._report import (
     PlotUnavailable,
+    add_resume_flags,
     error_bars,
     floats,
     group_runs,
@@ -123,12 +124,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--no-plot", action="store_true",
                    help="write data only, no figure (default: a figure where matplotlib "
                         "is installed)")
-    p.add_argument("--overwrite", action="store_true",
-                   help="replace an OUT_DIR/runs.jsonl that already holds runs (without "
-                        "it, and without --resume, such a file is refused; default: refuse)")
-    p.add_argument("--resume", action="store_true",
-                   help="keep the runs already in OUT_DIR/runs.jsonl and run only the rest "
-                        "(default: start afresh)")
+    add_resume_flags(p)
     p.add_argument("--probe", action="store_true",
                    help="only time one run (the first seed) per configuration and project "
                         "the cost of the full comparison (default: the full comparison)")

@@ -39,6 +39,7 @@ from ripna_events.model.params import flatten
 
 from ._report import (
     CellRunner,
+    add_resume_flags,
     error_bars,
     estimate_of,
     ints,
@@ -220,12 +221,7 @@ def _main(argv: Sequence[str] | None) -> int:
                          "installed)")
     ap.add_argument("--quiet", action="store_true",
                     help="no progress on stderr (default: progress)")
-    ap.add_argument("--overwrite", action="store_true",
-                    help="replace an OUT_DIR/runs.jsonl that already holds runs (without "
-                         "it, and without --resume, such a file is refused; default: refuse)")
-    ap.add_argument("--resume", action="store_true",
-                    help="keep the runs already in OUT_DIR/runs.jsonl and run only the rest "
-                         "(default: start afresh)")
+    add_resume_flags(ap)
     ns = ap.parse_args(argv)
     configs = [c for c in ns.configs.split(",") if c]
     unknown = [c for c in configs if c not in CONFIGS]

@@ -43,6 +43,7 @@ from ripna_events.model.scenario import ring_encounter
 
 from ._report import (
     JsonLines,
+    add_resume_flags,
     markdown_table,
     read_json_lines,
     refuse_to_replace,
@@ -308,12 +309,7 @@ def _main(argv: Sequence[str] | None) -> int:
                     help="seed of the first encounter of the ladder (default 0)")
     ap.add_argument("--out-dir", default="results/convergence",
                     help="output folder (default results/convergence)")
-    ap.add_argument("--resume", action="store_true",
-                    help="keep the cases already in OUT_DIR/cases.jsonl (default: start "
-                         "afresh)")
-    ap.add_argument("--overwrite", action="store_true",
-                    help="replace a cases.jsonl that already holds cases (without it, and "
-                         "without --resume, such a file is refused; default: refuse)")
+    add_resume_flags(ap, "OUT_DIR/cases.jsonl", "cases")
     ap.add_argument("--stepped-from", default=None, metavar="CASES_JSONL",
                     help="take the stepped answers from this earlier cases.jsonl (valid while "
                          "the stepped engine is unchanged) and fly only the event engine "

@@ -32,6 +32,7 @@ from ripna_events.engines import EventEngine
 from ._report import (
     CellRunner,
     Cells,
+    add_resume_flags,
     error_bars,
     estimate_of,
     floats,
@@ -369,12 +370,7 @@ def _main(argv: Sequence[str] | None) -> int:
                          "installed)")
     ap.add_argument("--quiet", action="store_true",
                     help="no progress on stderr (default: progress)")
-    ap.add_argument("--overwrite", action="store_true",
-                    help="replace an OUT_DIR/runs.jsonl that already holds runs (without "
-                         "it, and without --resume, such a file is refused; default: refuse)")
-    ap.add_argument("--resume", action="store_true",
-                    help="keep the runs already in OUT_DIR/runs.jsonl and run only the rest "
-                         "(default: start afresh)")
+    add_resume_flags(ap)
     ns = ap.parse_args(argv)
     configs = ns.configs.split(",") if ns.configs else [
         c for c in CONFIGS if CONFIGS[c][1] in LAWS]
