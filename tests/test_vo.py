@@ -246,14 +246,15 @@ def test_command_is_invariant_under_a_rigid_motion(scene: Scene, angle: float, d
     assert b.hold == pytest.approx(a.hold, rel=1e-9, abs=1e-9)
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-    "a known defect: with every heading blocked, VO takes the heading whose loss of "
-    "separation comes latest, and a neighbour already within R_des gives 0 when the "
-    "range closes and inf when it opens; on a heading along the boundary u.r = 0 the "
-    "sign of u.r is round-off, so a rotated frame chose 0.866 rad where the scene "
-    "itself chose 0 (u -0.0873 against 0 rad/s)"))
-def test_a_blocked_scene_on_the_opening_boundary_is_invariant_under_rotation() -> None:
-    """The shrunk counterexample of the rigid-motion property: one neighbour 1 mi ahead."""
+def test_a_blocked_scene_with_a_neighbour_at_the_radius_is_invariant_under_rotation() -> None:
+    """A neighbour at R_des up to round-off is at it, in every frame (loss time 0).
+
+    The rigid-motion property's shrunk counterexample: every heading blocked, one
+    neighbour 1 mi ahead and one at 6 mi to round-off. Rotated by 2 rad, rounding left
+    that one 1e-14 s from its loss of separation, which ranked the fallback headings by
+    their round-off: the scene chose heading 0, the rotated one 0.866 rad off its
+    preferred heading (u -0.0873 against 0 rad/s).
+    """
     scene = Scene(Own(0, 0.0, 0.0, 0.0, 0.0, 500 / 3600, 1.5915494309189535),
                   Point(20.0, 0.0),
                   (Observation(1, 1.0, 0.0, 1.0, 0.125, 0.0),

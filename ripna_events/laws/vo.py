@@ -41,12 +41,13 @@ from .base import Command, LawSpec, Observation, Own
 from .navigation import navigate
 
 __all__ = [
-    "FALLBACK_HEADINGS", "SPEC", "TIE_TOL", "TWO_PI", "Choice", "Interval", "VoOptions", "decide",
+    "FALLBACK_HEADINGS", "RADIUS_TOL", "SPEC", "TIE_TOL", "TWO_PI", "Choice", "Interval", "VoOptions", "decide",
     "evaluate", "forbidden_intervals", "obstacles", "time_to_loss", "turn_rate",
 ]
 
 TWO_PI = 2.0 * math.pi
 TIE_TOL = 1e-9  # rad: interval ends this close to equally far from the preferred heading tie
+RADIUS_TOL = 1e-12  # |r|^2 within this fraction of radius^2 of it: at the radius
 FALLBACK_HEADINGS = 72  # headings 5 deg apart from the preferred one, tried when all are blocked
 
 Interval = tuple[float, float]  # headings (rad), from start CCW to end > start; start in [-pi, pi]
@@ -95,7 +96,9 @@ def time_to_loss(rx: float, ry: float, ux: float, uy: float, radius: float) -> f
     if ru <= 0.0:
         return math.inf
     gap = rx * rx + ry * ry - radius * radius
-    if gap <= 0.0:
+    # a neighbour at the radius up to round-off is at it: its loss time is 0, not the
+    # 1e-14 s that rounding may leave (which would rank headings by their round-off)
+    if gap <= RADIUS_TOL * radius * radius:
         return 0.0
     disc = ru * ru - (ux * ux + uy * uy) * gap
     if disc <= 0.0:
