@@ -41,8 +41,9 @@ from .base import Command, LawSpec, Observation, Own
 from .navigation import navigate
 
 __all__ = [
-    "FALLBACK_HEADINGS", "RADIUS_TOL", "SPEC", "TIE_TOL", "TWO_PI", "Choice", "Interval", "VoOptions", "decide",
-    "evaluate", "forbidden_intervals", "obstacles", "time_to_loss", "turn_rate",
+    "FALLBACK_HEADINGS", "RADIUS_TOL", "SPEC", "TIE_TOL", "TWO_PI", "Choice", "Interval",
+    "VoOptions", "decide", "evaluate", "forbidden_intervals", "obstacles", "time_to_loss",
+    "turn_rate",
 ]
 
 TWO_PI = 2.0 * math.pi
