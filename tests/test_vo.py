@@ -238,12 +238,68 @@ def test_commands_stay_within_the_turn_rate(scene: Scene) -> None:
        st.booleans())
 def test_command_is_invariant_under_a_rigid_motion(scene: Scene, angle: float, dx: float,
                                                    dy: float, reciprocal: bool) -> None:
-    """Rotating and moving the whole scene leaves the command unchanged."""
+    """Rotating and moving the whole scene leaves the command unchanged, off its boundaries.
+
+    The command jumps where a decision is met exactly (an interval's end, a cone's
+    tangency, R_des, the navigation's straight-line tolerance); there a rotated frame's
+    rounding may fall on the other side. So two commands that differ must come from a
+    scene on such a boundary: one of the two frames' commands changes when one aircraft
+    or the destination moves by 1e-9 mi (:func:`_on_a_boundary`). Any other difference
+    fails.
+    """
     params = P.updated({"vo.reciprocal": reciprocal})
-    a, b = decide(scene, params), decide(rigid(scene, angle, dx, dy), params)
-    assert (a.mode, a.avoiding, a.threat) == (b.mode, b.avoiding, b.threat)
-    assert b.u == pytest.approx(a.u, abs=1e-9)
-    assert b.hold == pytest.approx(a.hold, rel=1e-9, abs=1e-9)
+    moved = rigid(scene, angle, dx, dy)
+    a, b = decide(scene, params), decide(moved, params)
+    if not _same(a, b):
+        assert _on_a_boundary(scene, params) or _on_a_boundary(moved, params), (a, b)
+
+
+def _same(a: rp.Command, b: rp.Command) -> bool:
+    """Whether two commands are equal up to round-off (mode, threat, turn rate, hold)."""
+    return ((a.mode, a.avoiding, a.threat) == (b.mode, b.avoiding, b.threat)
+            and abs(b.u - a.u) <= 1e-9 and abs(b.hold - a.hold) <= 1e-9 * max(1.0, a.hold))
+
+
+NUDGES = ((1e-9, 0.0), (-1e-9, 0.0), (0.0, 1e-9), (0.0, -1e-9))  # mi
+
+
+def _on_a_boundary(scene: Scene, params: Params) -> bool:
+    """Whether moving one aircraft or the destination by 1e-9 mi changes the command."""
+    command = decide(scene, params)
+    for ex, ey in NUDGES:
+        nearby = [scene._replace(own=scene.own._replace(x=scene.own.x + ex,
+                                                        y=scene.own.y + ey)),
+                  scene._replace(dest=Point(scene.dest.x + ex, scene.dest.y + ey))]
+        for k, o in enumerate(scene.observations):
+            others = list(scene.observations)
+            others[k] = o._replace(x=o.x + ex, y=o.y + ey)
+            nearby.append(scene._replace(observations=tuple(others)))
+        if any(not _same(command, decide(s, params)) for s in nearby):
+            return True
+    return False
+
+
+def test_the_rotated_commands_that_differ_are_on_a_boundary() -> None:
+    """The rigid-motion property's counterexamples are boundary scenes; a plain one is not.
+
+    They are a fallback heading on a cone's edge (every heading blocked) and a
+    destination at the navigation's straight-line tolerance.
+    """
+    own = Own(0, 0.0, 0.0, 0.0, 0.0, 500 / 3600, 1.5915494309189535)
+    edge = Scene(own, Point(20.0, 0.0),
+                 (Observation(1, 1.0, 0.0, 2.0, 0.09375, 0.0),
+                  Observation(2, -6.999036415571807, -0.11614324560543535, 0.0, 0.125, 0.0)))
+    straight = Scene(own, Point(53.15221284632917, -0.0005315221284810091),
+                     (Observation(1, 0.5403023058681398, 0.8414709848078965, 1.0, 0.125,
+                                  0.0),))
+    for scene, angle, dx in ((edge, 1.0, 0.0), (straight, 1.375, 6.0)):
+        moved = rigid(scene, angle, dx, 0.0)
+        assert not _same(decide(scene), decide(moved))
+        assert _on_a_boundary(scene, P) or _on_a_boundary(moved, P)
+    # off-centre, not head-on (an exact head-on pair is the left-right tie itself)
+    plain = Scene(own, Point(20.0, 1.0), (Observation(1, 9.0, 2.0, math.pi, 500 / 3600, 0.0),))
+    assert decide(plain).avoiding
+    assert not _on_a_boundary(plain, P)
 
 
 def test_a_blocked_scene_with_a_neighbour_at_the_radius_is_invariant_under_rotation() -> None:
