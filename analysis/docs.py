@@ -443,7 +443,9 @@ def record_tier(folder: Path = DATA / "validation") -> None:
     folder.mkdir(parents=True, exist_ok=True)
     done = subprocess.run(["bash", "-c", f"time {TIER_COMMAND}"], cwd=ROOT, check=False,
                           capture_output=True, text=True)
-    (folder / "tier.txt").write_text(done.stdout + done.stderr, encoding="utf-8")
+    # the checkout's own path says nothing about the results and names a machine: drop it
+    text = (done.stdout + done.stderr).replace(f"{ROOT}/", "")
+    (folder / "tier.txt").write_text(text, encoding="utf-8")
     write_json(folder / "provenance.json", made_by(f"time {TIER_COMMAND}"))
     if done.returncode != 0:
         raise DocsError(f"the validation tier exited {done.returncode}; see {folder}/tier.txt")
