@@ -27,7 +27,8 @@ compare_laws, compare_engines, convergence; each block's source line names the o
 first command and keeps its run, ``headon`` flies the canonical head-on pair over a
 ladder of tau with both reactions, ``bench`` keeps what the whole-process benchmark
 against commit 8fe1459 prints (a few minutes), ``tier`` what one run of the validation
-tier prints, with its times.
+tier prints, with its times, ``sgta`` SGTA's pair grid and canonical pairs
+(:mod:`analysis.sgta_pairs`).
 """
 
 from __future__ import annotations
@@ -55,7 +56,7 @@ from ripna_events.model.metrics import estimate, method_of
 from ripna_events.model.params import Params, recorded_params
 from ripna_events.model.scenario import toward
 
-from . import compare_engines, compare_laws, convergence, reproduce_paper
+from . import compare_engines, compare_laws, convergence, reproduce_paper, sgta_pairs
 from ._report import (
     ROOT,
     StoredCells,
@@ -327,6 +328,25 @@ def sgta_sensitivity() -> str:
     return f"{table}\n\n{source(folder, what)}"
 
 
+def sgta_grid(folder: Path = DATA / "sgta_pairs") -> str:
+    """SGTA's grid of pair crossings, one row per variant (analysis.sgta_pairs)."""
+    doc = json.loads((folder / "grid.json").read_text(encoding="utf-8"))
+    what = f"{len(doc['variants'])} variants of {len(doc['variants'][0]['pairs'])} pairs"
+    return f"{sgta_pairs.grid_table(doc)}\n\n{source(folder, what)}"
+
+
+def sgta_angles(folder: Path = DATA / "sgta_pairs") -> str:
+    """RIPNA and SGTA on the grid, by crossing angle (analysis.sgta_pairs)."""
+    doc = json.loads((folder / "grid.json").read_text(encoding="utf-8"))
+    return f"{sgta_pairs.angles_table(doc)}\n\n{source(folder)}"
+
+
+def sgta_canonical(folder: Path = DATA / "sgta_pairs") -> str:
+    """Render the canonical pairs flown by RIPNA and SGTA (analysis.sgta_pairs)."""
+    doc = json.loads((folder / "canonical.json").read_text(encoding="utf-8"))
+    return f"{sgta_pairs.canonical_table(doc)}\n\n{source(folder)}"
+
+
 def validation_tier() -> str:
     """Render the stored output of one run of the validation tier (pytest and ``time``)."""
     folder = DATA / "validation"
@@ -380,6 +400,9 @@ BLOCKS: dict[str, Block] = {
     "bench/process": Block(bench_process, "whole processes against 8fe1459"),
     "validation/tier": Block(validation_tier, "one run of pytest -m validation"),
     "sgta/sensitivity": Block(sgta_sensitivity, "SGTA's options at N = 20"),
+    "sgta/grid": Block(sgta_grid, "SGTA on a grid of pair crossings"),
+    "sgta/angles": Block(sgta_angles, "RIPNA and SGTA on the grid, by angle"),
+    "sgta/canonical": Block(sgta_canonical, "the canonical pairs, RIPNA and SGTA"),
     "laws/table": Block(laws_table, "six laws at three densities"),
     "convergence/counts": Block(convergence_counts, "converged stepped answers"),
     "convergence/table": Block(convergence_table, "the faithful limit, per reaction"),
@@ -465,8 +488,14 @@ def record_bench(folder: Path = DATA / "bench") -> None:
     write_json(folder / "provenance.json", made_by(f"python {' '.join(BENCH_COMMAND)}"))
 
 
+def record_sgta(folder: Path = DATA / "sgta_pairs") -> None:
+    """Fly SGTA's pair grid and the canonical pairs (analysis.sgta_pairs), about a minute."""
+    sgta_pairs.record(folder)
+
+
 RECORDS: dict[str, Callable[[], None]] = {"readme": record_readme, "headon": record_headon,
-                                          "bench": record_bench, "tier": record_tier}
+                                          "bench": record_bench, "tier": record_tier,
+                                          "sgta": record_sgta}
 
 
 # ---------------------------------------------------------------------------------------
