@@ -347,6 +347,62 @@ def sgta_canonical(folder: Path = DATA / "sgta_pairs") -> str:
     return f"{sgta_pairs.canonical_table(doc)}\n\n{source(folder)}"
 
 
+def _bluesky(folder: Path) -> tuple[dict[str, Any], dict[str, dict[str, Any]]]:
+    doc = json.loads((folder / "vs_bluesky.json").read_text(encoding="utf-8"))
+    return doc, doc["rows"]
+
+
+def _bluesky_source(folder: Path, doc: dict[str, Any]) -> str:
+    before, after = doc["load_average_1_5_15_before"][0], doc["load_average_1_5_15_after"][0]
+    rel = folder.relative_to(ROOT).as_posix()
+    return (f"*Source: `{rel}/` (vs_bluesky.json and the table it printed, vs_bluesky.md), "
+            f"written by `{doc['command'].strip()}` at commit {doc['commit']}, BlueSky "
+            f"{doc['bluesky_version']}, on {doc['cores']} cores, load average {before:.2f} "
+            f"before and {after:.2f} after (a shared machine).*")
+
+
+def bluesky_table(folder: Path = DATA / "bluesky") -> str:
+    """Render a stored BlueSky comparison: the table benchmarks/vs_bluesky.py printed."""
+    doc, _ = _bluesky(folder)
+    text = (folder / "vs_bluesky.md").read_text(encoding="utf-8")
+    table = text[text.index("density "):].rstrip()
+    return f"{table}\n\n{_bluesky_source(folder, doc)}"
+
+
+def bluesky_summary(folder: Path = DATA / "bluesky") -> str:
+    """Say in words what a stored BlueSky comparison shows, with its figures."""
+    doc, rows = _bluesky(folder)
+    ours, peer = rows["ours none"], rows["BlueSky none"]
+    mvp, bs_mvp, ripna = rows["ours mvp"], rows["BlueSky MVP"], rows["ours ripna"]
+
+    def pct(r: dict[str, Any]) -> str:
+        return fixed(100.0 * r["efficiency"])
+
+    def net(r: dict[str, Any], key: str) -> float:
+        return float(r[key] - r.get("bookkeeping_cpu_s", 0.0))
+
+    def times(r: dict[str, Any], key: str = "process_cpu_s") -> str:
+        return f"{net(bs_mvp, key) / net(r, key):.0f}"
+
+    same = (ours["near_misses"] == peer["near_misses"] and ours["arrived"] == peer["arrived"])
+    start = [net(r, "process_cpu_s") - net(r, "loop_cpu_s") for r in (bs_mvp, peer)]
+    return "\n".join([
+        f"* **Without avoidance** ripna_events has {ours['near_misses']} near misses, a least "
+        f"separation of {fixed(ours['min_separation'])} mi and {ours['arrived']} arrivals at "
+        f"{pct(ours)} % efficiency; BlueSky {peer['near_misses']}, "
+        f"{fixed(peer['min_separation'])} mi and {peer['arrived']} at {pct(peer)} %"
+        + (" — the same traffic." if same else "."),
+        f"* **MVP against MVP** (one seed, one run, no interval): this package's MVP has "
+        f"{mvp['near_misses']} near misses at {pct(mvp)} % efficiency, BlueSky's "
+        f"{bs_mvp['near_misses']} at {pct(bs_mvp)} %, with {bs_mvp['arrived_by_route_end']} "
+        f"of its {bs_mvp['arrived']} arrivals at a route's end outside the capture radius.",
+        f"* **Cost**: this package's MVP used {times(mvp)} times less whole-process CPU than "
+        f"BlueSky's ({times(mvp, 'loop_cpu_s')} times less in the simulation loop alone), "
+        f"RIPNA {times(ripna)} times less. BlueSky's start-up, its process's CPU less its "
+        f"loop's, was {start[0]:.1f} and {start[1]:.1f} s in its two processes.",
+    ]) + f"\n\n{_bluesky_source(folder, doc)}"
+
+
 def validation_tier() -> str:
     """Render the stored output of one run of the validation tier (pytest and ``time``)."""
     folder = DATA / "validation"
@@ -400,6 +456,13 @@ BLOCKS: dict[str, Block] = {
     "bench/process": Block(bench_process, "whole processes against 8fe1459"),
     "validation/tier": Block(validation_tier, "one run of pytest -m validation"),
     "sgta/sensitivity": Block(sgta_sensitivity, "SGTA's options at N = 20"),
+    "bluesky/table": Block(bluesky_table, "BlueSky against this package, 600 s window"),
+    "bluesky/summary": Block(bluesky_summary, "what the 600 s comparison shows"),
+    "bluesky/window3000": Block(functools.partial(bluesky_table, DATA / "bluesky" / "window3000"),
+                                "BlueSky against this package, 3000 s window"),
+    "bluesky/summary3000": Block(functools.partial(bluesky_summary,
+                                                   DATA / "bluesky" / "window3000"),
+                                 "what the 3000 s comparison shows"),
     "sgta/grid": Block(sgta_grid, "SGTA on a grid of pair crossings"),
     "sgta/angles": Block(sgta_angles, "RIPNA and SGTA on the grid, by angle"),
     "sgta/canonical": Block(sgta_canonical, "the canonical pairs, RIPNA and SGTA"),
