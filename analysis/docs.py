@@ -56,7 +56,7 @@ from ripna_events.model.metrics import estimate, method_of
 from ripna_events.model.params import Params, recorded_params
 from ripna_events.model.scenario import toward
 
-from . import compare_engines, compare_laws, convergence, reproduce_paper, sgta_pairs
+from . import compare_engines, compare_laws, convergence, reproduce_paper, sgta_pairs, words
 from ._report import (
     ROOT,
     StoredCells,
@@ -124,6 +124,43 @@ def paper_table1(folder: Path = DATA / "paper") -> str:
     return f"{text}\n{source(folder, 'every run in runs.jsonl')}"
 
 
+def _table1_cells(folder: Path = DATA / "paper") -> tuple[Any, list[int]]:
+    meta = json.loads((folder / "meta.json").read_text(encoding="utf-8"))
+    cells, _ = reproduce_paper.table1(_paper_cells(folder), Params(), meta["densities"],
+                                      _paper_configs(folder))
+    return cells, list(meta["densities"])
+
+
+def paper_words(folder: Path = DATA / "paper") -> str:
+    """Write what Table I's stored runs say against the paper, in sentences."""
+    cells, ns = _table1_cells(folder)
+    return f"{words.table1_words(cells, ns)}\n\n{source(folder, 'the runs of Table I')}"
+
+
+def _laws_cells() -> tuple[dict[tuple[int, str], Any], list[int], dict[str, str]]:
+    folder = DATA / "compare_laws"
+    meta = json.loads((folder / "meta.json").read_text(encoding="utf-8"))
+    run = StoredCells(folder / "runs.jsonl", meta["seeds"], compare_laws.CONFIGS)
+    cells = {(n, c): run.cell(f"N={n}", c, Params().updated({"density": n}))
+             for n in meta["densities"] for c in meta["configs"]}
+    names = {c: compare_laws.CONFIGS[c][0] for c in meta["configs"]}
+    return cells, list(meta["densities"]), names
+
+
+def laws_words() -> str:
+    """Write what the laws' comparison shows, in sentences, from its stored runs."""
+    cells, ns, names = _laws_cells()
+    return f"{words.laws_words(cells, ns, names)}\n\n{source(DATA / 'compare_laws', 'its runs')}"
+
+
+def readme_glance() -> str:
+    """Write the README's results at a glance from Table I's and the laws' stored runs."""
+    cells, ns = _table1_cells()
+    laws, law_ns, names = _laws_cells()
+    return (f"{words.glance(cells, ns, laws, law_ns, names)}\n\n"
+            f"{source(DATA / 'paper', 'Table I')}\n{source(DATA / 'compare_laws', 'the laws')}")
+
+
 def paper_table2(folder: Path = DATA / "timing") -> str:
     """Table II (CPU and wall time per run) from a stored run of Tables I and II."""
     meta = json.loads((folder / "meta.json").read_text(encoding="utf-8"))
@@ -171,9 +208,7 @@ def laws_table() -> str:
     """Render the six laws' comparison table from compare_laws' stored runs."""
     folder = DATA / "compare_laws"
     meta = json.loads((folder / "meta.json").read_text(encoding="utf-8"))
-    run = StoredCells(folder / "runs.jsonl", meta["seeds"], compare_laws.CONFIGS)
-    cells = {(n, c): run.cell(f"N={n}", c, Params().updated({"density": n}))
-             for n in meta["densities"] for c in meta["configs"]}
+    cells, _, _ = _laws_cells()
     header, rows = compare_laws.table(cells, len(meta["seeds"]))
     title = (f"Guidance laws on the random-flights test case, event engine, "
              f"{len(meta['seeds'])} seeds per cell (the same for every law), mean [95 % "
@@ -447,6 +482,8 @@ class Block:
 BLOCKS: dict[str, Block] = {
     "readme/sample": Block(readme_sample, "the first command's table"),
     "paper/table1": Block(paper_table1, "Table I"),
+    "paper/words": Block(paper_words, "what Table I says against the paper"),
+    "readme/glance": Block(readme_glance, "the README's results at a glance"),
     "paper/table2": Block(paper_table2, "Table II"),
     "paper/table3": Block(paper_table3, "Table III"),
     "paper/table4": Block(paper_table4, "Table IV"),
@@ -467,6 +504,7 @@ BLOCKS: dict[str, Block] = {
     "sgta/angles": Block(sgta_angles, "RIPNA and SGTA on the grid, by angle"),
     "sgta/canonical": Block(sgta_canonical, "the canonical pairs, RIPNA and SGTA"),
     "laws/table": Block(laws_table, "six laws at three densities"),
+    "laws/words": Block(laws_words, "what the laws' comparison shows"),
     "convergence/counts": Block(convergence_counts, "converged stepped answers"),
     "convergence/table": Block(convergence_table, "the faithful limit, per reaction"),
     "convergence/known": Block(convergence_known, "the case the default misses"),

@@ -1,0 +1,255 @@
+"""The docs' sentences that carry measured figures, written from the stored runs.
+
+A sentence such as "the paper's N = 40 value lies inside our interval" is as much a
+measured result as the table it reads; these functions write such sentences from the
+cells of Table I (analysis.reproduce_paper) and of the laws' comparison
+(analysis.compare_laws), so that they change with the data and ``python -m analysis.docs
+--check`` catches a page that no longer says what its data say.
+
+>>> where(1.0, Estimate(2.0, 1.5, 2.5, 20))
+'below our interval'
+>>> spread([1.0, 1.5])
+'1.0-1.5'
+"""
+
+from __future__ import annotations
+
+import functools
+import statistics
+import textwrap
+from collections.abc import Mapping, Sequence
+
+from ripna_events.app.report import fixed
+from ripna_events.engines import RunResult
+from ripna_events.model.metrics import Estimate
+
+from ._report import estimate_of, paired_of, value
+from .reproduce_paper import PAPER_T1
+
+__all__ = ["glance", "laws_words", "spread", "table1_words", "where", "wrap"]
+
+Cells = Mapping[tuple[int, str], Sequence[RunResult]]
+
+
+def where(paper: float, ours: Estimate) -> str:
+    """Say where the paper's value lies against our interval."""
+    if ours.low is None or ours.high is None:
+        return "against our mean (no interval)"
+    if paper < ours.low:
+        return "below our interval"
+    if paper > ours.high:
+        return "above our interval"
+    return "inside our interval"
+
+
+def spread(values: Sequence[float], digits: int = 1) -> str:
+    """Write the range of ``values`` as ``low-high`` (one value when they round alike)."""
+    low, high = f"{min(values):.{digits}f}", f"{max(values):.{digits}f}"
+    return low if low == high else f"{low}-{high}"
+
+
+def wrap(text: str, width: int = 90) -> str:
+    """Fill each paragraph of ``text`` to ``width``, a bullet's lines indented under it."""
+    out = []
+    for para in text.split("\n"):
+        indent = "  " if para.startswith("* ") else ""
+        out.append(textwrap.fill(para, width, subsequent_indent=indent,
+                                 break_long_words=False, break_on_hyphens=False)
+                   if para else "")
+    return "\n".join(out)
+
+
+def _slash(values: Sequence[float | None]) -> str:
+    return " / ".join(fixed(v) for v in values)
+
+
+def _mean(cells: Cells, n: int, config: str, key: str, scale: float = 1.0) -> float:
+    mean = estimate_of(cells[(n, config)], key, scale).mean
+    if mean is None:
+        raise ValueError(f"no {key} in the cell N = {n}, {config}")
+    return mean
+
+
+def _count(r: RunResult, key: str) -> float:
+    v = value(r, key)
+    if v is None:
+        raise ValueError(f"run {r.seed} has no {key}")
+    return v
+
+
+def _every(ns: Sequence[int], holds: Sequence[bool]) -> str:
+    if all(holds):
+        return "at every density"
+    if not any(holds):
+        return "at no density"
+    return "at N = " + ", ".join(str(n) for n, h in zip(ns, holds, strict=True) if h)
+
+
+def table1_words(cells: Cells, ns: Sequence[int]) -> str:
+    """Write the paragraphs under Table I: where we match the paper and where we do not."""
+    nm = {n: estimate_of(cells[(n, "ripna")], "near_misses") for n in ns}
+    places = [f"its N = {n} value lies {where(PAPER_T1[n][1], nm[n])}" for n in ns]
+    sgta_more = [_mean(cells, n, "sgta", "near_misses") > _mean(cells, n, "ripna", "near_misses")
+                 for n in ns]
+    eff = [_mean(cells, n, "ripna", "efficiency", 100.0) for n in ns]
+    gap = [PAPER_T1[n][3] - e for n, e in zip(ns, eff, strict=True)]
+    sgta_eff = [_mean(cells, n, "sgta", "efficiency", 100.0) for n in ns]
+    sgta_better = [s > r for s, r in zip(sgta_eff, eff, strict=True)]
+    paper_sgta_better = [PAPER_T1[n][2] > PAPER_T1[n][3] for n in ns]
+    avoidable = [statistics.fmean(_count(r, "near_misses") - _count(r, "near_misses_spawn_born")
+                                  for r in cells[(n, "ripna")]) for n in ns]
+    grad = [_mean(cells, n, "ripna-gradient", "near_misses") / _mean(cells, n, "ripna",
+                                                                      "near_misses")
+            for n in ns]
+    grad_eff = [_mean(cells, n, "ripna-gradient", "efficiency", 100.0) - e
+                for n, e in zip(ns, eff, strict=True)]
+    median = [_mean(cells, n, "ripna", "efficiency_median", 100.0) for n in ns]
+    overdue = _mean(cells, ns[0], "ripna", "overdue_at_end")
+    sides = "below" if all(g > 0 for g in gap) else "from"
+    return wrap("\n".join([
+        f"**Where we match.** With the paper's turn rule, RIPNA's near misses are "
+        f"{_slash([nm[n].mean for n in ns])} per run at N = {' / '.join(map(str, ns))}, "
+        f"against the paper's {_slash([PAPER_T1[n][1] for n in ns])}: "
+        f"{', '.join(places)}. SGTA has more near misses than RIPNA (paper rule) "
+        f"{_every(ns, sgta_more)} (ours "
+        f"{_slash([_mean(cells, n, 'sgta', 'near_misses') for n in ns])}, the paper's "
+        f"{_slash([PAPER_T1[n][0] for n in ns])}).",
+        "",
+        f"**Where we do not.** Our mean efficiencies are {spread([abs(g) for g in gap])} "
+        f"points {sides} the paper's for RIPNA ({_slash(eff)} % against "
+        f"{_slash([PAPER_T1[n][3] for n in ns])} %). Our SGTA is more efficient than our "
+        f"RIPNA {_every(ns, sgta_better)}; the paper's SGTA is more efficient than its RIPNA "
+        f"{_every(ns, paper_sgta_better)}.",
+        "",
+        "**What drives the differences, measured:**",
+        "",
+        f"* *Spawn-born incidents.* Most of our RIPNA near misses began at a spawn — a new "
+        f"aircraft appearing within 5 mi of another on the outer circle: only "
+        f"{_slash(avoidable)} per run are not spawn-born. The paper does not say whether it "
+        f"counted these.",
+        f"* *The turn rule.* The `gradient` rule (which turns the other way for a threat "
+        f"behind the beam) has {spread(grad)} times as many near misses and "
+        f"{spread(grad_eff)} points more efficiency. The `paper` rule's low near-miss count "
+        f"has a price: pairs that meet side by side can lock into formation flight, each "
+        f"keeping the other's ZEM at R_des, and fly on away from their destinations. Such "
+        f"flights never arrive, so they do not lower the mean efficiency; the \"overdue at "
+        f"end\" metric counts them ({fixed(overdue)} per run at N = {ns[0]}).",
+        f"* *A few long detours dominate the mean efficiency*: the median is "
+        f"{_slash(median)} %. Flights that end up sliding along ZEM = R_des around another "
+        f"aircraft near their destination take minutes longer.",
+        "* *The capture radius and t_ideal*, below (sensitivity).",
+    ]))
+
+
+def _apart(a: Estimate, b: Estimate) -> bool:
+    if a.low is None or a.high is None or b.low is None or b.high is None:
+        return False
+    return a.high < b.low or b.high < a.low
+
+
+def glance(paper: Cells, ns: Sequence[int], laws: Cells, law_ns: Sequence[int],
+           names: Mapping[str, str]) -> str:
+    """Write the README's results at a glance from Table I's cells and the laws' comparison."""
+    nm = [_mean(paper, n, "ripna", "near_misses") for n in ns]
+    eff = [_mean(paper, n, "ripna", "efficiency", 100.0) for n in ns]
+    born = sum(_count(r, "near_misses_spawn_born") for n in ns for r in paper[(n, "ripna")])
+    total = sum(_count(r, "near_misses") for n in ns for r in paper[(n, "ripna")])
+    pairs = [paired_of(paper[(n, "sgta")], paper[(n, "ripna")], "near_misses") for n in ns]
+    more = [p.low is not None and p.low > 0 for p in pairs]
+    top = max(law_ns)
+    mvp_vs = [paired_of(laws[(n, "mvp")], laws[(n, "ripna")], "near_misses") for n in law_ns]
+    told = [p.low is not None and p.high is not None and (p.low > 0 or p.high < 0)
+            for p in mvp_vs]
+    effs = {c: estimate_of(laws[(top, c)], "efficiency", 100.0)
+            for c in names if c != "none"}
+    best = max(effs, key=lambda c: effs[c].mean or 0.0)
+    least = [min((c for c in names if c != "none"),
+                 key=functools.partial(_lowest_key, laws, n)) for n in law_ns]
+    rivals = [c for c in effs if c != best]
+    apart = all(_apart(effs[best], effs[c]) for c in rivals)
+    mvp_sentence = ("cannot be told from RIPNA's (paper rule) at any density"
+                    if not any(told) else
+                    f"differ from RIPNA's (paper rule) {_every(law_ns, told)}")
+    worst = (f"{names[least[0]]} is the least efficient law at every density"
+             if len(set(least)) == 1 else
+             "the least efficient law changes with the density ("
+             + ", ".join(f"{names[c]} at {n}" for n, c in zip(law_ns, least, strict=True))
+             + ")")
+    return wrap(
+        f"Against the paper's Table I ({len(paper[(ns[0], 'ripna')])} seeds per cell, the "
+        f"paper's value in brackets), RIPNA with the paper's turn rule has "
+        + ", ".join(f"{fixed(a)} ({fixed(PAPER_T1[n][1])})" for n, a in zip(ns, nm, strict=True))
+        + f" near misses per run at {', '.join(map(str, ns))} aircraft, "
+        f"{100.0 * born / total:.0f} % of them begun at a spawn, and mean efficiencies of "
+        + ", ".join(f"{a:.1f} ({PAPER_T1[n][3]:.1f})" for n, a in zip(ns, eff, strict=True))
+        + f" %. SGTA has more near misses than RIPNA, seed by seed with a 95 % interval "
+        f"above 0, {_every(ns, more)}. On the same traffic MVP's near misses {mvp_sentence} "
+        f"({fixed(_mean(laws, top, 'mvp', 'near_misses'))} against "
+        f"{fixed(_mean(laws, top, 'ripna', 'near_misses'))} per run at {top} aircraft). At "
+        f"{top} aircraft {names[best]} has the highest mean efficiency "
+        f"({fixed(effs[best].mean)} %"
+        + (", its 95 % interval apart from every other law's)" if apart else ")")
+        + f"; {worst}.")
+
+
+def _est(cells: Cells, n: int, c: str, key: str, scale: float = 1.0) -> Estimate:
+    return estimate_of(cells[(n, c)], key, scale)
+
+
+def _lowest_key(cells: Cells, n: int, c: str) -> float:
+    return _mean(cells, n, c, "efficiency")
+
+
+def laws_words(cells: Cells, ns: Sequence[int], names: Mapping[str, str]) -> str:
+    """Write the bullets under the laws' comparison: near misses, efficiency and cost."""
+    laws = [c for c in names if c != "none"]
+    top, upper = max(ns), [n for n in ns if n != min(ns)]
+    pair = [paired_of(cells[(n, "mvp")], cells[(n, "ripna")], "near_misses") for n in ns]
+    same = [p.low is not None and p.high is not None and p.low <= 0.0 <= p.high for p in pair]
+    values = ", ".join(f"{fixed(_mean(cells, n, 'mvp', 'near_misses'))} and "
+                       f"{fixed(_mean(cells, n, 'ripna', 'near_misses'))}" for n in ns)
+    above = {n: [names[c] for c in laws if c not in ("mvp", "ripna") and all(
+        _apart(_est(cells, n, c, "near_misses"), _est(cells, n, b, "near_misses"))
+        and (_mean(cells, n, c, "near_misses") > _mean(cells, n, b, "near_misses"))
+        for b in ("mvp", "ripna"))] for n in ns}
+    born = [sum(_count(r, "near_misses_spawn_born") for n in upper for r in cells[(n, c)])
+            / sum(_count(r, "near_misses") for n in upper for r in cells[(n, c)])
+            for c in ("mvp", "ripna")]
+    better = [_mean(cells, n, "mvp", "efficiency") > _mean(cells, n, "ripna", "efficiency")
+              and _apart(_est(cells, n, "mvp", "efficiency"), _est(cells, n, "ripna",
+                                                                    "efficiency"))
+              for n in ns]
+    eff = {c: _mean(cells, top, c, "efficiency", 100.0) for c in laws}
+    best = max(eff, key=lambda c: eff[c])
+    lowest = {min(laws, key=functools.partial(_lowest_key, cells, n)) for n in ns}
+    cpu = {c: _mean(cells, top, c, "cpu_s") for c in laws}
+    ratio = _mean(cells, top, best, "near_misses") / _mean(cells, top, "ripna", "near_misses")
+    lines = [
+        f"* **Near misses.** MVP's and RIPNA's (paper rule) near misses, seed by seed, differ "
+        f"by a 95 % interval that holds 0 {_every(ns, same)} ({values} per run at N = "
+        f"{' / '.join(map(str, ns))}). "
+        + "Laws whose intervals lie wholly above both: "
+        + "; ".join(f"{', '.join(above[n]) or 'none'} at {n} aircraft" for n in ns) + "."
+        + f" Of MVP's and RIPNA's near misses at {' and '.join(map(str, upper))} aircraft, "
+        f"{100 * born[0]:.0f} % and {100 * born[1]:.0f} % began at a spawn.",
+        f"* **Efficiency.** MVP flies more efficiently than RIPNA with the paper's rule, "
+        f"intervals apart, {_every(ns, better)} ("
+        + ", ".join(f"{fixed(_mean(cells, n, 'mvp', 'efficiency', 100.0))} against "
+                    f"{fixed(_mean(cells, n, 'ripna', 'efficiency', 100.0))} %" for n in ns)
+        + f"), and leaves {fixed(_mean(cells, top, 'mvp', 'overdue_at_end'))} flights overdue "
+        f"per run at {top} against RIPNA's {fixed(_mean(cells, top, 'ripna', 'overdue_at_end'))}. "
+        f"{names[best]} has the highest mean efficiency at {top} aircraft ({fixed(eff[best])} %) "
+        f"with {ratio:.1f} times RIPNA's near misses. "
+        + (f"{names[next(iter(lowest))]} has the lowest efficiency at every density."
+           if len(lowest) == 1 else "No one law has the lowest efficiency at every density.")
+        + " VO turns early and far (to the edge of a cone built with R_des = 6 mi and a "
+        "two-minute look-ahead); how much of its loss comes from the formation flights along "
+        "R_des that model.md describes for crossing pairs was not measured.",
+        f"* **Cost.** With RIPNA's law in the compiled core and MVP's and VO's in plain Python, "
+        f"MVP costs {cpu['mvp'] / cpu['ripna']:.1f} times RIPNA's CPU per run at {top} "
+        f"aircraft ({fixed(cpu['mvp'])} against {fixed(cpu['ripna'])} s) and VO "
+        f"{cpu['vo'] / cpu['ripna']:.1f} times ({fixed(cpu['vo'])} s), at the commit under the "
+        f"table. Both are asked every τ while they have neighbours (their `sensor` trigger), "
+        f"and VO builds every neighbour's intervals each time.",
+    ]
+    return wrap("\n".join(lines))
