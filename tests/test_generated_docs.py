@@ -27,14 +27,15 @@ def test_every_generated_block_matches_its_data(capsys):
 
 
 def test_every_page_marks_its_blocks_and_the_validation_page_at_least_ten():
-    """Every block named in a page exists, and docs/validation.md holds ten or more."""
+    """Every block named in a page exists; validation.md holds ten or more, sgta.md four."""
     counts = {}
     for page in docs.PAGES:
         found = docs.spans((ROOT / page).read_text(encoding="utf-8").split("\n"), page)
         assert all(s.name in docs.BLOCKS for s in found), page
         counts[page] = len(found)
     assert counts["docs/validation.md"] >= 10
-    assert counts["README.md"] == 1
+    assert counts["README.md"] == 2  # the sample table and the results at a glance
+    assert counts["docs/sgta.md"] >= 4
 
 
 def test_an_edited_generated_number_fails_the_check(tmp_path, capsys):
