@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import csv
 import functools
 import io
 import json
@@ -60,6 +61,7 @@ from . import compare_engines, compare_laws, convergence, reproduce_paper, sgta_
 from ._report import (
     ROOT,
     StoredCells,
+    estimate_of,
     markdown_table,
     read_json_lines,
     write_json,
@@ -153,6 +155,17 @@ def laws_words() -> str:
     return f"{words.laws_words(cells, ns, names)}\n\n{source(DATA / 'compare_laws', 'its runs')}"
 
 
+def paper_fig4_words(folder: Path = DATA / "paper") -> str:
+    """Write Fig. 4's regimes from its stored cells (fig4.csv) and Table I's no-avoidance row."""
+    with (folder / "fig4.csv").open(encoding="utf-8", newline="") as f:
+        rows = [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+    cells, _ = _table1_cells(folder)
+    none = estimate_of(cells[(20, "none")], "near_misses").mean
+    if none is None:
+        raise DocsError("Table I has no near misses without avoidance at N = 20")
+    return f"{words.fig4_words(rows, none)}\n\n{source(folder, 'fig4.csv and Table I')}"
+
+
 def readme_glance() -> str:
     """Write the README's results at a glance from Table I's and the laws' stored runs."""
     cells, ns = _table1_cells()
@@ -183,6 +196,36 @@ def _noise(name: str, field: str, levels: Sequence[float],
     text = reproduce_paper.noise_table(run, Params(), field, levels, paper, name, unit,
                                        configs, done)
     return f"{text}\n{source(folder, 'every run in runs.jsonl')}"
+
+
+NOISE = (("table3", "pos_noise", (0.1, 0.2, 0.3)),
+         ("table4", "heading_noise_deg", (5.0, 10.0, 15.0)))
+
+
+def paper_noise_words(folder: Path = DATA / "paper") -> str:
+    """Write how the laws fare under Tables III and IV's noise, from their stored runs."""
+    run = _paper_cells(folder)
+    configs = [c for c in _paper_configs(folder) if c != "none"]
+    free = {c: run.cell("table1 N=20", c, Params().updated({"density": 20})) for c in configs}
+    label = {"pos_noise": "position noise {:g} mi", "heading_noise_deg": "heading noise {:g}°"}
+    noisy = {c: [(label[field].format(lev),
+                  run.cell(f"{name} {field}={lev:g}", c,
+                           Params().updated({"density": 20, field: lev})))
+                 for name, field, levels in NOISE for lev in levels] for c in configs}
+    names = {c: reproduce_paper.CONFIGS[c][0] for c in configs}
+    limits = (f"position noise up to {NOISE[0][2][-1]:g} mi and heading noise up to "
+              f"{NOISE[1][2][-1]:g}°")
+    text = words.noise_words(free, noisy, names, limits)
+    return f"{text}\n\n{source(folder, 'Tables III and IV')}"
+
+
+def paper_sens_words(folder: Path = DATA / "paper") -> str:
+    """Write the capture, ε and t_ideal findings from the sensitivity study's stored runs."""
+    run = _paper_cells(folder)
+    cells = {label: run.cell(f"sens N=20 {label[:14]}", column,
+                             Params().updated({"density": 20, **over}))
+             for label, column, over in reproduce_paper.SENSITIVITY}
+    return f"{words.sensitivity_words(cells)}\n\n{source(folder, 'the sensitivity runs')}"
 
 
 def paper_table3() -> str:
@@ -484,6 +527,9 @@ BLOCKS: dict[str, Block] = {
     "paper/table1": Block(paper_table1, "Table I"),
     "paper/words": Block(paper_words, "what Table I says against the paper"),
     "readme/glance": Block(readme_glance, "the README's results at a glance"),
+    "paper/fig4-words": Block(paper_fig4_words, "Fig. 4's four regimes"),
+    "paper/noise-words": Block(paper_noise_words, "the laws under noise"),
+    "paper/sens-words": Block(paper_sens_words, "capture radius, epsilon and t_ideal"),
     "paper/table2": Block(paper_table2, "Table II"),
     "paper/table3": Block(paper_table3, "Table III"),
     "paper/table4": Block(paper_table4, "Table IV"),

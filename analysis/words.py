@@ -26,7 +26,8 @@ from ripna_events.model.metrics import Estimate
 from ._report import estimate_of, paired_of, value
 from .reproduce_paper import PAPER_T1
 
-__all__ = ["glance", "laws_words", "spread", "table1_words", "where", "wrap"]
+__all__ = ["fig4_words", "glance", "laws_words", "noise_words", "sensitivity_words", "spread",
+           "table1_words", "where", "wrap"]
 
 Cells = Mapping[tuple[int, str], Sequence[RunResult]]
 
@@ -253,3 +254,105 @@ def laws_words(cells: Cells, ns: Sequence[int], names: Mapping[str, str]) -> str
         f"and VO builds every neighbour's intervals each time.",
     ]
     return wrap("\n".join(lines))
+
+
+def fig4_words(rows: Sequence[Mapping[str, float]], none_near_misses: float) -> str:
+    """Write the four regimes of Fig. 4 from its stored cells (fig4.csv's rows)."""
+    def at(r_sen: float | None = None, r_des: float | None = None) -> list[Mapping[str, float]]:
+        return [r for r in rows if (r_sen is None or r["r_sen"] == r_sen)
+                and (r_des is None or r["r_des"] == r_des)]
+
+    def nm(cells: Sequence[Mapping[str, float]]) -> str:
+        return spread([c["near_misses"] for c in cells], 0)
+
+    r_sens = sorted({r["r_sen"] for r in rows})
+    r_deses = sorted({r["r_des"] for r in rows})
+    good = [r for r in rows if r["r_sen"] >= 8 and r["r_des"] >= 6]
+    ends = [(d, at(8.0, d)[0], at(r_sens[-1], d)[0]) for d in r_deses if d >= 6]
+    sens = "; ".join(f"at R_des = {d:g} mi from {fixed(lo['near_misses'])} to "
+                     f"{fixed(hi['near_misses'])} near misses and from "
+                     f"{fixed(lo['efficiency_pct'])} to {fixed(hi['efficiency_pct'])} % "
+                     f"efficiency" for d, lo, hi in ends)
+    return wrap("\n".join([
+        f"* R_des = 4 mi, below the 5 mi near-miss bound, protects nothing: {nm(at(r_des=4.0))} "
+        f"near misses per run, against {fixed(none_near_misses)} with no avoidance at all "
+        f"(Table I).",
+        f"* R_des = 5 mi, *equal* to the near-miss bound, has {nm(at(r_des=5.0))} near misses "
+        f"per run. Pairs that slide along ZEM = R_des pass a few thousandths of a mile below "
+        f"R_des when conflicts are answered on the τ grid (the head-on pair passes inside "
+        f"R_des at τ = 0.5 s, the sensitivity section below), so their separation dips below "
+        f"5 mi again and again, and every dip is an incident of its own: the metric counts "
+        f"maximal intervals ([model.md](model.md#metrics-metricspy)).",
+        f"* R_sen = {r_sens[0]:g} mi leaves too little time to turn: {nm(at(r_sen=r_sens[0]))} "
+        f"near misses for every R_des.",
+        f"* From R_sen = 8 mi and R_des = 6 mi on, near misses are "
+        f"{spread([c['near_misses'] for c in good])} per run. From R_sen = 8 to "
+        f"{r_sens[-1]:g} mi they go {sens} (20 runs a cell: a change inside the cells' "
+        f"intervals is noise). The paper remarks that a larger sensor range *lowers* "
+        f"efficiency (a reactive law avoids more neighbours, not better).",
+    ]))
+
+
+def _inside(x: float | None, e: Estimate) -> bool:
+    return (x is not None and e.low is not None and e.high is not None
+            and e.low <= x <= e.high)
+
+
+def noise_words(free: Mapping[str, Sequence[RunResult]],
+                noisy: Mapping[str, Sequence[tuple[str, Sequence[RunResult]]]],
+                names: Mapping[str, str], limits: str) -> str:
+    """Write how each law fares under noise.
+
+    ``free`` holds each law's noise-free runs, ``noisy`` each noise level's (label, runs).
+    """
+    ripna = [c for c in free if c.startswith("ripna")]
+    what = {"near_misses": "near misses", "efficiency": "efficiency"}
+    out = [f"{names[c]} at {label} ({what[key]})" for c in ripna for label, res in noisy[c]
+           for key in what
+           if not _inside(estimate_of(res, key).mean, estimate_of(free[c], key))]
+    sgta_free = estimate_of(free["sgta"], "near_misses").mean
+    means = [m for _, res in noisy["sgta"]
+             if (m := estimate_of(res, "near_misses").mean) is not None]
+    return wrap(
+        f"With {limits}, RIPNA's mean near misses and efficiency "
+        + ("stay within the noise-free intervals for both rules" if not out else
+           f"stay within the noise-free intervals in all but {len(out)} of "
+           f"{2 * len(ripna) * len(noisy[ripna[0]])} cells: " + "; ".join(out))
+        + f". SGTA's near misses are {fixed(sgta_free)} per run without noise and "
+        f"{spread(means, 2)} with it.")
+
+
+def sensitivity_words(cells: Mapping[str, Sequence[RunResult]]) -> str:
+    """Write the capture, ε and t_ideal bullets from the sensitivity cells, keyed by label."""
+    base_label = next(k for k in cells if k.startswith("defaults"))
+    base = cells[base_label]
+    eff = estimate_of(base, "efficiency", 100.0)
+
+    def shift(label: str) -> float:
+        return _mean({(0, label): cells[label]}, 0, label, "efficiency", 100.0) - (eff.mean or 0)
+
+    captures = [k for k in cells if k.startswith("capture")]
+    inside = all(_inside(estimate_of(cells[k], "efficiency", 100.0).mean, eff) for k in captures)
+    eps = [k for k in cells if k.startswith("epsilon")]
+    eps_same = all(_inside(estimate_of(cells[k], key).mean, estimate_of(base, key))
+                   for k in eps for key in ("near_misses", "efficiency"))
+    centre = next(k for k in cells if "centre" in k)
+    median = estimate_of(cells[centre], "efficiency_median", 100.0).mean
+    return wrap("\n".join([
+        "* **capture radius** "
+        + " / ".join(k.split()[1] for k in captures) + " mi moves the mean efficiency by "
+        + " / ".join(f"{shift(k):+.1f}" for k in captures) + " points, "
+        + ("both inside the defaults' interval" if inside else "not all inside the "
+           "defaults' interval")
+        + ": a larger capture circle ends the loiter around a destination earlier.",
+        f"* **ε** ({', '.join(k.split()[1] for k in eps)} rad) "
+        + ("moves neither near misses nor efficiency outside the defaults' intervals"
+           if eps_same else "moves a mean outside the defaults' intervals")
+        + ": with ε = 0 the exact engine flies the pure Dubins CS path and switches at the "
+        "exact tangent point, with no chattering. The handover matters only for a "
+        "time-stepped simulation.",
+        f"* **t_ideal to the destination's centre** (the literal formula) instead of to the "
+        f"capture circle lifts the mean efficiency by {shift(centre):.1f} points and puts "
+        f"the median at {fixed(median)} %, which is why it is not the default "
+        f"([model.md](model.md)).",
+    ]))
