@@ -166,6 +166,13 @@ def paper_fig4_words(folder: Path = DATA / "paper") -> str:
     return f"{words.fig4_words(rows, none)}\n\n{source(folder, 'fig4.csv and Table I')}"
 
 
+def engines_words() -> str:
+    """Write what the stored engine comparison shows, in sentences."""
+    folder = DATA / "compare"
+    doc = json.loads((folder / "compare_engines.json").read_text(encoding="utf-8"))
+    return f"{words.engines_words(doc)}\n\n{source(folder, 'compare_engines.json')}"
+
+
 def readme_glance() -> str:
     """Write the README's results at a glance from Table I's and the laws' stored runs."""
     cells, ns = _table1_cells()
@@ -536,6 +543,7 @@ BLOCKS: dict[str, Block] = {
     "paper/sensitivity": Block(paper_sensitivity, "RIPNA's sensitivity at N = 20"),
     "headon/ladder": Block(headon_ladder, "the head-on pair over tau"),
     "engines/table": Block(engines_table, "event against stepped engine"),
+    "engines/words": Block(engines_words, "what the engine comparison shows"),
     "bench/process": Block(bench_process, "whole processes against 8fe1459"),
     "validation/tier": Block(validation_tier, "one run of pytest -m validation"),
     "sgta/sensitivity": Block(sgta_sensitivity, "SGTA's options at N = 20"),

@@ -18,6 +18,7 @@ import functools
 import statistics
 import textwrap
 from collections.abc import Mapping, Sequence
+from typing import Any
 
 from ripna_events.app.report import fixed
 from ripna_events.engines import RunResult
@@ -26,8 +27,8 @@ from ripna_events.model.metrics import Estimate
 from ._report import estimate_of, paired_of, value
 from .reproduce_paper import PAPER_T1
 
-__all__ = ["fig4_words", "glance", "laws_words", "noise_words", "sensitivity_words", "spread",
-           "table1_words", "where", "wrap"]
+__all__ = ["engines_words", "fig4_words", "glance", "laws_words", "noise_words",
+           "sensitivity_words", "spread", "table1_words", "where", "wrap"]
 
 Cells = Mapping[tuple[int, str], Sequence[RunResult]]
 
@@ -355,4 +356,74 @@ def sensitivity_words(cells: Mapping[str, Sequence[RunResult]]) -> str:
         f"capture circle lifts the mean efficiency by {shift(centre):.1f} points and puts "
         f"the median at {fixed(median)} %, which is why it is not the default "
         f"([model.md](model.md)).",
+    ]))
+
+
+def engines_words(doc: Mapping[str, Any]) -> str:
+    """Write what the stored engine comparison shows (compare_engines.json), in bullets."""
+    ns, taus, dts = list(doc["densities"]), list(doc["taus"]), list(doc["dts"])
+    top = max(ns)
+    summ = {(s["density"], s["engine"], float(s["setting"])): s for s in doc["summary"]}
+
+    def mean(n: int, engine: str, step: float, key: str) -> float:
+        return float(summ[(n, engine, float(step))][key]["mean"])
+
+    def agree(tau: float) -> list[float]:
+        got = doc["match"][f"{tau:g}"]["interval"]["match"]
+        return [dt for dt in dts if all(got[f"{dt:g}"])]
+
+    def steps(values: Sequence[float]) -> str:
+        return ", ".join(f"{v:g}" for v in values) + " s" if values else "no dt"
+
+    coarse = max(taus)
+    fails = [dt for dt in dts if not doc["match"][f"{coarse:g}"]["interval"]["match"][
+        f"{dt:g}"][ns.index(top)]]
+    failing = "; ".join(
+        f"against dt = {dt:g} s it has {fixed(mean(top, 'event', coarse, 'near_misses'))} "
+        f"near misses per run against {fixed(mean(top, 'stepped', dt, 'near_misses'))} and "
+        f"a mean efficiency of {mean(top, 'event', coarse, 'efficiency'):.4f} against "
+        f"{mean(top, 'stepped', dt, 'efficiency'):.4f}" for dt in fails)
+    runs = [r for r in doc["runs"] if r["engine"] == "stepped"]
+    losses = [f"dt = {dt:g} s at N = {n}: {sum(r['missed'] for r in cell)} missed, "
+              f"{sum(r['split'] for r in cell)} split and {sum(r['merged'] for r in cell)} "
+              f"merged of {sum(r['exact'] for r in cell)}"
+              for dt in dts for n in ns
+              if (cell := [r for r in runs if r["density"] == n and float(r["setting"]) == dt])
+              and any(r["missed"] or r["split"] or r["merged"] for r in cell)]
+    sampling = ("none is missed, split or merged at any step" if not losses else
+                "none is missed, split or merged except at " + "; ".join(losses))
+    need = []
+    for kind, what in (("interval", "the interval match"),
+                       ("paired", "the paired match (the per-seed difference's interval "
+                                  "holds 0)")):
+        m = doc["match"][f"{min(taus):g}"][kind]
+        if m["dt_needed"] is not None and m["cost_ratio"]:
+            need.append(f"for {what} against τ = {min(taus):g} s the stepped engine needs "
+                        f"dt = {m['dt_needed']:g} s and costs " + " and ".join(
+                            f"{r:.2f} (N = {d})" for d, r in m["cost_ratio"].items())
+                        + " times the event engine")
+    equal = [t for t in taus if t in dts]
+    cost = "; ".join(
+        f"N = {n}, {t:g} s: {fixed(mean(n, 'event', t, 'cpu_s'))} against "
+        f"{fixed(mean(n, 'stepped', t, 'cpu_s'))} CPU s per run "
+        f"({mean(n, 'stepped', t, 'cpu_s') / mean(n, 'event', t, 'cpu_s'):.1f} times less)"
+        for n in ns for t in equal)
+    return wrap("\n".join([
+        "* **Agreement within the intervals** (each mean inside the other's 95 % interval, "
+        "every metric, at every density): " + "; ".join(
+            f"the event engine at τ = {t:g} s agrees with the stepped engine at "
+            f"{steps(agree(t))}" for t in taus) + ".",
+        f"* **τ is the law's sampling period, in both engines.** At N = {top} the event "
+        f"engine at τ = {coarse:g} s fails against {steps(fails)}"
+        + (f": {failing}" if fails else "")
+        + ". RIPNA sampled every 0.5 s is a slightly different controller from RIPNA "
+        "sampled every 0.05 s; the exact engine removes the error of finding events, not "
+        "that of sampling the law.",
+        f"* **Sampling the metrics.** Of the exact incidents of the stepped engine's own "
+        f"trajectories, its sampled incidents: {sampling}.",
+        f"* **Cost at equal τ = dt**: {cost}. The stepped engine is plain Python and the "
+        f"event engine's core is compiled, so this compares the two as they ship"
+        + ("; " + "; ".join(need) if need else "") + ". What the "
+        "exact engine buys besides speed: every near miss found at its exact time, with "
+        "exact start, end and least separation.",
     ]))
