@@ -22,13 +22,13 @@ from typing import Any
 
 from ripna_events.app.report import fixed
 from ripna_events.engines import RunResult
-from ripna_events.model.metrics import Estimate
+from ripna_events.model.metrics import Estimate, estimate
 
 from ._report import estimate_of, paired_of, value
 from .reproduce_paper import PAPER_T1
 
 __all__ = ["engines_words", "fig4_words", "glance", "laws_words", "noise_words",
-           "sensitivity_words", "spread", "table1_words", "where", "wrap"]
+           "paired_words", "sensitivity_words", "spread", "table1_words", "where", "wrap"]
 
 Cells = Mapping[tuple[int, str], Sequence[RunResult]]
 
@@ -426,4 +426,36 @@ def engines_words(doc: Mapping[str, Any]) -> str:
         + ("; " + "; ".join(need) if need else "") + ". What the "
         "exact engine buys besides speed: every near miss found at its exact time, with "
         "exact start, end and least separation.",
+    ]))
+
+
+def _iv(e: Mapping[str, Any], digits: int = 2) -> str:
+    if e.get("low") is None or e.get("high") is None:
+        return f"{e['mean']:.{digits}f}"
+    return f"{e['mean']:.{digits}f} [{e['low']:.{digits}f}, {e['high']:.{digits}f}]"
+
+
+def paired_words(three: Mapping[str, Any], vs: Mapping[str, Any],
+                 commands: Mapping[str, Sequence[str]]) -> str:
+    """Write docs/model.md's two examples from the command line's stored --json documents.
+
+    ``three``: a three-run sample, whose plain t interval shows the range problem; ``vs``:
+    a paired comparison of two laws.
+    """
+    runs = three["runs"]
+    plain = {k: estimate([r[k] for r in runs], "t") for k in ("near_misses", "efficiency")}
+    nm, eff = plain["near_misses"], plain["efficiency"]
+    own, other, diff = vs["summary"], vs["vs"]["summary"], vs["paired"]
+    law, peer = vs["params"].get("law", "ripna").upper(), vs["vs"]["law"].upper()
+    return wrap("\n".join([
+        f"* **The plain t interval leaves the range.** `python -m ripna_events.run "
+        f"{' '.join(commands['three'])}` gives near misses [{fixed(nm.low)}, "
+        f"{fixed(nm.high)}] and efficiencies up to {eff.high:.3f} with it (the interval its "
+        f"table prints instead is {_iv(three['summary']['near_misses'])} near misses).",
+        f"* **A paired comparison.** `python -m ripna_events.run "
+        f"{' '.join(commands['vs'])} --json` gives near misses "
+        f"{_iv(own['near_misses'])} for {law} and {_iv(other['near_misses'])} for {peer}, "
+        f"and the paired difference {_iv(diff['near_misses'])}; CPU seconds per run "
+        f"{_iv(own['cpu_s'], 3)} and {_iv(other['cpu_s'], 3)}, difference "
+        f"{_iv(diff['cpu_s'], 3)} (timings on a shared machine).",
     ]))

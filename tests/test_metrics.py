@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Sequence
 from dataclasses import fields, replace
 
 import numpy as np
@@ -16,6 +15,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from analysis.coverage import COUNTS, SEEDS, count_coverages, efficiency_coverages
 from ripna_events.app.runner import SUMMARY_FIELDS, run_one
 from ripna_events.engines import simulate
 from ripna_events.model.metrics import (
@@ -367,82 +367,48 @@ def test_the_same_values_give_the_same_interval_bit_for_bit():
     assert repr(estimate(xs, "logit-t")) == repr(estimate(list(xs), "logit-t"))
 
 
-# coverage of the nominal 95 % intervals on samples shaped like ours: per-run counts are
-# over-dispersed (negative binomial, shape k), per-run efficiencies lie just below 1 with a
-# long left tail (1 - a gamma deficit; ours at density 20 has a coefficient of variation
-# near 0.8, between shapes 1 and 2)
-COUNTS = [(mu, k) for mu in (1.0, 2.0, 5.0, 10.0, 25.0) for k in (1.0, 3.0, 10.0)]
-EFFICIENCIES = [(d, a) for d in (0.005, 0.02, 0.05) for a in (1.0, 2.0)]
-REPS = 4000
-
-
-def coverage(sample: np.ndarray, truth: float, method: str) -> float:
-    """Return the share of rows of ``sample`` whose interval holds ``truth``.
-
-    A row without an interval counts as a miss.
-    """
-    hits = 0
-    for row in sample:
-        est = estimate(row.tolist(), method)
-        hits += est.low is not None and est.high is not None and est.low <= truth <= est.high
-    return hits / len(sample)
-
-
-def count_coverages(n: int, seed: int) -> list[float]:
-    """Coverage of log-t on negative-binomial counts (every case of COUNTS) at n runs."""
-    rng = np.random.default_rng(seed)
-    return [coverage(rng.negative_binomial(k, k / (k + mu), size=(REPS, n)).astype(float),
-                     mu, "log-t") for mu, k in COUNTS]
-
-
-def efficiency_coverages(n: int, seed: int, shapes: Sequence[float] | None = None,
-                         ) -> list[float]:
-    """Coverage of logit-t on efficiencies 1 - gamma (every case of EFFICIENCIES) at n runs."""
-    rng = np.random.default_rng(seed)
-    cases = EFFICIENCIES if shapes is None else [(d, a) for d, _ in EFFICIENCIES[::2]
-                                                 for a in shapes]
-    return [coverage(np.clip(1.0 - rng.gamma(a, d / a, size=(REPS, n)), 0.0, 1.0), 1.0 - d,
-                     "logit-t") for d, a in cases]
+# coverage of the nominal 95 % intervals on samples shaped like ours (analysis/coverage.py)
 
 
 def test_counts_are_covered_93_to_97_percent_at_twenty_runs():
     """Nominal 95 %: log-t covers 93-97 % of over-dispersed counts (means 1-25), n = 20."""
-    cov = count_coverages(20, 20)
+    cov = count_coverages(20, SEEDS["counts"][20])
     assert 0.93 <= min(cov)
     assert max(cov) <= 0.97
 
 
 def test_efficiencies_are_covered_93_to_97_percent_at_twenty_runs():
     """Nominal 95 %: logit-t covers 93-97 % of efficiencies with a long left tail, n = 20."""
-    cov = efficiency_coverages(20, 21)
+    cov = efficiency_coverages(20, SEEDS["efficiencies"][20])
     assert 0.93 <= min(cov)
     assert max(cov) <= 0.97
 
 
 def test_coverage_at_five_runs_is_92_to_97_percent():
     """At n = 5 the same intervals cover 92-97 % of counts and of efficiencies."""
-    for cov in (count_coverages(5, 5), efficiency_coverages(5, 6)):
+    for cov in (count_coverages(5, SEEDS["counts"][5]),
+                efficiency_coverages(5, SEEDS["efficiencies"][5])):
         assert 0.92 <= min(cov)
         assert max(cov) <= 0.97
 
 
 def test_coverage_at_three_runs_is_85_to_97_percent():
     """At n = 3 (MIN_RUNS) counts are covered 85-97 % (a mean of 1 least), efficiencies 93-97 %."""
-    counts = count_coverages(3, 3)
+    counts = count_coverages(3, SEEDS["counts"][3])
     assert 0.85 <= min(counts)
     assert max(counts) <= 0.97
     assert min(counts) == counts[COUNTS.index((1.0, 1.0))]
-    effs = efficiency_coverages(3, 4)
+    effs = efficiency_coverages(3, SEEDS["efficiencies"][3])
     assert 0.93 <= min(effs)
     assert max(effs) <= 0.97
 
 
 def test_a_heavier_efficiency_tail_is_covered_about_92_percent():
     """A tail heavier than ours (gamma shape 1/2): 91.5-94 % at n = 20, 90-93 % at n = 5."""
-    cov = efficiency_coverages(20, 22, shapes=[0.5])
+    cov = efficiency_coverages(20, SEEDS["heavy"][20], shapes=[0.5])
     assert 0.915 <= min(cov)
     assert max(cov) <= 0.94
-    cov5 = efficiency_coverages(5, 23, shapes=[0.5])
+    cov5 = efficiency_coverages(5, SEEDS["heavy"][5], shapes=[0.5])
     assert 0.90 <= min(cov5)
     assert max(cov5) <= 0.93
 
