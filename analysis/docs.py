@@ -516,6 +516,25 @@ def paired_example(folder: Path = DATA / "paired") -> str:
     return f"{words.paired_words(three, vs, PAIRED_COMMANDS)}\n\n{source(folder)}"
 
 
+def soak_words(folder: Path = DATA / "soak") -> str:
+    """Write what the stored command-line soak found (benchmarks/soak_cli.py's output)."""
+    doc = json.loads((folder / "cli_soak.json").read_text(encoding="utf-8"))
+    times = "\N{MULTIPLICATION SIGN}"
+    codes = ", ".join(f"{n:,} {times} {code}"
+                      for code, n in sorted(doc["exit_codes"].items(), key=lambda kv: int(kv[0])))
+    text = (f"It found **{doc['failures']} calls with a traceback or an exit code or output "
+            f"other than allowed, and {doc['over_bound']} calls over {doc['bound_s']:g} s**, "
+            f"in {doc['calls']:,} calls (seed {doc['seed']}); the slowest call took "
+            f"{doc['slowest'][0]['seconds']:.2f} s. Exit codes: {codes} (1: an output that "
+            f"failed, or the Zeno guard at `max_events_per_instant=1`; 141: a closed stdout). "
+            f"The soak took {doc['cpu_s']:.1f} CPU s and {doc['wall_s']:.1f} s of wall time "
+            f"on a shared, busy 2-core machine, Python {doc['python']}.")
+    rel = folder.relative_to(ROOT).as_posix()
+    return (f"{words.wrap(text)}\n\n*Source: `{rel}/cli_soak.json` (the figures, the faults "
+            f"drawn and the slowest calls), written by `python benchmarks/soak_cli.py --calls "
+            f"{doc['calls']} --out {rel}/cli_soak.json`.*")
+
+
 def validation_tier() -> str:
     """Render the stored output of one run of the validation tier (pytest and ``time``)."""
     folder = DATA / "validation"
@@ -584,6 +603,7 @@ BLOCKS: dict[str, Block] = {
                                  "what the 3000 s comparison shows"),
     "model/coverage": Block(coverage_table, "the intervals' coverage"),
     "model/paired": Block(paired_example, "the plain t interval and a paired comparison"),
+    "faults/soak": Block(soak_words, "what the command-line soak found"),
     "sgta/grid": Block(sgta_grid, "SGTA on a grid of pair crossings"),
     "sgta/angles": Block(sgta_angles, "RIPNA and SGTA on the grid, by angle"),
     "sgta/canonical": Block(sgta_canonical, "the canonical pairs, RIPNA and SGTA"),
