@@ -121,15 +121,25 @@ def test_ripna_flags_come_from_its_options_block() -> None:
 
 
 def test_the_command_line_names_no_law() -> None:
-    """app/cli.py imports no law's module and writes no law's name or option in its code."""
+    """app/cli.py and app/flags.py import no law's module and write no law's name in code.
+
+    cli.py writes no law's option either; flags.py, which builds the flags, names no law
+    outside its strings (its help and doctest give ripna.rule as an example).
+    """
+    import ast
     from pathlib import Path
 
     import ripna_events.app.cli as cli
+    import ripna_events.app.flags as flags
 
     code = Path(cli.__file__).with_suffix(".py").read_text(encoding="utf-8")
     assert "laws." not in code.replace("..laws import LAWS", "")
-    assert not re.search(r"\bRipna|\bripna\.|\"ripna\"|--rule\"|--lam\"", code.split(
-        "def main(")[1])  # the doctest of law_flags aside, the flags are generated
+    assert not re.search(r"\bRipna|\bripna\.|\"ripna\"|--rule\"|--lam\"", code)
+    code = Path(flags.__file__).with_suffix(".py").read_text(encoding="utf-8")
+    assert "laws." not in code.replace("..laws import LAWS", "")
+    words = {n.id for n in ast.walk(ast.parse(code)) if isinstance(n, ast.Name)}
+    words |= {n.attr for n in ast.walk(ast.parse(code)) if isinstance(n, ast.Attribute)}
+    assert not {w.lower() for w in words} & {"ripna", "sgta", "mvp", "vo", "rule", "lam"}
 
 
 def test_list_params_lists_every_parameter_with_unit_default_and_range(capsys) -> None:

@@ -171,12 +171,15 @@ def test_options_blocks_that_would_break_params_are_refused(monkeypatch, law, ki
         register_options(law, kind)
 
 
-def test_params_module_names_no_law() -> None:
-    """params.py knows no law by name outside its docstrings.
+@pytest.mark.parametrize("module", ["params", "options", "ranges"])
+def test_params_module_names_no_law(module: str) -> None:
+    """The parameters' modules know no law by name outside their docstrings.
 
-    So a new law needs no edit there.
+    So a new law needs no edit there (params.py, and the base of the blocks and the
+    shared fields' ranges it re-exports).
     """
-    tree = ast.parse((ROOT / "ripna_events" / "model" / "params.py").read_text(encoding="utf-8"))
+    path = ROOT / "ripna_events" / "model" / f"{module}.py"
+    tree = ast.parse(path.read_text(encoding="utf-8"))
     docstrings = {id(node.body[0].value) for node in ast.walk(tree)
                   if isinstance(node, ast.Module | ast.ClassDef | ast.FunctionDef)
                   and node.body and isinstance(node.body[0], ast.Expr)}

@@ -1,7 +1,8 @@
 """The package layout.
 
 What the geometry package exports, what the laws and the report formatting may import,
-and that the package never imports the analysis scripts.
+that the package never imports the analysis scripts, that modules and classes stay small
+enough to read, and that the modules split for that still export what they did.
 
 The import layers themselves are import-linter contracts in pyproject.toml (``lint-imports``);
 these tests check what it cannot: the modules loaded at run time, and that every module is
@@ -10,6 +11,8 @@ in a layer.
 
 from __future__ import annotations
 
+import ast
+import importlib
 import subprocess
 import sys
 import tomllib
@@ -122,10 +125,76 @@ def test_report_formatting_is_a_leaf() -> None:
 
 def test_the_package_never_imports_analysis() -> None:
     """No module of the package imports the analysis scripts (they build on it)."""
-    import ast
-
     for path in sorted(PKG.rglob("*.py")):
         for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
             names = ([a.name for a in node.names] if isinstance(node, ast.Import)
                      else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
             assert not any(n == "analysis" or n.startswith("analysis.") for n in names), path
+
+
+MODULE_LINES = 500
+CLASS_LINES = 300
+# Over the limit and being reworked elsewhere, each until its split lands; remove it then.
+PENDING = {
+    "geometry/conflict.py": 507,  # the engine's speed work splits it
+}
+
+
+def test_modules_and_classes_stay_small() -> None:
+    """No module of the package is over 500 lines and no class over 300 (the pending aside).
+
+    A pending module may not grow past its recorded length.
+    """
+    for path in sorted(PKG.rglob("*.py")):
+        name = path.relative_to(PKG).as_posix()
+        text = path.read_text(encoding="utf-8")
+        lines = len(text.splitlines())
+        assert lines <= max(MODULE_LINES, PENDING.get(name, 0)), f"{name}: {lines} lines"
+        for node in ast.walk(ast.parse(text)):
+            if isinstance(node, ast.ClassDef):
+                assert node.end_lineno is not None
+                size = node.end_lineno - node.lineno + 1
+                assert size <= CLASS_LINES, f"{name}: class {node.name} has {size} lines"
+    for name in PENDING:
+        assert len((PKG / name).read_text(encoding="utf-8").splitlines()) > MODULE_LINES, \
+            f"{name} is no longer over the limit: take it off PENDING"
+
+
+# the modules split into a facade and the modules below it, with the names the facade
+# exported (its __all__) before the split
+SPLIT = {
+    "ripna_events.model.params": (
+        "CHOICES", "GLOBAL_FIELDS", "IDEAL_TIMES", "MPH", "RANGES", "REACTIONS", "UNITS",
+        "LawOptions", "ParameterError", "Params", "Range", "canonical_name", "choices_of",
+        "default_value", "flatten", "legacy_flat", "option_ranges", "parameter_names",
+        "recorded_params", "register_options", "unit_of"),
+    "ripna_events.model.bluesky": (
+        "ALTITUDE_BAND", "DEFAULT_LEVEL", "DEFAULT_REFERENCE", "EARTH_RADIUS", "EXTENT_MAX",
+        "FT", "IGNORED", "KT", "MILE", "NM", "SCALE_ERROR_MAX", "FlightLike", "LocalPlane",
+        "ScnError", "ScnScenario", "cas_to_tas", "isa", "mach_to_tas", "parse_altitude",
+        "read_scn", "scn_text", "tas_to_cas", "write_scn"),
+    "ripna_events.app.cli": (
+        "DETAIL", "RUNS_MAX", "SCHEDULER", "SEED_MAX", "WORKERS_MAX", "LawFlag", "UsageError",
+        "law_flags", "list_params", "list_scenarios", "main", "not_applicable",
+        "params_from_args", "replay_paths", "stored_run", "table"),
+}
+HOMES = {"ripna_events.model.params": ("ranges", "options"),
+         "ripna_events.model.bluesky": ("earth",), "ripna_events.app.cli": ("flags",)}
+
+
+def test_split_modules_export_what_they_did() -> None:
+    """params, bluesky and cli still give every name they exported before their split.
+
+    Each name is the facade's own (in its ``__all__``) or re-exported, the very object,
+    from the module below it that now defines it (in that module's ``__all__``).
+    """
+    for facade, names in SPLIT.items():
+        module = importlib.import_module(facade)
+        package = facade.rsplit(".", 1)[0]
+        homes = [importlib.import_module(f"{package}.{home}") for home in HOMES[facade]]
+        for name in names:
+            home = next((h for h in homes if name in h.__all__), None)
+            if home is None:
+                assert name in module.__all__, f"{facade}.{name}"
+            else:
+                assert getattr(module, name) is getattr(home, name), f"{facade}.{name}"

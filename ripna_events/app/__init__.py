@@ -1,6 +1,7 @@
 """The application layer: what a user runs on top of the engines.
 
 - :mod:`.cli`: the command line (``python -m ripna_events.run``);
+- :mod:`.flags`: its flags and the parameters they set;
 - :mod:`.runner`: one run, many runs on a process pool or Dask, and their summary;
 - :mod:`.store`: the resumable sweep file;
 - :mod:`.report`: the table's formatting;

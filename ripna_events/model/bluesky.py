@@ -20,8 +20,10 @@ The conversions (docs/model.md, "BlueSky scenario files"):
   altitudes over more than :data:`ALTITUDE_BAND` gets one notice with the spread, and
   ``band`` keeps only the flights inside an altitude band.
 
-This module reads nothing but :mod:`.params`; errors are :class:`ScnError`, notices are
-returned in :attr:`ScnScenario.notices` (the scenario loader turns them into warnings).
+The atmosphere, the airspeeds and the local plane are in :mod:`.earth`, whose names this
+module re-exports. It reads nothing else but :mod:`.params`; errors are
+:class:`ScnError`, notices are returned in :attr:`ScnScenario.notices` (the scenario
+loader turns them into warnings).
 """
 
 from __future__ import annotations
@@ -33,193 +35,35 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
 
+# re-exported (``X as X``): their users import them from here
+from .earth import EARTH_RADIUS as EARTH_RADIUS
+from .earth import EXTENT_MAX as EXTENT_MAX
+from .earth import FT as FT
+from .earth import ISA_TOP, centre_of
+from .earth import KT as KT
+from .earth import MILE as MILE
+from .earth import NM as NM
+from .earth import SCALE_ERROR_MAX as SCALE_ERROR_MAX
+from .earth import LocalPlane as LocalPlane
+from .earth import ScnError as ScnError
+from .earth import cas_to_tas as cas_to_tas
+from .earth import isa as isa
+from .earth import mach_to_tas as mach_to_tas
+from .earth import tas_to_cas as tas_to_cas
 from .params import MPH
 
 __all__ = [
-    "ALTITUDE_BAND", "DEFAULT_LEVEL", "DEFAULT_REFERENCE", "EARTH_RADIUS", "EXTENT_MAX",
-    "FT", "IGNORED", "KT", "MILE", "NM", "SCALE_ERROR_MAX", "FlightLike", "LocalPlane",
-    "ScnError", "ScnScenario", "cas_to_tas", "isa", "mach_to_tas", "parse_altitude",
-    "read_scn", "scn_text", "tas_to_cas", "write_scn",
+    "ALTITUDE_BAND", "DEFAULT_LEVEL", "DEFAULT_REFERENCE", "IGNORED", "FlightLike",
+    "ScnScenario", "parse_altitude", "read_scn", "scn_text", "write_scn",
 ]
 
-MILE = 1609.344  # m, one statute mile (the model's distance unit)
-NM = 1852.0  # m, one nautical mile
-FT = 0.3048  # m, one foot
-KT = NM / 3600.0  # m/s, one knot
-EARTH_RADIUS = 6371000.0 / MILE  # mi: BlueSky's spherical Earth (6371 km)
-EXTENT_MAX = 300.0  # mi: the farthest a position may lie from the scenario's centre
-SCALE_ERROR_MAX = (EXTENT_MAX / EARTH_RADIUS) ** 2 / 6.0  # relative, ~9.6e-4 at 300 mi
 ALTITUDE_BAND = 1000.0  # ft: a wider spread of altitudes gets a notice
 DEFAULT_REFERENCE = (52.0, 4.0)  # deg: where an export puts the plane's origin (North Sea)
 DEFAULT_LEVEL = 200  # flight level of an export (FL200, 20,000 ft)
 
 # ---------------------------------------------------------------------------------------
-# the ISA atmosphere and airspeeds
-# ---------------------------------------------------------------------------------------
-
-_T0, _P0, _G0, _R_AIR, _LAPSE = 288.15, 101325.0, 9.80665, 287.05287, -0.0065
-_H_TROPOPAUSE, _H_TOP = 11000.0, 20000.0  # m: the two layers modelled
-_RHO0 = _P0 / (_R_AIR * _T0)
-_KAPPA = 1.4  # ratio of specific heats of air
-
-
-def isa(h: float) -> tuple[float, float, float]:
-    """Return the ISA temperature (K), pressure (Pa) and density (kg/m^3) at ``h`` metres.
-
-    The troposphere (lapse 6.5 K/km) and the isothermal layer above it, up to 20 km.
-
-    >>> [round(v, 3) for v in isa(11000.0)]
-    [216.65, 22632.04, 0.364]
-    """
-    if not -1000.0 <= h <= _H_TOP:
-        raise ScnError(f"altitude {h / FT:.0f} ft is outside the ISA layers modelled "
-                       f"(-1000 to {_H_TOP / FT:.0f} ft)")
-    if h <= _H_TROPOPAUSE:
-        t = _T0 + _LAPSE * h
-        p = _P0 * (t / _T0) ** (-_G0 / (_LAPSE * _R_AIR))
-    else:
-        t = _T0 + _LAPSE * _H_TROPOPAUSE
-        p11 = _P0 * (t / _T0) ** (-_G0 / (_LAPSE * _R_AIR))
-        p = p11 * math.exp(-_G0 * (h - _H_TROPOPAUSE) / (_R_AIR * t))
-    return t, p, p / (_R_AIR * t)
-
-
-def cas_to_tas(cas: float, h: float) -> float:
-    """Return the true airspeed (m/s) of calibrated airspeed ``cas`` (m/s) at ``h`` m (ISA).
-
-    Compressible flow: the impact pressure of ``cas`` at sea level, then the speed that
-    makes it at the local pressure and density.
-
-    >>> round(cas_to_tas(250 * KT, 0.0) / KT, 9)
-    250.0
-    """
-    _, p, rho = isa(h)
-    e = (_KAPPA - 1.0) / _KAPPA
-    qc = _P0 * ((1.0 + cas * cas * _RHO0 * e / (2.0 * _P0)) ** (1.0 / e) - 1.0)
-    return math.sqrt(2.0 * p / (e * rho) * ((qc / p + 1.0) ** e - 1.0))
-
-
-def tas_to_cas(tas: float, h: float) -> float:
-    """Return the calibrated airspeed (m/s) of true airspeed ``tas`` (m/s) at ``h`` m (ISA).
-
-    The inverse of :func:`cas_to_tas`.
-    """
-    _, p, rho = isa(h)
-    e = (_KAPPA - 1.0) / _KAPPA
-    qc = p * ((1.0 + tas * tas * rho * e / (2.0 * p)) ** (1.0 / e) - 1.0)
-    return math.sqrt(2.0 * _P0 / (e * _RHO0) * ((qc / _P0 + 1.0) ** e - 1.0))
-
-
-def mach_to_tas(mach: float, h: float) -> float:
-    """Return the true airspeed (m/s) of Mach number ``mach`` at ``h`` m (ISA)."""
-    t, _, _ = isa(h)
-    return mach * math.sqrt(_KAPPA * _R_AIR * t)
-
-
-# ---------------------------------------------------------------------------------------
-# the local plane
-# ---------------------------------------------------------------------------------------
-
-
-class LocalPlane:
-    """An azimuthal equidistant projection about (lat0, lon0), in miles (x east, y north).
-
-    On the sphere of radius :data:`EARTH_RADIUS`. :meth:`to_plane` and :meth:`to_geo` are
-    inverses to round-off (about 1e-9 mi at 300 mi).
-
-    >>> plane = LocalPlane(52.0, 4.0)
-    >>> [round(v, 9) for v in plane.to_geo(*plane.to_plane(52.5, 3.0))]
-    [52.5, 3.0]
-    """
-
-    def __init__(self, lat0: float, lon0: float) -> None:
-        if not (math.isfinite(lat0) and math.isfinite(lon0) and -90.0 < lat0 < 90.0):
-            raise ScnError(f"reference position {lat0}, {lon0} is not a latitude in "
-                           "(-90, 90) and a finite longitude")
-        self.lat0, self.lon0 = lat0, lon0
-        self._s0, self._c0 = math.sin(math.radians(lat0)), math.cos(math.radians(lat0))
-
-    def to_plane(self, lat: float, lon: float) -> tuple[float, float]:
-        """Return (x, y) in mi of the point at ``lat``, ``lon`` (deg)."""
-        phi, dlam = math.radians(lat), math.radians(lon - self.lon0)
-        s, c = math.sin(phi), math.cos(phi)
-        east = c * math.sin(dlam)
-        north = self._c0 * s - self._s0 * c * math.cos(dlam)
-        dot = self._s0 * s + self._c0 * c * math.cos(dlam)
-        ang = math.atan2(math.hypot(east, north), dot)  # central angle, well conditioned
-        az = math.atan2(east, north)
-        return EARTH_RADIUS * ang * math.sin(az), EARTH_RADIUS * ang * math.cos(az)
-
-    def to_geo(self, x: float, y: float) -> tuple[float, float]:
-        """Return (lat, lon) in deg of the plane point (x, y) in mi."""
-        ang, az = math.hypot(x, y) / EARTH_RADIUS, math.atan2(x, y)
-        s = self._s0 * math.cos(ang) + self._c0 * math.sin(ang) * math.cos(az)
-        phi = math.asin(max(-1.0, min(1.0, s)))
-        dlam = math.atan2(math.sin(az) * math.sin(ang) * self._c0,
-                          math.cos(ang) - self._s0 * s)
-        lon = self.lon0 + math.degrees(dlam)
-        return math.degrees(phi), (lon + 180.0) % 360.0 - 180.0
-
-    _STEP = 1e-2  # mi: half the chord, centred on the point, that turns a heading around
-
-    def _ahead(self, lat: float, lon: float, az: float, dist: float) -> tuple[float, float]:
-        """Return (lat, lon) deg ``dist`` mi from ``lat``, ``lon`` along true bearing ``az`` rad."""
-        ang, phi = dist / EARTH_RADIUS, math.radians(lat)
-        s = math.sin(phi) * math.cos(ang) + math.cos(phi) * math.sin(ang) * math.cos(az)
-        dlam = math.atan2(math.sin(az) * math.sin(ang) * math.cos(phi),
-                          math.cos(ang) - math.sin(phi) * s)
-        return math.degrees(math.asin(s)), lon + math.degrees(dlam)
-
-    def heading_to_psi(self, lat: float, lon: float, hdg: float) -> float:
-        """Return the plane direction (rad CCW from +x) of true heading ``hdg`` (deg) there.
-
-        The direction of the chord between the points half a chord behind and ahead.
-        """
-        az = math.radians(hdg)
-        x0, y0 = self.to_plane(*self._ahead(lat, lon, az, -self._STEP))
-        x1, y1 = self.to_plane(*self._ahead(lat, lon, az, self._STEP))
-        return math.atan2(y1 - y0, x1 - x0)
-
-    def psi_to_heading(self, x: float, y: float, psi: float) -> float:
-        """Return the true heading (deg in [0, 360)) of plane direction ``psi`` at (x, y)."""
-        c, s = self._STEP * math.cos(psi), self._STEP * math.sin(psi)
-        lat0, lon0 = self.to_geo(x - c, y - s)
-        lat1, lon1 = self.to_geo(x + c, y + s)
-        # the bearing of the chord at its midpoint: the mean of its two end bearings
-        p0, p1, dlam = math.radians(lat0), math.radians(lat1), math.radians(lon1 - lon0)
-        cd = math.cos(dlam)
-        fwd = math.atan2(math.sin(dlam) * math.cos(p1),
-                         math.cos(p0) * math.sin(p1) - math.sin(p0) * math.cos(p1) * cd)
-        back = math.atan2(-math.sin(dlam) * math.cos(p0),
-                          math.cos(p1) * math.sin(p0) - math.sin(p1) * math.cos(p0) * cd)
-        end = back + math.pi  # the bearing at the far end, continuing the same way
-        mean = fwd + math.remainder(end - fwd, 2.0 * math.pi) / 2.0
-        return math.degrees(mean) % 360.0
-
-    def distance_from_centre(self, lat: float, lon: float) -> float:
-        """Return the great-circle distance (mi) of ``lat``, ``lon`` from the centre."""
-        return math.hypot(*self.to_plane(lat, lon))
-
-
-def _centre(points: Sequence[tuple[float, float]]) -> tuple[float, float]:
-    """Return the (lat, lon) of the normalised mean of the points' unit vectors."""
-    sx = sy = sz = 0.0
-    for lat, lon in points:
-        phi, lam = math.radians(lat), math.radians(lon)
-        sx += math.cos(phi) * math.cos(lam)
-        sy += math.cos(phi) * math.sin(lam)
-        sz += math.sin(phi)
-    return math.degrees(math.atan2(sz, math.hypot(sx, sy))), math.degrees(math.atan2(sy, sx))
-
-
-# ---------------------------------------------------------------------------------------
 # reading
 # ---------------------------------------------------------------------------------------
-
-
-class ScnError(ValueError):
-    """A scenario file this model cannot fly; the message names the file and line."""
-
 
 # Settings that have no meaning here: the simulator's own conflict detection and
 # resolution, its time step and speed-up, display and logging. Ignored, one notice a kind.
@@ -434,7 +278,7 @@ def read_scn(source: str | Path, band: tuple[float, float] | None = None,
     if centre is None:
         points = [(f.lat, f.lon) for f in kept.values()]
         points += [f.dest for f in kept.values() if f.dest is not None]
-        centre = _centre(points)
+        centre = centre_of(points)
     plane = LocalPlane(*centre)
     records = []
     for acid, f in kept.items():
@@ -566,8 +410,8 @@ def scn_text(flights: Iterable[FlightLike], default_speed: float,
     ``header``: comment lines to write first. Callsigns are ``RP0001``, ``RP0002``, ...
     in spawn order.
     """
-    if not 0 <= level <= _H_TOP / FT / 100.0:
-        raise ScnError(f"flight level {level} is outside FL000 to FL{_H_TOP / FT / 100.0:.0f}")
+    if not 0 <= level <= ISA_TOP / FT / 100.0:
+        raise ScnError(f"flight level {level} is outside FL000 to FL{ISA_TOP / FT / 100.0:.0f}")
     plane = LocalPlane(*reference)
     alt = level * 100.0 * FT
     lines = [f"# {h}" for h in header]

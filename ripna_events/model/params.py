@@ -15,6 +15,10 @@ into blocks (``sgta_q``, ``rule``, ``lam``, ...) are accepted as aliases.
 A :class:`Params` is immutable. Derive variants with :func:`dataclasses.replace` for the
 shared fields, :meth:`Params.with_options` for whole blocks, or :meth:`Params.updated`
 by name (any mix of the three kinds of name).
+
+The tables of the shared fields (ranges, units, choices) and the check of one value are
+in :mod:`.ranges`, and the base of the law blocks in :mod:`.options`; this module
+re-exports their public names (``from ripna_events.model.params import RANGES``).
 """
 
 from __future__ import annotations
@@ -22,20 +26,23 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import MISSING, dataclass, fields, is_dataclass, replace
-from typing import TYPE_CHECKING, Any, ClassVar, Self
+from typing import TYPE_CHECKING, Any
+
+# re-exported (``X as X``): their users import them from here
+from .options import LawOptions as LawOptions
+from .ranges import CHOICES as CHOICES
+from .ranges import IDEAL_TIMES as IDEAL_TIMES
+from .ranges import MPH as MPH
+from .ranges import RANGES as RANGES
+from .ranges import REACTIONS as REACTIONS
+from .ranges import UNITS as UNITS
+from .ranges import ParameterError as ParameterError
+from .ranges import Range as Range
+from .ranges import check_value
 
 __all__ = [
-    "CHOICES",
     "GLOBAL_FIELDS",
-    "IDEAL_TIMES",
-    "MPH",
-    "RANGES",
-    "REACTIONS",
-    "UNITS",
-    "LawOptions",
-    "ParameterError",
     "Params",
-    "Range",
     "canonical_name",
     "choices_of",
     "default_value",
@@ -47,65 +54,6 @@ __all__ = [
     "register_options",
     "unit_of",
 ]
-
-MPH = 1.0 / 3600.0  # one mile per hour in miles per second
-
-IDEAL_TIMES = ("capture", "centre")
-REACTIONS = ("onset", "grid", "synchronous")
-
-Range = tuple[float, float, bool]  # (low, high, whether low itself is allowed)
-
-
-class ParameterError(ValueError):
-    """A parameter value that the model cannot run with; the message says which and why."""
-
-
-@dataclass(frozen=True, slots=True)
-class LawOptions:
-    """Base of a guidance law's options block.
-
-    A block is a frozen dataclass whose every field has a default, defined in the law's
-    module and registered with its law.
-
-    Subclasses declare their numeric ranges in ``RANGES`` and their named choices in
-    ``CHOICES`` (by field name), and may override :meth:`check` for combinations.
-    ``FLAT_PREFIX`` is for the laws whose options were flat fields of Params before
-    blocks existed: ``"sgta_"`` makes ``sgta_q`` an alias of ``sgta.q``. A new law leaves
-    it None.
-
-    ``UNITS`` gives a field's unit (``"mi"``, ``"s"``; a field without one is a pure
-    number). ``FLAGS`` names the fields that get a command-line flag of their own, each
-    with the flag's help text: ``--`` and the flat name for a law with a ``FLAT_PREFIX``
-    (RIPNA's ``--rule``), ``--LAW-FIELD`` otherwise; every field can be set with
-    ``--set LAW.FIELD=VALUE`` as well.
-    """
-
-    RANGES: ClassVar[Mapping[str, Range]] = {}
-    CHOICES: ClassVar[Mapping[str, tuple[str, ...]]] = {}
-    UNITS: ClassVar[Mapping[str, str]] = {}  # by field name, as messages name them
-    FLAT_PREFIX: ClassVar[str | None] = None
-    FLAGS: ClassVar[Mapping[str, str]] = {}
-
-    def validate(self, law: str) -> Self:
-        """Return ``self`` or raise :class:`ParameterError` naming the first bad value.
-
-        The value is named by its dotted name (``law.field``). Each value's type,
-        finiteness, range or choice are checked in that order, then the combinations of
-        :meth:`check`.
-        """
-        for f in fields(self):
-            _check_value(f"{law}.{f.name}", getattr(self, f.name), type(f.default),
-                         self.RANGES.get(f.name), self.CHOICES.get(f.name),
-                         self.UNITS.get(f.name, ""))
-        self.check(law)
-        return self
-
-    def check(self, law: str) -> None:
-        """Raise :class:`ParameterError` for a combination of values that cannot be flown.
-
-        Each value already has its type and range; messages name ``law.field``.
-        """
-
 
 _OPTION_TYPES: dict[str, type[LawOptions]] = {}  # law name -> its options block
 
@@ -292,7 +240,7 @@ class Params:
         """
         for f in fields(self):
             if f.name != "law_options":
-                _check_value(f.name, getattr(self, f.name), type(f.default),
+                check_value(f.name, getattr(self, f.name), type(f.default),
                              RANGES.get(f.name), CHOICES.get(f.name), UNITS.get(f.name, ""))
         if self.k_gain * self.tau >= 2.0:
             raise ParameterError(
@@ -478,94 +426,3 @@ def legacy_flat(record: Mapping[str, Any]) -> dict[str, Any]:
     """
     back = {dotted: flat for flat, dotted in _aliases().items()}
     return {back.get(k, k): v for k, v in flatten(record).items()}
-
-
-# (low, high, whether low itself is allowed) of every numeric shared field; units as in
-# Params; each law's block has its own RANGES.
-# The model gives defaults, not ranges: these bounds keep a run finite and meaningful
-# (docs/cli.md lists them with the reasons).
-RANGES: dict[str, Range] = {
-    "speed": (0.0, 1.0, False),  # mi/s: up to 3600 mph
-    "omega_max": (0.0, math.pi / 2, False),  # rad/s
-    "r_sen": (0.0, 1000.0, False),
-    "r_des": (0.0, 1000.0, False),
-    "w_floor": (0.0, 1.0, True),
-    "zem_margin": (0.0, 0.01, True),
-    "flat_zem": (0.0, 0.01, True),
-    "flat_w": (0.0, 0.01, True),
-    "epsilon": (0.0, math.pi / 2, True),
-    "k_gain": (0.0, 100.0, False),
-    "straight_tol": (0.0, 0.1, True),
-    "capture": (0.0, 1000.0, False),
-    "tau": (1e-3, 60.0, True),  # a floor: below it a run is millions of decisions per s
-    "near_miss": (0.0, 1000.0, False),
-    "density": (1, 10_000, True),
-    "outer_radius": (0.0, 1e5, False),
-    "inner_radius": (0.0, 1e5, False),
-    "spawn_interval": (0.0, 1e4, False),
-    "window": (0.0, 1e6, False),
-    "pos_noise": (0.0, 100.0, True),
-    "heading_noise_deg": (0.0, 180.0, True),
-    "dt": (1e-3, 60.0, True),  # a floor, as for tau
-    "broadphase_period": (0.0, 3600.0, False),
-    "root_tol": (1e-12, 1e-3, True),  # a floor: below it, beyond float resolution
-    "max_events_per_instant": (1, 10**6, True),  # a Zeno loop is stopped within seconds
-}
-
-
-# the unit of every numeric shared field, as messages name it ("" for a pure number)
-UNITS: dict[str, str] = {
-    "speed": "mi/s", "omega_max": "rad/s", "r_sen": "mi", "r_des": "mi", "w_floor": "mi/s",
-    "zem_margin": "", "flat_zem": "", "flat_w": "", "epsilon": "rad", "k_gain": "1/s",
-    "straight_tol": "rad", "capture": "mi", "tau": "s", "near_miss": "mi", "density": "aircraft",
-    "outer_radius": "mi", "inner_radius": "mi", "spawn_interval": "s", "window": "s",
-    "pos_noise": "mi", "heading_noise_deg": "deg", "dt": "s", "broadphase_period": "s",
-    "root_tol": "s", "max_events_per_instant": "",
-}
-
-# what a message adds where a flag takes a field in other units than --set does
-_OTHER_UNITS = {"speed": " (--speed takes mph: 1 mi/s is 3600 mph)"}
-
-# the named choices of the shared fields
-CHOICES: dict[str, tuple[str, ...]] = {"reaction": REACTIONS, "ideal_time": IDEAL_TIMES}
-
-_OPEN_TOP = {"epsilon"}  # the handover needs a heading error below a right angle
-
-
-def _check_value(name: str, value: Any, kind: type, bounds: Range | None,
-                 choices: tuple[str, ...] | None, unit: str = "") -> None:
-    """Raise ParameterError naming ``name`` unless ``value`` is valid.
-
-    Valid means of ``kind`` (the type of the field's default), finite, inside ``bounds``
-    and one of ``choices``.
-    """
-    if kind is bool:
-        if not isinstance(value, bool):
-            raise ParameterError(f"{name} must be true or false, got {value!r}")
-    elif kind is int:
-        if not isinstance(value, int) or isinstance(value, bool):
-            raise ParameterError(f"{name} must be a whole number, got {value!r}")
-    elif kind is float:
-        if not isinstance(value, int | float) or isinstance(value, bool):
-            raise ParameterError(f"{name} must be a number, got {value!r}")
-        if not math.isfinite(value):
-            raise ParameterError(f"{name} must be a finite number, got {value!r}")
-    elif not isinstance(value, str):
-        raise ParameterError(f"{name} must be a name, got {value!r}")
-    if bounds is not None:
-        _check_range(name, value, bounds, unit)
-    if choices is not None and value not in choices:
-        raise ParameterError(f"{name} must be one of {', '.join(choices)}, got {value!r}")
-
-
-def _check_range(name: str, value: float, bounds: Range, unit: str = "") -> None:
-    low, high, closed = bounds
-    below_top = value < high if name in _OPEN_TOP else value <= high
-    if (low <= value if closed else low < value) and below_top:
-        return
-    if name == "epsilon":
-        raise ParameterError(f"epsilon must be in [0, pi/2) rad, got {value!r}")
-    lo = "[" if closed else "("
-    unit = f" {unit}" if unit else ""
-    raise ParameterError(f"{name} must be in {lo}{low:g}, {high:g}]{unit}, got {value!r}"
-                         f"{unit}{_OTHER_UNITS.get(name, '')}")
