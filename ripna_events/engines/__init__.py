@@ -5,7 +5,9 @@
 - ``queue``: the event queue and the event kinds (:class:`~.queue.Kind`);
 - ``common``: what both engines do alike (asking a law, flight records, near-miss
   incidents, the run result);
-- ``broadphase``: the pairs of aircraft close enough to look at, for both engines.
+- ``broadphase``: the pairs of aircraft close enough to look at, for both engines;
+- ``recorder``: the replay recorder, an observer of what both engines' aircraft fly
+  (imported by recorded runs only).
 """
 
 from __future__ import annotations

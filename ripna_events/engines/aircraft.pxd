@@ -8,6 +8,7 @@ cdef class AircraftWork(PairWork):
     cdef _decide(self, Aircraft ac, double t)
     cdef _set_segment(self, Aircraft ac, double t, object seg, double end, str mode,
                       bint avoiding, long threat)
+    cdef _report(self, Aircraft ac, double t, object seg, str mode, long threat)
     cdef bint _may_decide(self, Aircraft ac, double t)
     cdef _ask_both(self, Pair pair, double t)
     cdef _lost_threat(self, Aircraft ac, long gone, double t)

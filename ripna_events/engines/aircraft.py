@@ -69,9 +69,8 @@ class AircraftWork(PairWork):
         pair: Pair
         for pair in ac.pairs.values():
             self._account(pair, t)
-        if self.cfg.keep:
-            self._chain_append(ac, t)
-            self.rec.modes.setdefault(ac.ident, []).append((t, mode, threat))
+        if self.watchers:
+            self._report(ac, t, seg, mode, threat)
         ac.seg, ac.seg_t0, ac.end, ac.mode = seg, t, end, mode
         ac.avoiding, ac.threat = avoiding, threat
         ac.track = track_of(seg)
@@ -83,6 +82,16 @@ class AircraftWork(PairWork):
         for pair in ac.pairs.values():
             self._predict_pair(pair, t)
 
+
+    def _report(self, ac: Aircraft, t: float, seg: Segment, mode: str,
+                threat: cython.long) -> None:
+        """Tell the flight observers that ``ac`` flies ``seg`` from t, under (mode, threat).
+
+        Its own method, so that the loop's temporaries cost :meth:`_set_segment` nothing.
+        """
+        for watcher in self.watchers:
+            watcher.flies(ac.ident, t, seg)
+            watcher.commands(ac.ident, t, mode, threat)
 
     def _may_decide(self, ac: Aircraft, t: float) -> bool:
         """At most one decision per aircraft and instant, and none inside a committed hold.
@@ -131,8 +140,9 @@ class AircraftWork(PairWork):
             del other.pairs[ac.ident]
             other.nbrs.discard(ac.ident)
             partners.append(other)
-        if self.cfg.keep:
-            self._chain_append(ac, t)
+        if self.watchers:
+            for watcher in self.watchers:
+                watcher.left(ac.ident, t)
         del self.space.air[ac.ident]
         for other in partners:
             self._lost_threat(other, ac.ident, t)
@@ -176,6 +186,9 @@ class AircraftWork(PairWork):
         ac = Aircraft(self.space.next_id, flight, t, self.cfg.p, self.cfg.seed)
         self.space.next_id += 1
         record_spawn(self.rec.flights, ac, t, flight, self.cfg.p)
+        if self.watchers:
+            for watcher in self.watchers:
+                watcher.flies(ac.ident, t, ac.seg)
         track = self.cfg.watch + 2.0 * self.cfg.vmax * max(0.0, self.space.next_refresh - t) + 1e-6
         other: Aircraft
         for other in self._spawn_candidates(flight.x, flight.y, t, track):

@@ -6,7 +6,7 @@ from ripna_events.engines.pairs cimport Pair
 
 
 cdef class EventEngine(AircraftWork):
-    cdef object progress, result
+    cdef object progress, result, recorder
     cdef readonly double now
     cdef list observers, handlers
     cdef bint started, ended

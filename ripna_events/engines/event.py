@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Sequence
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import cython
 
@@ -51,6 +51,8 @@ else:
     from .aircraft import AircraftWork
     from .pairs import Aircraft, Airspace, Config, Pair, Record
     from .queue import EventQueue
+if TYPE_CHECKING:  # imported by recorded runs only (_recorder)
+    from .recorder import FlightObserver, Recorder
 
 __all__ = [
     "ARRIVAL", "BROADPHASE", "CONFLICT", "DECISION", "NEAR_IN", "NEAR_OUT", "NEVER",
@@ -86,7 +88,10 @@ class EventEngine(AircraftWork):
     ``now`` is the simulated time (s), :meth:`peek` the time of the next event,
     :meth:`step` processes one event and :meth:`run` runs to the end (or to a time) and
     returns the :class:`RunResult`; :meth:`observe` registers a callback that sees every
-    event processed. :func:`simulate` builds one and runs it.
+    event processed, :meth:`observe_flights` an observer of what the aircraft fly (with
+    ``record``, the engine registers a :class:`~ripna_events.engines.recorder.Recorder`,
+    whose chains and command logs the result holds). :func:`simulate` builds one and
+    runs it.
 
     The parameters and explicit flights are validated here, once, unless ``checked``
     says that the caller has (the runner and the command line do); the engine then
@@ -117,7 +122,7 @@ class EventEngine(AircraftWork):
         self.progress = progress
         self.traffic = Traffic(params, seed, flights)
         self.cfg = Config(params, law if isinstance(law, LawSpec) else get_law(law), seed,
-                           flights, record, self.traffic.first_spawn_time())
+                           flights, self.traffic.first_spawn_time())
         self.q = queue if queue is not None else EventQueue()
         self.space = Airspace()
         self.rec = Record()
@@ -126,6 +131,7 @@ class EventEngine(AircraftWork):
         self.window_end = NEVER
         # the kernel: its observers, the clock of the Zeno guard, where the run ended
         self.observers: list[Observer] = []
+        self.watchers: list[FlightObserver] = []
         self.handlers: list[Callable[[Event], bool]] = []
         self.started = self.ended = False
         self.result: RunResult | None = None
@@ -135,6 +141,7 @@ class EventEngine(AircraftWork):
         self.popped = 0
         if progress is not None:
             self.observe(self._progress)
+        self.recorder = _recorder(self) if record else None
 
     @property
     def processed(self) -> int:
@@ -151,6 +158,17 @@ class EventEngine(AircraftWork):
         With none registered the loop pays one test of an empty list per event.
         """
         self.observers.append(callback)
+
+    def observe_flights(self, observer: FlightObserver) -> None:
+        """Report what every aircraft flies to ``observer`` (a :class:`FlightObserver`).
+
+        Its ``flies(ident, t, segment)`` is called at each aircraft's spawn and each
+        change of its segment, ``commands(ident, t, mode, threat)`` with each command
+        (every decision starts a segment), ``left(ident, t)`` at its arrival and
+        ``ended(t)`` once, when the run ends. With none registered the engine pays one
+        test of an empty list per decision, spawn and arrival.
+        """
+        self.watchers.append(observer)
 
     def peek(self) -> float:
         """Return the time (s) of the next event, ``math.inf`` when the run has ended."""
@@ -262,6 +280,8 @@ class EventEngine(AircraftWork):
         self.end = end
         self.wall = time.perf_counter() - self.wall
         self.cpu = time.process_time() - self.cpu
+        for watcher in self.watchers:
+            watcher.ended(end)
 
     def _notify(self, e: Event, live: bool) -> None:
         for callback in self.observers:
@@ -281,15 +301,14 @@ class EventEngine(AircraftWork):
                     self._account(pair, end)
                     if pair.near:
                         self._close(pair, end, censored=True)
-            if self.cfg.keep:
-                self._chain_append(ac, end)
         counts = {name: n for name, n in zip(KIND_NAMES, self.rec.counts, strict=True)}
         counts["stale"] = self.rec.stale
         counts["repairs"] = self.rec.repairs
         cfg, rec = self.cfg, self.rec
+        chains, modes = self.recorder.recorded() if self.recorder is not None else (None, None)
         return make_result(cfg.seed, self.name, cfg.law.name, cfg.p, rec.incidents, rec.flights,
                            self.window_start, end, rec.min_sep, counts, wall, cpu,
-                           rec.chains if cfg.keep else None, rec.modes if cfg.keep else None)
+                           chains, modes)
 
 
     # ------------------------------------------------------------------ pair handlers
@@ -374,3 +393,10 @@ def simulate(params: Params | None = None, seed: int = 0,
     """
     p = params or Params()
     return EventEngine(p, seed, flights, law or "ripna", record, progress).run()
+
+
+def _recorder(engine: EventEngine) -> Recorder:
+    """Return a Recorder attached to ``engine``; only a recorded run imports its module."""
+    from .recorder import attach
+
+    return attach(engine)

@@ -12,7 +12,7 @@ cdef class Aircraft(Craft):
     cdef readonly double end, last_decision
     cdef readonly long version, threat
     cdef readonly bint avoiding
-    cdef readonly object mode, chain
+    cdef readonly object mode
     cdef readonly set nbrs
     cdef readonly dict pairs
     cdef readonly Motion motion
@@ -30,7 +30,7 @@ cdef class Pair:
 cdef class Config:
     cdef readonly object p, law, trigger, preempts
     cdef readonly long seed, max_per_instant
-    cdef readonly bint keep, grid, synchronous, noisy, uses_neighbours, sensor_trigger
+    cdef readonly bint grid, synchronous, noisy, uses_neighbours, sensor_trigger
     cdef readonly bint conflict_trigger
     cdef readonly double near_miss, r_sen, root_tol, tau, capture, broadphase_period
     cdef readonly double vmax, watch, delta, t0
@@ -47,7 +47,7 @@ cdef class Airspace:
 
 cdef class Record:
     cdef list incidents, counts
-    cdef dict flights, chains, modes
+    cdef dict flights
     cdef double min_sep
     cdef long stale, repairs
 
@@ -58,6 +58,7 @@ cdef class PairWork:
     cdef Record rec
     cdef EventQueue q
     cdef object traffic
+    cdef list watchers
     cdef readonly object window_start
     cdef readonly double window_end
 
@@ -65,7 +66,6 @@ cdef class PairWork:
     cdef list _truth(self, Aircraft ac, double t)
     cdef double _tick_after(self, double t)
     cdef double _tick_at_or_after(self, double t)
-    cdef _chain_append(self, Aircraft ac, double t)
     cdef _predict_arrival(self, Aircraft ac, double t)
     cdef _predict_pair(self, Pair pair, double t)
     cdef _push_crossings(self, Pair pair, Relative rel, double radius, object in_kind,

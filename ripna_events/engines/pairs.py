@@ -14,12 +14,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import cython
 import numpy as np
 
 from ..geometry.roots import TOUCH
-from ..geometry.segments import Segment
 from ..laws.base import LawSpec, Observation, Own
 from ..model.metrics import FlightRecord, Incident
 from ..model.params import Params
@@ -56,6 +56,9 @@ else:
     from .common import Craft
     from .queue import EventQueue
 
+if TYPE_CHECKING:  # imported by recorded runs only (event._recorder)
+    from .recorder import FlightObserver
+
 __all__ = ["ARRIVAL", "CONFLICT", "LINE_HORIZON", "NEAR_IN", "NEAR_OUT", "NEVER", "REPAIR_TOL",
            "SENSOR_IN", "SENSOR_OUT", "Aircraft", "Airspace", "Config", "Pair", "PairWork",
            "Record"]
@@ -73,7 +76,7 @@ class Aircraft(Craft):
     """An airborne aircraft as the event engine keeps it (C fields in ``pairs.pxd``)."""
 
     __slots__ = ("end", "version", "mode", "avoiding", "threat", "nbrs", "last_decision",
-                 "pairs", "chain", "motion", "track")
+                 "pairs", "motion", "track")
 
     def __init__(self, ident: int, flight: Flight, t: float, params: Params, seed: int):
         super().__init__(ident, flight, t, params, seed)
@@ -85,7 +88,6 @@ class Aircraft(Craft):
         self.nbrs: set[int] = set()
         self.last_decision = -NEVER
         self.pairs: dict[int, Pair] = {}
-        self.chain: list[tuple[Segment, float, float]] | None = None
         self.motion = motion(self.seg)  # of self.seg, kept with it for Relative
         self.track = track_of(self.seg)  # of self.seg: its pose in C
 
@@ -117,14 +119,14 @@ class Config:
     are read-only (``pairs.pxd``).
     """
 
-    __slots__ = ("broadphase_period", "capture", "conflict_trigger", "delta", "grid", "keep",
-                 "law", "max_per_instant", "near_miss", "noisy", "p", "preempts", "r_sen",
+    __slots__ = ("broadphase_period", "capture", "conflict_trigger", "delta", "grid", "law",
+                 "max_per_instant", "near_miss", "noisy", "p", "preempts", "r_sen",
                  "root_tol", "search", "seed", "sensor_trigger", "synchronous", "t0", "tau",
                  "trigger", "uses_neighbours", "vmax", "watch")
 
     def __init__(self, params: Params, law: LawSpec, seed: int,
-                 flights: Sequence[Flight] | None, keep: bool, t0: float):
-        self.p, self.law, self.seed, self.keep = params, law, seed, keep
+                 flights: Sequence[Flight] | None, t0: float):
+        self.p, self.law, self.seed = params, law, seed
         trigger = law.trigger
         if params.noisy and law.uses_neighbours:
             trigger = "sensor"  # noisy observations are only refreshed at decisions
@@ -166,29 +168,26 @@ class Airspace:
 
 
 class Record:
-    """What a run has recorded so far: incidents, flights, chains and modes, counts."""
+    """What a run has recorded so far: incidents, flights, counts (chains: engines.recorder)."""
 
-    __slots__ = ("chains", "counts", "flights", "incidents", "min_sep", "modes", "repairs",
-                 "stale")
+    __slots__ = ("counts", "flights", "incidents", "min_sep", "repairs", "stale")
 
     def __init__(self) -> None:
         self.incidents: list[Incident] = []
         self.flights: dict[int, FlightRecord] = {}
-        self.chains: dict[int, tuple[tuple[Segment, float, float], ...]] = {}
-        self.modes: dict[int, list[tuple[float, str, int]]] = {}
         self.min_sep = math.inf  # mi, over the window
         self.counts = [0] * len(KIND_NAMES)  # events processed, by kind
         self.stale = 0
         self.repairs = 0
 
 
-
-
 class PairWork:
     """The engine's state and what it does to pairs (C fields in ``pairs.pxd``).
 
     Its configuration ``cfg``, the airspace ``space``, the record ``rec``, the queue
-    ``q``, the traffic and the window's end; the event engine
+    ``q``, the traffic, the flight observers ``watchers`` (:meth:`observe_flights
+    <ripna_events.engines.event.EventEngine.observe_flights>`) and the window's end; the
+    event engine
     (:class:`~ripna_events.engines.event.EventEngine`) sets them and builds on this.
     """
 
@@ -197,6 +196,7 @@ class PairWork:
     rec: Record
     q: EventQueue
     traffic: Traffic
+    watchers: list[FlightObserver]
     window_start: float | None
     window_end: float
 
@@ -226,13 +226,6 @@ class PairWork:
         """
         return self.cfg.t0 + tick_index(self.cfg.t0, self.cfg.tau, t) * self.cfg.tau
 
-
-    def _chain_append(self, ac: Aircraft, t: float) -> None:
-        if ac.chain is None:
-            ac.chain = []
-        if t > ac.seg_t0:
-            ac.chain.append((ac.seg, ac.seg_t0, t))
-        self.rec.chains[ac.ident] = tuple(ac.chain)
 
     # ------------------------------------------------------------------ predictions
     def _predict_arrival(self, ac: Aircraft, t: float) -> None:

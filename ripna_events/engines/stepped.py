@@ -33,12 +33,12 @@ import heapq
 import math
 import time
 from collections.abc import Callable, Sequence
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
 from ..geometry.approach import first_arrival
-from ..geometry.segments import Segment, segment_from_state
+from ..geometry.segments import segment_from_state
 from ..laws import get_law
 from ..laws.base import LawSpec, Observation
 from ..model.metrics import FlightRecord, Incident
@@ -47,7 +47,6 @@ from ..model.scenario import Flight, Traffic
 from .broadphase import close_pairs
 from .common import (
     PROGRESS_STEPS,
-    Chain,
     Craft,
     Decision,
     OpenIncident,
@@ -61,6 +60,9 @@ from .common import (
     record_spawn,
 )
 
+if TYPE_CHECKING:  # imported by recorded runs only (_recorder)
+    from .recorder import FlightObserver, Recorder
+
 __all__ = ["NEVER", "SNAP", "StepObserver", "SteppedEngine", "check_step"]
 
 NEVER = math.inf
@@ -68,13 +70,12 @@ SNAP = 1e-9  # s: a spawn this close to a step boundary joins that boundary's de
 
 
 class _Craft(Craft):
-    __slots__ = ("u", "chain", "shown")
+    __slots__ = ("u", "shown")
 
     def __init__(self, ident: int, flight: Flight, t: float, params: Params, seed: int):
         super().__init__(ident, flight, t, params, seed)
         self.u = 0.0  # the turn rate being flown (the command, exactly as the law gave it)
-        self.chain: list[tuple[Segment, float, float]] = []
-        self.shown: tuple[str, int] | None = None  # the (mode, threat) last logged
+        self.shown: tuple[str, int] | None = None  # the (mode, threat) last reported
 
 
 class _Snapshot(NamedTuple):
@@ -138,13 +139,6 @@ def _arrival_time(ac: _Craft, lo: float, hi: float, params: Params) -> float | N
                          params.root_tol)
 
 
-def _close_chain(ac: _Craft, t: float, chains: dict[int, Chain]) -> None:
-    """End the recorded chain of ``ac`` at t (s), in ``chains``."""
-    if t > ac.seg_t0:
-        ac.chain.append((ac.seg, ac.seg_t0, t))
-    chains[ac.ident] = tuple(ac.chain)
-
-
 def check_step(params: Params) -> None:
     """Refuse a step too long for the proportional tail: k_gain * dt must stay below 2.
 
@@ -186,7 +180,6 @@ class SteppedEngine:
         self.progress = progress
         self.seed = seed
         self.law = law if isinstance(law, LawSpec) else get_law(law)
-        self.record = record
         self.traffic = Traffic(params, seed, flights)
         self.watch = max(params.r_sen, params.near_miss)
         self.air: dict[int, _Craft] = {}
@@ -197,25 +190,29 @@ class SteppedEngine:
         self.window_end = NEVER
         self.samples = _Samples(params.near_miss)
         self.flights: dict[int, FlightRecord] = {}
-        self.chains: dict[int, Chain] = {}
-        self.modes: dict[int, list[tuple[float, str, int]]] = {}
         self.counts = {"steps": 0, "decisions": 0, "spawn": 0, "arrival": 0}
         self.stop: float | None = None  # set when explicit traffic has all arrived
         # the kernel: the next step's index, its observers, where the run ended
         self.k = 0
         self.now = 0.0
         self.observers: list[StepObserver] = []
+        self.watchers: list[FlightObserver] = []
         self.started = False
         self.end: float | None = None
         self.result: RunResult | None = None
         self.wall = self.cpu = 0.0  # the clocks at the start, then the run's durations
         if progress is not None:
             self.observe(self._progress)
+        self.recorder = _recorder(self) if record else None
 
     # ------------------------------------------------------------------ the kernel
     def observe(self, callback: StepObserver) -> None:
         """Call ``callback(t)`` after each step, t (s) the boundary it began at."""
         self.observers.append(callback)
+
+    def observe_flights(self, observer: FlightObserver) -> None:
+        """As the event engine's; ``commands``: each new (mode, threat), ``flies``: new rates."""
+        self.watchers.append(observer)
 
     def peek(self) -> float:
         """Return the time (s) of the next step's boundary, ``math.inf`` once ended."""
@@ -292,6 +289,8 @@ class SteppedEngine:
         self.end = end
         self.wall = time.perf_counter() - self.wall
         self.cpu = time.process_time() - self.cpu
+        for watcher in self.watchers:
+            watcher.ended(end)
 
     def _progress(self, t: float) -> None:
         """Report to ``progress`` once per PROGRESS_STEPS steps (an observer)."""
@@ -302,14 +301,10 @@ class SteppedEngine:
     def _finish(self, end: float, wall: float, cpu: float) -> RunResult:
         for key in sorted(self.samples.open):
             self.samples.close(key, end, censored=True)
-        for ac in sorted(self.air.values(), key=lambda a: a.ident):
-            if self.record:
-                _close_chain(ac, end, self.chains)
+        chains, modes = self.recorder.recorded() if self.recorder is not None else (None, None)
         return make_result(self.seed, self.name, self.law.name, self.p, self.samples.incidents,
                            self.flights, self.window_start, end, self.samples.min_sep,
-                           dict(self.counts), wall, cpu,
-                           self.chains if self.record else None,
-                           self.modes if self.record else None)
+                           dict(self.counts), wall, cpu, chains, modes)
 
     # ------------------------------------------------------------------ a boundary
     def _snapshot(self, t: float) -> _Snapshot:
@@ -363,19 +358,18 @@ class SteppedEngine:
 
     def _fly(self, ac: _Craft, t: float, state: tuple[float, float, float],
              cmd: Decision) -> None:
-        """Fly cmd.u from t on; the same rate keeps the same exact segment.
-
-        With ``record`` the (t, mode, threat) of every change of command is logged.
-        """
-        if self.record and (cmd.mode, cmd.threat) != ac.shown:
+        """Fly cmd.u from t on (the same rate keeps the segment), told to the flight observers."""
+        if self.watchers and (cmd.mode, cmd.threat) != ac.shown:
             ac.shown = (cmd.mode, cmd.threat)
-            self.modes.setdefault(ac.ident, []).append((t, cmd.mode, cmd.threat))
+            for watcher in self.watchers:
+                watcher.commands(ac.ident, t, cmd.mode, cmd.threat)
         if cmd.u == ac.u:
             return
-        if self.record and t > ac.seg_t0:
-            ac.chain.append((ac.seg, ac.seg_t0, t))
         x, y, psi = state
         ac.seg, ac.seg_t0, ac.u = segment_from_state(t, x, y, psi, ac.v, cmd.u), t, cmd.u
+        if self.watchers:
+            for watcher in self.watchers:
+                watcher.flies(ac.ident, t, ac.seg)
 
     # ------------------------------------------------------------------ inside a step
     def _advance(self, t: float, t_next: float, crafts: list[_Craft]) -> None:
@@ -407,8 +401,8 @@ class SteppedEngine:
     def _arrive(self, ac: _Craft, t: float) -> None:
         for key in sorted(k for k in self.samples.open if ac.ident in k):
             self.samples.close(key, t, censored=False)
-        if self.record:
-            _close_chain(ac, t, self.chains)
+        for watcher in self.watchers:
+            watcher.left(ac.ident, t)
         del self.air[ac.ident]
         record_arrival(self.flights, ac.ident, t)
         self.counts["arrival"] += 1
@@ -425,6 +419,8 @@ class SteppedEngine:
         ac = _Craft(self.next_id, flight, t, self.p, self.seed)
         self.next_id += 1
         record_spawn(self.flights, ac, t, flight, self.p)
+        for watcher in self.watchers:
+            watcher.flies(ac.ident, t, ac.seg)
         self.counts["spawn"] += 1
         others = [self.air[i] for i in sorted(self.air)]
         states = []
@@ -458,3 +454,10 @@ class SteppedEngine:
             self.counts["decisions"] += 1
             self._fly(ac, t, (flight.x, flight.y, flight.psi), cmd)
         return ac
+
+
+def _recorder(engine: SteppedEngine) -> Recorder:
+    """Return a Recorder attached to ``engine``; only a recorded run imports its module."""
+    from .recorder import attach
+
+    return attach(engine)
