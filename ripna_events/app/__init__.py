@@ -6,7 +6,9 @@
 - :mod:`.store`: the resumable sweep file;
 - :mod:`.report`: the table's formatting;
 - :mod:`.progress`: progress lines on stderr;
-- :mod:`.replay` and :mod:`.viewer`: the recorded run and its HTML replay page;
+- :mod:`.replay`, :mod:`.viewer` and :mod:`.movie`: the exact incidents of a recorded run,
+  its HTML replay page and its movie;
+- :mod:`.scn`: the options of BlueSky scenario files; :mod:`.faults`: the output faults;
 - :mod:`.cluster`: the sweep on a Dask cluster.
 """
 
