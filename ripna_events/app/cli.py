@@ -336,7 +336,8 @@ def _validate(ns: argparse.Namespace, params: Params) -> None:
         raise
 
 
-_RANDOM_ONLY = ("density", "outer_radius", "inner_radius", "spawn_interval")  # not for a scenario
+_RANDOM_ONLY = ("density", "outer_radius", "inner_radius", "spawn_interval",
+                "spawn_wait")  # not for a scenario
 
 
 def not_applicable(ns: argparse.Namespace) -> list[str]:

@@ -11,5 +11,6 @@ cdef class AircraftWork(PairWork):
     cdef bint _may_decide(self, Aircraft ac, double t)
     cdef _ask_both(self, Pair pair, double t)
     cdef _lost_threat(self, Aircraft ac, long gone, double t)
+    cdef bint _spawn_blocked(self, double t) except -1
     cdef Aircraft _enter(self, double t)
     cdef list _spawn_candidates(self, double x, double y, double t, double track)

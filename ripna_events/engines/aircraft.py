@@ -148,7 +148,13 @@ class AircraftWork(PairWork):
         """
         t = e.t
         born = []
+        nxt: float | None = None
         while True:
+            if self.cfg.spawn_gap > 0.0 and self._spawn_blocked(t):
+                # Params.spawn_wait: the same flight tries again spawn_interval later
+                self.q.push(t + self.cfg.p.spawn_interval, SPAWN, -1)
+                nxt = None
+                break
             born.append(self._enter(t))
             nxt, starts = self.traffic.after_spawn(t, len(self.space.air))
             if starts:
@@ -169,6 +175,22 @@ class AircraftWork(PairWork):
         if nxt is not None:
             self.q.push(nxt, SPAWN, -1)
         return True
+
+    def _spawn_blocked(self, t: float) -> bool:
+        """Tell whether an airborne aircraft is closer than ``cfg.spawn_gap`` to the next start.
+
+        The next flight of random traffic (:meth:`Traffic.peek`) waits then; explicit
+        flights never wait.
+        """
+        if self.traffic.explicit is not None:
+            return False
+        flight = self.traffic.peek(t)
+        other: Aircraft
+        for other in self._spawn_candidates(flight.x, flight.y, t, self.cfg.spawn_gap):
+            xo, yo, _ = other.track.pose(t)
+            if math.hypot(xo - flight.x, yo - flight.y) < self.cfg.spawn_gap:
+                return True
+        return False
 
     def _enter(self, t: float) -> Aircraft:
         """Let the next flight enter at t, with its pairs; it has not decided yet."""

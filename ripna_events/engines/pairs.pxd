@@ -34,6 +34,7 @@ cdef class Config:
     cdef readonly bint conflict_trigger
     cdef readonly double near_miss, r_sen, root_tol, tau, capture, broadphase_period
     cdef readonly double vmax, watch, delta, t0
+    cdef readonly double hysteresis, near_out, spawn_gap
     cdef readonly Search search
 
 
@@ -70,6 +71,8 @@ cdef class PairWork:
     cdef _predict_pair(self, Pair pair, double t)
     cdef _push_crossings(self, Pair pair, Relative rel, double radius, object in_kind,
                          object out_kind, double t, double lo, double hi)
+    cdef Relative _push_hysteresis(self, Pair pair, double d, double reach, double t,
+                                   double lo, double hi)
     cdef _predict_conflict(self, Pair pair, double t, double hi, Relative rel=*)
     cdef LawView _law_sees(self, Aircraft a, Aircraft b)
     cdef bint _reacts(self, Aircraft ac, Aircraft other, double t) except -1

@@ -117,10 +117,11 @@ class Config:
     are read-only (``pairs.pxd``).
     """
 
-    __slots__ = ("broadphase_period", "capture", "conflict_trigger", "delta", "grid", "keep",
-                 "law", "max_per_instant", "near_miss", "noisy", "p", "preempts", "r_sen",
-                 "root_tol", "search", "seed", "sensor_trigger", "synchronous", "t0", "tau",
-                 "trigger", "uses_neighbours", "vmax", "watch")
+    __slots__ = ("broadphase_period", "capture", "conflict_trigger", "delta", "grid", "hysteresis",
+                 "keep", "law", "max_per_instant", "near_miss", "near_out", "noisy", "p",
+                 "preempts", "r_sen", "root_tol", "search", "seed", "sensor_trigger",
+                 "spawn_gap", "synchronous", "t0", "tau", "trigger", "uses_neighbours",
+                 "vmax", "watch")
 
     def __init__(self, params: Params, law: LawSpec, seed: int,
                  flights: Sequence[Flight] | None, keep: bool, t0: float):
@@ -139,7 +140,11 @@ class Config:
         self.broadphase_period = params.broadphase_period
         self.max_per_instant = params.max_events_per_instant
         self.vmax = max([params.speed] + [f.speed for f in flights or () if f.speed])
-        self.watch = max(params.r_sen, params.near_miss)
+        # near-miss hysteresis: an incident opens below near_miss, closes above near_out
+        self.hysteresis = params.near_miss_hysteresis
+        self.near_out = params.near_miss + params.near_miss_hysteresis
+        self.spawn_gap = params.spawn_wait_radius  # 0: spawns never wait
+        self.watch = max(params.r_sen, self.near_out)
         self.delta = 10.0 * params.root_tol  # search predictions from a little before now
         # conflicts answered on the common tau grid; synchronous: every hold ends on it
         self.grid = params.reaction in ("grid", "synchronous")
@@ -254,7 +259,9 @@ class PairWork:
         reach = (a.v + b.v) * (hi - lo)
         self._repair(pair, d, t)
         rel: Relative | None = None  # built only for a pair that needs a search
-        if abs(d - self.cfg.near_miss) <= reach:
+        if self.cfg.hysteresis > 0.0:
+            rel = self._push_hysteresis(pair, d, reach, t, lo, hi)
+        elif abs(d - self.cfg.near_miss) <= reach:
             rel = Relative(a.seg, b.seg, a.motion, b.motion)
             self._push_crossings(pair, rel, self.cfg.near_miss, NEAR_IN, NEAR_OUT, t, lo, hi)
         if abs(d - self.cfg.r_sen) <= reach:
@@ -270,6 +277,27 @@ class PairWork:
             if c.kind != TOUCH:
                 kind = in_kind if c.kind < 0 else out_kind
                 self.q.push(max(c.t, t), kind, pair.a.ident, pair.b.ident, pair.version)
+
+    def _push_hysteresis(self, pair: Pair, d: float, reach: float, t: float, lo: float,
+                         hi: float) -> Relative | None:
+        """Schedule the near-miss crossings under a hysteresis (``near_miss_hysteresis`` > 0).
+
+        An incident opens where the separation falls below ``near_miss`` and closes where
+        it rises above ``near_miss + h``: only the inward crossings of the first radius
+        and the outward ones of the second are pushed. Returns the pair's Relative if one
+        was built (None otherwise).
+        """
+        rel: Relative | None = None
+        a, b = pair.a, pair.b
+        for radius, inward in ((self.cfg.near_miss, True), (self.cfg.near_out, False)):
+            if abs(d - radius) > reach:
+                continue
+            rel = rel or Relative(a.seg, b.seg, a.motion, b.motion)
+            for c in crossings_of(rel, radius, lo, hi, self.cfg.root_tol):
+                if c.kind != TOUCH and (c.kind < 0) == inward:
+                    self.q.push(max(c.t, t), NEAR_IN if inward else NEAR_OUT, a.ident,
+                                b.ident, pair.version)
+        return rel
 
     def _predict_conflict(self, pair: Pair, t: float, hi: float,
                           rel: Relative | None = None) -> None:
@@ -334,7 +362,15 @@ class PairWork:
         REPAIR_TOL miles means an event was lost, which would be a bug: count it.
         """
         near = pair.incident is not None
-        if near != (d < self.cfg.near_miss) and abs(d - self.cfg.near_miss) > REPAIR_TOL:
+        if self.cfg.hysteresis > 0.0:  # open: d < near_out; closed: d >= near_miss
+            if ((near and d - self.cfg.near_out > REPAIR_TOL)
+                    or (not near and self.cfg.near_miss - d > REPAIR_TOL)):
+                self.rec.repairs += 1
+                if near:
+                    self._close(pair, t, censored=False)
+                else:
+                    self._open(pair, t, spawn_born=False)
+        elif near != (d < self.cfg.near_miss) and abs(d - self.cfg.near_miss) > REPAIR_TOL:
             self.rec.repairs += 1
             if near:
                 self._close(pair, t, censored=False)

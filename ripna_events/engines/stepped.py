@@ -96,10 +96,11 @@ class _Samples:
     sample (mi).
     """
 
-    __slots__ = ("below", "incidents", "min_sep", "open")
+    __slots__ = ("below", "incidents", "min_sep", "open", "stay")
 
-    def __init__(self, below: float) -> None:
+    def __init__(self, below: float, hysteresis: float = 0.0) -> None:
         self.below = below  # the near-miss radius (mi)
+        self.stay = below + hysteresis  # an open incident goes on while a sample is below
         self.open: dict[tuple[int, int], OpenIncident] = {}
         self.incidents: list[Incident] = []
         self.min_sep = math.inf
@@ -108,7 +109,7 @@ class _Samples:
         """Fold one sample of every pair closer than ``watch`` (a < b ids) at t (s)."""
         seen = set()
         for a, b, d in near:
-            if d < self.below:
+            if d < self.below or (d < self.stay and (a, b) in self.open):
                 key = (a, b)
                 seen.add(key)
                 inc = self.open.get(key)
@@ -188,14 +189,14 @@ class SteppedEngine:
         self.law = law if isinstance(law, LawSpec) else get_law(law)
         self.record = record
         self.traffic = Traffic(params, seed, flights)
-        self.watch = max(params.r_sen, params.near_miss)
+        self.watch = max(params.r_sen, params.near_miss + params.near_miss_hysteresis)
         self.air: dict[int, _Craft] = {}
         self.next_id = 0
         self.pending: list[float] = []  # spawn times, a heap
         self.t0 = 0.0
         self.window_start: float | None = None  # when the window opened (s)
         self.window_end = NEVER
-        self.samples = _Samples(params.near_miss)
+        self.samples = _Samples(params.near_miss, params.near_miss_hysteresis)
         self.flights: dict[int, FlightRecord] = {}
         self.chains: dict[int, Chain] = {}
         self.modes: dict[int, list[tuple[float, str, int]]] = {}
@@ -399,10 +400,12 @@ class SteppedEngine:
                     return
             else:
                 heapq.heappop(self.pending)
-                ac = self._spawn(ts, now=True)
-                tb = _arrival_time(ac, ts, t_next, self.p)
+                born = self._spawn(ts, now=True)
+                if born is None:
+                    continue
+                tb = _arrival_time(born, ts, t_next, self.p)
                 if tb is not None:
-                    heapq.heappush(arrivals, (tb, ac.ident))
+                    heapq.heappush(arrivals, (tb, born.ident))
 
     def _arrive(self, ac: _Craft, t: float) -> None:
         for key in sorted(k for k in self.samples.open if ac.ident in k):
@@ -415,12 +418,32 @@ class SteppedEngine:
         if self.traffic.replacing:
             heapq.heappush(self.pending, t)
 
-    def _spawn(self, t: float, now: bool) -> _Craft:
-        """Add a new aircraft at t, its separations sampled.
+    def _spawn_blocked(self, t: float) -> bool:
+        """Tell whether an airborne aircraft is closer to the next start than spawn_wait's radius.
+
+        Explicit flights never wait (as in the event engine).
+        """
+        if self.traffic.explicit is not None:
+            return False
+        flight = self.traffic.peek(t)
+        gap = self.p.spawn_wait_radius
+        for other in self.air.values():
+            x, y, _ = other.seg.pose(t)
+            if math.hypot(x - flight.x, y - flight.y) < gap:
+                return True
+        return False
+
+    def _spawn(self, t: float, now: bool) -> _Craft | None:
+        """Add a new aircraft at t, its separations sampled; None when the spawn waits.
+
+        A spawn that waits (``Params.spawn_wait``) is put back spawn_interval later.
 
         Inside a step (``now``) it asks its law at once and holds the command to the next
         boundary; at a boundary it joins the synchronous decision instead.
         """
+        if self.p.spawn_wait != "none" and self._spawn_blocked(t):
+            heapq.heappush(self.pending, t + self.p.spawn_interval)  # the same flight, later
+            return None
         flight = self.traffic.take(t)
         ac = _Craft(self.next_id, flight, t, self.p, self.seed)
         self.next_id += 1

@@ -31,6 +31,7 @@ __all__ = [
     "MPH",
     "RANGES",
     "REACTIONS",
+    "SPAWN_WAITS",
     "UNITS",
     "LawOptions",
     "ParameterError",
@@ -51,6 +52,7 @@ __all__ = [
 MPH = 1.0 / 3600.0  # one mile per hour in miles per second
 
 IDEAL_TIMES = ("capture", "centre")
+SPAWN_WAITS = ("none", "r_sen", "near_miss")
 REACTIONS = ("onset", "grid", "synchronous")
 
 Range = tuple[float, float, bool]  # (low, high, whether low itself is allowed)
@@ -204,6 +206,8 @@ class Params:
     reaction: str = "grid"
     # --- metrics ---
     near_miss: float = 5.0  # mi
+    # mi: an incident, once open, ends only when the separation exceeds near_miss + this
+    near_miss_hysteresis: float = 0.0
     ideal_time: str = "capture"  # t_ideal to the capture circle ("capture") or to D ("centre")
     # --- random-flights test case ---
     density: int = 20  # aircraft airborne during the window
@@ -211,6 +215,9 @@ class Params:
     inner_radius: float = 100.0  # mi
     spawn_interval: float = 5.0  # s
     window: float = 3000.0  # s
+    # a spawn waits while an airborne aircraft is closer to its start point than this
+    # radius: "none" (never waits), "r_sen" or "near_miss"; retried spawn_interval later
+    spawn_wait: str = "none"
     # --- sensing noise (docs/model.md, "Sensing and noise") ---
     pos_noise: float = 0.0  # mi, std dev added to each observed coordinate
     heading_noise_deg: float = 0.0  # deg, std dev added to each observed heading
@@ -269,6 +276,19 @@ class Params:
     def r_min(self) -> float:
         """Minimum turn radius V/omega_max of the default aircraft, in miles."""
         return self.speed / self.omega_max
+
+    @property
+    def spawn_wait_radius(self) -> float:
+        """Radius (mi) around a start point that holds a spawn back; 0 when spawns never wait.
+
+        >>> Params().spawn_wait_radius, Params(spawn_wait="r_sen").spawn_wait_radius
+        (0.0, 10.0)
+        """
+        if self.spawn_wait == "r_sen":
+            return self.r_sen
+        if self.spawn_wait == "near_miss":
+            return self.near_miss
+        return 0.0
 
     @property
     def heading_noise(self) -> float:
@@ -499,6 +519,7 @@ RANGES: dict[str, Range] = {
     "capture": (0.0, 1000.0, False),
     "tau": (1e-3, 60.0, True),  # a floor: below it a run is millions of decisions per s
     "near_miss": (0.0, 1000.0, False),
+    "near_miss_hysteresis": (0.0, 1000.0, True),
     "density": (1, 10_000, True),
     "outer_radius": (0.0, 1e5, False),
     "inner_radius": (0.0, 1e5, False),
@@ -517,7 +538,8 @@ RANGES: dict[str, Range] = {
 UNITS: dict[str, str] = {
     "speed": "mi/s", "omega_max": "rad/s", "r_sen": "mi", "r_des": "mi", "w_floor": "mi/s",
     "zem_margin": "", "flat_zem": "", "flat_w": "", "epsilon": "rad", "k_gain": "1/s",
-    "straight_tol": "rad", "capture": "mi", "tau": "s", "near_miss": "mi", "density": "aircraft",
+    "straight_tol": "rad", "capture": "mi", "tau": "s", "near_miss": "mi",
+    "near_miss_hysteresis": "mi", "density": "aircraft",
     "outer_radius": "mi", "inner_radius": "mi", "spawn_interval": "s", "window": "s",
     "pos_noise": "mi", "heading_noise_deg": "deg", "dt": "s", "broadphase_period": "s",
     "root_tol": "s", "max_events_per_instant": "",
@@ -527,7 +549,8 @@ UNITS: dict[str, str] = {
 _OTHER_UNITS = {"speed": " (--speed takes mph: 1 mi/s is 3600 mph)"}
 
 # the named choices of the shared fields
-CHOICES: dict[str, tuple[str, ...]] = {"reaction": REACTIONS, "ideal_time": IDEAL_TIMES}
+CHOICES: dict[str, tuple[str, ...]] = {"reaction": REACTIONS, "ideal_time": IDEAL_TIMES,
+                                       "spawn_wait": SPAWN_WAITS}
 
 _OPEN_TOP = {"epsilon"}  # the handover needs a heading error below a right angle
 

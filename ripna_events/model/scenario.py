@@ -179,6 +179,7 @@ class Traffic:
             enumerate(flights), key=lambda kf: (kf[1].spawn_time, kf[0]))
         self._rng = flight_stream(seed)
         self._next = 0
+        self._held: Flight | None = None  # the next random flight, drawn by peek()
         self.opened = False  # whether the window has started (the engine keeps when)
         self.replacing = False
 
@@ -195,10 +196,26 @@ class Traffic:
         """Return the next flight, spawning at time t."""
         if self.explicit is None:
             self._next += 1
+            held, self._held = self._held, None
+            if held is not None:
+                return held._replace(spawn_time=t)
             return random_flight(self._rng, self.params, t)
         flight = self.explicit[self._next][1]
         self._next += 1
         return flight
+
+    def peek(self, t: float) -> Flight:
+        """Return the flight that :meth:`take` will return next, without taking it.
+
+        A random flight is drawn once and held until taken, so that a spawn that waits
+        (``Params.spawn_wait``) keeps its start and destination and the flights after
+        it are the same as without the wait.
+        """
+        if self.explicit is not None:
+            return self.explicit[self._next][1]
+        if self._held is None:
+            self._held = random_flight(self._rng, self.params, t)
+        return self._held
 
     def after_spawn(self, t: float, airborne: int) -> tuple[float | None, bool]:
         """Return what follows a scheduled spawn at t.
