@@ -9,7 +9,7 @@ import pytest
 
 from analysis import compare_engines
 
-SCRIPTS = ("compare_engines", "compare_laws", "convergence", "replay_figure",
+SCRIPTS = ("compare_engines", "compare_laws", "convergence", "paper_gap", "replay_figure",
            "reproduce_paper")
 
 
