@@ -43,7 +43,7 @@ def test_sampled_counting_merges_close_incidents_and_misses_short_ones() -> None
 
 
 def test_a_cell_scores_the_paper_against_both_sampling_noises() -> None:
-    """z is (ours - paper) over sqrt(s^2/n + s^2/20); a count's spread is floored at its mean."""
+    """A cell's z is (ours - paper) / sqrt(s^2/n + s^2/20), a count's spread floored at its mean."""
     cell = paper_gap.Cell({s: float(v) for s, v in enumerate([1, 2, 3, 2])}, 1.0, "nm")
     sd = math.sqrt(2.0 / 3.0)
     var_ours, var_paper = max(sd * sd, 2.0), max(sd * sd, 1.0)
