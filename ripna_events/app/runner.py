@@ -18,6 +18,7 @@ from ..laws.base import LawSpec
 from ..model.metrics import Metrics, estimate, method_of
 from ..model.params import ParameterError, Params, default_value, legacy_flat, recorded_params
 from ..model.scenario import Flight, validate_flights
+from .store import LATER_PARAMS
 
 ENGINES = ("event", "stepped")
 
@@ -221,11 +222,6 @@ def _canon(x: Any) -> str:
     return repr(x)
 
 
-DIGEST_IF_SET = ("near_miss_hysteresis", "spawn_wait")
-"""Parameters added after the digests were first taken: they enter a digest only when not
-at their default, so that the digests of every earlier case are unchanged."""
-
-
 def result_digest(result: RunResult) -> str:
     """Return the SHA-256 of everything in a run's result but its timings.
 
@@ -241,7 +237,7 @@ def result_digest(result: RunResult) -> str:
     d.pop("cpu_s")
     d.pop("params", None)
     params = {k: v for k, v in result.params.items()
-              if not (k in DIGEST_IF_SET and v == default_value(k))}
+              if not (k in LATER_PARAMS and v == default_value(k))}
     parts = [_canon(d), _canon(legacy_flat(params))]
     if result.chains is not None:
         parts.append(_canon({k: [(type(s).__name__, tuple(s), a, b) for s, a, b in v]

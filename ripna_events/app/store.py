@@ -26,11 +26,12 @@ from typing import IO, Any
 
 from ..core import code_identity
 from ..model.metrics import Metrics
-from ..model.params import ParameterError, flatten
+from ..model.params import ParameterError, default_value, flatten
 
 __all__ = [
-    "RUN_FIELDS", "Contents", "Plan", "RunStore", "StoreError", "check_rows",
+    "LATER_PARAMS", "RUN_FIELDS", "Contents", "Plan", "RunStore", "StoreError", "check_rows",
     "differing_fields", "dump_line", "json_ready", "normalized", "read_rows", "resume_plan",
+    "with_later_defaults",
 ]
 
 
@@ -325,6 +326,22 @@ class RunStore:
         self.close()
 
 
+LATER_PARAMS = ("near_miss_hysteresis", "spawn_wait")
+"""Parameters added after sweep files and result digests were first written. A stored
+run without one of them was made at its default (the behaviour from before it existed):
+:func:`resume_plan` reads it so, and :func:`ripna_events.app.runner.result_digest` leaves
+one at its default out, so that the digests of every earlier case are unchanged."""
+
+
+def with_later_defaults(stored: Mapping[str, Any]) -> dict[str, Any]:
+    """Return flat parameters ``stored`` with each of :data:`LATER_PARAMS` it lacks at its default.
+
+    >>> with_later_defaults({"density": 20})["spawn_wait"]
+    'none'
+    """
+    return {**{n: default_value(n) for n in LATER_PARAMS}, **stored}
+
+
 def differing_fields(stored: Mapping[str, Any], current: Mapping[str, Any],
                      ignore: Iterable[str] = ()) -> list[str]:
     """Return the names whose values differ between two parameter records (keys of either).
@@ -375,7 +392,7 @@ def resume_plan(rows: Iterable[Mapping[str, Any]], params: Mapping[str, Any],
         seed = row.get("seed")
         if not isinstance(stored, dict) or not isinstance(seed, int):
             raise StoreError("a stored run has no seed or no params; not a sweep file")
-        stored = _flat(stored)
+        stored = with_later_defaults(_flat(stored))
         diff = differing_fields(stored, current, ignored)
         if diff:
             shown = ", ".join(f"{n} (stored {stored.get(n)!r}, now {current.get(n)!r})"
