@@ -274,15 +274,19 @@ FIG4_R_SEN = (6.0, 8.0, 10.0, 12.0, 15.0)
 FIG4_HYSTERESIS = (0.0, 0.01, 0.1, 1.0)
 
 
-def design(quick: bool = False) -> list[Variant]:
+COMBINATIONS = ("all", "ripna", "none")
+
+
+def design(quick: bool = False, combinations: str = "all") -> list[Variant]:
     """Every variant of the study, in the order it is flown: singles first, then combinations.
 
     Full: for each law today's reading, then each engine factor alone, then Fig. 4's
     R_des = 5 row (N = 20) under each hysteresis, then the combinations: for RIPNA
     every rule x hysteresis (0, 0.1) x spawn wait x capture, and every rule x spawn wait
     sensing at 1 s; for SGTA every spawn wait x capture, and each spawn wait with a
-    hysteresis of 0.1 mi and with sensing at 1 s. Quick: a few of the singles and one
-    Fig. 4 cell, at N = 20 only.
+    hysteresis of 0.1 mi and with sensing at 1 s. ``combinations`` cuts the design:
+    "ripna" flies only RIPNA's combinations, "none" none. Quick: a few of the singles and
+    one Fig. 4 cell, at N = 20 only.
     """
     if quick:
         d20 = (20,)
@@ -301,6 +305,8 @@ def design(quick: bool = False) -> list[Variant]:
             out.extend(replace(baseline(law), **{name: level}) for level in levels[1:])
     out.extend(Variant(r_des=5.0, r_sen=rs, hysteresis=h, densities=(20,))
                for rs in FIG4_R_SEN for h in FIG4_HYSTERESIS)
+    if combinations == "none":
+        return out
     for rule, h, wait, cap in itertools.product(("paper", "gradient"), (0.0, 0.1),
                                                 ENGINE_FACTORS["spawn_wait"],
                                                 ENGINE_FACTORS["capture"]):
@@ -308,13 +314,20 @@ def design(quick: bool = False) -> list[Variant]:
     for rule, wait in itertools.product(("paper", "gradient"), ENGINE_FACTORS["spawn_wait"]):
         out.append(Variant(rule=rule, spawn_wait=wait, sensing="1s"))
     sgta = baseline("sgta")
+    if combinations == "ripna":
+        return _unique(out)
     out.extend(replace(sgta, spawn_wait=w, capture=c) for w, c in itertools.product(
         ENGINE_FACTORS["spawn_wait"], ENGINE_FACTORS["capture"]))
     out.extend(replace(sgta, spawn_wait=w, hysteresis=0.1) for w in ENGINE_FACTORS["spawn_wait"])
     out.extend(replace(sgta, spawn_wait=w, sensing="1s") for w in ENGINE_FACTORS["spawn_wait"])
+    return _unique(out)
+
+
+def _unique(variants: Iterable[Variant]) -> list[Variant]:
+    """Return ``variants`` without repeats, in their order."""
     seen: set[str] = set()
     unique = []
-    for v in out:
+    for v in variants:
         if v.key not in seen:
             seen.add(v.key)
             unique.append(v)
@@ -772,7 +785,22 @@ def report(rows: Sequence[Mapping[str, Any]], variants: Sequence[Variant],
         if scored:
             out[f"noise-{law}"] = noise_table(scored[0], law, densities)
     out["fig4"] = fig4_table(study)
+    out["cost"] = cost_table(rows)
     return out
+
+
+def cost_table(rows: Sequence[Mapping[str, Any]]) -> str:
+    """Tabulate the runs' count and CPU time (as each run measured its own) by law and engine."""
+    groups: dict[tuple[str, str, int], list[float]] = {}
+    for r in rows:
+        groups.setdefault((str(r["law"]), str(r["engine"]), int(r["density"])),
+                          []).append(float(r["cpu_s"]))
+    body = [[law, engine, str(n), str(len(cpu)), f"{sum(cpu) / len(cpu):.2f}",
+             f"{sum(cpu):.0f}"] for (law, engine, n), cpu in sorted(groups.items())]
+    total = sum(sum(c) for c in groups.values())
+    body.append(["all", "-", "-", str(sum(len(c) for c in groups.values())), "-",
+                 f"{total:.0f}"])
+    return markdown_table(["law", "engine", "N", "runs", "CPU s per run", "CPU s in all"], body)
 
 
 def write_scores(out: Path, rows: Sequence[Mapping[str, Any]], variants: Sequence[Variant],
@@ -824,6 +852,9 @@ def _main(argv: Sequence[str] | None) -> int:
                     help=f"measurement window, s (default {Params().window:g}, the paper's)")
     ap.add_argument("--quick", action="store_true",
                     help="a few readings at N = 20, 2 seeds: seconds (default: the whole study)")
+    ap.add_argument("--combinations", choices=COMBINATIONS, default="all",
+                    help="which combinations of the flown factors to fly after the singles: "
+                         "all, RIPNA's only, or none (default all)")
     ap.add_argument("--workers", type=int, default=1,
                     help="worker processes (default 1)")
     ap.add_argument("--out-dir", default="results/paper_gap",
@@ -849,7 +880,7 @@ def _main(argv: Sequence[str] | None) -> int:
         return 2
     variants = [replace(v, densities=tuple(n for n in v.densities if n in densities)
                         if not is_fig4(v) else v.densities)
-                for v in design(ns.quick)]
+                for v in design(ns.quick, ns.combinations)]
     variants = [v for v in variants if v.densities]
     seeds = [ns.seed + k for k in range(seeds_n)]
     settings = {"seeds": seeds, "window": ns.window}
@@ -867,9 +898,11 @@ def _main(argv: Sequence[str] | None) -> int:
     write_scores(out, rows, variants, table_densities)
     write_json(out / "meta.json", {
         "seeds": seeds, "densities": list(table_densities), "window": ns.window,
-        "quick": ns.quick, "variants": [asdict(v) | {"key": v.key} for v in variants],
+        "quick": ns.quick, "combinations": ns.combinations,
+        "variants": [asdict(v) | {"key": v.key} for v in variants],
         "nm_readings": list(NM_READINGS), "eff_readings": list(EFF_READINGS),
-        "defaults": Params().to_dict()})
+        "defaults": Params().to_dict(), "workers": ns.workers,
+        "this_invocation": {"wall_s": wall, "cpu_s": cpu}})
     write_provenance(out, PROG, argv)
     text = report(rows, variants, table_densities)
     for law in LAWS:
