@@ -15,6 +15,7 @@ from pathlib import Path
 import pytest
 
 from ripna_events.app.cli import main
+from ripna_events.app.store import LATER_PARAMS
 from ripna_events.laws.mvp import MvpOptions
 from ripna_events.laws.ripna import RipnaOptions
 from ripna_events.laws.sgta import SgtaOptions
@@ -23,6 +24,7 @@ from ripna_events.model.params import (
     ParameterError,
     Params,
     canonical_name,
+    default_value,
     flatten,
     legacy_flat,
     recorded_params,
@@ -134,11 +136,14 @@ def test_every_parameter_is_recorded_under_the_old_flat_names_too() -> None:
     """legacy_flat of a record has exactly the keys the flat Params recorded before blocks.
 
     Those keys are the ones of docs/data/paper/meta.json, so result digests compare
-    across the change.
+    across the change; the parameters added since (LATER_PARAMS) are the only others.
     """
     meta = json.loads((DATA / "paper" / "meta.json").read_text(encoding="utf-8"))
-    assert set(legacy_flat(Params().to_dict())) == set(meta["params"])
-    assert legacy_flat(Params().to_dict()) == meta["params"]  # those were the defaults
+    flat = legacy_flat(Params().to_dict())
+    later = {name: flat.pop(name) for name in LATER_PARAMS}
+    assert set(flat) == set(meta["params"])
+    assert flat == meta["params"]  # those were the defaults
+    assert later == {name: default_value(name) for name in LATER_PARAMS}
 
 
 def test_saved_records_under_docs_data_still_load() -> None:

@@ -382,7 +382,7 @@ def resume_plan(rows: Iterable[Mapping[str, Any]], params: Mapping[str, Any],
     (``sgta.q``), whether the records nest them or use the old flat names. A seed stored
     twice keeps its first row. Rows of seeds not asked for are left alone.
     """
-    current = _flat(normalized(params))
+    current = with_later_defaults(_flat(normalized(params)))
     ignored = tuple(ignore)
     done: dict[int, dict[str, Any]] = {}
     for row in rows:
