@@ -643,6 +643,13 @@ def _cell(c: Cell) -> str:
     return interval(c.est, fixed)
 
 
+def _marked(c: Cell) -> str:
+    """Our mean [interval], with ``*`` when the paper's value lies inside the interval."""
+    est = c.est
+    inside = est.low is not None and est.high is not None and est.low <= c.paper <= est.high
+    return _cell(c) + (" *" if inside else "")
+
+
 def factor_table(study: Study, law: str, densities: Sequence[int] = DENSITIES) -> str:
     """Each factor alone against today's reading: means, intervals, paired changes, score."""
     base = score(study, Reading(baseline(law)), densities)
@@ -664,14 +671,15 @@ def factor_table(study: Study, law: str, densities: Sequence[int] = DENSITIES) -
             continue
         row = [factor, level]
         for n in densities:
-            row += [_cell(s.nm[n]), "-" if factor == "today" else
+            row += [_marked(s.nm[n]), "-" if factor == "today" else
                     interval(s.nm[n].paired(base.nm[n]), fixed)]
         for n in densities:
-            row += [_cell(s.eff[n]), "-" if factor == "today" else
+            row += [_marked(s.eff[n]), "-" if factor == "today" else
                     interval(s.eff[n].paired(base.eff[n]), fixed)]
         row.append(f"{s.score:.1f}")
         rows.append(row)
-    return markdown_table(header, rows)
+    return (markdown_table(header, rows)
+            + "\n\n`*`: the paper's value lies inside our 95 % interval.")
 
 
 def movers_table(study: Study, law: str, densities: Sequence[int] = DENSITIES) -> str:
@@ -719,13 +727,17 @@ def closest_table(scored: Sequence[Scored], densities: Sequence[int] = DENSITIES
 
 def noise_table(best: Scored, law: str, densities: Sequence[int] = DENSITIES) -> str:
     """For one reading: the paper's value, ours, the band a 20-run mean of ours falls in, z."""
-    header = ["metric", "N", "paper", "ours", "20-run band", "z", "noise explains it"]
+    header = ["metric", "N", "paper", "ours", "paper in our interval", "20-run band", "z",
+              "noise explains it"]
     rows = []
     for kind, cells in (("near misses", best.nm), ("efficiency %", best.eff)):
         for n in densities:
             c = cells[n]
             band = c.paper_band
-            rows.append([kind, str(n), fixed(c.paper), _cell(c),
+            est = c.est
+            inside = ("-" if est.low is None or est.high is None
+                      else "yes" if est.low <= c.paper <= est.high else "no")
+            rows.append([kind, str(n), fixed(c.paper), _cell(c), inside,
                          "-" if band is None else f"[{band[0]:.2f}, {band[1]:.2f}]", _z(c),
                          "-" if c.z is None else ("yes" if abs(c.z) < Z95 else "no")])
     return markdown_table(header, rows)
