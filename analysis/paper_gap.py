@@ -763,6 +763,25 @@ def fig4_table(study: Study) -> str:
     return markdown_table(header, rows)
 
 
+def reach_table(scored: Sequence[Scored], law: str, densities: Sequence[int] = DENSITIES) -> str:
+    """Per Table I cell: the least and greatest of our means over every reading, and the paper's.
+
+    A paper value outside that range is one that no reading of the study reaches.
+    """
+    if not scored:
+        return ""
+    rows = []
+    for kind, name in (("nm", "near misses"), ("eff", "efficiency %")):
+        for n in densities:
+            means = [(s.nm if kind == "nm" else s.eff)[n].mean for s in scored]
+            paper = PAPER[law][kind][n]
+            lo, hi = min(means), max(means)
+            rows.append([name, str(n), fixed(paper), fixed(lo), fixed(hi),
+                         "yes" if lo <= paper <= hi else "no"])
+    return markdown_table(["metric", "N", "paper", "least of our means", "greatest of our means",
+                           "some reading reaches the paper's value"], rows)
+
+
 def verdict(scored: Sequence[Scored], law: str) -> str:
     """One sentence: the closest reading's score, and whether noise alone could explain it."""
     if not scored:
@@ -796,6 +815,7 @@ def report(rows: Sequence[Mapping[str, Any]], variants: Sequence[Variant],
         out[f"verdict-{law}"] = verdict(scored, law)
         if scored:
             out[f"noise-{law}"] = noise_table(scored[0], law, densities)
+            out[f"reach-{law}"] = reach_table(scored, law, densities)
     out["fig4"] = fig4_table(study)
     out["cost"] = cost_table(rows)
     return out
