@@ -15,12 +15,12 @@ from pathlib import Path
 import pytest
 
 from ripna_events.app.cli import main
-from ripna_events.app.store import LATER_PARAMS
 from ripna_events.laws.mvp import MvpOptions
 from ripna_events.laws.ripna import RipnaOptions
 from ripna_events.laws.sgta import SgtaOptions
 from ripna_events.laws.vo import VoOptions
 from ripna_events.model.params import (
+    LATER_PARAMS,
     ParameterError,
     Params,
     canonical_name,

@@ -16,9 +16,15 @@ from ..engines.common import Progress, RunResult
 from ..engines.event import EventEngine
 from ..laws.base import LawSpec
 from ..model.metrics import Metrics, estimate, method_of
-from ..model.params import ParameterError, Params, default_value, legacy_flat, recorded_params
+from ..model.params import (
+    LATER_PARAMS,
+    ParameterError,
+    Params,
+    default_value,
+    legacy_flat,
+    recorded_params,
+)
 from ..model.scenario import Flight, validate_flights
-from .store import LATER_PARAMS
 
 ENGINES = ("event", "stepped")
 

@@ -26,10 +26,10 @@ from typing import IO, Any
 
 from ..core import code_identity
 from ..model.metrics import Metrics
-from ..model.params import ParameterError, default_value, flatten
+from ..model.params import LATER_PARAMS, ParameterError, default_value, flatten
 
 __all__ = [
-    "LATER_PARAMS", "RUN_FIELDS", "Contents", "Plan", "RunStore", "StoreError", "check_rows",
+    "RUN_FIELDS", "Contents", "Plan", "RunStore", "StoreError", "check_rows",
     "differing_fields", "dump_line", "json_ready", "normalized", "read_rows", "resume_plan",
     "with_later_defaults",
 ]
@@ -326,15 +326,11 @@ class RunStore:
         self.close()
 
 
-LATER_PARAMS = ("near_miss_hysteresis", "spawn_wait")
-"""Parameters added after sweep files and result digests were first written. A stored
-run without one of them was made at its default (the behaviour from before it existed):
-:func:`resume_plan` reads it so, and :func:`ripna_events.app.runner.result_digest` leaves
-one at its default out, so that the digests of every earlier case are unchanged."""
-
-
 def with_later_defaults(stored: Mapping[str, Any]) -> dict[str, Any]:
-    """Return flat parameters ``stored`` with each of :data:`LATER_PARAMS` it lacks at its default.
+    """Return flat parameters ``stored`` with each of LATER_PARAMS it lacks at its default.
+
+    A stored run without one of :data:`ripna_events.model.params.LATER_PARAMS` was made at
+    its default, the behaviour from before it existed.
 
     >>> with_later_defaults({"density": 20})["spawn_wait"]
     'none'

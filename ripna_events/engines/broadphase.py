@@ -2,9 +2,10 @@
 
 Given positions (mi) at one instant, :func:`close_pairs` returns every pair closer than a
 radius and their distances. The stepped engine samples separations with it at each step
-boundary (radius ``max(r_sen, near_miss)``); the event engine finds with it, every
-``broadphase_period`` seconds, the pairs that could come within range before the next
-broad phase (radius: that watch radius plus 2 V_max times the period).
+boundary (radius ``max(r_sen, near_miss + near_miss_hysteresis)``); the event engine
+finds with it, every ``broadphase_period`` seconds, the pairs that could come within
+range before the next broad phase (radius: that watch radius plus 2 V_max times the
+period).
 """
 
 from __future__ import annotations

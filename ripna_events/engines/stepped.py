@@ -12,11 +12,12 @@ integrated; the trajectories are chains of exact segments like the event engine'
 
 Separations are *sampled*: at every boundary, and for a new aircraft at its spawn. A
 near-miss incident is a maximal run of samples below ``near_miss``: it starts at the first
-sample below and ends at the first sample that is not (or when one of the pair arrives,
-or at the window end, censored); its minimum separation is the least sample. An incident
+sample below and ends at the first sample that is not (below ``near_miss`` +
+``near_miss_hysteresis`` once open; or when one of the pair arrives, or at the window
+end, censored); its minimum separation is the least sample. An incident
 is spawn-born when the pair's first sample, taken at a spawn, is below. The window's
 minimum separation is the least sample in the window (None when no sampled pair was
-within ``max(r_sen, near_miss)``).
+within ``max(r_sen, near_miss + near_miss_hysteresis)``).
 
 Arrival: an aircraft arrives in a step when its closest approach to the destination over
 the step is below ``capture``; its arrival time is the exact first time in the step at

@@ -28,6 +28,7 @@ __all__ = [
     "CHOICES",
     "GLOBAL_FIELDS",
     "IDEAL_TIMES",
+    "LATER_PARAMS",
     "MPH",
     "RANGES",
     "REACTIONS",
@@ -361,6 +362,12 @@ class Params:
         """
         return cls().updated(data).validate()
 
+
+LATER_PARAMS = ("near_miss_hysteresis", "spawn_wait")
+"""Parameters added after sweep files and result digests were first written. A stored
+run without one of them was made at its default (``app.store.resume_plan`` reads it so),
+and a result digest leaves one at its default out (``app.runner.result_digest``), so that
+the digests of every earlier case are unchanged."""
 
 GLOBAL_FIELDS = tuple(f.name for f in fields(Params) if f.name != "law_options")
 """The names of the parameters shared by every law (the plain fields of Params)."""
