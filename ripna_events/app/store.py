@@ -26,11 +26,12 @@ from typing import IO, Any
 
 from ..core import code_identity
 from ..model.metrics import Metrics
-from ..model.params import ParameterError, flatten
+from ..model.params import LATER_PARAMS, ParameterError, default_value, flatten
 
 __all__ = [
     "RUN_FIELDS", "Contents", "Plan", "RunStore", "StoreError", "check_rows",
     "differing_fields", "dump_line", "json_ready", "normalized", "read_rows", "resume_plan",
+    "with_later_defaults",
 ]
 
 
@@ -325,6 +326,18 @@ class RunStore:
         self.close()
 
 
+def with_later_defaults(stored: Mapping[str, Any]) -> dict[str, Any]:
+    """Return flat parameters ``stored`` with each of LATER_PARAMS it lacks at its default.
+
+    A stored run without one of :data:`ripna_events.model.params.LATER_PARAMS` was made at
+    its default, the behaviour from before it existed.
+
+    >>> with_later_defaults({"density": 20})["spawn_wait"]
+    'none'
+    """
+    return {**{n: default_value(n) for n in LATER_PARAMS}, **stored}
+
+
 def differing_fields(stored: Mapping[str, Any], current: Mapping[str, Any],
                      ignore: Iterable[str] = ()) -> list[str]:
     """Return the names whose values differ between two parameter records (keys of either).
@@ -365,7 +378,7 @@ def resume_plan(rows: Iterable[Mapping[str, Any]], params: Mapping[str, Any],
     (``sgta.q``), whether the records nest them or use the old flat names. A seed stored
     twice keeps its first row. Rows of seeds not asked for are left alone.
     """
-    current = _flat(normalized(params))
+    current = with_later_defaults(_flat(normalized(params)))
     ignored = tuple(ignore)
     done: dict[int, dict[str, Any]] = {}
     for row in rows:
@@ -375,7 +388,7 @@ def resume_plan(rows: Iterable[Mapping[str, Any]], params: Mapping[str, Any],
         seed = row.get("seed")
         if not isinstance(stored, dict) or not isinstance(seed, int):
             raise StoreError("a stored run has no seed or no params; not a sweep file")
-        stored = _flat(stored)
+        stored = with_later_defaults(_flat(stored))
         diff = differing_fields(stored, current, ignored)
         if diff:
             shown = ", ".join(f"{n} (stored {stored.get(n)!r}, now {current.get(n)!r})"

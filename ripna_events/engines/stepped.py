@@ -12,11 +12,12 @@ integrated; the trajectories are chains of exact segments like the event engine'
 
 Separations are *sampled*: at every boundary, and for a new aircraft at its spawn. A
 near-miss incident is a maximal run of samples below ``near_miss``: it starts at the first
-sample below and ends at the first sample that is not (or when one of the pair arrives,
-or at the window end, censored); its minimum separation is the least sample. An incident
+sample below and ends at the first sample that is not (below ``near_miss`` +
+``near_miss_hysteresis`` once open; or when one of the pair arrives, or at the window
+end, censored); its minimum separation is the least sample. An incident
 is spawn-born when the pair's first sample, taken at a spawn, is below. The window's
 minimum separation is the least sample in the window (None when no sampled pair was
-within ``max(r_sen, near_miss)``).
+within ``max(r_sen, near_miss + near_miss_hysteresis)``).
 
 Arrival: an aircraft arrives in a step when its closest approach to the destination over
 the step is below ``capture``; its arrival time is the exact first time in the step at
@@ -97,19 +98,29 @@ class _Samples:
     sample (mi).
     """
 
-    __slots__ = ("below", "incidents", "min_sep", "open")
+    __slots__ = ("below", "incidents", "min_sep", "open", "stay")
 
-    def __init__(self, below: float) -> None:
+    def __init__(self, below: float, hysteresis: float = 0.0) -> None:
         self.below = below  # the near-miss radius (mi)
+        self.stay = below + hysteresis  # an open incident goes on while a sample is below
         self.open: dict[tuple[int, int], OpenIncident] = {}
         self.incidents: list[Incident] = []
         self.min_sep = math.inf
+
+    def first(self, t: float, ident: int, near: list[tuple[int, float]], in_window: bool,
+              ) -> None:
+        """Fold the first samples of a new aircraft ``ident`` at t: spawn-born if below."""
+        for j, d in near:
+            if d < self.below:
+                self.open[(j, ident)] = OpenIncident(t, d, True)
+            if in_window and d < self.min_sep:
+                self.min_sep = d
 
     def sample(self, t: float, near: list[tuple[int, int, float]], in_window: bool) -> None:
         """Fold one sample of every pair closer than ``watch`` (a < b ids) at t (s)."""
         seen = set()
         for a, b, d in near:
-            if d < self.below:
+            if d < self.below or (d < self.stay and (a, b) in self.open):
                 key = (a, b)
                 seen.add(key)
                 inc = self.open.get(key)
@@ -181,14 +192,14 @@ class SteppedEngine:
         self.seed = seed
         self.law = law if isinstance(law, LawSpec) else get_law(law)
         self.traffic = Traffic(params, seed, flights)
-        self.watch = max(params.r_sen, params.near_miss)
+        self.watch = max(params.r_sen, params.near_miss + params.near_miss_hysteresis)
         self.air: dict[int, _Craft] = {}
         self.next_id = 0
         self.pending: list[float] = []  # spawn times, a heap
         self.t0 = 0.0
         self.window_start: float | None = None  # when the window opened (s)
         self.window_end = NEVER
-        self.samples = _Samples(params.near_miss)
+        self.samples = _Samples(params.near_miss, params.near_miss_hysteresis)
         self.flights: dict[int, FlightRecord] = {}
         self.counts = {"steps": 0, "decisions": 0, "spawn": 0, "arrival": 0}
         self.stop: float | None = None  # set when explicit traffic has all arrived
@@ -393,10 +404,12 @@ class SteppedEngine:
                     return
             else:
                 heapq.heappop(self.pending)
-                ac = self._spawn(ts, now=True)
-                tb = _arrival_time(ac, ts, t_next, self.p)
+                born = self._spawn(ts, now=True)
+                if born is None:
+                    continue
+                tb = _arrival_time(born, ts, t_next, self.p)
                 if tb is not None:
-                    heapq.heappush(arrivals, (tb, ac.ident))
+                    heapq.heappush(arrivals, (tb, born.ident))
 
     def _arrive(self, ac: _Craft, t: float) -> None:
         for key in sorted(k for k in self.samples.open if ac.ident in k):
@@ -409,12 +422,17 @@ class SteppedEngine:
         if self.traffic.replacing:
             heapq.heappush(self.pending, t)
 
-    def _spawn(self, t: float, now: bool) -> _Craft:
-        """Add a new aircraft at t, its separations sampled.
+    def _spawn(self, t: float, now: bool) -> _Craft | None:
+        """Add a new aircraft at t, its separations sampled; None when the spawn waits.
+
+        A spawn that waits (``Params.spawn_wait``) is put back spawn_interval later.
 
         Inside a step (``now``) it asks its law at once and holds the command to the next
         boundary; at a boundary it joins the synchronous decision instead.
         """
+        if self.p.spawn_wait != "none" and _spawn_blocked(self, t):
+            heapq.heappush(self.pending, t + self.p.spawn_interval)  # the same flight, later
+            return None
         flight = self.traffic.take(t)
         ac = _Craft(self.next_id, flight, t, self.p, self.seed)
         self.next_id += 1
@@ -422,15 +440,7 @@ class SteppedEngine:
         for watcher in self.watchers:
             watcher.flies(ac.ident, t, ac.seg)
         self.counts["spawn"] += 1
-        others = [self.air[i] for i in sorted(self.air)]
-        states = []
-        sample = []
-        for other in others:
-            x, y, psi = other.seg.pose(t)
-            d = math.hypot(x - flight.x, y - flight.y)
-            states.append((x, y, psi, d))
-            if d < self.watch:
-                sample.append((other.ident, d))
+        others, states, sample = _around(self.air, t, flight.x, flight.y, self.watch)
         self.air[ac.ident] = ac
         nxt, starts = self.traffic.after_spawn(t, len(self.air))
         if nxt is not None:
@@ -439,12 +449,7 @@ class SteppedEngine:
             self.window_start = t
             self.window_end = t + self.p.window
         in_window = self._in_window(t)
-        samples = self.samples
-        for j, d in sample:  # the pair's first sample: spawn-born if below
-            if d < self.p.near_miss:
-                samples.open[(j, ac.ident)] = OpenIncident(t, d, True)
-            if in_window and d < samples.min_sep:
-                samples.min_sep = d
+        self.samples.first(t, ac.ident, sample, in_window)
         if now:
             truth: list[Observation] | None = None
             if self.law.uses_neighbours:
@@ -454,6 +459,38 @@ class SteppedEngine:
             self.counts["decisions"] += 1
             self._fly(ac, t, (flight.x, flight.y, flight.psi), cmd)
         return ac
+
+
+def _spawn_blocked(engine: SteppedEngine, t: float) -> bool:
+    """Tell whether an airborne aircraft is closer to the next start than spawn_wait's radius.
+
+    Explicit flights never wait (as in the event engine).
+    """
+    if engine.traffic.explicit is not None:
+        return False
+    flight = engine.traffic.peek(t)
+    gap = engine.p.spawn_wait_radius
+    for other in engine.air.values():
+        x, y, _ = other.seg.pose(t)
+        if math.hypot(x - flight.x, y - flight.y) < gap:
+            return True
+    return False
+
+
+def _around(air: dict[int, _Craft], t: float, x: float, y: float, watch: float,
+            ) -> tuple[list[_Craft], list[tuple[float, float, float, float]],
+                       list[tuple[int, float]]]:
+    """Airborne aircraft by id, their (x, y, psi, distance) at t, those within ``watch``."""
+    others = [air[i] for i in sorted(air)]
+    states = []
+    sample = []
+    for other in others:
+        ox, oy, psi = other.seg.pose(t)
+        d = math.hypot(ox - x, oy - y)
+        states.append((ox, oy, psi, d))
+        if d < watch:
+            sample.append((other.ident, d))
+    return others, states, sample
 
 
 def _recorder(engine: SteppedEngine) -> Recorder:

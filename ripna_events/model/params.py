@@ -35,6 +35,7 @@ from .ranges import IDEAL_TIMES as IDEAL_TIMES
 from .ranges import MPH as MPH
 from .ranges import RANGES as RANGES
 from .ranges import REACTIONS as REACTIONS
+from .ranges import SPAWN_WAITS as SPAWN_WAITS
 from .ranges import UNITS as UNITS
 from .ranges import ParameterError as ParameterError
 from .ranges import Range as Range
@@ -42,6 +43,7 @@ from .ranges import check_value
 
 __all__ = [
     "GLOBAL_FIELDS",
+    "LATER_PARAMS",
     "Params",
     "canonical_name",
     "choices_of",
@@ -152,6 +154,8 @@ class Params:
     reaction: str = "grid"
     # --- metrics ---
     near_miss: float = 5.0  # mi
+    # mi: an incident, once open, ends only when the separation exceeds near_miss + this
+    near_miss_hysteresis: float = 0.0
     ideal_time: str = "capture"  # t_ideal to the capture circle ("capture") or to D ("centre")
     # --- random-flights test case ---
     density: int = 20  # aircraft airborne during the window
@@ -159,6 +163,9 @@ class Params:
     inner_radius: float = 100.0  # mi
     spawn_interval: float = 5.0  # s
     window: float = 3000.0  # s
+    # a spawn waits while an airborne aircraft is closer to its start point than this
+    # radius: "none" (never waits), "r_sen" or "near_miss"; retried spawn_interval later
+    spawn_wait: str = "none"
     # --- sensing noise (docs/model.md, "Sensing and noise") ---
     pos_noise: float = 0.0  # mi, std dev added to each observed coordinate
     heading_noise_deg: float = 0.0  # deg, std dev added to each observed heading
@@ -217,6 +224,19 @@ class Params:
     def r_min(self) -> float:
         """Minimum turn radius V/omega_max of the default aircraft, in miles."""
         return self.speed / self.omega_max
+
+    @property
+    def spawn_wait_radius(self) -> float:
+        """Radius (mi) around a start point that holds a spawn back; 0 when spawns never wait.
+
+        >>> Params().spawn_wait_radius, Params(spawn_wait="r_sen").spawn_wait_radius
+        (0.0, 10.0)
+        """
+        if self.spawn_wait == "r_sen":
+            return self.r_sen
+        if self.spawn_wait == "near_miss":
+            return self.near_miss
+        return 0.0
 
     @property
     def heading_noise(self) -> float:
@@ -289,6 +309,12 @@ class Params:
         """
         return cls().updated(data).validate()
 
+
+LATER_PARAMS = ("near_miss_hysteresis", "spawn_wait")
+"""Parameters added after sweep files and result digests were first written. A stored
+run without one of them was made at its default (``app.store.resume_plan`` reads it so),
+and a result digest leaves one at its default out (``app.runner.result_digest``), so that
+the digests of every earlier case are unchanged."""
 
 GLOBAL_FIELDS = tuple(f.name for f in fields(Params) if f.name != "law_options")
 """The names of the parameters shared by every law (the plain fields of Params)."""

@@ -17,14 +17,15 @@ import math
 from typing import Any
 
 __all__ = [
-    "CHOICES", "IDEAL_TIMES", "MPH", "RANGES", "REACTIONS", "UNITS", "ParameterError",
-    "Range", "check_value",
+    "CHOICES", "IDEAL_TIMES", "MPH", "RANGES", "REACTIONS", "SPAWN_WAITS", "UNITS",
+    "ParameterError", "Range", "check_value",
 ]
 
 MPH = 1.0 / 3600.0  # one mile per hour in miles per second
 
 IDEAL_TIMES = ("capture", "centre")
 REACTIONS = ("onset", "grid", "synchronous")
+SPAWN_WAITS = ("none", "r_sen", "near_miss")
 
 Range = tuple[float, float, bool]  # (low, high, whether low itself is allowed)
 
@@ -52,6 +53,7 @@ RANGES: dict[str, Range] = {
     "capture": (0.0, 1000.0, False),
     "tau": (1e-3, 60.0, True),  # a floor: below it a run is millions of decisions per s
     "near_miss": (0.0, 1000.0, False),
+    "near_miss_hysteresis": (0.0, 1000.0, True),
     "density": (1, 10_000, True),
     "outer_radius": (0.0, 1e5, False),
     "inner_radius": (0.0, 1e5, False),
@@ -70,7 +72,8 @@ RANGES: dict[str, Range] = {
 UNITS: dict[str, str] = {
     "speed": "mi/s", "omega_max": "rad/s", "r_sen": "mi", "r_des": "mi", "w_floor": "mi/s",
     "zem_margin": "", "flat_zem": "", "flat_w": "", "epsilon": "rad", "k_gain": "1/s",
-    "straight_tol": "rad", "capture": "mi", "tau": "s", "near_miss": "mi", "density": "aircraft",
+    "straight_tol": "rad", "capture": "mi", "tau": "s", "near_miss": "mi",
+    "near_miss_hysteresis": "mi", "density": "aircraft",
     "outer_radius": "mi", "inner_radius": "mi", "spawn_interval": "s", "window": "s",
     "pos_noise": "mi", "heading_noise_deg": "deg", "dt": "s", "broadphase_period": "s",
     "root_tol": "s", "max_events_per_instant": "",
@@ -80,7 +83,8 @@ UNITS: dict[str, str] = {
 _OTHER_UNITS = {"speed": " (--speed takes mph: 1 mi/s is 3600 mph)"}
 
 # the named choices of the shared fields
-CHOICES: dict[str, tuple[str, ...]] = {"reaction": REACTIONS, "ideal_time": IDEAL_TIMES}
+CHOICES: dict[str, tuple[str, ...]] = {"reaction": REACTIONS, "ideal_time": IDEAL_TIMES,
+                                       "spawn_wait": SPAWN_WAITS}
 
 _OPEN_TOP = {"epsilon"}  # the handover needs a heading error below a right angle
 
