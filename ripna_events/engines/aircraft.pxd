@@ -13,3 +13,7 @@ cdef class AircraftWork(PairWork):
     cdef _lost_threat(self, Aircraft ac, long gone, double t)
     cdef Aircraft _enter(self, double t)
     cdef list _spawn_candidates(self, double x, double y, double t, double track)
+    cdef bint _decision(self, double t, long a_id, long version) except -1
+    cdef bint _arrival(self, double t, long a_id, long version) except -1
+    cdef bint _spawn(self, double t) except -1
+    cdef bint _broadphase(self, double t) except -1

@@ -18,7 +18,7 @@ import numpy as np
 from ..geometry.segments import Segment
 from .broadphase import DENSE_MAX, close_pairs, near_point
 from .common import record_arrival, record_spawn
-from .queue import Event, Kind
+from .queue import Kind
 
 if cython.compiled:
     from cython.cimports.ripna_events.engines.common import decide
@@ -107,21 +107,19 @@ class AircraftWork(PairWork):
 
 
     # ------------------------------------------------------------------ aircraft handlers
-    def _decision(self, e: Event) -> bool:
-        t: float
-        version: cython.long
-        t, _kind, a_id, _b, _seq, version = cython.cast(tuple, e)
+    def _decision(self, t: float, a_id: cython.long, version: cython.long) -> bool:
+        """Let aircraft ``a_id`` decide again at t, its hold run out (if still at ``version``)."""
         ac: Aircraft | None = self.space.air.get(a_id)
         if ac is None or ac.version != version:
             return False
         self._decide(ac, t)
         return True
 
-    def _arrival(self, e: Event) -> bool:
-        ac = self.space.air.get(e.a)
-        if ac is None or ac.version != e.version:
+    def _arrival(self, t: float, a_id: cython.long, version: cython.long) -> bool:
+        """Take aircraft ``a_id`` out at t, at its destination (if still at ``version``)."""
+        ac: Aircraft | None = self.space.air.get(a_id)
+        if ac is None or ac.version != version:
             return False
-        t = e.t
         partners = []
         for other_id, pair in sorted(ac.pairs.items()):
             self._account(pair, t)
@@ -141,12 +139,11 @@ class AircraftWork(PairWork):
             self.q.push(t, SPAWN, -1)
         return True
 
-    def _spawn(self, e: Event) -> bool:
-        """Let every flight due at e.t enter, then each decide (in id order).
+    def _spawn(self, t: float) -> bool:
+        """Let every flight due at t enter, then each decide (in id order).
 
         Aircraft that spawn at one instant see one another, as in the synchronous loop.
         """
-        t = e.t
         born = []
         while True:
             born.append(self._enter(t))
@@ -212,8 +209,8 @@ class AircraftWork(PairWork):
         ids.sort()
         return [self.space.air[i] for i in ids if i in self.space.air]  # those not yet arrived
 
-    def _broadphase(self, e: Event) -> bool:
-        t = e.t
+    def _broadphase(self, t: float) -> bool:
+        """Track the pairs that can come within range before the next broad phase."""
         self.space.next_refresh = t + self.cfg.broadphase_period
         self.q.push(self.space.next_refresh, BROADPHASE, -1)
         track = self.cfg.watch + 2.0 * self.cfg.vmax * self.cfg.broadphase_period + 1e-6

@@ -2,16 +2,24 @@
 # handlers (pairs.pxd, aircraft.pxd); see docs/design.md, "The compiled core".
 
 from ripna_events.engines.aircraft cimport AircraftWork
-from ripna_events.engines.pairs cimport Pair
+from ripna_events.engines.pairs cimport Aircraft, Pair
 
 
 cdef class EventEngine(AircraftWork):
     cdef object progress, result
     cdef readonly double now
-    cdef list observers, handlers
+    cdef list observers
     cdef bint started, ended
     cdef double end, wall, cpu, same_t
     cdef long same_n, popped
 
     cdef _step(self)
-    cdef Pair _pair_of(self, object e)
+    cdef bint _handle(self, double t, long kind, long a, long b, long version) except -1
+    cdef _notify(self, double t, long kind, long a, long b, long seq, long version, bint live)
+    cdef Pair _pair_of(self, long a_id, long b_id, long version)
+    cdef bint _near_in(self, double t, long a, long b, long version) except -1
+    cdef bint _near_out(self, double t, long a, long b, long version) except -1
+    cdef bint _sensor_in(self, double t, long a, long b, long version) except -1
+    cdef bint _sensor_out(self, double t, long a, long b, long version) except -1
+    cdef bint _conflict(self, double t, long a, long b, long version) except -1
+    cdef _answer_onset(self, Aircraft ac, Aircraft other, double t)

@@ -47,7 +47,9 @@ if cython.compiled:
         Record,
     )
     from cython.cimports.ripna_events.engines.queue import EventQueue
+    from cython.cimports.ripna_events.geometry.segments import record
 else:
+    from ..geometry.segments import record
     from .aircraft import AircraftWork
     from .pairs import Aircraft, Airspace, Config, Pair, Record
     from .queue import EventQueue
@@ -64,7 +66,17 @@ NEAR_OUT, NEAR_IN, SENSOR_OUT, SENSOR_IN = (Kind.NEAR_OUT, Kind.NEAR_IN, Kind.SE
                                             Kind.SENSOR_IN)
 ARRIVAL, SPAWN, CONFLICT, DECISION = Kind.ARRIVAL, Kind.SPAWN, Kind.CONFLICT, Kind.DECISION
 BROADPHASE, WINDOW_END = Kind.BROADPHASE, Kind.WINDOW_END
-_WINDOW_END = cython.declare(cython.long, Kind.WINDOW_END)  # as a C number
+# the kinds as C numbers, for the dispatch
+_NEAR_OUT = cython.declare(cython.long, Kind.NEAR_OUT)
+_NEAR_IN = cython.declare(cython.long, Kind.NEAR_IN)
+_SENSOR_OUT = cython.declare(cython.long, Kind.SENSOR_OUT)
+_SENSOR_IN = cython.declare(cython.long, Kind.SENSOR_IN)
+_ARRIVAL = cython.declare(cython.long, Kind.ARRIVAL)
+_SPAWN = cython.declare(cython.long, Kind.SPAWN)
+_CONFLICT = cython.declare(cython.long, Kind.CONFLICT)
+_DECISION = cython.declare(cython.long, Kind.DECISION)
+_BROADPHASE = cython.declare(cython.long, Kind.BROADPHASE)
+_WINDOW_END = cython.declare(cython.long, Kind.WINDOW_END)
 ZENO_WINDOW = 1e-6  # s: events this close to the first of a run count as one instant
 
 Observer = Callable[[Event, bool], None]
@@ -126,7 +138,6 @@ class EventEngine(AircraftWork):
         self.window_end = NEVER
         # the kernel: its observers, the clock of the Zeno guard, where the run ended
         self.observers: list[Observer] = []
-        self.handlers: list[Callable[[Event], bool]] = []
         self.started = self.ended = False
         self.result: RunResult | None = None
         self.end = NEVER
@@ -172,37 +183,66 @@ class EventEngine(AircraftWork):
         if not self.q:
             self._end_at(self.now)
             return
-        e = self.q.pop()
-        # the event's time and kind at once (compiled: read straight from the tuple)
+        # the event's fields, without an Event (compiled: a C tuple)
         t: float
         kind: cython.long
-        t, kind, _a, _b, _seq, _version = cython.cast(tuple, e)
+        a: cython.long
+        b: cython.long
+        seq: cython.long
+        version: cython.long
+        t, kind, a, b, seq, version = self.q.pop_fields()
         if t > self.window_end:
             self._end_at(self.now)
             return
         if kind == _WINDOW_END:
             self.now = t
             self._end_at(t)
-            self._notify(e, True)
+            self._notify(t, kind, a, b, seq, version, True)
             return
         if t - self.same_t <= ZENO_WINDOW:
             self.same_n += 1
             if self.same_n > self.cfg.max_per_instant:
                 raise SimulationError(
                     f"more than {self.cfg.p.max_events_per_instant} events at t = {t!r} s "
-                    f"(last: {KIND_NAMES[kind]} of {e.a},{e.b}): a Zeno loop")
+                    f"(last: {KIND_NAMES[kind]} of {a},{b}): a Zeno loop")
         else:
             self.same_t, self.same_n = t, 0
         self.now = t
-        live: cython.bint = self.handlers[kind](e)
+        live: cython.bint = self._handle(t, kind, a, b, version)
         if live:
             self.rec.counts[kind] += 1
         else:
             self.rec.stale += 1
         if self.observers:
-            self._notify(e, live)
+            self._notify(t, kind, a, b, seq, version, live)
         if not self.space.air and self.traffic.finished():
             self._end_at(t)
+
+    def _handle(self, t: float, kind: cython.long, a: cython.long, b: cython.long,
+                version: cython.long) -> cython.bint:
+        """Process the event (t, kind, a, b, version); tell whether it was live.
+
+        A C call per kind, the commonest first (every kind but WINDOW_END).
+        """
+        if kind == _DECISION:
+            return self._decision(t, a, version)
+        if kind == _CONFLICT:
+            return self._conflict(t, a, b, version)
+        if kind == _SENSOR_IN:
+            return self._sensor_in(t, a, b, version)
+        if kind == _SENSOR_OUT:
+            return self._sensor_out(t, a, b, version)
+        if kind == _ARRIVAL:
+            return self._arrival(t, a, version)
+        if kind == _SPAWN:
+            return self._spawn(t)
+        if kind == _BROADPHASE:
+            return self._broadphase(t)
+        if kind == _NEAR_IN:
+            return self._near_in(t, a, b, version)
+        if kind == _NEAR_OUT:
+            return self._near_out(t, a, b, version)
+        raise SimulationError(f"an event of unknown kind {kind}")
 
     def run(self, until: float | None = None) -> RunResult:
         """Process events until the run ends, or past ``until`` (s); return its result.
@@ -246,15 +286,6 @@ class EventEngine(AircraftWork):
         self.q.push(t0, SPAWN, -1)
         self.space.next_refresh = t0 + self.cfg.broadphase_period
         self.q.push(self.space.next_refresh, BROADPHASE, -1)
-        # every kind but WINDOW_END, which ends the run, by its number
-        handlers: dict[Kind, Callable[[Event], bool]] = {
-            Kind.NEAR_OUT: self._near_out, Kind.NEAR_IN: self._near_in,
-            Kind.SENSOR_OUT: self._sensor_out, Kind.SENSOR_IN: self._sensor_in,
-            Kind.ARRIVAL: self._arrival, Kind.SPAWN: self._spawn,
-            Kind.CONFLICT: self._conflict, Kind.DECISION: self._decision,
-            Kind.BROADPHASE: self._broadphase,
-        }
-        self.handlers = [handlers[k] for k in KINDS[:_WINDOW_END]]
 
     def _end_at(self, end: float) -> None:
         """End the run at ``end`` (s) and stop its clocks."""
@@ -263,7 +294,12 @@ class EventEngine(AircraftWork):
         self.wall = time.perf_counter() - self.wall
         self.cpu = time.process_time() - self.cpu
 
-    def _notify(self, e: Event, live: bool) -> None:
+    def _notify(self, t: float, kind: cython.long, a: cython.long, b: cython.long,
+                seq: cython.long, version: cython.long, live: cython.bint) -> None:
+        """Call the observers with the event (t, kind, a, b, seq, version) as an Event."""
+        if not self.observers:
+            return
+        e = record(Event, (t, KINDS[kind], a, b, seq, version))
         for callback in self.observers:
             callback(e, live)
 
@@ -293,9 +329,8 @@ class EventEngine(AircraftWork):
 
 
     # ------------------------------------------------------------------ pair handlers
-    def _pair_of(self, e: Event) -> Pair | None:
-        version: cython.long
-        _t, _kind, a_id, b_id, _seq, version = cython.cast(tuple, e)
+    def _pair_of(self, a_id: cython.long, b_id: cython.long, version: cython.long) -> Pair | None:
+        """Return the tracked pair (a_id, b_id) if its version is ``version``, else None."""
         a: Aircraft | None = self.space.air.get(a_id)
         if a is None:
             return None
@@ -304,57 +339,62 @@ class EventEngine(AircraftWork):
             return None
         return pair
 
-    def _near_in(self, e: Event) -> bool:
-        pair = self._pair_of(e)
+    def _near_in(self, t: float, a: cython.long, b: cython.long, version: cython.long) -> bool:
+        pair = self._pair_of(a, b, version)
         if pair is None or pair.incident is not None:
             return False
-        self._account(pair, e.t)
-        self._open(pair, e.t, spawn_born=False)
+        self._account(pair, t)
+        self._open(pair, t, spawn_born=False)
         return True
 
-    def _near_out(self, e: Event) -> bool:
-        pair = self._pair_of(e)
+    def _near_out(self, t: float, a: cython.long, b: cython.long, version: cython.long) -> bool:
+        pair = self._pair_of(a, b, version)
         if pair is None or pair.incident is None:
             return False
-        self._account(pair, e.t)
-        self._close(pair, e.t, censored=False)
+        self._account(pair, t)
+        self._close(pair, t, censored=False)
         return True
 
-    def _sensor_in(self, e: Event) -> bool:
-        pair = self._pair_of(e)
+    def _sensor_in(self, t: float, a: cython.long, b: cython.long,
+                   version: cython.long) -> bool:
+        pair = self._pair_of(a, b, version)
         if pair is None or pair.sensor:
             return False
-        self._account(pair, e.t)
+        self._account(pair, t)
         self._set_sensor(pair, True)
         if self.cfg.sensor_trigger:
-            self._ask_both(pair, e.t)
+            self._ask_both(pair, t)
         else:
-            self._predict_conflict(pair, e.t, min(pair.a.end, pair.b.end, self.space.next_refresh))
+            self._predict_conflict(pair, t, min(pair.a.end, pair.b.end, self.space.next_refresh))
         return True
 
-    def _sensor_out(self, e: Event) -> bool:
-        pair = self._pair_of(e)
+    def _sensor_out(self, t: float, a: cython.long, b: cython.long,
+                    version: cython.long) -> bool:
+        pair = self._pair_of(a, b, version)
         if pair is None or not pair.sensor:
             return False
-        self._account(pair, e.t)
+        self._account(pair, t)
         self._set_sensor(pair, False)
         if self.cfg.sensor_trigger:
-            self._ask_both(pair, e.t)
+            self._ask_both(pair, t)
         else:
-            self._lost_threat(pair.a, pair.b.ident, e.t)
-            self._lost_threat(pair.b, pair.a.ident, e.t)
+            self._lost_threat(pair.a, pair.b.ident, t)
+            self._lost_threat(pair.b, pair.a.ident, t)
         return True
 
-    def _conflict(self, e: Event) -> bool:
-        pair = self._pair_of(e)
+    def _conflict(self, t: float, a: cython.long, b: cython.long, version: cython.long) -> bool:
+        pair = self._pair_of(a, b, version)
         if pair is None or not pair.sensor:
             return False
-        t = e.t
         pair.conflict = True
-        for ac, other in ((pair.a, pair.b), (pair.b, pair.a)):
-            if self._may_decide(ac, t) and self._reacts(ac, other, t):
-                self._decide(ac, t)
+        self._answer_onset(pair.a, pair.b, t)
+        self._answer_onset(pair.b, pair.a, t)
         return True
+
+    def _answer_onset(self, ac: Aircraft, other: Aircraft, t: float) -> None:
+        """Re-decide ``ac`` at a conflict onset with ``other``, if that can change its command."""
+        if self._may_decide(ac, t) and self._reacts(ac, other, t):
+            self._decide(ac, t)
 
 
 def simulate(params: Params | None = None, seed: int = 0,

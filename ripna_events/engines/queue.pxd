@@ -14,8 +14,10 @@ cdef class EventQueue:
 
     cpdef push(self, double t, object kind, long a, long b=*, long version=*)
     cpdef pop(self)
+    cdef (double, long, long, long, long, long) pop_fields(self) except *
     cpdef peek(self)
     cdef void _grow(self) except *
+    cdef void _remove_root(self)
     cdef bint _less(self, double t, long kind, long a, long b, long sq, Py_ssize_t j)
     cdef bint _earlier(self, Py_ssize_t i, Py_ssize_t j)
     cdef void _move(self, Py_ssize_t src, Py_ssize_t dst)

@@ -136,11 +136,44 @@ class EventQueue:
         if self._n == 0:
             raise IndexError("pop from an empty EventQueue")
         ev = self._event(0)
+        self._remove_root()
+        return ev
+
+    def pop_fields(self) -> tuple[float, int, int, int, int, int]:
+        """Remove the earliest event and return its fields (t, kind, a, b, seq, version).
+
+        What :meth:`pop` returns, with the kind as its number; compiled, a C tuple,
+        which the engine reads without building an :class:`Event`.
+        """
+        if not cython.compiled:
+            e = heapq.heappop(self._heap)
+            return e.t, int(e.kind), e.a, e.b, e.seq, e.version
+        if self._n == 0:
+            raise IndexError("pop from an empty EventQueue")
+        out: tuple[cython.double, cython.long, cython.long, cython.long, cython.long,
+                   cython.long] = (self._t[0], self._kind[0], self._a[0], self._b[0],
+                                   self._sq[0], self._ver[0])
+        self._remove_root()
+        return out
+
+    def peek(self) -> Event | None:
+        """Return the earliest event without removing it, or None when empty."""
+        if not cython.compiled:
+            return self._heap[0] if self._heap else None
+        return self._event(0) if self._n else None
+
+    def __len__(self) -> int:
+        if not cython.compiled:
+            return len(self._heap)
+        return self._n
+
+    # ---- the compiled heap
+    def _remove_root(self) -> cython.void:
+        """Drop entry 0: the last entry goes where the hole left at the root sinks to."""
         self._n -= 1
         n: cython.Py_ssize_t = self._n
         if n == 0:
-            return ev
-        # the last entry goes where the hole left at the root sinks to
+            return
         tt: cython.double = self._t[n]
         k: cython.long = self._kind[n]
         a: cython.long = self._a[n]
@@ -159,20 +192,7 @@ class EventQueue:
             self._move(c, i)
             i = c
         self._set(i, tt, k, a, b, sq, ver)
-        return ev
 
-    def peek(self) -> Event | None:
-        """Return the earliest event without removing it, or None when empty."""
-        if not cython.compiled:
-            return self._heap[0] if self._heap else None
-        return self._event(0) if self._n else None
-
-    def __len__(self) -> int:
-        if not cython.compiled:
-            return len(self._heap)
-        return self._n
-
-    # ---- the compiled heap
     def _grow(self) -> cython.void:
         cap: cython.Py_ssize_t = max(64, 2 * self._cap)
         # an array that grew stays grown if a later one cannot (a larger block is harmless)
