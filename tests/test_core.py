@@ -37,7 +37,6 @@ from ripna_events.core import (
     compiled,
     source_of,
 )
-from ripna_events.engines.common import Decision
 from ripna_events.engines.queue import Event
 from ripna_events.geometry.dubins import DubinsPlan
 from ripna_events.geometry.relative import hypot
@@ -212,14 +211,13 @@ def test_own_and_command_keep_their_defaults_and_derived_values() -> None:
 def test_the_positional_order_of_each_record_stays() -> None:
     """The field orders that positional construction and unpacking by position rely on.
 
-    The engines unpack Events, segments and a law's Decision by position
-    (``cython.cast(tuple, ...)``); users build Own, Observation and Command by position.
+    The engines unpack the destination Point by position (``cython.cast(tuple, ...)``)
+    and build Events by position; users build Own, Observation and Command by position.
     A reordered record would be read wrongly there without an error.
     """
     assert Own._fields == ("ident", "t", "x", "y", "psi", "v", "r_min")
     assert Observation._fields == ("ident", "x", "y", "psi", "v", "u")
     assert Command._fields == ("u", "hold", "mode", "commit", "avoiding", "threat")
-    assert Decision._fields == Command._fields
     assert Prediction._fields == ("t_go", "zem", "los_rate")
     assert Point._fields == ("x", "y")
     assert DubinsPlan._fields == ("kind", "sense", "first_arc", "handover", "length")

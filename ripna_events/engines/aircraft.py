@@ -25,9 +25,11 @@ if cython.compiled:
     from cython.cimports.ripna_events.engines.pairs import Aircraft, Pair, PairWork
     from cython.cimports.ripna_events.geometry.relative import motion_of
     from cython.cimports.ripna_events.geometry.segments import segment_from_state, track_of
+    from cython.cimports.ripna_events.laws.base import Command
 else:
     from ..geometry.relative import motion_of
     from ..geometry.segments import segment_from_state, track_of
+    from ..laws.base import Command
     from .common import decide
     from .pairs import Aircraft, Pair, PairWork
 
@@ -36,6 +38,7 @@ __all__ = ["BROADPHASE", "DECISION", "NEVER", "SPAWN", "WINDOW_END", "AircraftWo
 NEVER = math.inf
 SPAWN, DECISION, BROADPHASE = Kind.SPAWN, Kind.DECISION, Kind.BROADPHASE
 WINDOW_END = Kind.WINDOW_END
+_NEVER = cython.declare(cython.double, NEVER)  # as a C number
 
 
 class AircraftWork(PairWork):
@@ -44,23 +47,20 @@ class AircraftWork(PairWork):
     def _decide(self, ac: Aircraft, t: float) -> None:
         x, y, psi = ac.track.pose(t)
         truth = self._truth(ac, t) if self.cfg.uses_neighbours else None
+        cmd: Command
         cmd, obs = decide(self.cfg.law, ac, t, x, y, psi, truth, self.cfg.p)
-        u: float
-        hold: float
-        commit: bool
-        # the command's fields at once (decide checked it is a Command; compiled, they are
-        # read straight from the tuple)
-        u, hold, mode, commit, avoiding, threat = cython.cast(tuple, cmd)
+        # decide checked that it is a Command: compiled, its fields are read at C level
+        hold, commit = cmd.hold, cmd.commit
         if obs and self.cfg.noisy and not commit:
             hold = min(hold, self.cfg.tau)
         end = t + hold
         if self.cfg.grid and hold == self.cfg.tau and not commit:
             end = self._tick_after(t)  # periodic re-evaluation on the common grid
-        elif self.cfg.synchronous and end < NEVER and not commit:
+        elif self.cfg.synchronous and end < _NEVER and not commit:
             end = self._tick_at_or_after(end)  # a Dubins switch or handover, on the grid
         ac.last_decision = t
-        self._set_segment(ac, t, segment_from_state(t, x, y, psi, ac.v, u), end, mode,
-                          avoiding, threat)
+        self._set_segment(ac, t, segment_from_state(t, x, y, psi, ac.v, cmd.u), end, cmd.mode,
+                          cmd.avoiding, cmd.threat)
 
 
     def _set_segment(self, ac: Aircraft, t: float, seg: Segment, end: float, mode: str,
@@ -77,7 +77,7 @@ class AircraftWork(PairWork):
         ac.track = track_of(seg)
         ac.motion = motion_of(ac.track)
         ac.version += 1
-        if end < NEVER:
+        if end < _NEVER:
             self.q.push(end, DECISION, ac.ident, -1, ac.version)
         self._predict_arrival(ac, t)
         for pair in ac.pairs.values():
@@ -95,9 +95,10 @@ class AircraftWork(PairWork):
 
     def _ask_both(self, pair: Pair, t: float) -> None:
         """Re-decide both aircraft of a pair, each at most once per instant."""
-        for ac in (pair.a, pair.b):
-            if self._may_decide(ac, t):
-                self._decide(ac, t)
+        if self._may_decide(pair.a, t):
+            self._decide(pair.a, t)
+        if self._may_decide(pair.b, t):
+            self._decide(pair.b, t)
 
     def _lost_threat(self, ac: Aircraft, gone: cython.long, t: float) -> None:
         """``gone`` left the neighbours of ``ac``: re-decide if it was the threat avoided."""

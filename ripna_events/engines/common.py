@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Any, NamedTuple
+from typing import Any
 
 import cython
 
@@ -26,14 +26,12 @@ from ..model.scenario import Flight, validate_flights
 from .sensing import noise_stream, observe
 
 if cython.compiled:  # the records, with C fields
-    from cython.cimports.ripna_events.geometry.segments import record
     from cython.cimports.ripna_events.laws.base import Command, Observation, Own
 else:
-    from ..geometry.segments import record
     from ..laws.base import Command, Observation, Own
 
 __all__ = [
-    "NOT_PROCESSED", "PROGRESS_EVENTS", "PROGRESS_STEPS", "Chain", "Craft", "Decision",
+    "NOT_PROCESSED", "PROGRESS_EVENTS", "PROGRESS_STEPS", "Chain", "Craft",
     "OpenIncident", "Progress", "RunResult", "SimulationError", "aircraft_limits", "ask_law",
     "check_inputs", "decide",
     "flight_record", "make_result", "record_arrival", "record_spawn",
@@ -49,21 +47,6 @@ NOT_PROCESSED = ("stale", "repairs")  # event_counts entries that count no proce
 PROGRESS_EVENTS = 4096  # the event engine reports progress once per this many events
 PROGRESS_STEPS = 200  # the stepped engine reports once per this many steps
 _NEVER_COMMITTED = -math.inf  # Craft.committed_until without a committed command
-
-
-class Decision(NamedTuple):
-    """A law's checked :class:`~ripna_events.laws.base.Command`, as the engines read it.
-
-    The command's fields in its order, in a tuple, which the compiled event engine
-    unpacks at once (``cython.cast(tuple, ...)``).
-    """
-
-    u: float
-    hold: float
-    mode: str
-    commit: bool
-    avoiding: bool
-    threat: int
 
 
 class SimulationError(RuntimeError):
@@ -208,14 +191,14 @@ def record_arrival(flights: dict[int, FlightRecord], ident: int, t: float) -> No
 @cython.locals(own=Own, cmd=Command)
 def decide(law: LawSpec, ac: Craft, t: float, x: float, y: float, psi: float,
            truth: Sequence[Observation] | None, params: Params
-           ) -> tuple[Decision, tuple[Observation, ...]]:
+           ) -> tuple[Command, tuple[Observation, ...]]:
     """Ask ``law`` for the command of ``ac`` at t (s) from its pose (x, y, psi).
 
     ``truth`` is the true neighbour states the aircraft observes (through
     :func:`ripna_events.engines.sensing.observe`, with its noise stream), or None for no
     observations at all (then the noise stream is not touched). A committed command
     (``Command.commit``) is noted in ``ac.committed_until``. Returns the checked command
-    (:func:`ask_law`) as a :class:`Decision` and the observations it was decided on.
+    (:func:`ask_law`) and the observations it was decided on.
     """
     obs = observe(truth, params, ac.rng) if truth is not None else ()
     # Own(ac.ident, t, x, y, psi, ac.v, ac.r_min), its fields filled at C level
@@ -224,8 +207,7 @@ def decide(law: LawSpec, ac: Craft, t: float, x: float, y: float, psi: float,
     own.v, own.r_min = ac.v, ac.r_min
     cmd = ask_law(law, own, ac.dest, obs, params)
     ac.committed_until = t + cmd.hold if cmd.commit else _NEVER_COMMITTED
-    return record(Decision, (cmd.u, cmd.hold, cmd.mode, cmd.commit, cmd.avoiding,
-                             cmd.threat)), obs
+    return cmd, obs
 
 
 class OpenIncident:

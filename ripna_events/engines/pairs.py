@@ -20,7 +20,7 @@ import numpy as np
 
 from ..geometry.roots import TOUCH
 from ..geometry.segments import Segment
-from ..laws.base import LawSpec, Observation, Own
+from ..laws.base import LawSpec
 from ..model.metrics import FlightRecord, Incident
 from ..model.params import Params
 from ..model.scenario import Flight, Traffic
@@ -47,12 +47,14 @@ if cython.compiled:
         motion,
         separation,
     )
-    from cython.cimports.ripna_events.geometry.segments import record, track_of
+    from cython.cimports.ripna_events.geometry.segments import track_of
+    from cython.cimports.ripna_events.laws.base import Observation, Own
 else:
     from ..geometry.approach import _min_separation, arrival, crossings_of
     from ..geometry.conflict import LawView, Search, _first_conflict, law_view, tick_index
     from ..geometry.relative import Relative, motion, separation
-    from ..geometry.segments import record, track_of
+    from ..geometry.segments import track_of
+    from ..laws.base import Observation, Own
     from .common import Craft
     from .queue import EventQueue
 
@@ -67,6 +69,10 @@ NEAR_OUT, NEAR_IN, SENSOR_OUT, SENSOR_IN = (Kind.NEAR_OUT, Kind.NEAR_IN, Kind.SE
 ARRIVAL, CONFLICT = Kind.ARRIVAL, Kind.CONFLICT
 LINE_HORIZON = 1.0e7  # s: how far ahead a line's arrival is searched
 REPAIR_TOL = 1e-6  # mi: a pair state further off than this from the geometry is repaired
+# the same as C numbers (compiled: no lookup of a module's attribute per use)
+_NEVER = cython.declare(cython.double, NEVER)
+_LINE_HORIZON = cython.declare(cython.double, LINE_HORIZON)
+_REPAIR_TOL = cython.declare(cython.double, REPAIR_TOL)
 
 
 class Aircraft(Craft):
@@ -203,8 +209,11 @@ class PairWork:
     def _observe(self, other: Aircraft, t: float) -> Observation:
         """Return the true state of ``other`` at t, as a law observes it without noise."""
         x, y, psi = other.track.pose(t)
-        # Observation(...) without the Python-level __new__ of a NamedTuple
-        return record(Observation, (other.ident, x, y, psi, other.v, other.track.turn_rate()))
+        # Observation(other.ident, x, y, psi, other.v, u), its fields filled at C level
+        obs: Observation = Observation.__new__(Observation)
+        obs.ident, obs.x, obs.y, obs.psi = other.ident, x, y, psi
+        obs.v, obs.u = other.v, other.track.turn_rate()
+        return obs
 
     def _truth(self, ac: Aircraft, t: float) -> list[Observation]:
         """Return the true states at t of the neighbours of ``ac`` (observed, noise aside)."""
@@ -236,7 +245,7 @@ class PairWork:
 
     # ------------------------------------------------------------------ predictions
     def _predict_arrival(self, ac: Aircraft, t: float) -> None:
-        hi = ac.end if ac.end < NEVER else t + LINE_HORIZON
+        hi = ac.end if ac.end < _NEVER else t + _LINE_HORIZON
         dest_x, dest_y = cython.cast(tuple, ac.dest)  # the Point's fields at once
         ta = arrival(ac.track, ac.seg, dest_x, dest_y, self.cfg.capture, t, hi, self.cfg.root_tol)
         if ta is not None:
@@ -334,13 +343,13 @@ class PairWork:
         REPAIR_TOL miles means an event was lost, which would be a bug: count it.
         """
         near = pair.incident is not None
-        if near != (d < self.cfg.near_miss) and abs(d - self.cfg.near_miss) > REPAIR_TOL:
+        if near != (d < self.cfg.near_miss) and abs(d - self.cfg.near_miss) > _REPAIR_TOL:
             self.rec.repairs += 1
             if near:
                 self._close(pair, t, censored=False)
             else:
                 self._open(pair, t, spawn_born=False)
-        if pair.sensor != (d < self.cfg.r_sen) and abs(d - self.cfg.r_sen) > REPAIR_TOL:
+        if pair.sensor != (d < self.cfg.r_sen) and abs(d - self.cfg.r_sen) > _REPAIR_TOL:
             self.rec.repairs += 1
             self._set_sensor(pair, not pair.sensor)
 
@@ -362,7 +371,8 @@ class PairWork:
             inc.fold(ap.distance, ap.t)
         if self.window_start is None:
             return
-        wlo, whi = max(lo, self.window_start), min(t, self.window_end)
+        start: float = self.window_start
+        wlo, whi = max(lo, start), min(t, self.window_end)
         if whi <= wlo:
             return
         # cheap lower bound first: the separation moves at most V_a + V_b

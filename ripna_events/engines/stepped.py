@@ -40,7 +40,7 @@ import numpy as np
 from ..geometry.approach import first_arrival
 from ..geometry.segments import Segment, segment_from_state
 from ..laws import get_law
-from ..laws.base import LawSpec, Observation
+from ..laws.base import Command, LawSpec, Observation
 from ..model.metrics import FlightRecord, Incident
 from ..model.params import ParameterError, Params
 from ..model.scenario import Flight, Traffic
@@ -49,7 +49,6 @@ from .common import (
     PROGRESS_STEPS,
     Chain,
     Craft,
-    Decision,
     OpenIncident,
     Progress,
     RunResult,
@@ -343,7 +342,7 @@ class SteppedEngine:
         """Every aircraft's command from the one snapshot, then all of them flown."""
         crafts, states, nbrs = snap
         uses = self.law.uses_neighbours
-        commands: list[Decision | None] = []
+        commands: list[Command | None] = []
         for i, ac in enumerate(crafts):
             if ac.committed_until > t + SNAP:
                 commands.append(None)  # the law committed to its command for its whole hold
@@ -362,7 +361,7 @@ class SteppedEngine:
                 self._fly(ac, t, states[i], chosen)
 
     def _fly(self, ac: _Craft, t: float, state: tuple[float, float, float],
-             cmd: Decision) -> None:
+             cmd: Command) -> None:
         """Fly cmd.u from t on; the same rate keeps the same exact segment.
 
         With ``record`` the (t, mode, threat) of every change of command is logged.

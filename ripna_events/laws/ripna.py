@@ -101,6 +101,7 @@ def threat(own: Own, observations: Sequence[Observation],
     zem_margin: float = params.zem_margin
     found: tuple[Observation, Prediction] | None = None
     best_t, best_id = 0.0, 0  # found's t_go and ident
+    o: Observation
     for o in observations:
         pred = _conflict(own, o, r_des, w_floor, zem_margin)
         if pred is None:
@@ -159,6 +160,8 @@ def decide(own: Own, dest: Point, observations: Sequence[Observation],
     found = threat(own, observations, params)
     if found is None:
         return navigate(own, dest, params)
+    obs: Observation
+    pred: Prediction
     obs, pred = found
     opts = _options(params)
     radius = own.r_min * exp(opts.lam * pred.zem / params.r_des)  # eq. (5)
