@@ -78,6 +78,7 @@ _DECISION = cython.declare(cython.long, Kind.DECISION)
 _BROADPHASE = cython.declare(cython.long, Kind.BROADPHASE)
 _WINDOW_END = cython.declare(cython.long, Kind.WINDOW_END)
 ZENO_WINDOW = 1e-6  # s: events this close to the first of a run count as one instant
+_ZENO_WINDOW = cython.declare(cython.double, ZENO_WINDOW)  # as a C number
 
 Observer = Callable[[Event, bool], None]
 """``observer(event, live)``: called after each event the engine processed; ``live`` is
@@ -199,7 +200,7 @@ class EventEngine(AircraftWork):
             self._end_at(t)
             self._notify(t, kind, a, b, seq, version, True)
             return
-        if t - self.same_t <= ZENO_WINDOW:
+        if t - self.same_t <= _ZENO_WINDOW:
             self.same_n += 1
             if self.same_n > self.cfg.max_per_instant:
                 raise SimulationError(

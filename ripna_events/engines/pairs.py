@@ -45,6 +45,7 @@ if cython.compiled:
     from cython.cimports.ripna_events.geometry.relative import (
         Relative,
         motion,
+        relative_of,
         separation,
     )
     from cython.cimports.ripna_events.geometry.segments import track_of
@@ -52,7 +53,7 @@ if cython.compiled:
 else:
     from ..geometry.approach import _min_separation, arrival, crossings_of
     from ..geometry.conflict import LawView, Search, _first_conflict, law_view, tick_index
-    from ..geometry.relative import Relative, motion, separation
+    from ..geometry.relative import Relative, motion, relative_of, separation
     from ..geometry.segments import track_of
     from ..laws.base import Observation, Own
     from .common import Craft
@@ -264,10 +265,10 @@ class PairWork:
         self._repair(pair, d, t)
         rel: Relative | None = None  # built only for a pair that needs a search
         if abs(d - self.cfg.near_miss) <= reach:
-            rel = Relative(a.seg, b.seg, a.motion, b.motion)
+            rel = relative_of(a.seg, b.seg, a.motion, b.motion)
             self._push_crossings(pair, rel, self.cfg.near_miss, NEAR_IN, NEAR_OUT, t, lo, hi)
         if abs(d - self.cfg.r_sen) <= reach:
-            rel = rel or Relative(a.seg, b.seg, a.motion, b.motion)
+            rel = rel or relative_of(a.seg, b.seg, a.motion, b.motion)
             self._push_crossings(pair, rel, self.cfg.r_sen, SENSOR_IN, SENSOR_OUT, t, lo, hi)
         if pair.sensor:
             self._predict_conflict(pair, t, hi, rel)
@@ -307,7 +308,7 @@ class PairWork:
                 lo = t + 0.5 * self.cfg.root_tol
         else:
             pair.conflict = False
-        tc = _first_conflict(rel or Relative(a.seg, b.seg, a.motion, b.motion), holds,
+        tc = _first_conflict(rel or relative_of(a.seg, b.seg, a.motion, b.motion), holds,
                              self.cfg.search, lo, hi)
         if tc is not None:
             if self.cfg.grid:
@@ -366,7 +367,7 @@ class PairWork:
         a, b = pair.a, pair.b
         rel: Relative | None = None  # built only for a search
         if inc is not None:
-            rel = Relative(a.seg, b.seg, a.motion, b.motion)
+            rel = relative_of(a.seg, b.seg, a.motion, b.motion)
             ap = _min_separation(rel, lo, t, self.cfg.root_tol)
             inc.fold(ap.distance, ap.t)
         if self.window_start is None:
@@ -379,7 +380,7 @@ class PairWork:
         mid = 0.5 * (wlo + whi)
         bound = separation(a.motion, b.motion, mid) - (a.v + b.v) * (whi - mid)
         if bound < self.rec.min_sep:
-            rel = rel or Relative(a.seg, b.seg, a.motion, b.motion)
+            rel = rel or relative_of(a.seg, b.seg, a.motion, b.motion)
             ap = _min_separation(rel, wlo, whi, self.cfg.root_tol)
             self.rec.min_sep = min(self.rec.min_sep, ap.distance)
 

@@ -60,11 +60,8 @@ def _quadratic_roots(qa: float, qb: float, qc: float) -> tuple[float, float] | N
 
 def _straight_crossings(rel: Relative, radius: float, a: float, b: float,
                         tol: float) -> list[Crossing]:
-    rx: cython.double
-    ry: cython.double
-    wx: cython.double
-    wy: cython.double
-    rx, ry, wx, wy = rel.at(a)[:4]
+    # the relative position and velocity at a (compiled: read from the C tuple, unboxed)
+    rx, ry, wx, wy, _ax, _ay, _jx, _jy = rel.at(a)
     qa: cython.double = wx * wx + wy * wy
     qb: cython.double = 2.0 * (rx * wx + ry * wy)
     qc: cython.double = rx * rx + ry * ry - radius * radius

@@ -36,6 +36,7 @@ else:
 __all__ = ["INSIDE_TOL", "DubinsPlan", "path_length", "plan"]
 
 _HALF_PI = cython.declare(cython.double, math.pi / 2)
+_TWO_PI = cython.declare(cython.double, TWO_PI)
 
 INSIDE_TOL = 1e-9  # relative: D counts as strictly inside C+ when rho < r (1 - INSIDE_TOL)
 
@@ -81,10 +82,10 @@ def _plan(kind: str, sense: cython.long, first_arc: float, handover: float,
 @cython.cfunc
 def _advance(sense: cython.int, start: float, target: float) -> float:
     """Phase advance in [0, 2 pi) from ``start`` to ``target`` turning with ``sense``."""
-    d = fmod(sense * (target - start), TWO_PI)
+    d = fmod(sense * (target - start), _TWO_PI)
     if d < 0.0:
-        d += TWO_PI
-    if d > TWO_PI - 1e-12:
+        d += _TWO_PI
+    if d > _TWO_PI - 1e-12:
         d = 0.0
     return d
 

@@ -8,6 +8,7 @@ cdef double _distance(Motion ma, Motion mb, double t)
 cpdef double separation(Motion ma, Motion mb, double t)
 cpdef Motion motion(object seg)
 cdef Motion motion_of(Track track)
+cdef Relative relative_of(object a, object b, Motion ma, Motion mb)
 
 
 cdef class Motion:
@@ -20,6 +21,7 @@ cdef class Relative:
     cdef readonly double lipschitz, accel, jerk, snap, speed_floor
     cdef readonly bint straight
 
+    cdef void _fill(self, object a, object b, Motion ma, Motion mb)
     cdef void _in_step(self, double om)
     cpdef (double, double) wave_bounds(self, int k, int k2)
     cpdef (double, double, double, double, double, double, double, double) at(self, double t)

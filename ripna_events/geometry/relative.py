@@ -30,11 +30,30 @@ else:
 __all__ = ["PHASE_SLACK", "Motion", "Relative", "hypot", "motion", "separation"]
 
 PHASE_SLACK = 1e-12  # rad: allowance for rounding in a phase difference
+_PHASE_SLACK = cython.declare(cython.double, PHASE_SLACK)  # the same, as C numbers
+_HALF_PI = cython.declare(cython.double, 0.5 * math.pi)
 _SPLIT = cython.declare(cython.double, 134217729.0)  # 2**27 + 1: splits a double in two
 _py_hypot = math.hypot
 
 if cython.compiled:
     from cython.cimports.libc.math import NAN, fabs, ilogb, isinf, isnan, ldexp
+    from cython.cimports.libc.string import memcpy
+
+
+@cython.cfunc
+@cython.exceptval(check=False)  # it raises nothing
+def _power_of_two(k: cython.int) -> cython.double:
+    """Return 2**k, as ldexp(1.0, k) does, built from its bits where it is a normal number.
+
+    Compiled only (it needs memcpy); the bits of a normal 2**k are its biased exponent
+    alone, which is cheaper to write than ldexp's general scaling.
+    """
+    if k < -1022 or k > 1023:
+        return ldexp(1.0, k)
+    bits: cython.ulonglong = cython.cast(cython.ulonglong, k + 1023) << 52
+    out: cython.double = 0.0
+    memcpy(cython.address(out), cython.address(bits), 8)
+    return out
 
 
 @cython.ccall
@@ -85,7 +104,7 @@ def _exact_hypot(x: cython.double, y: cython.double) -> cython.double:
             csum += v
             frac1 += (old - csum) + v
         return big * sqrt(csum - 1.0 + frac1)
-    scale: cython.double = ldexp(1.0, -exponent)
+    scale: cython.double = _power_of_two(-exponent)
     frac2: cython.double = 0.0
     frac3: cython.double = 0.0
     for v in (ax, ay):
@@ -238,10 +257,16 @@ class Relative:
     def __init__(self, a: Segment, b: Segment, ma: Motion | None = None,
                  mb: Motion | None = None) -> None:
         # ma, mb: motion(a), motion(b) when the caller keeps them (the engine does)
+        self._fill(a, b, ma if ma is not None else motion(a),
+                   mb if mb is not None else motion(b))
+
+    @cython.cfunc
+    def _fill(self, a: Segment, b: Segment, ma: Motion, mb: Motion) -> cython.void:
+        """Set the fields for segments a, b of motions ma, mb (:func:`relative_of`)."""
         self.a = a
         self.b = b
-        self.ma = ma if ma is not None else motion(a)
-        self.mb = mb if mb is not None else motion(b)
+        self.ma = ma
+        self.mb = mb
         self.lipschitz = self.ma.v + self.mb.v
         self.accel = self.ma.acc + self.mb.acc
         self.jerk = self.ma.jerk + self.mb.jerk
@@ -266,10 +291,10 @@ class Relative:
         rb: cython.double = self.mb.r
         delta: cython.double = abs(wrap_angle((self.mb.th0 - self.ma.th0)
                                               - om * (self.mb.t0 - self.ma.t0)))
-        half: cython.double = min(0.5 * delta + PHASE_SLACK, 0.5 * math.pi)
+        half: cython.double = min(0.5 * delta + _PHASE_SLACK, _HALF_PI)
         d: cython.double = (sqrt((rb - ra) ** 2 + 4.0 * ra * rb * sin(half) ** 2)
                             * (1.0 + 1e-9))
-        half = min(max(0.5 * delta - PHASE_SLACK, 0.0), 0.5 * math.pi)
+        half = min(max(0.5 * delta - _PHASE_SLACK, 0.0), _HALF_PI)
         d_lo: cython.double = (sqrt((rb - ra) ** 2 + 4.0 * ra * rb * sin(half) ** 2)
                                * (1.0 - 1e-9))
         w: cython.double = abs(om)
@@ -383,3 +408,14 @@ class Relative:
     def distance(self, t: cython.double) -> cython.double:
         """Separation |r(t)| in miles."""
         return _distance(self.ma, self.mb, t)
+
+
+@cython.cfunc
+def relative_of(a: Segment, b: Segment, ma: Motion, mb: Motion) -> Relative:
+    """Return ``Relative(a, b, ma, mb)``; ma and mb are the motions of a and b.
+
+    Compiled, built at C level, without the constructor's argument parsing.
+    """
+    rel: Relative = Relative.__new__(Relative)
+    rel._fill(a, b, ma, mb)
+    return rel

@@ -27,6 +27,7 @@ double: TypeAlias = builtins.float
 int: TypeAlias = builtins.int
 long: TypeAlias = builtins.int
 size_t: TypeAlias = builtins.int
+ulonglong: TypeAlias = builtins.int
 Py_ssize_t: TypeAlias = builtins.int
 bint: TypeAlias = builtins.bool
 void: TypeAlias = None
@@ -58,3 +59,4 @@ def declare(t: type[_T], /) -> _T: ...
 def declare(t: type[object], value: _V, /) -> _V: ...  # interpreted, the value itself
 def cast(t: type[_T], value: object, /) -> _T: ...
 def sizeof(t: object, /) -> builtins.int: ...
+def address(value: object, /) -> p_void: ...  # &value (compiled code only)
