@@ -36,6 +36,7 @@ COMPILED = (
     "ripna_events.geometry.roots",
     "ripna_events.geometry.zem",
     "ripna_events.geometry.approach",
+    "ripna_events.geometry.views",
     "ripna_events.geometry.conflict",
     "ripna_events.geometry.dubins",
     "ripna_events.laws.base",

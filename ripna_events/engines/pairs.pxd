@@ -3,7 +3,7 @@
 
 from ripna_events.engines.common cimport Craft
 from ripna_events.engines.queue cimport EventQueue
-from ripna_events.geometry.conflict cimport LawView, Search
+from ripna_events.geometry.views cimport LawView, Search
 from ripna_events.geometry.relative cimport Motion, Relative
 from ripna_events.geometry.segments cimport Track
 

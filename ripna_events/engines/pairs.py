@@ -35,13 +35,7 @@ if cython.compiled:
         arrival,
         crossings_of,
     )
-    from cython.cimports.ripna_events.geometry.conflict import (
-        LawView,
-        Search,
-        _first_conflict,
-        law_view,
-        tick_index,
-    )
+    from cython.cimports.ripna_events.geometry.conflict import _first_conflict, tick_index
     from cython.cimports.ripna_events.geometry.relative import (
         Relative,
         motion,
@@ -49,12 +43,14 @@ if cython.compiled:
         separation,
     )
     from cython.cimports.ripna_events.geometry.segments import track_of
+    from cython.cimports.ripna_events.geometry.views import LawView, Search, law_view
     from cython.cimports.ripna_events.laws.base import Observation, Own
 else:
     from ..geometry.approach import _min_separation, arrival, crossings_of
-    from ..geometry.conflict import LawView, Search, _first_conflict, law_view, tick_index
+    from ..geometry.conflict import _first_conflict, tick_index
     from ..geometry.relative import Relative, motion, relative_of, separation
     from ..geometry.segments import track_of
+    from ..geometry.views import LawView, Search, law_view
     from ..laws.base import Observation, Own
     from .common import Craft
     from .queue import EventQueue

@@ -8,6 +8,7 @@ Units: miles, seconds, radians; headings counter-clockwise from +x. The modules:
 - ``dubins``: the shortest path to a point with free terminal heading;
 - ``roots``: generic guaranteed root isolation;
 - ``approach``: radius crossings, closest approach and arrival of segments;
+- ``views``: a pair's conflict predicate in time, and how the onset search runs;
 - ``conflict``: the first conflict onset on a pair of segments.
 
 The names of ``roots``, ``approach`` and ``conflict`` are re-exported lazily (on first

@@ -26,15 +26,32 @@ from .zem import FLAT_W, FLAT_ZEM, W_FLOOR, ZEM_MARGIN
 if cython.compiled:
     from cython.cimports.ripna_events.geometry.relative import Relative, hypot
     from cython.cimports.ripna_events.geometry.roots import Smooth, _newton_bracketed
-    from cython.cimports.ripna_events.geometry.segments import Track
-    from cython.cimports.ripna_events.geometry.zem import in_conflict, relative_state
+    from cython.cimports.ripna_events.geometry.views import (
+        LawView,
+        Search,
+        View,
+        _FunctionView,
+        _RelativeView,
+    )
 else:
     from .relative import Relative, hypot
     from .roots import Smooth, _newton_bracketed
-    from .segments import Track
-    from .zem import in_conflict, relative_state
+    from .views import LawView, Search, View, _FunctionView, _RelativeView
 
 __all__ = ["TICKS_MAX", "LawView", "Search", "View", "first_conflict", "tick_index"]
+
+
+def __getattr__(name: str) -> object:
+    """Return the views' public names, which compiled code cimports from :mod:`.views`.
+
+    Compiled, a cimported class is not an attribute of the module; this keeps
+    ``conflict.View`` and the others where they were.
+    """
+    if name in ("LawView", "Search", "View"):
+        from . import views
+
+        return getattr(views, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 _Onset = float | None  # a conflict's start (s) or None: to Cython a Python object, as the .pxd says
 _MAX_NODES = cython.declare(cython.long, MAX_NODES)
@@ -43,129 +60,6 @@ TICKS_MAX = 2.0**50
 and |t|, so that each tick is at least two units in the last place from the next."""
 _TICKS_MAX = cython.declare(cython.double, TICKS_MAX)
 _STACK = cython.declare(cython.int, 256)  # intervals held at once (depth ~ log2(span / tol))
-
-
-class View:
-    """A conflict predicate of a pair in time (:meth:`holds`).
-
-    The onset search :func:`first_conflict` decides by it. Subclass it, or pass a plain
-    function.
-    """
-
-    def holds(self, t: cython.double) -> cython.bint:
-        """Whether the pair is in conflict at t."""
-        raise NotImplementedError
-
-
-@cython.final
-@cython.cclass
-class _FunctionView(View):
-    """A plain function t -> bool as a :class:`View`."""
-
-    fn: Callable[[float], bool]
-
-    def __init__(self, fn: Callable[[float], bool]) -> None:
-        self.fn = fn
-
-    @cython.ccall
-    def holds(self, t: cython.double) -> cython.bint:
-        return bool(self.fn(t))
-
-
-@cython.final
-@cython.cclass
-class _RelativeView(View):
-    """:func:`in_conflict` on the relative state of the search's own :class:`Relative`."""
-
-    rel = cython.declare(Relative)
-    r_des = cython.declare(cython.double)
-    w_floor = cython.declare(cython.double)
-    zem_margin = cython.declare(cython.double)
-
-    def __init__(self, rel: Relative, r_des: float, w_floor: float,
-                 zem_margin: float) -> None:
-        self.rel = rel
-        self.r_des, self.w_floor, self.zem_margin = r_des, w_floor, zem_margin
-
-    @cython.ccall
-    def holds(self, t: cython.double) -> cython.bint:
-        k = self.rel.at(t)
-        return in_conflict(k[0], k[1], k[2], k[3], self.r_des, self.w_floor,
-                           self.zem_margin)
-
-
-class Search:
-    """How a conflict-onset search runs: the law's thresholds, its tolerance, its grid.
-
-    ``r_des`` (mi), ``w_floor`` (mi/s) and ``zem_margin`` are the conflict predicate's
-    (:func:`~ripna_events.geometry.zem.in_conflict`); ``tol`` (s) the search's time
-    tolerance; ``flat_zem``, ``flat_w`` the relative widths of the sliding boundaries;
-    ``grid_tau`` > 0 the period of a grid ``grid_t0 + k grid_tau`` (s) on which the law
-    is sampled, 0 for none. A value, built once per run; compiled, read-only.
-
-    >>> Search(3.0).r_des, Search(3.0).grid_tau
-    (3.0, 0.0)
-    """
-
-    __slots__ = ("flat_w", "flat_zem", "grid_t0", "grid_tau", "r_des", "tol", "w_floor",
-                 "zem_margin")
-
-    def __init__(self, r_des: float, tol: float = 1e-9, zem_margin: float = ZEM_MARGIN,
-                 w_floor: float = W_FLOOR, flat_zem: float = FLAT_ZEM, flat_w: float = FLAT_W,
-                 grid_t0: float = 0.0, grid_tau: float = 0.0) -> None:
-        self.r_des, self.tol, self.zem_margin, self.w_floor = r_des, tol, zem_margin, w_floor
-        self.flat_zem, self.flat_w = flat_zem, flat_w
-        self.grid_t0, self.grid_tau = grid_t0, grid_tau
-
-
-class LawView(View):
-    """A pair's conflict predicate as a law computes it from the two poses.
-
-    The :func:`in_conflict` of the :func:`relative_state` of segments ``sa`` and ``sb``
-    (speeds ``va``, ``vb``) at t, bit for bit.
-    """
-
-    ta: Track
-    tb: Track
-    va: float
-    vb: float
-    r_des: float
-    w_floor: float
-    zem_margin: float
-
-    def __init__(self, sa: Segment, sb: Segment, va: float, vb: float, r_des: float,
-                 w_floor: float, zem_margin: float) -> None:
-        _set_view(self, Track(sa), Track(sb), va, vb, r_des, w_floor, zem_margin)
-
-    def holds(self, t: cython.double) -> cython.bint:
-        """Tell whether the law sees the pair in conflict at t (s)."""
-        a = self.ta.pose(t)
-        b = self.tb.pose(t)
-        k = relative_state(a[0], a[1], a[2], self.va, b[0], b[1], b[2], self.vb)
-        return in_conflict(k[0], k[1], k[2], k[3], self.r_des, self.w_floor,
-                           self.zem_margin)
-
-
-@cython.cfunc
-def law_view(ta: Track, tb: Track, va: cython.double, vb: cython.double,
-             search: Search) -> LawView:
-    """Return the :class:`LawView` of two segments from their :class:`Track` s.
-
-    The predicate's thresholds are the search's. A caller that keeps one :class:`Track`
-    per segment builds each only once.
-    """
-    view: LawView = LawView.__new__(LawView)
-    _set_view(view, ta, tb, va, vb, search.r_des, search.w_floor, search.zem_margin)
-    return view
-
-
-@cython.cfunc
-def _set_view(view: LawView, ta: Track, tb: Track, va: cython.double, vb: cython.double,
-              r_des: cython.double, w_floor: cython.double,
-              zem_margin: cython.double) -> cython.void:
-    view.ta, view.tb = ta, tb
-    view.va, view.vb = va, vb
-    view.r_des, view.w_floor, view.zem_margin = r_des, w_floor, zem_margin
 
 
 @cython.final
@@ -283,8 +177,6 @@ def _first_conflict(rel: Relative, view: View, search: Search, t_lo: cython.doub
     waves4: cython.double
     waves3, waves4 = rel.wave_bounds(3, 4)
     waves3, waves4 = 0.5 * waves3, 0.5 * waves4
-    f1_fn: _F1 = _F1(rel, rd2)
-    f2_fn: _F2 = _F2(rel)
     s_lo: cython.double[256]
     s_hi: cython.double[256]
     if not cython.compiled:  # C arrays when compiled, lists when not
@@ -349,10 +241,10 @@ def _first_conflict(rel: Relative, view: View, search: Search, t_lo: cython.doub
             found = False
             if f2 + s2 < 0.0 and falling1:
                 # closing throughout, ZEM falls through r_des
-                found, tc = _onset(f1_fn, view, lo, hi, search.tol)
+                found, tc = _onset(_F1(rel, rd2), view, lo, hi, search.tol)
             elif f1 + s1 < 0.0 and falling2:
                 # ZEM below r_des throughout, starts closing
-                found, tc = _onset(f2_fn, view, lo, hi, search.tol)
+                found, tc = _onset(_F2(rel), view, lo, hi, search.tol)
             if found:
                 return tc
         if hw < 0.5 * search.tol:
