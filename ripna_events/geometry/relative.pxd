@@ -13,6 +13,7 @@ cdef Relative relative_of(object a, object b, Motion ma, Motion mb)
 
 cdef class Motion:
     cdef readonly double v, acc, jerk, snap, px, py, vx, vy, t0, r, th0, om
+    cdef double last_t, last_cos, last_sin
 
 
 cdef class Relative:

@@ -32,6 +32,7 @@ __all__ = ["PHASE_SLACK", "Motion", "Relative", "hypot", "motion", "separation"]
 PHASE_SLACK = 1e-12  # rad: allowance for rounding in a phase difference
 _PHASE_SLACK = cython.declare(cython.double, PHASE_SLACK)  # the same, as C numbers
 _HALF_PI = cython.declare(cython.double, 0.5 * math.pi)
+_NAN = cython.declare(cython.double, math.nan)
 _SPLIT = cython.declare(cython.double, 134217729.0)  # 2**27 + 1: splits a double in two
 _py_hypot = math.hypot
 
@@ -163,6 +164,9 @@ class Motion:
     r: float
     th0: float
     om: float
+    last_t: float  # the last angle's time, cosine and sine (_turn)
+    last_cos: float
+    last_sin: float
 
     def __init__(self, v: cython.double, acc: cython.double, jerk: cython.double,
                  snap: cython.double, px: cython.double, py: cython.double,
@@ -179,6 +183,7 @@ def _set_motion(m: Motion, v: cython.double, acc: cython.double, jerk: cython.do
     m.v, m.acc, m.jerk, m.snap = v, acc, jerk, snap
     m.px, m.py, m.vx, m.vy = px, py, vx, vy
     m.t0, m.r, m.th0, m.om = t0, r, th0, om
+    m.last_t = _NAN  # no angle computed yet (_turn)
 
 
 @cython.cfunc
@@ -221,16 +226,29 @@ def _distance(ma: Motion, mb: Motion, t: cython.double) -> cython.double:
     db: cython.double = t - mb.t0
     rx: cython.double = mb.px + mb.vx * db - ma.px - ma.vx * da
     ry: cython.double = mb.py + mb.vy * db - ma.py - ma.vy * da
-    th: cython.double
     if ma.r:
-        th = ma.th0 + ma.om * da
-        rx -= ma.r * cos(th)
-        ry -= ma.r * sin(th)
+        _turn(ma, t, da)
+        rx -= ma.r * ma.last_cos
+        ry -= ma.r * ma.last_sin
     if mb.r:
-        th = mb.th0 + mb.om * db
-        rx += mb.r * cos(th)
-        ry += mb.r * sin(th)
+        _turn(mb, t, db)
+        rx += mb.r * mb.last_cos
+        ry += mb.r * mb.last_sin
     return hypot(rx, ry)
+
+
+@cython.cfunc
+@cython.exceptval(check=False)  # it raises nothing
+def _turn(m: Motion, t: cython.double, dt: cython.double) -> cython.void:
+    """Set m.last_cos, m.last_sin to cos and sin of the arc's angle at t (dt = t - m.t0).
+
+    Kept from the last call at the same t (the engine measures one aircraft against
+    each of its pairs at one instant); not at t = 0, where -0.0 == 0.0.
+    """
+    if t == m.last_t and t != 0.0:
+        return
+    th: cython.double = m.th0 + m.om * dt
+    m.last_t, m.last_cos, m.last_sin = t, cos(th), sin(th)
 
 
 @cython.ccall

@@ -18,6 +18,7 @@ cdef (double, double, double) arc_pose(double t0, double cx, double cy, double r
 cdef class Track:
     cdef readonly bint arc
     cdef readonly double t0, x, y, angle, r, sense, v
+    cdef double last_t, last_x, last_y, last_psi
 
     cdef (double, double, double) pose(self, double t)
     cdef double turn_rate(self)

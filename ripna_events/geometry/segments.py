@@ -37,6 +37,7 @@ TWO_PI = 2.0 * math.pi
 _PI = cython.declare(cython.double, math.pi)
 _TWO_PI = cython.declare(cython.double, 2.0 * math.pi)
 _HALF_PI = cython.declare(cython.double, math.pi / 2)
+_NAN = cython.declare(cython.double, math.nan)
 _R = TypeVar("_R")  # the record class that record() builds
 _S = TypeVar("_S", bound="Record")
 
@@ -380,7 +381,9 @@ class Track:
     """One segment's pose at t, computed as :meth:`Line.pose` and :meth:`Arc.pose` do.
 
     From its fields held as C doubles (``segments.pxd``): x, y are x0, y0 of a line and
-    cx, cy of an arc, angle its psi or phase0; r and sense are 0 on a line.
+    cx, cy of an arc, angle its psi or phase0; r and sense are 0 on a line. It keeps the
+    last pose it computed: the engine asks for one segment's pose at one instant many
+    times (its observers, its pairs' views), and the same t gives the same bits.
     """
 
     arc: bool
@@ -391,15 +394,28 @@ class Track:
     r: float
     sense: float
     v: float
+    last_t: float  # the last pose computed: its time, x, y and heading
+    last_x: float
+    last_y: float
+    last_psi: float
 
     def __init__(self, seg: Line | Arc) -> None:
         _fill(self, seg)
 
     def pose(self, t: cython.double) -> tuple[cython.double, cython.double, cython.double]:
         """(x, y, heading) at t, bit for bit the segment's own ``pose(t)``."""
+        if t == self.last_t and t != 0.0:  # not at 0: -0.0 == 0.0 may give other zeros
+            return self.last_x, self.last_y, self.last_psi
+        x: cython.double
+        y: cython.double
+        psi: cython.double
         if self.arc:
-            return arc_pose(self.t0, self.x, self.y, self.r, self.sense, self.angle, self.v, t)
-        return line_pose(self.t0, self.x, self.y, self.angle, self.v, t)
+            x, y, psi = arc_pose(self.t0, self.x, self.y, self.r, self.sense, self.angle,
+                                 self.v, t)
+        else:
+            x, y, psi = line_pose(self.t0, self.x, self.y, self.angle, self.v, t)
+        self.last_t, self.last_x, self.last_y, self.last_psi = t, x, y, psi
+        return x, y, psi
 
     def turn_rate(self) -> cython.double:
         """Heading rate (rad/s), bit for bit the segment's own ``turn_rate``."""
@@ -422,6 +438,7 @@ def _fill(track: Track, seg: Line | Arc) -> cython.void:
     else:
         raise TypeError(f"not a segment (a Line or an Arc): {seg!r}")
     track.t0, track.v = t0, v
+    track.last_t = _NAN  # no pose computed yet
 
 
 @cython.cfunc
