@@ -20,6 +20,7 @@ from ripna_events.geometry import (
     wrap_angle,
 )
 from ripna_events.geometry import segments as segments_module
+from ripna_events.geometry.relative import far_apart, motion
 from tests.common import (
     MPH,
     OMEGA_MAX,
@@ -246,3 +247,24 @@ def test_a_track_of_anything_but_a_segment_is_a_type_error():
     """Track() takes a Line or an Arc; anything else is named in a TypeError."""
     with pytest.raises(TypeError, match="not a segment"):
         segments_module.Track((0.0, 1.0, 2.0, 0.5, 0.1))
+
+
+@settings(max_examples=400)
+@given(any_segment, any_segment, times, st.floats(0.0, 300.0))
+def test_far_apart_pairs_are_farther_apart_than_the_radius(sa, sb, t, radius):
+    """far_apart(a, b, t, R) only when the segments' own positions at t are more than R apart."""
+    if far_apart(motion(sa), motion(sb), t, radius):
+        pa, pb = sa.position(t), sb.position(t)
+        assert math.hypot(pb.x - pa.x, pb.y - pa.y) > radius
+
+
+def test_far_apart_tells_a_far_pair_and_no_near_one():
+    """Two lines 100 mi apart are far apart for 99.99 mi, not for 100; two arcs by their centres."""
+    a, b = Line(0.0, 0.0, 0.0, 0.0, V), Line(0.0, 0.0, 100.0, 0.0, V)
+    assert far_apart(motion(a), motion(b), 5.0, 99.99)
+    assert not far_apart(motion(a), motion(b), 5.0, 100.0)
+    ca = segment_from_state(0.0, 0.0, 0.0, 0.0, V, OMEGA_MAX)
+    cb = segment_from_state(0.0, 50.0, 0.0, 0.0, V, OMEGA_MAX)
+    assert far_apart(motion(ca), motion(cb), 7.0, 40.0)  # 50 mi less two radii
+    assert not far_apart(motion(ca), motion(cb), 7.0, 50.0 - R_MIN)
+

@@ -38,6 +38,7 @@ if cython.compiled:
     from cython.cimports.ripna_events.geometry.conflict import _first_conflict, tick_index
     from cython.cimports.ripna_events.geometry.relative import (
         Relative,
+        far_apart,
         motion,
         relative_of,
         separation,
@@ -48,7 +49,7 @@ if cython.compiled:
 else:
     from ..geometry.approach import _min_separation, arrival, crossings_of
     from ..geometry.conflict import _first_conflict, tick_index
-    from ..geometry.relative import Relative, motion, relative_of, separation
+    from ..geometry.relative import Relative, far_apart, motion, relative_of, separation
     from ..geometry.segments import track_of
     from ..geometry.views import LawView, Search, law_view
     from ..laws.base import Observation, Own
@@ -255,9 +256,12 @@ class PairWork:
         lo = t - self.cfg.delta
         if hi <= t:
             return
-        d = separation(a.motion, b.motion, t)
         # a pair that cannot reach any watched radius within the horizon needs no solve
         reach = (a.v + b.v) * (hi - lo)
+        if (pair.incident is None and not pair.sensor and far_apart(
+                a.motion, b.motion, t, max(self.cfg.near_miss, self.cfg.r_sen) + reach)):
+            return  # surely outside both radii, as its state says: nothing to repair either
+        d = separation(a.motion, b.motion, t)
         self._repair(pair, d, t)
         rel: Relative | None = None  # built only for a pair that needs a search
         if abs(d - self.cfg.near_miss) <= reach:

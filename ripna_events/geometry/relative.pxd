@@ -6,6 +6,7 @@ from ripna_events.geometry.segments cimport Track
 cpdef double hypot(double x, double y)
 cdef double _distance(Motion ma, Motion mb, double t)
 cpdef double separation(Motion ma, Motion mb, double t)
+cpdef bint far_apart(Motion ma, Motion mb, double t, double radius)
 cpdef Motion motion(object seg)
 cdef Motion motion_of(Track track)
 cdef Relative relative_of(object a, object b, Motion ma, Motion mb)

@@ -252,6 +252,22 @@ def _turn(m: Motion, t: cython.double, dt: cython.double) -> cython.void:
 
 
 @cython.ccall
+def far_apart(ma: Motion, mb: Motion, t: cython.double, radius: cython.double) -> cython.bint:
+    """Tell whether the separation at t is surely above ``radius`` (mi), without trigonometry.
+
+    An arc's point is within its radius of the centre, a line's is exact; the test keeps a
+    margin (1e-9 relative, 1e-6 mi) far above the rounding of :func:`separation`, so
+    True means that :func:`separation` is above ``radius`` too. False says nothing.
+    """
+    ax: cython.double = ma.px + ma.vx * (t - ma.t0)  # an arc's centre, a line's point
+    ay: cython.double = ma.py + ma.vy * (t - ma.t0)
+    bx: cython.double = mb.px + mb.vx * (t - mb.t0)
+    by: cython.double = mb.py + mb.vy * (t - mb.t0)
+    gap: cython.double = radius * (1.0 + 1e-9) + 1e-6 + ma.r + mb.r
+    return (bx - ax) * (bx - ax) + (by - ay) * (by - ay) > gap * gap
+
+
+@cython.ccall
 def separation(ma: Motion, mb: Motion, t: cython.double) -> cython.double:
     """Return |r(t)| in miles from motion(a), motion(b).
 
