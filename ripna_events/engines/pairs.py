@@ -214,8 +214,8 @@ class PairWork:
         return obs
 
     def _truth(self, ac: Aircraft, t: float) -> list[Observation]:
-        """Return the true states at t of the neighbours of ``ac`` (observed, noise aside)."""
-        return [self._observe(self.space.air[j], t) for j in ac.nbrs]
+        """Return the true states at t of the neighbours of ``ac``, in id order (noise aside)."""
+        return [self._observe(self.space.air[j], t) for j in sorted(ac.nbrs)]  # by id
 
 
     def _tick_after(self, t: float) -> float:

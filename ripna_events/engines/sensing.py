@@ -13,10 +13,15 @@ from __future__ import annotations
 from collections.abc import Iterable
 from operator import attrgetter
 
+import cython
 import numpy as np
 
-from ..laws.base import Observation
 from ..model.params import Params
+
+if cython.compiled:  # the record, with C fields
+    from cython.cimports.ripna_events.laws.base import Observation
+else:
+    from ..laws.base import Observation
 
 __all__ = ["noise_stream", "observe"]
 
@@ -37,7 +42,7 @@ def observe(truth: Iterable[Observation], params: Params,
     True
     """
     ordered = list(truth)
-    if len(ordered) > 1:
+    if len(ordered) > 1 and not _in_id_order(ordered):
         ordered.sort(key=_IDENT)
     if rng is None or not params.noisy:
         return tuple(ordered)
@@ -53,3 +58,24 @@ def observe(truth: Iterable[Observation], params: Params,
             psi = psi + float(rng.normal(0.0, sh))
         out.append(Observation(o.ident, x, y, psi, o.v, o.u))
     return tuple(out)
+
+
+@cython.cfunc
+@cython.locals(o=Observation, prev=cython.long, first=cython.bint)
+def _in_id_order(items: list[Observation]) -> bool:
+    """Tell whether ``items`` are Observations in strictly increasing id order already.
+
+    Then sorting them by id would leave them as they are (the event engine passes them in
+    that order); compiled, the ids are read as C fields.
+    """
+    first = True
+    prev = 0
+    for item in items:
+        if not isinstance(item, Observation):
+            return False
+        o = item
+        if not first and o.ident <= prev:
+            return False
+        prev, first = o.ident, False
+    return True
+
