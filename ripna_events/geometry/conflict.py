@@ -27,7 +27,6 @@ if cython.compiled:
     from cython.cimports.ripna_events.geometry.relative import Relative, hypot
     from cython.cimports.ripna_events.geometry.roots import Smooth, _newton_bracketed
     from cython.cimports.ripna_events.geometry.views import (
-        LawView,
         Search,
         View,
         _FunctionView,
@@ -36,22 +35,9 @@ if cython.compiled:
 else:
     from .relative import Relative, hypot
     from .roots import Smooth, _newton_bracketed
-    from .views import LawView, Search, View, _FunctionView, _RelativeView
+    from .views import Search, View, _FunctionView, _RelativeView
 
-__all__ = ["TICKS_MAX", "LawView", "Search", "View", "first_conflict", "tick_index"]
-
-
-def __getattr__(name: str) -> object:
-    """Return the views' public names, which compiled code cimports from :mod:`.views`.
-
-    Compiled, a cimported class is not an attribute of the module; this keeps
-    ``conflict.View`` and the others where they were.
-    """
-    if name in ("LawView", "Search", "View"):
-        from . import views
-
-        return getattr(views, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__all__ = ["TICKS_MAX", "first_conflict", "tick_index"]
 
 _Onset = float | None  # a conflict's start (s) or None: to Cython a Python object, as the .pxd says
 _MAX_NODES = cython.declare(cython.long, MAX_NODES)

@@ -27,7 +27,7 @@ if cython.compiled:
 else:
     from .segments import Track, track_of
 
-__all__ = ["PHASE_SLACK", "Motion", "Relative", "hypot", "motion", "separation"]
+__all__ = ["PHASE_SLACK", "Motion", "Relative", "far_apart", "hypot", "motion", "separation"]
 
 PHASE_SLACK = 1e-12  # rad: allowance for rounding in a phase difference
 _PHASE_SLACK = cython.declare(cython.double, PHASE_SLACK)  # the same, as C numbers
