@@ -27,7 +27,9 @@ compare_laws, compare_engines, convergence; each block's source line names the o
 first command and keeps its run, ``headon`` flies the canonical head-on pair over a
 ladder of tau with both reactions, ``bench`` keeps what the whole-process benchmark
 against commit 8fe1459 prints (a few minutes), ``tier`` what one run of the validation
-tier prints, with its times.
+tier prints, with its times; ``speed`` and ``scale`` what the event engine's speed
+benchmarks print (whole processes against commit 1550d96 and 2,000 aircraft; a whole run
+of 10,000 aircraft), with the load average around each.
 """
 
 from __future__ import annotations
@@ -37,6 +39,7 @@ import contextlib
 import functools
 import io
 import json
+import os
 import re
 import subprocess
 import sys
@@ -344,6 +347,14 @@ def bench_process() -> str:
     return f"```text\n{text.rstrip()}\n```\n\n{source(folder, 'its output, process.txt')}"
 
 
+def bench_timings(folder: Path, names: Sequence[str]) -> str:
+    """Render stored benchmark outputs (:func:`record_timings`), each as it printed it."""
+    parts = [f"```text\n{(folder / f'{name}.txt').read_text(encoding='utf-8').rstrip()}\n```"
+             for name in names]
+    files = ", ".join(f"{name}.txt" for name in names)
+    return "\n\n".join([*parts, source(folder, f"their outputs, {files}")])
+
+
 def readme_sample() -> str:
     """Render the README's sample: the command line's own table of its stored first run."""
     folder = DATA / "readme"
@@ -378,6 +389,10 @@ BLOCKS: dict[str, Block] = {
     "headon/ladder": Block(headon_ladder, "the head-on pair over tau"),
     "engines/table": Block(engines_table, "event against stepped engine"),
     "bench/process": Block(bench_process, "whole processes against 8fe1459"),
+    "bench/speed": Block(lambda: bench_timings(DATA / "bench" / "speed", list(SPEED_COMMANDS)),
+                         "whole processes against 1550d96, and N = 2,000"),
+    "bench/scale": Block(lambda: bench_timings(DATA / "bench" / "scale", list(SCALE_COMMANDS)),
+                         "a whole run of 10,000 aircraft"),
     "validation/tier": Block(validation_tier, "one run of pytest -m validation"),
     "sgta/sensitivity": Block(sgta_sensitivity, "SGTA's options at N = 20"),
     "laws/table": Block(laws_table, "six laws at three densities"),
@@ -465,8 +480,52 @@ def record_bench(folder: Path = DATA / "bench") -> None:
     write_json(folder / "provenance.json", made_by(f"python {' '.join(BENCH_COMMAND)}"))
 
 
+# the event engine's speed (issue 30): whole processes against 1550d96 and N = 2,000; and
+# a whole run of 10,000 aircraft, recorded on its own (several minutes)
+SPEED_COMMANDS: dict[str, list[str]] = {
+    "process": ["benchmarks/bench_engine.py", "--process-against", "1550d96", "--repeats", "3"],
+    "n2000": ["benchmarks/bench_engine.py", "--only", "2000", "--window", "300", "--seeds", "1",
+              "--ref-seeds", "2"],
+}
+SCALE_COMMANDS: dict[str, list[str]] = {
+    "n10000": ["benchmarks/bench_engine.py", "--only", "10000", "--seeds", "1",
+               "--ref-seeds", "1"],
+}
+
+
+def record_timings(folder: Path, commands: dict[str, list[str]]) -> None:
+    """Run each benchmark of ``commands`` in turn and keep what it prints, as NAME.txt.
+
+    Each output ends with the machine's load average (1 min) before and after it, which
+    says how busy the machine was while it was timed.
+    """
+    folder.mkdir(parents=True, exist_ok=True)
+    for name, args in commands.items():
+        before = os.getloadavg()[0]
+        done = subprocess.run([sys.executable, *args], cwd=ROOT, check=False,
+                              capture_output=True, text=True)
+        if done.returncode != 0:
+            raise DocsError(f"{args[0]} exited {done.returncode}: {done.stderr.strip()}")
+        after = os.getloadavg()[0]
+        text = f"{done.stdout.rstrip()}\n(load average {before:.1f} before, {after:.1f} after)\n"
+        (folder / f"{name}.txt").write_text(text, encoding="utf-8")
+    write_json(folder / "provenance.json",
+               made_by("; ".join(f"python {' '.join(args)}" for args in commands.values())))
+
+
+def record_speed(folder: Path = DATA / "bench" / "speed") -> None:
+    """Time whole processes against 1550d96 and runs of 2,000 aircraft (a few minutes)."""
+    record_timings(folder, SPEED_COMMANDS)
+
+
+def record_scale(folder: Path = DATA / "bench" / "scale") -> None:
+    """Time a whole run of 10,000 aircraft (ramp-up and the 3000 s window; minutes)."""
+    record_timings(folder, SCALE_COMMANDS)
+
+
 RECORDS: dict[str, Callable[[], None]] = {"readme": record_readme, "headon": record_headon,
-                                          "bench": record_bench, "tier": record_tier}
+                                          "bench": record_bench, "tier": record_tier,
+                                          "speed": record_speed, "scale": record_scale}
 
 
 # ---------------------------------------------------------------------------------------
