@@ -10,6 +10,7 @@ cdef class AircraftWork(PairWork):
                       bint avoiding, long threat)
     cdef bint _may_decide(self, Aircraft ac, double t)
     cdef _ask_both(self, Pair pair, double t)
+    cdef _answer_onset(self, Aircraft ac, Aircraft other, double t)
     cdef _lost_threat(self, Aircraft ac, long gone, double t)
     cdef Aircraft _enter(self, double t)
     cdef list _spawn_candidates(self, double x, double y, double t, double track)

@@ -100,6 +100,11 @@ class AircraftWork(PairWork):
         if self._may_decide(pair.b, t):
             self._decide(pair.b, t)
 
+    def _answer_onset(self, ac: Aircraft, other: Aircraft, t: float) -> None:
+        """Re-decide ``ac`` at a conflict onset with ``other``, if that can change its command."""
+        if self._may_decide(ac, t) and self._reacts(ac, other, t):
+            self._decide(ac, t)
+
     def _lost_threat(self, ac: Aircraft, gone: cython.long, t: float) -> None:
         """``gone`` left the neighbours of ``ac``: re-decide if it was the threat avoided."""
         if (self.cfg.conflict_trigger and ac.avoiding and ac.threat == gone

@@ -2,7 +2,7 @@
 # handlers (pairs.pxd, aircraft.pxd); see docs/design.md, "The compiled core".
 
 from ripna_events.engines.aircraft cimport AircraftWork
-from ripna_events.engines.pairs cimport Aircraft, Pair
+from ripna_events.engines.pairs cimport Pair
 
 
 cdef class EventEngine(AircraftWork):
@@ -22,4 +22,3 @@ cdef class EventEngine(AircraftWork):
     cdef bint _sensor_in(self, double t, long a, long b, long version) except -1
     cdef bint _sensor_out(self, double t, long a, long b, long version) except -1
     cdef bint _conflict(self, double t, long a, long b, long version) except -1
-    cdef _answer_onset(self, Aircraft ac, Aircraft other, double t)

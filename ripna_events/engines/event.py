@@ -392,11 +392,6 @@ class EventEngine(AircraftWork):
         self._answer_onset(pair.b, pair.a, t)
         return True
 
-    def _answer_onset(self, ac: Aircraft, other: Aircraft, t: float) -> None:
-        """Re-decide ``ac`` at a conflict onset with ``other``, if that can change its command."""
-        if self._may_decide(ac, t) and self._reacts(ac, other, t):
-            self._decide(ac, t)
-
 
 def simulate(params: Params | None = None, seed: int = 0,
              flights: Sequence[Flight] | None = None, law: str | LawSpec | None = None,
