@@ -35,24 +35,24 @@ if cython.compiled:
         arrival,
         crossings_of,
     )
-    from cython.cimports.ripna_events.geometry.conflict import (
-        LawView,
-        Search,
-        _first_conflict,
-        law_view,
-        tick_index,
-    )
+    from cython.cimports.ripna_events.geometry.conflict import _first_conflict, tick_index
     from cython.cimports.ripna_events.geometry.relative import (
         Relative,
+        far_apart,
         motion,
+        relative_of,
         separation,
     )
-    from cython.cimports.ripna_events.geometry.segments import record, track_of
+    from cython.cimports.ripna_events.geometry.segments import track_of
+    from cython.cimports.ripna_events.geometry.views import LawView, Search, law_view
+    from cython.cimports.ripna_events.laws.base import Observation, Own
 else:
     from ..geometry.approach import _min_separation, arrival, crossings_of
-    from ..geometry.conflict import LawView, Search, _first_conflict, law_view, tick_index
-    from ..geometry.relative import Relative, motion, separation
-    from ..geometry.segments import record, track_of
+    from ..geometry.conflict import _first_conflict, tick_index
+    from ..geometry.relative import Relative, far_apart, motion, relative_of, separation
+    from ..geometry.segments import track_of
+    from ..geometry.views import LawView, Search, law_view
+    from ..laws.base import Observation, Own
     from .common import Craft
     from .queue import EventQueue
 
@@ -70,6 +70,10 @@ NEAR_OUT, NEAR_IN, SENSOR_OUT, SENSOR_IN = (Kind.NEAR_OUT, Kind.NEAR_IN, Kind.SE
 ARRIVAL, CONFLICT = Kind.ARRIVAL, Kind.CONFLICT
 LINE_HORIZON = 1.0e7  # s: how far ahead a line's arrival is searched
 REPAIR_TOL = 1e-6  # mi: a pair state further off than this from the geometry is repaired
+# the same as C numbers (compiled: no lookup of a module's attribute per use)
+_NEVER = cython.declare(cython.double, NEVER)
+_LINE_HORIZON = cython.declare(cython.double, LINE_HORIZON)
+_REPAIR_TOL = cython.declare(cython.double, REPAIR_TOL)
 
 
 class Aircraft(Craft):
@@ -208,12 +212,15 @@ class PairWork:
     def _observe(self, other: Aircraft, t: float) -> Observation:
         """Return the true state of ``other`` at t, as a law observes it without noise."""
         x, y, psi = other.track.pose(t)
-        # Observation(...) without the Python-level __new__ of a NamedTuple
-        return record(Observation, (other.ident, x, y, psi, other.v, other.track.turn_rate()))
+        # Observation(other.ident, x, y, psi, other.v, u), its fields filled at C level
+        obs: Observation = Observation.__new__(Observation)
+        obs.ident, obs.x, obs.y, obs.psi = other.ident, x, y, psi
+        obs.v, obs.u = other.v, other.track.turn_rate()
+        return obs
 
     def _truth(self, ac: Aircraft, t: float) -> list[Observation]:
-        """Return the true states at t of the neighbours of ``ac`` (observed, noise aside)."""
-        return [self._observe(self.space.air[j], t) for j in ac.nbrs]
+        """Return the true states at t of the neighbours of ``ac``, in id order (noise aside)."""
+        return [self._observe(self.space.air[j], t) for j in sorted(ac.nbrs)]  # by id
 
 
     def _tick_after(self, t: float) -> float:
@@ -234,7 +241,7 @@ class PairWork:
 
     # ------------------------------------------------------------------ predictions
     def _predict_arrival(self, ac: Aircraft, t: float) -> None:
-        hi = ac.end if ac.end < NEVER else t + LINE_HORIZON
+        hi = ac.end if ac.end < _NEVER else t + _LINE_HORIZON
         dest_x, dest_y = cython.cast(tuple, ac.dest)  # the Point's fields at once
         ta = arrival(ac.track, ac.seg, dest_x, dest_y, self.cfg.capture, t, hi, self.cfg.root_tol)
         if ta is not None:
@@ -247,18 +254,21 @@ class PairWork:
         lo = t - self.cfg.delta
         if hi <= t:
             return
-        d = separation(a.motion, b.motion, t)
         # a pair that cannot reach any watched radius within the horizon needs no solve
         reach = (a.v + b.v) * (hi - lo)
+        if (pair.incident is None and not pair.sensor and far_apart(
+                a.motion, b.motion, t, max(self.cfg.near_miss, self.cfg.r_sen) + reach)):
+            return  # surely outside both radii, as its state says: nothing to repair either
+        d = separation(a.motion, b.motion, t)
         self._repair(pair, d, t)
         rel: Relative | None = None  # built only for a pair that needs a search
         if self.cfg.hysteresis > 0.0:
             rel = self._push_hysteresis(pair, d, reach, t, lo, hi)
         elif abs(d - self.cfg.near_miss) <= reach:
-            rel = Relative(a.seg, b.seg, a.motion, b.motion)
+            rel = relative_of(a.seg, b.seg, a.motion, b.motion)
             self._push_crossings(pair, rel, self.cfg.near_miss, NEAR_IN, NEAR_OUT, t, lo, hi)
         if abs(d - self.cfg.r_sen) <= reach:
-            rel = rel or Relative(a.seg, b.seg, a.motion, b.motion)
+            rel = rel or relative_of(a.seg, b.seg, a.motion, b.motion)
             self._push_crossings(pair, rel, self.cfg.r_sen, SENSOR_IN, SENSOR_OUT, t, lo, hi)
         if pair.sensor:
             self._predict_conflict(pair, t, hi, rel)
@@ -285,7 +295,7 @@ class PairWork:
         for radius, inward in ((self.cfg.near_miss, True), (self.cfg.near_out, False)):
             if abs(d - radius) > reach:
                 continue
-            rel = rel or Relative(a.seg, b.seg, a.motion, b.motion)
+            rel = rel or relative_of(a.seg, b.seg, a.motion, b.motion)
             for c in crossings_of(rel, radius, lo, hi, self.cfg.root_tol):
                 if c.kind != TOUCH and (c.kind < 0) == inward:
                     self.q.push(max(c.t, t), NEAR_IN if inward else NEAR_OUT, a.ident,
@@ -319,7 +329,7 @@ class PairWork:
                 lo = t + 0.5 * self.cfg.root_tol
         else:
             pair.conflict = False
-        tc = _first_conflict(rel or Relative(a.seg, b.seg, a.motion, b.motion), holds,
+        tc = _first_conflict(rel or relative_of(a.seg, b.seg, a.motion, b.motion), holds,
                              self.cfg.search, lo, hi)
         if tc is not None:
             if self.cfg.grid:
@@ -356,20 +366,20 @@ class PairWork:
         """
         near = pair.incident is not None
         if self.cfg.hysteresis > 0.0:  # open: d < near_out; closed: d >= near_miss
-            if ((near and d - self.cfg.near_out > REPAIR_TOL)
-                    or (not near and self.cfg.near_miss - d > REPAIR_TOL)):
+            if ((near and d - self.cfg.near_out > _REPAIR_TOL)
+                    or (not near and self.cfg.near_miss - d > _REPAIR_TOL)):
                 self.rec.repairs += 1
                 if near:
                     self._close(pair, t, censored=False)
                 else:
                     self._open(pair, t, spawn_born=False)
-        elif near != (d < self.cfg.near_miss) and abs(d - self.cfg.near_miss) > REPAIR_TOL:
+        elif near != (d < self.cfg.near_miss) and abs(d - self.cfg.near_miss) > _REPAIR_TOL:
             self.rec.repairs += 1
             if near:
                 self._close(pair, t, censored=False)
             else:
                 self._open(pair, t, spawn_born=False)
-        if pair.sensor != (d < self.cfg.r_sen) and abs(d - self.cfg.r_sen) > REPAIR_TOL:
+        if pair.sensor != (d < self.cfg.r_sen) and abs(d - self.cfg.r_sen) > _REPAIR_TOL:
             self.rec.repairs += 1
             self._set_sensor(pair, not pair.sensor)
 
@@ -386,19 +396,20 @@ class PairWork:
         a, b = pair.a, pair.b
         rel: Relative | None = None  # built only for a search
         if inc is not None:
-            rel = Relative(a.seg, b.seg, a.motion, b.motion)
+            rel = relative_of(a.seg, b.seg, a.motion, b.motion)
             ap = _min_separation(rel, lo, t, self.cfg.root_tol)
             inc.fold(ap.distance, ap.t)
         if self.window_start is None:
             return
-        wlo, whi = max(lo, self.window_start), min(t, self.window_end)
+        start: float = self.window_start
+        wlo, whi = max(lo, start), min(t, self.window_end)
         if whi <= wlo:
             return
         # cheap lower bound first: the separation moves at most V_a + V_b
         mid = 0.5 * (wlo + whi)
         bound = separation(a.motion, b.motion, mid) - (a.v + b.v) * (whi - mid)
         if bound < self.rec.min_sep:
-            rel = rel or Relative(a.seg, b.seg, a.motion, b.motion)
+            rel = rel or relative_of(a.seg, b.seg, a.motion, b.motion)
             ap = _min_separation(rel, wlo, whi, self.cfg.root_tol)
             self.rec.min_sep = min(self.rec.min_sep, ap.distance)
 

@@ -27,14 +27,34 @@ if cython.compiled:
 else:
     from .segments import Track, track_of
 
-__all__ = ["PHASE_SLACK", "Motion", "Relative", "hypot", "motion", "separation"]
+__all__ = ["PHASE_SLACK", "Motion", "Relative", "far_apart", "hypot", "motion", "separation"]
 
 PHASE_SLACK = 1e-12  # rad: allowance for rounding in a phase difference
+_PHASE_SLACK = cython.declare(cython.double, PHASE_SLACK)  # the same, as C numbers
+_HALF_PI = cython.declare(cython.double, 0.5 * math.pi)
+_NAN = cython.declare(cython.double, math.nan)
 _SPLIT = cython.declare(cython.double, 134217729.0)  # 2**27 + 1: splits a double in two
 _py_hypot = math.hypot
 
 if cython.compiled:
     from cython.cimports.libc.math import NAN, fabs, ilogb, isinf, isnan, ldexp
+    from cython.cimports.libc.string import memcpy
+
+
+@cython.cfunc
+@cython.exceptval(check=False)  # it raises nothing
+def _power_of_two(k: cython.int) -> cython.double:
+    """Return 2**k, as ldexp(1.0, k) does, built from its bits where it is a normal number.
+
+    Compiled only (it needs memcpy); the bits of a normal 2**k are its biased exponent
+    alone, which is cheaper to write than ldexp's general scaling.
+    """
+    if k < -1022 or k > 1023:
+        return ldexp(1.0, k)
+    bits: cython.ulonglong = cython.cast(cython.ulonglong, k + 1023) << 52
+    out: cython.double = 0.0
+    memcpy(cython.address(out), cython.address(bits), 8)
+    return out
 
 
 @cython.ccall
@@ -85,7 +105,7 @@ def _exact_hypot(x: cython.double, y: cython.double) -> cython.double:
             csum += v
             frac1 += (old - csum) + v
         return big * sqrt(csum - 1.0 + frac1)
-    scale: cython.double = ldexp(1.0, -exponent)
+    scale: cython.double = _power_of_two(-exponent)
     frac2: cython.double = 0.0
     frac3: cython.double = 0.0
     for v in (ax, ay):
@@ -144,6 +164,9 @@ class Motion:
     r: float
     th0: float
     om: float
+    last_t: float  # the last angle's time, cosine and sine (_turn)
+    last_cos: float
+    last_sin: float
 
     def __init__(self, v: cython.double, acc: cython.double, jerk: cython.double,
                  snap: cython.double, px: cython.double, py: cython.double,
@@ -160,6 +183,7 @@ def _set_motion(m: Motion, v: cython.double, acc: cython.double, jerk: cython.do
     m.v, m.acc, m.jerk, m.snap = v, acc, jerk, snap
     m.px, m.py, m.vx, m.vy = px, py, vx, vy
     m.t0, m.r, m.th0, m.om = t0, r, th0, om
+    m.last_t = _NAN  # no angle computed yet (_turn)
 
 
 @cython.cfunc
@@ -202,16 +226,45 @@ def _distance(ma: Motion, mb: Motion, t: cython.double) -> cython.double:
     db: cython.double = t - mb.t0
     rx: cython.double = mb.px + mb.vx * db - ma.px - ma.vx * da
     ry: cython.double = mb.py + mb.vy * db - ma.py - ma.vy * da
-    th: cython.double
     if ma.r:
-        th = ma.th0 + ma.om * da
-        rx -= ma.r * cos(th)
-        ry -= ma.r * sin(th)
+        _turn(ma, t, da)
+        rx -= ma.r * ma.last_cos
+        ry -= ma.r * ma.last_sin
     if mb.r:
-        th = mb.th0 + mb.om * db
-        rx += mb.r * cos(th)
-        ry += mb.r * sin(th)
+        _turn(mb, t, db)
+        rx += mb.r * mb.last_cos
+        ry += mb.r * mb.last_sin
     return hypot(rx, ry)
+
+
+@cython.cfunc
+@cython.exceptval(check=False)  # it raises nothing
+def _turn(m: Motion, t: cython.double, dt: cython.double) -> cython.void:
+    """Set m.last_cos, m.last_sin to cos and sin of the arc's angle at t (dt = t - m.t0).
+
+    Kept from the last call at the same t (the engine measures one aircraft against
+    each of its pairs at one instant); not at t = 0, where -0.0 == 0.0.
+    """
+    if t == m.last_t and t != 0.0:
+        return
+    th: cython.double = m.th0 + m.om * dt
+    m.last_t, m.last_cos, m.last_sin = t, cos(th), sin(th)
+
+
+@cython.ccall
+def far_apart(ma: Motion, mb: Motion, t: cython.double, radius: cython.double) -> cython.bint:
+    """Tell whether the separation at t is surely above ``radius`` (mi), without trigonometry.
+
+    An arc's point is within its radius of the centre, a line's is exact; the test keeps a
+    margin (1e-9 relative, 1e-6 mi) far above the rounding of :func:`separation`, so
+    True means that :func:`separation` is above ``radius`` too. False says nothing.
+    """
+    ax: cython.double = ma.px + ma.vx * (t - ma.t0)  # an arc's centre, a line's point
+    ay: cython.double = ma.py + ma.vy * (t - ma.t0)
+    bx: cython.double = mb.px + mb.vx * (t - mb.t0)
+    by: cython.double = mb.py + mb.vy * (t - mb.t0)
+    gap: cython.double = radius * (1.0 + 1e-9) + 1e-6 + ma.r + mb.r
+    return (bx - ax) * (bx - ax) + (by - ay) * (by - ay) > gap * gap
 
 
 @cython.ccall
@@ -238,10 +291,16 @@ class Relative:
     def __init__(self, a: Segment, b: Segment, ma: Motion | None = None,
                  mb: Motion | None = None) -> None:
         # ma, mb: motion(a), motion(b) when the caller keeps them (the engine does)
+        self._fill(a, b, ma if ma is not None else motion(a),
+                   mb if mb is not None else motion(b))
+
+    @cython.cfunc
+    def _fill(self, a: Segment, b: Segment, ma: Motion, mb: Motion) -> cython.void:
+        """Set the fields for segments a, b of motions ma, mb (:func:`relative_of`)."""
         self.a = a
         self.b = b
-        self.ma = ma if ma is not None else motion(a)
-        self.mb = mb if mb is not None else motion(b)
+        self.ma = ma
+        self.mb = mb
         self.lipschitz = self.ma.v + self.mb.v
         self.accel = self.ma.acc + self.mb.acc
         self.jerk = self.ma.jerk + self.mb.jerk
@@ -266,10 +325,10 @@ class Relative:
         rb: cython.double = self.mb.r
         delta: cython.double = abs(wrap_angle((self.mb.th0 - self.ma.th0)
                                               - om * (self.mb.t0 - self.ma.t0)))
-        half: cython.double = min(0.5 * delta + PHASE_SLACK, 0.5 * math.pi)
+        half: cython.double = min(0.5 * delta + _PHASE_SLACK, _HALF_PI)
         d: cython.double = (sqrt((rb - ra) ** 2 + 4.0 * ra * rb * sin(half) ** 2)
                             * (1.0 + 1e-9))
-        half = min(max(0.5 * delta - PHASE_SLACK, 0.0), 0.5 * math.pi)
+        half = min(max(0.5 * delta - _PHASE_SLACK, 0.0), _HALF_PI)
         d_lo: cython.double = (sqrt((rb - ra) ** 2 + 4.0 * ra * rb * sin(half) ** 2)
                                * (1.0 - 1e-9))
         w: cython.double = abs(om)
@@ -383,3 +442,14 @@ class Relative:
     def distance(self, t: cython.double) -> cython.double:
         """Separation |r(t)| in miles."""
         return _distance(self.ma, self.mb, t)
+
+
+@cython.cfunc
+def relative_of(a: Segment, b: Segment, ma: Motion, mb: Motion) -> Relative:
+    """Return ``Relative(a, b, ma, mb)``; ma and mb are the motions of a and b.
+
+    Compiled, built at C level, without the constructor's argument parsing.
+    """
+    rel: Relative = Relative.__new__(Relative)
+    rel._fill(a, b, ma, mb)
+    return rel
