@@ -135,9 +135,7 @@ def test_the_package_never_imports_analysis() -> None:
 MODULE_LINES = 500
 CLASS_LINES = 300
 # Over the limit and being reworked elsewhere, each until its split lands; remove it then.
-PENDING = {
-    "geometry/conflict.py": 507,  # the engine's speed work splits it
-}
+PENDING: dict[str, int] = {}
 
 
 def test_modules_and_classes_stay_small() -> None:

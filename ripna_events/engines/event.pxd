@@ -16,9 +16,6 @@ cdef class EventEngine(AircraftWork):
     cdef _step(self)
     cdef bint _handle(self, double t, long kind, long a, long b, long version) except -1
     cdef _notify(self, double t, long kind, long a, long b, long seq, long version, bint live)
-    cdef Pair _pair_of(self, long a_id, long b_id, long version)
-    cdef bint _near_in(self, double t, long a, long b, long version) except -1
-    cdef bint _near_out(self, double t, long a, long b, long version) except -1
     cdef bint _sensor_in(self, double t, long a, long b, long version) except -1
     cdef bint _sensor_out(self, double t, long a, long b, long version) except -1
     cdef bint _conflict(self, double t, long a, long b, long version) except -1

@@ -39,19 +39,13 @@ from .queue import KIND_NAMES, KINDS, Event, Kind
 
 if cython.compiled:
     from cython.cimports.ripna_events.engines.aircraft import AircraftWork
-    from cython.cimports.ripna_events.engines.pairs import (
-        Aircraft,
-        Airspace,
-        Config,
-        Pair,
-        Record,
-    )
+    from cython.cimports.ripna_events.engines.pairs import Airspace, Config, Record
     from cython.cimports.ripna_events.engines.queue import EventQueue
     from cython.cimports.ripna_events.geometry.segments import record
 else:
     from ..geometry.segments import record
     from .aircraft import AircraftWork
-    from .pairs import Aircraft, Airspace, Config, Pair, Record
+    from .pairs import Airspace, Config, Record
     from .queue import EventQueue
 if TYPE_CHECKING:  # imported by recorded runs only (_recorder)
     from .recorder import FlightObserver, Recorder
@@ -349,32 +343,6 @@ class EventEngine(AircraftWork):
 
 
     # ------------------------------------------------------------------ pair handlers
-    def _pair_of(self, a_id: cython.long, b_id: cython.long, version: cython.long) -> Pair | None:
-        """Return the tracked pair (a_id, b_id) if its version is ``version``, else None."""
-        a: Aircraft | None = self.space.air.get(a_id)
-        if a is None:
-            return None
-        pair: Pair | None = a.pairs.get(b_id)
-        if pair is None or pair.version != version:
-            return None
-        return pair
-
-    def _near_in(self, t: float, a: cython.long, b: cython.long, version: cython.long) -> bool:
-        pair = self._pair_of(a, b, version)
-        if pair is None or pair.incident is not None:
-            return False
-        self._account(pair, t)
-        self._open(pair, t, spawn_born=False)
-        return True
-
-    def _near_out(self, t: float, a: cython.long, b: cython.long, version: cython.long) -> bool:
-        pair = self._pair_of(a, b, version)
-        if pair is None or pair.incident is None:
-            return False
-        self._account(pair, t)
-        self._close(pair, t, censored=False)
-        return True
-
     def _sensor_in(self, t: float, a: cython.long, b: cython.long,
                    version: cython.long) -> bool:
         pair = self._pair_of(a, b, version)

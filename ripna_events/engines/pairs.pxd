@@ -81,3 +81,6 @@ cdef class PairWork:
     cdef _open(self, Pair pair, double t, bint spawn_born)
     cdef _close(self, Pair pair, double t, bint censored)
     cdef _set_sensor(self, Pair pair, bint inside)
+    cdef Pair _pair_of(self, long a_id, long b_id, long version)
+    cdef bint _near_in(self, double t, long a, long b, long version) except -1
+    cdef bint _near_out(self, double t, long a, long b, long version) except -1

@@ -383,6 +383,33 @@ class PairWork:
             self.rec.repairs += 1
             self._set_sensor(pair, not pair.sensor)
 
+    # ------------------------------------------------------------------ near-miss events
+    def _pair_of(self, a_id: cython.long, b_id: cython.long, version: cython.long) -> Pair | None:
+        """Return the tracked pair (a_id, b_id) if its version is ``version``, else None."""
+        a: Aircraft | None = self.space.air.get(a_id)
+        if a is None:
+            return None
+        pair: Pair | None = a.pairs.get(b_id)
+        if pair is None or pair.version != version:
+            return None
+        return pair
+
+    def _near_in(self, t: float, a: cython.long, b: cython.long, version: cython.long) -> bool:
+        pair = self._pair_of(a, b, version)
+        if pair is None or pair.incident is not None:
+            return False
+        self._account(pair, t)
+        self._open(pair, t, spawn_born=False)
+        return True
+
+    def _near_out(self, t: float, a: cython.long, b: cython.long, version: cython.long) -> bool:
+        pair = self._pair_of(a, b, version)
+        if pair is None or pair.incident is None:
+            return False
+        self._account(pair, t)
+        self._close(pair, t, censored=False)
+        return True
+
     # ------------------------------------------------------------------ accounting
     def _account(self, pair: Pair, t: float) -> None:
         """Fold the separation of the pair over [pair.last, t] into the metrics."""
