@@ -37,6 +37,7 @@ def observe(truth: Iterable[Observation], params: Params,
             rng: np.random.Generator | None) -> tuple[Observation, ...]:
     """Observations of the true neighbour states ``truth`` (sorted by id here), with noise.
 
+    >>> from ripna_events.laws.base import Observation
     >>> o = Observation(3, 1.0, 2.0, 0.5, 0.1, 0.0)
     >>> observe([o], Params(), None) == (o,)
     True
