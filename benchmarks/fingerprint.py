@@ -24,6 +24,7 @@ Usage::
 
     python benchmarks/fingerprint.py            # 78 cases (41 + 37): 37 s CPU, 78 s wall
     python benchmarks/fingerprint.py --quick    # 42 cases (21 + 21): 5.5 s CPU, 12 s wall
+    python benchmarks/fingerprint.py --quick --set NAME=VALUE   # every case with NAME=VALUE
 
 (one process; measured with /usr/bin/time on 2 cores shared with other work, load
 average 7 to 10, so the wall times are high). Compare the last line before and after a
@@ -36,18 +37,19 @@ from __future__ import annotations
 import argparse
 import hashlib
 import sys
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from dataclasses import replace
 from typing import Any
 
 from ripna_events.app.runner import result_digest, run_one
-from ripna_events.model.params import Params
+from ripna_events.model.params import ParameterError, Params, parse_setting
 from ripna_events.model.scenario import ring_encounter
 
 
-def cases(quick: bool) -> Iterator[tuple[str, dict[str, Any]]]:
-    """(name, run_one keyword arguments) of every case."""
-    base = Params(window=600.0 if quick else 1200.0)
+def cases(quick: bool, changes: Mapping[str, Any] | None = None
+          ) -> Iterator[tuple[str, dict[str, Any]]]:
+    """(name, run_one keyword arguments) of every case, each with parameters ``changes``."""
+    base = Params(window=600.0 if quick else 1200.0).updated(changes or {})
     seeds = (0,) if quick else (0, 1)
     for density in (10, 20):
         for seed in seeds:
@@ -69,7 +71,7 @@ def cases(quick: bool) -> Iterator[tuple[str, dict[str, Any]]]:
         n = 3 + k % 4
         flights = ring_encounter(n, seed=k)
         for rule in ("paper", "gradient"):
-            p = Params(capture=0.1, tau=0.05).updated({"ripna.rule": rule})
+            p = Params(capture=0.1, tau=0.05).updated({**(changes or {}), "ripna.rule": rule})
             yield (f"ring{n}-s{k}-{rule}", {"params": p, "seed": k, "flights": flights,
                                             "record": True})
             yield (f"ring{n}-s{k}-{rule}-stepped",
@@ -77,13 +79,15 @@ def cases(quick: bool) -> Iterator[tuple[str, dict[str, Any]]]:
                     "engine": "stepped", "record": True})
 
 
-def more_cases(quick: bool) -> Iterator[tuple[str, dict[str, Any]]]:
+def more_cases(quick: bool, changes: Mapping[str, Any] | None = None
+               ) -> Iterator[tuple[str, dict[str, Any]]]:
     """(name, run_one keyword arguments) of the cases added to :func:`cases`.
 
     The laws MVP and VO, the ``synchronous`` reaction and ``onset`` with the paper rule,
-    noise for every avoiding law and the stepped engine for every law.
+    noise for every avoiding law and the stepped engine for every law; each with
+    parameters ``changes``.
     """
-    base = Params(window=600.0 if quick else 1200.0)
+    base = Params(window=600.0 if quick else 1200.0).updated(changes or {})
     seeds = (0,) if quick else (0, 1)
     for density in (10, 20):
         for seed in seeds:
@@ -112,10 +116,18 @@ def main(argv: list[str] | None = None) -> int:
     """Print the digest of each case, the digest of the first set and that of both sets."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="fewer cases")
+    ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                    help="a parameter of every case (repeatable; default: none)")
     ns = ap.parse_args(argv)
+    try:
+        changes = dict(parse_setting(item) for item in ns.set)
+        Params().updated(changes).validate()
+    except ParameterError as exc:
+        print(f"fingerprint: --set: {exc}", file=sys.stderr)
+        return 2
     total, every = hashlib.sha256(), hashlib.sha256()
     for first, which in ((True, cases), (False, more_cases)):
-        for name, kwargs in which(ns.quick):
+        for name, kwargs in which(ns.quick, changes):
             h = result_digest(run_one(**kwargs))
             line = f"{name}:{h}\n".encode()
             if first:

@@ -43,6 +43,7 @@ __all__ = [
     "legacy_flat",
     "option_ranges",
     "parameter_names",
+    "parse_setting",
     "recorded_params",
     "register_options",
     "unit_of",
@@ -408,6 +409,37 @@ def default_value(name: str) -> Any:
     name = canonical_name(name)
     law, _, option = name.rpartition(".")
     return getattr(getattr(Params(), law) if law else Params(), option)
+
+
+def parse_setting(item: str) -> tuple[str, Any]:
+    """Return (canonical name, value) of a ``NAME=VALUE`` item, the value of NAME's type.
+
+    A bool is written true/false (or 1/0, yes/no, on/off). ParameterError, saying why,
+    for an item that is not NAME=VALUE with a parameter's name or whose value is not of
+    the parameter's type; values are not range-checked (:meth:`Params.validate`).
+
+    >>> parse_setting("zem_margin=0"), parse_setting("rule=gradient")
+    (('zem_margin', 0.0), ('ripna.rule', 'gradient'))
+    """
+    name, sep, text = item.partition("=")
+    try:
+        name = canonical_name(name.strip()) if sep else ""
+    except ParameterError:
+        name = ""
+    if not name:
+        raise ParameterError(f"expected NAME=VALUE with a parameter name, got {item!r}")
+    kind = type(default_value(name))
+    text = text.strip()
+    if kind is bool:
+        words = {"true": True, "1": True, "yes": True, "on": True,
+                 "false": False, "0": False, "no": False, "off": False}
+        if text.lower() not in words:
+            raise ParameterError(f"{name}: expected true or false, got {text!r}")
+        return name, words[text.lower()]
+    try:
+        return name, kind(text)
+    except ValueError:
+        raise ParameterError(f"{name}: expected a {kind.__name__}, got {text!r}") from None
 
 
 def unit_of(name: str) -> str:

@@ -1,0 +1,450 @@
+"""Whether one encounter's answer is a property of the model or of its numerical edges.
+
+For one encounter (a scenario file or ``builtin:NAME``) and one RIPNA rule this flies
+
+* the ladder: the stepped engine at dt and the event engine at tau = 0.02, 0.01, 0.005
+  and 0.0025 s (``LADDER``);
+* the edges: each numerical edge of the model (``EDGES``: ``zem_margin``, ``flat_zem``,
+  ``flat_w``, ``w_floor``, ``straight_tol``, ``root_tol``) moved to each of its values in
+  ``EDGES`` (inside the ranges of docs/cli.md), one at a time, on each engine that reads
+  it, at ``EDGE_STEP``;
+
+and classifies the encounter, with the tolerances of :mod:`analysis.convergence`
+(``SEP_TOL`` mi of minimum separation and ``EFF_TOL`` in every flight's efficiency):
+
+* ``regular``: on each engine the answers at the last three steps of the ladder (0.01,
+  0.005, 0.0025 s) agree with its answer at the finest step, and the two engines agree
+  with each other there;
+* ``chaotic``: the ladder does not converge in that sense;
+* ``fragile``: regular, but some edge moves an engine's answer at ``EDGE_STEP`` beyond
+  the same tolerance (the edges of a chaotic encounter are not flown).
+
+    python -m analysis.sensitivity --scenario builtin:head-on --rule gradient
+    python -m analysis.sensitivity --scenario FILE --set robust_ties=true --json
+    python -m analysis.sensitivity --family --workers 2 --out-dir results/sensitivity
+
+``--family`` classifies instead the generated family of symmetric encounters
+(:func:`family`: crossing streams, mirrored pairs, circles, near-parallel merges) under
+both rules, writing one JSON line per case to ``OUT_DIR/cases.jsonl`` as it is known
+(``--resume`` keeps those already there) and a summary to ``OUT_DIR/summary.json``.
+Every output records the seed, the parameters that differ from the defaults and the
+tolerances.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from functools import partial
+from pathlib import Path
+from typing import Any
+
+from ripna_events.app.faults import guarded, write_stdout, writing
+from ripna_events.app.runner import run_one
+from ripna_events.app.store import StoreError
+from ripna_events.model.encounters import PREFIX, builtin
+from ripna_events.model.params import (
+    ParameterError,
+    Params,
+    flatten,
+    parse_setting,
+)
+from ripna_events.model.scenario import (
+    Flight,
+    ScenarioError,
+    load_flights,
+    toward,
+    validate_flights,
+)
+
+from ._report import (
+    JsonLines,
+    add_resume_flags,
+    refuse_to_replace,
+    resumable_lines,
+    write_json,
+    write_provenance,
+)
+from .convergence import EFF_TOL, SEP_TOL, agree
+
+LADDER = (0.02, 0.01, 0.005, 0.0025)  # s: dt of the stepped engine, tau of the event engine
+JUDGED = 3  # the last rungs of the ladder that must agree (two halvings)
+EDGE_STEP = 0.01  # s: the step at which the edges are moved
+CAPTURE = 0.1  # mi, the capture radius the encounters are flown with
+RULES = ("paper", "gradient")
+ENGINES = ("stepped", "event")
+
+# each numerical edge, the values it is moved to (inside Params' RANGES), and the engines
+# that read it (the stepped engine reads root_tol only to place its sampled minima)
+EDGES: dict[str, tuple[tuple[float, ...], tuple[str, ...]]] = {
+    "zem_margin": ((0.0, 1e-9, 1e-4), ENGINES),
+    "flat_zem": ((0.0, 2e-5), ("event",)),
+    "flat_w": ((0.0, 1e-4), ("event",)),
+    "w_floor": ((1e-9, 1e-4), ENGINES),
+    "straight_tol": ((1e-9, 1e-3), ENGINES),
+    "root_tol": ((1e-12, 1e-7), ("event",)),
+}
+
+
+class InputError(ValueError):
+    """A command line or scenario that cannot be studied; the message says why."""
+
+
+# ---------------------------------------------------------------------------------------
+# flying and classifying one encounter
+# ---------------------------------------------------------------------------------------
+
+
+def fly(flights: Sequence[Flight], params: Params, engine: str, step: float,
+        seed: int = 0) -> dict[str, Any]:
+    """Fly ``flights`` by ``engine`` with step (stepped: dt, event: tau) ``step`` s.
+
+    The minimum separation (mi) and every flight's efficiency (None: not arrived).
+    """
+    p = params.updated({"dt": step, "tau": step})
+    res = run_one(p, seed, "ripna", engine, flights, checked=True)
+    return {"min_separation": res.metrics.min_separation,
+            "efficiencies": [f.efficiency for f in res.flights]}
+
+
+def gap(x: Mapping[str, Any], y: Mapping[str, Any]) -> float:
+    """Return the larger of two answers' differences, each in units of its tolerance.
+
+    1 or less: the answers agree (:func:`analysis.convergence.within`).
+
+    >>> gap({"min_separation": 6.0, "efficiencies": [0.9]},
+    ...     {"min_separation": 6.01, "efficiencies": [0.9015]})
+    0.5
+    """
+    sep, eff = agree(dict(x), dict(y))
+    return round(max(sep / SEP_TOL, eff / EFF_TOL), 9)
+
+
+def study(flights: Sequence[Flight], params: Params, seed: int = 0) -> dict[str, Any]:
+    """Fly the ladder and (when it converges) the edges of one encounter, and classify it.
+
+    The result holds the answers (``ladder``: engine -> one answer per step of LADDER;
+    ``edges``: one row per moved edge, with its gap to the unmoved answer), the gaps,
+    the class, and ``worst``: the edge row that moved the answer most.
+    """
+    ladder = {e: [fly(flights, params, e, s, seed) for s in LADDER] for e in ENGINES}
+    finest = {e: ladder[e][-1] for e in ENGINES}
+    ladder_gap = max(gap(a, finest[e]) for e in ENGINES for a in ladder[e][-JUDGED:-1])
+    engines_gap = gap(finest["stepped"], finest["event"])
+    regular = ladder_gap <= 1.0 and engines_gap <= 1.0
+    edges: list[dict[str, Any]] = []
+    if regular:
+        at = LADDER.index(EDGE_STEP)
+        for name, (values, readers) in EDGES.items():
+            for engine in readers:
+                for v in values:
+                    moved = fly(flights, params.updated({name: v}), engine, EDGE_STEP, seed)
+                    edges.append({"edge": name, "value": v, "engine": engine,
+                                  "answer": moved, "gap": gap(moved, ladder[engine][at])})
+    worst = max(edges, key=lambda r: r["gap"], default=None)
+    kind = ("chaotic" if not regular
+            else "fragile" if worst is not None and worst["gap"] > 1.0 else "regular")
+    return {"class": kind, "ladder": ladder, "ladder_gap": ladder_gap,
+            "engines_gap": engines_gap, "edges": edges,
+            "worst": None if worst is None else {k: worst[k] for k in
+                                                 ("edge", "value", "engine", "gap")}}
+
+
+def settings(params: Params) -> dict[str, Any]:
+    """Return the parameters of ``params`` that differ from the defaults, by canonical name."""
+    base = flatten(Params().to_dict())
+    return {k: v for k, v in flatten(params.to_dict()).items() if base.get(k) != v}
+
+
+def method() -> dict[str, Any]:
+    """Return what every output records of how it classified: ladder, edges, tolerances."""
+    return {"ladder": list(LADDER), "judged_rungs": JUDGED, "edge_step": EDGE_STEP,
+            "edges": {k: {"values": list(v), "engines": list(e)}
+                      for k, (v, e) in EDGES.items()},
+            "sep_tol": SEP_TOL, "eff_tol": EFF_TOL, "capture": CAPTURE}
+
+
+# ---------------------------------------------------------------------------------------
+# the family of symmetric encounters
+# ---------------------------------------------------------------------------------------
+
+HALF = 12.0  # mi: the lead aircraft's distance to the meeting point, and on past it
+TRAIL = 8.0  # mi: spacing of the aircraft of a stream, one behind the other
+
+
+def streams(k: int, angle_deg: float) -> list[Flight]:
+    """Two streams of ``k`` aircraft in trail crossing at ``angle_deg`` at the origin.
+
+    Stream A flies east along y = 0, stream B at heading ``angle_deg``; each lead starts
+    HALF mi before the origin, the others TRAIL mi apart behind it, and each flies to
+    its own point on the track: the lead HALF mi past the origin, the others TRAIL mi
+    apart beyond it. B is A's mirror image in the bisector of the two tracks.
+
+    >>> [(round(f.x, 3), round(f.dest_x, 3)) for f in streams(2, 90.0)][:2]
+    [(-12.0, 12.0), (-20.0, 20.0)]
+    """
+    out = []
+    for th in (0.0, math.radians(angle_deg)):
+        c, s = math.cos(th), math.sin(th)
+        for j in range(k):
+            back = HALF + j * TRAIL
+            out.append(toward(-back * c, -back * s, back * c, back * s))
+    return out
+
+
+def mirrored_pair(angle_deg: float, offset: float = 0.0) -> list[Flight]:
+    """Two aircraft whose tracks meet at ``angle_deg`` at (0, ``offset``), mirror images.
+
+    The mirror is the y axis: A comes from the left, B from the right, each starting
+    HALF mi before the meeting point and flying to HALF mi past it.
+    """
+    a = math.radians((180.0 - angle_deg) / 2.0)  # A's heading above +x
+    c, s = math.cos(a), math.sin(a)
+    return [toward(-HALF * c, offset - HALF * s, HALF * c, offset + HALF * s),
+            toward(HALF * c, offset - HALF * s, -HALF * c, offset + HALF * s)]
+
+
+def head_on(offset: float) -> list[Flight]:
+    """Head-on, offset ``offset`` mi: A east along y = 0, B west along y = ``offset``.
+
+    Symmetric under the half turn about (0, offset / 2).
+    """
+    return [toward(-HALF, 0.0, HALF, 0.0), toward(HALF, offset, -HALF, offset)]
+
+
+def circle(n: int, turn_deg: float = 0.0) -> list[Flight]:
+    """``n`` aircraft evenly spaced on a circle of HALF mi, each to its antipode.
+
+    The first at angle ``turn_deg`` from +x.
+    """
+    out = []
+    for j in range(n):
+        th = math.radians(turn_deg) + 2.0 * math.pi * j / n
+        c, s = math.cos(th), math.sin(th)
+        out.append(toward(HALF * c, HALF * s, -HALF * c, -HALF * s))
+    return out
+
+
+def merge(angle_deg: float, apart: float = 8.0) -> list[Flight]:
+    """Two aircraft ``apart`` mi abreast merging at ``angle_deg``: mirror images in the x axis.
+
+    Their tracks meet at the origin, which each reaches after flying toward it from
+    ``apart`` / 2 mi off the x axis; each flies on HALF mi past it.
+    """
+    h = math.radians(angle_deg) / 2.0
+    c, s = math.cos(h), math.sin(h)
+    d = apart / 2.0 / s  # distance to the origin along the track
+    return [toward(-d * c, -d * s, HALF * c, HALF * s),
+            toward(-d * c, d * s, HALF * c, -HALF * s)]
+
+
+def family() -> dict[str, Callable[[], list[Flight]]]:
+    """Return the generated family of symmetric encounters by name (flown under both rules).
+
+    Small encounters on short tracks, so that the whole family (both rules, ladder and
+    edges) costs about 20 CPU minutes.
+
+    >>> len(family())
+    20
+    """
+    out: dict[str, Callable[[], list[Flight]]] = {}
+    for k, angle in ((2, 30), (2, 60), (2, 90), (2, 120), (2, 150), (3, 60), (3, 120),
+                     (4, 90)):
+        out[f"streams-{k}x2-{angle}"] = partial(streams, k, float(angle))
+    for angle in (20, 70, 135):
+        out[f"pair-{angle}"] = partial(mirrored_pair, float(angle))
+    for offset in (0.0, 3.0):
+        out[f"head-on-{offset:g}"] = partial(head_on, offset)
+    for n in (4, 5, 6, 8):
+        out[f"circle-{n}"] = partial(circle, n)
+    for angle in (10, 20, 40):
+        out[f"merge-{angle}"] = partial(merge, float(angle))
+    return out
+
+
+def family_cases() -> list[tuple[str, str]]:
+    """Return (encounter, rule) of every case of the family."""
+    return [(name, rule) for name in family() for rule in RULES]
+
+
+def study_case(case: tuple[str, str], changes: Mapping[str, Any],
+               seed: int = 0) -> dict[str, Any]:
+    """Study one case of the family with the parameters ``changes`` (by name)."""
+    name, rule = case
+    params = Params(capture=CAPTURE).updated({**changes, "ripna.rule": rule})
+    flights = family()[name]()
+    return {"encounter": name, "rule": rule, "aircraft": len(flights), "seed": seed,
+            "settings": settings(params), **study(flights, params, seed)}
+
+
+def counts(rows: Sequence[Mapping[str, Any]]) -> dict[str, int]:
+    """Return how many rows there are of each class (regular, chaotic, fragile)."""
+    return {k: sum(1 for r in rows if r["class"] == k) for k in ("regular", "chaotic", "fragile")}
+
+
+# ---------------------------------------------------------------------------------------
+# the command line
+# ---------------------------------------------------------------------------------------
+
+
+def parse_settings(items: Sequence[str]) -> dict[str, Any]:
+    """Return NAME=VALUE items as parameter values of each name's type (InputError if bad).
+
+    >>> parse_settings(["zem_margin=0", "ripna.rule=gradient"])
+    {'zem_margin': 0.0, 'ripna.rule': 'gradient'}
+    """
+    try:
+        return dict(parse_setting(item) for item in items)
+    except ParameterError as exc:
+        raise InputError(f"--set: {exc}") from None
+
+
+def _flights(scenario: str, params: Params) -> list[Flight]:
+    try:
+        flights = (builtin(scenario.removeprefix(PREFIX)) if scenario.startswith(PREFIX)
+                   else load_flights(scenario))
+        validate_flights(flights, params)
+    except ScenarioError as exc:
+        raise InputError(str(exc)) from None
+    if not flights:
+        raise InputError(f"{scenario}: no flights")
+    return flights
+
+
+def _params(changes: Mapping[str, Any], rule: str | None) -> Params:
+    try:
+        params = Params(capture=CAPTURE).updated(changes)
+        if rule is not None:
+            params = params.updated({"ripna.rule": rule})
+        for name, (values, _) in EDGES.items():  # every moved edge must be valid too
+            for v in values:
+                params.updated({name: v}).validate()
+        return params.validate()
+    except ParameterError as exc:
+        raise InputError(str(exc)) from None
+
+
+def render(result: Mapping[str, Any]) -> str:
+    """Return a short text report of one study."""
+    lines = [f"{result['scenario']} ({result['rule']} rule): {result['class']}"]
+    for e in ENGINES:
+        seps = ", ".join(f"{a['min_separation']:.4f}" for a in result["ladder"][e])
+        lines.append(f"  {e:8s} min separation at {', '.join(f'{s:g}' for s in LADDER)} s: "
+                     f"{seps} mi")
+    lines.append(f"  ladder gap {result['ladder_gap']:.3g}, engines gap "
+                 f"{result['engines_gap']:.3g} (1 = the tolerance: {SEP_TOL} mi, {EFF_TOL})")
+    w = result["worst"]
+    if w is not None:
+        lines.append(f"  largest edge effect: {w['edge']}={w['value']:g} on the {w['engine']} "
+                     f"engine, gap {w['gap']:.3g}")
+    return "\n".join(lines)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Command line; see the module docstring."""
+    return guarded("sensitivity", lambda: _main(argv))
+
+
+def _main(argv: Sequence[str] | None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m analysis.sensitivity",
+                                 description=__doc__.split("\n\n")[0])
+    what = ap.add_mutually_exclusive_group(required=True)
+    what.add_argument("--scenario", metavar="FILE",
+                      help="the encounter: a .json, .csv or .scn file, or builtin:NAME")
+    what.add_argument("--family", action="store_true",
+                      help="classify the generated family of symmetric encounters instead")
+    ap.add_argument("--rule", choices=RULES, default=None,
+                    help="RIPNA's rule for --scenario (default: the parameters' rule, paper)")
+    ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                    help="a parameter of every run (repeatable)")
+    ap.add_argument("--seed", type=int, default=0, help="the runs' seed (default 0)")
+    ap.add_argument("--json", action="store_true", help="print the result as JSON")
+    ap.add_argument("--out", default=None, metavar="FILE",
+                    help="also write the --scenario result as JSON to FILE")
+    ap.add_argument("--workers", type=int, default=1, help="processes for --family (default 1)")
+    ap.add_argument("--out-dir", default="results/sensitivity",
+                    help="output folder of --family (default results/sensitivity)")
+    add_resume_flags(ap, "OUT_DIR/cases.jsonl", "cases")
+    ns = ap.parse_args(argv)
+    try:
+        if ns.workers < 1 or ns.seed < 0:
+            raise InputError("--workers must be >= 1 and --seed >= 0")
+        changes = parse_settings(ns.set)
+        params = _params(changes, ns.rule)
+        if ns.family:
+            if ns.rule is not None or ns.out is not None:
+                raise InputError("--rule and --out are for --scenario (--family flies both "
+                                 "rules into --out-dir)")
+            return _family(ns, changes, argv)
+        flights = _flights(ns.scenario, params)
+    except InputError as exc:
+        print(f"sensitivity: {exc}", file=sys.stderr)
+        return 2
+    rule = flatten(params.to_dict())["ripna.rule"]
+    result = {"scenario": ns.scenario, "rule": rule, "seed": ns.seed,
+              "aircraft": len(flights), "settings": settings(params), "method": method(),
+              "params": params.to_dict(), **study(flights, params, ns.seed)}
+    if ns.out is not None:
+        write_json(Path(ns.out), result)
+    write_stdout(json.dumps(result, indent=1, sort_keys=True) if ns.json else render(result))
+    return 0
+
+
+def _family(ns: argparse.Namespace, changes: Mapping[str, Any],
+            argv: Sequence[str] | None) -> int:
+    out_dir = Path(ns.out_dir)
+    store = out_dir / "cases.jsonl"
+    with writing(out_dir):
+        out_dir.mkdir(parents=True, exist_ok=True)
+    done: list[dict[str, Any]] = []
+    try:
+        if ns.resume and store.exists():
+            done = resumable_lines(store, {"encounter": "str", "rule": "str", "class": "str",
+                                           "settings": "dict", "seed": "int"},
+                                    {"seed": ns.seed})
+            done = [r for r in done if r["settings"] == settings(
+                Params(capture=CAPTURE).updated({**changes, "ripna.rule": r["rule"]}))]
+        elif not ns.overwrite:
+            refuse_to_replace(store)
+    except StoreError as exc:
+        print(f"sensitivity: {exc}", file=sys.stderr)
+        return 2
+    if not ns.resume:
+        with writing(store):
+            store.write_text("", encoding="utf-8")
+    rows = {(r["encounter"], r["rule"]): r for r in done}
+    todo = [c for c in family_cases() if c not in rows]
+    sink = JsonLines(store)
+    try:
+        if ns.workers == 1:
+            for c in todo:
+                rows[c] = study_case(c, changes, ns.seed)
+                sink.append(rows[c])
+        else:
+            with ProcessPoolExecutor(max_workers=ns.workers) as pool:
+                for c, row in zip(todo, pool.map(study_case, todo, [changes] * len(todo),
+                                                          [ns.seed] * len(todo)),
+                                  strict=True):
+                    rows[c] = row
+                    sink.append(row)
+    finally:
+        sink.close()
+    ordered = [rows[c] for c in family_cases()]
+    summary = {"counts": counts(ordered), "seed": ns.seed, "changes": dict(changes),
+               "method": method(),
+               "cases": [{"encounter": r["encounter"], "rule": r["rule"], "class": r["class"],
+                          "worst": r["worst"]} for r in ordered]}
+    write_json(out_dir / "summary.json", summary)
+    write_provenance(out_dir, "analysis.sensitivity", argv)
+    c = summary["counts"]
+    write_stdout(f"{len(ordered)} cases: {c['regular']} regular, {c['chaotic']} chaotic, "
+                 f"{c['fragile']} fragile")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
