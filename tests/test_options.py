@@ -20,6 +20,7 @@ from ripna_events.laws.ripna import RipnaOptions
 from ripna_events.laws.sgta import SgtaOptions
 from ripna_events.laws.vo import VoOptions
 from ripna_events.model.params import (
+    LEGACY_VALUES,
     ParameterError,
     Params,
     canonical_name,
@@ -134,11 +135,15 @@ def test_every_parameter_is_recorded_under_the_old_flat_names_too() -> None:
     """legacy_flat of a record has exactly the keys the flat Params recorded before blocks.
 
     Those keys are the ones of docs/data/paper/meta.json, so result digests compare
-    across the change.
+    across the change; the parameters added since (LEGACY_VALUES) come on top, at the
+    values that behave as before them, which the digest leaves out.
     """
     meta = json.loads((DATA / "paper" / "meta.json").read_text(encoding="utf-8"))
-    assert set(legacy_flat(Params().to_dict())) == set(meta["params"])
-    assert legacy_flat(Params().to_dict()) == meta["params"]  # those were the defaults
+    flat = legacy_flat(Params().to_dict())
+    since = legacy_flat(LEGACY_VALUES)
+    assert {name: flat.pop(name) for name in since} == since
+    assert set(flat) == set(meta["params"])
+    assert flat == meta["params"]  # those were the defaults
 
 
 def test_saved_records_under_docs_data_still_load() -> None:

@@ -29,6 +29,7 @@ from ..engines.common import RunResult, SimulationError
 from ..laws import LAWS
 from ..model.encounters import BUILTIN, PREFIX, builtin, describe
 from ..model.params import (
+    LEGACY_VALUES,
     MPH,
     RANGES,
     ParameterError,
@@ -386,13 +387,20 @@ _LABELS = {
 
 
 def _law_options(params: Params, law: str) -> str:
-    """Return the chosen law's own options as the header shows them: ``(rule paper, lam 0.5)``."""
+    """Return the chosen law's own options as the header shows them: ``(rule paper, lam 0.5)``.
+
+    An option added since the digests were first taken is shown only away from the
+    value that behaves as before it (:data:`~ripna_events.model.params.LEGACY_VALUES`).
+    """
     spec = LAWS[law]
     if spec.options is None:
         return ""
     block = getattr(params, law)
     shown = []
     for f in fields(block):
+        name = f"{law}.{f.name}"
+        if name in LEGACY_VALUES and LEGACY_VALUES[name] == getattr(block, f.name):
+            continue
         unit = unit_of(f"{law}.{f.name}")
         shown.append(f"{f.name} {_shown(getattr(block, f.name))}"
                      f"{'' if unit == '-' else ' ' + unit}")

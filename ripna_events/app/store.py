@@ -26,7 +26,7 @@ from typing import IO, Any
 
 from ..core import code_identity
 from ..model.metrics import Metrics
-from ..model.params import ParameterError, flatten
+from ..model.params import ParameterError, with_legacy_values
 
 __all__ = [
     "RUN_FIELDS", "Contents", "Plan", "RunStore", "StoreError", "check_rows",
@@ -339,8 +339,9 @@ def differing_fields(stored: Mapping[str, Any], current: Mapping[str, Any],
 
 
 def _flat(record: Mapping[str, Any]) -> dict[str, Any]:
+    """Return a parameter record flattened, a parameter added since it was made at its old value."""
     try:
-        return flatten(record)
+        return with_legacy_values(record)
     except ParameterError as exc:  # an option under two names: no version wrote that
         raise StoreError(f"a stored run's parameters do not read: {exc}") from None
 

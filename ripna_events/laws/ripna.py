@@ -12,7 +12,14 @@ Turn direction, with the LOS rate theta_dot = (r x w) / |r|^2 (eq. 4):
 - rule "gradient": sign(u) = -sign(theta_dot) sign(r . d_i), d_i the own heading; it
   differs from "paper" only when the threat is behind the beam.
 
-Its options are ``params.ripna`` (:class:`RipnaOptions`: ``rule`` and ``lam``); R_des,
+The three ties (equal least t_go, theta_dot = 0, r . d_i = 0) are exact comparisons by
+default (``tie_band`` 0, the SPEC). A ``tie_band`` b > 0 widens each to a relative band,
+so that the round-off of a symmetric encounter cannot decide them: two t_go within
+b times the least count as equal (the rightmost first), |r x w| <= b |r| |w| counts as
+theta_dot = 0 and |r . d_i| <= b |r| as r . d_i = 0 (docs/model.md, "Ties").
+
+Its options are ``params.ripna`` (:class:`RipnaOptions`: ``rule``, ``lam`` and
+``tie_band``); R_des,
 R_sen and the numerical edges of the conflict predicate are shared parameters, because
 the event engine's conflict events use them too.
 """
@@ -61,9 +68,12 @@ class RipnaOptions(LawOptions):
 
     rule: str = "paper"  # turn-direction rule: "paper" or "gradient"
     lam: float = 0.5  # -, lambda of eq. (5)
+    # relative width of the tie rules' bands; 0: exact comparisons (the SPEC)
+    tie_band: float = 0.0
 
     RANGES: ClassVar[Mapping[str, Range]] = {
-        "lam": (0.0, 10.0, True)}  # keeps the avoidance radius below e^10 R_min
+        "lam": (0.0, 10.0, True),  # keeps the avoidance radius below e^10 R_min
+        "tie_band": (0.0, 1e-3, True)}  # a tie of round-off, far below any geometry
     CHOICES: ClassVar[Mapping[str, tuple[str, ...]]] = {"rule": RULES}
     FLAT_PREFIX = ""  # the flat names were "rule" and "lam"
     FLAGS: ClassVar[Mapping[str, str]] = {  # --rule and --lam
@@ -94,20 +104,57 @@ def _conflict(own: Own, obs: Observation, r_des: float, w_floor: float,
 @cython.ccall
 def threat(own: Own, observations: Sequence[Observation],
            params: Params) -> tuple[Observation, Prediction] | None:
-    """Return the neighbour in conflict with least t_go (ties: lowest id), and its prediction."""
+    """Return the neighbour in conflict with least t_go (ties: lowest id), and its prediction.
+
+    With ``ripna.tie_band`` b > 0, every conflict whose t_go is within b times the least
+    t_go ties with it, and the rightmost of those (least bearing from the own heading;
+    then lowest id) is the threat.
+    """
     # the predicate's parameters, read once per decision
     r_des: float = params.r_des
     w_floor: float = params.w_floor
     zem_margin: float = params.zem_margin
+    band: float = _options(params).tie_band
     found: tuple[Observation, Prediction] | None = None
     best_t, best_id = 0.0, 0  # found's t_go and ident
+    conflicts: list[tuple[Observation, Prediction]] = []
     for o in observations:
         pred = _conflict(own, o, r_des, w_floor, zem_margin)
         if pred is None:
             continue
+        if band > 0.0:
+            conflicts.append((o, pred))
         # the least (t_go, ident), as tuples compare
         if found is None or pred.t_go < best_t or (pred.t_go == best_t and o.ident < best_id):
             best_t, best_id, found = pred.t_go, o.ident, (o, pred)
+    if band > 0.0 and len(conflicts) > 1:
+        found = _tie_break(own, conflicts, best_t + band * abs(best_t))
+    return found
+
+
+@cython.cfunc
+def _tie_break(own: Own, conflicts: list[tuple[Observation, Prediction]],
+               reach: float) -> tuple[Observation, Prediction]:
+    """Return the threat among ``conflicts`` whose t_go is at most ``reach`` (s).
+
+    The rightmost of them as ``own`` sees it (least bearing from its heading, in
+    (-pi, pi]), ties of bearing by lowest id: a choice by geometry alone, so that
+    aircraft that are images of each other under a rotation choose images of each other.
+    """
+    c: float = math.cos(own.psi)
+    s: float = math.sin(own.psi)
+    found: tuple[Observation, Prediction] | None = None
+    best_b, best_id = 0.0, 0
+    for o, pred in conflicts:
+        if pred.t_go > reach:
+            continue
+        rx: float = o.x - own.x
+        ry: float = o.y - own.y
+        b: float = math.atan2(c * ry - s * rx, c * rx + s * ry)
+        if found is None or b < best_b or (b == best_b and o.ident < best_id):
+            best_b, best_id, found = b, o.ident, (o, pred)
+    return cast(tuple[Observation, Prediction], found)
+
     return found
 
 
@@ -116,7 +163,9 @@ def preempts(own: Own, new: Observation, current: Observation, params: Params) -
 
     ``own`` avoids ``current`` meanwhile. The command can change when ``current`` is no
     longer in conflict, or ``new`` comes first in the threat order (least t_go, ties:
-    lowest id).
+    lowest id). With ``ripna.tie_band`` b > 0 a newcomer whose t_go is below
+    ``current``'s or within b of it (relative) can change it: the ties among several
+    conflicts are decided by the least t_go of them all.
 
     >>> from ripna_events.laws.base import Observation, Own
     >>> from ripna_events.model.params import Params
@@ -130,16 +179,36 @@ def preempts(own: Own, new: Observation, current: Observation, params: Params) -
     if cur is None:
         return True
     pred = conflict(own, new, params)
-    return pred is not None and (pred.t_go, new.ident) < (cur.t_go, current.ident)
+    if pred is None:
+        return False
+    band = _options(params).tie_band
+    if band > 0.0:
+        return pred.t_go <= cur.t_go + band * abs(cur.t_go)
+    return (pred.t_go, new.ident) < (cur.t_go, current.ident)
 
 
 @cython.ccall
-def turn_sense(own: Own, obs: Observation, los_rate: float, rule: str) -> int:
-    """+1 (left) or -1 (right): the turn that raises the LOS rate under ``rule``."""
+def turn_sense(own: Own, obs: Observation, los_rate: float, rule: str,
+               band: float = 0.0) -> int:
+    """+1 (left) or -1 (right): the turn that raises the LOS rate under ``rule``.
+
+    ``band`` is ``ripna.tie_band``: with b > 0, |r x w| <= b |r| |w| counts as a LOS
+    rate of 0 (a right turn) and |r . d_i| <= b |r| as a threat on the beam (no flip).
+    """
+    rx: float = obs.x - own.x
+    ry: float = obs.y - own.y
+    if band > 0.0 and los_rate != 0.0:
+        wx: float = obs.v * math.cos(obs.psi) - own.v * math.cos(own.psi)
+        wy: float = obs.v * math.sin(obs.psi) - own.v * math.sin(own.psi)
+        rr: float = rx * rx + ry * ry
+        # theta_dot |r|^2 = r x w, so |r x w| <= b |r| |w| reads as below
+        if los_rate * los_rate * rr * rr <= band * band * rr * (wx * wx + wy * wy):
+            los_rate = 0.0
     sense = 1 if los_rate < 0.0 else -1  # -sign(theta_dot); right turn when it is 0
     if rule == "gradient":
-        ahead = (obs.x - own.x) * math.cos(own.psi) + (obs.y - own.y) * math.sin(own.psi)
-        if ahead < 0.0:
+        ahead = rx * math.cos(own.psi) + ry * math.sin(own.psi)
+        if ahead < 0.0 and not (band > 0.0 and ahead * ahead <= band * band
+                                * (rx * rx + ry * ry)):
             sense = -sense
     return sense
 
@@ -162,7 +231,7 @@ def decide(own: Own, dest: Point, observations: Sequence[Observation],
     obs, pred = found
     opts = _options(params)
     radius = own.r_min * exp(opts.lam * pred.zem / params.r_des)  # eq. (5)
-    sense = turn_sense(own, obs, pred.los_rate, opts.rule)
+    sense = turn_sense(own, obs, pred.los_rate, opts.rule, opts.tie_band)
     # Command(u, hold, mode, commit, avoiding, threat)
     return Command(sense * own.v / radius, params.tau, "avoid", False, True, obs.ident)
 

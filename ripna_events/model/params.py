@@ -28,6 +28,7 @@ __all__ = [
     "CHOICES",
     "GLOBAL_FIELDS",
     "IDEAL_TIMES",
+    "LEGACY_VALUES",
     "MPH",
     "RANGES",
     "REACTIONS",
@@ -47,6 +48,7 @@ __all__ = [
     "recorded_params",
     "register_options",
     "unit_of",
+    "with_legacy_values",
 ]
 
 MPH = 1.0 / 3600.0  # one mile per hour in miles per second
@@ -409,6 +411,24 @@ def default_value(name: str) -> Any:
     name = canonical_name(name)
     law, _, option = name.rpartition(".")
     return getattr(getattr(Params(), law) if law else Params(), option)
+
+
+LEGACY_VALUES: dict[str, Any] = {"ripna.tie_band": 0.0}
+"""Parameters added after the stored records and the result digests were first made.
+
+By canonical name, each with the value that behaves as before it existed: a stored
+record without one reads with that value (:func:`with_legacy_values`), and a result
+digest and the command line's header leave it out at that value, so that they read as
+before it."""
+
+
+def with_legacy_values(record: Mapping[str, Any]) -> dict[str, Any]:
+    """Return a flattened parameter record with every missing :data:`LEGACY_VALUES` filled in.
+
+    >>> with_legacy_values({"r_des": 6.0})["ripna.tie_band"]
+    0.0
+    """
+    return {**LEGACY_VALUES, **flatten(record)}
 
 
 def parse_setting(item: str) -> tuple[str, Any]:
