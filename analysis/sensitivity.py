@@ -124,32 +124,49 @@ def gap(x: Mapping[str, Any], y: Mapping[str, Any]) -> float:
     return round(max(sep / SEP_TOL, eff / EFF_TOL), 9)
 
 
-def study(flights: Sequence[Flight], params: Params, seed: int = 0) -> dict[str, Any]:
+def study(flights: Sequence[Flight], params: Params, seed: int = 0,
+          ladder: Sequence[float] = LADDER,
+          edges: Mapping[str, tuple[tuple[float, ...], tuple[str, ...]]] | None = None,
+          edge_step: float = EDGE_STEP,
+          stored: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """Fly the ladder and (when it converges) the edges of one encounter, and classify it.
 
-    The result holds the answers (``ladder``: engine -> one answer per step of LADDER;
-    ``edges``: one row per moved edge, with its gap to the unmoved answer), the gaps,
-    the class, and ``worst``: the edge row that moved the answer most.
+    ``ladder`` (s, coarse to fine; its last JUDGED steps are judged), ``edges`` (default
+    EDGES) and ``edge_step`` (one of the ladder's steps) default to the tool's own. The
+    result holds the answers (``ladder``: engine -> one answer per step; ``edges``: one
+    row per moved edge, with its gap to the unmoved answer), the gaps, the class, and
+    ``worst``: the edge row that moved the answer most.
+
+    ``stored``, an earlier result of the same study, lends its stepped engine's answers
+    (ladder and edges), so that only the event engine is flown: valid while the stepped
+    engine is unchanged (the validation tier does this).
     """
-    ladder = {e: [fly(flights, params, e, s, seed) for s in LADDER] for e in ENGINES}
-    finest = {e: ladder[e][-1] for e in ENGINES}
-    ladder_gap = max(gap(a, finest[e]) for e in ENGINES for a in ladder[e][-JUDGED:-1])
+    moves = EDGES if edges is None else edges
+    flown = {e: ([dict(a) for a in stored["ladder"]["stepped"]]
+                 if stored is not None and e == "stepped"
+                 else [fly(flights, params, e, s, seed) for s in ladder]) for e in ENGINES}
+    lent = {(r["edge"], r["value"]): r["answer"] for r in (stored or {}).get("edges", [])
+            if r["engine"] == "stepped"}
+    finest = {e: flown[e][-1] for e in ENGINES}
+    ladder_gap = max(gap(a, finest[e]) for e in ENGINES for a in flown[e][-JUDGED:-1])
     engines_gap = gap(finest["stepped"], finest["event"])
     regular = ladder_gap <= 1.0 and engines_gap <= 1.0
-    edges: list[dict[str, Any]] = []
+    rows: list[dict[str, Any]] = []
     if regular:
-        at = LADDER.index(EDGE_STEP)
-        for name, (values, readers) in EDGES.items():
+        at = list(ladder).index(edge_step)
+        for name, (values, readers) in moves.items():
             for engine in readers:
                 for v in values:
-                    moved = fly(flights, params.updated({name: v}), engine, EDGE_STEP, seed)
-                    edges.append({"edge": name, "value": v, "engine": engine,
-                                  "answer": moved, "gap": gap(moved, ladder[engine][at])})
-    worst = max(edges, key=lambda r: r["gap"], default=None)
+                    moved = (lent[name, v] if engine == "stepped" and (name, v) in lent
+                             else fly(flights, params.updated({name: v}), engine, edge_step,
+                                      seed))
+                    rows.append({"edge": name, "value": v, "engine": engine,
+                                 "answer": moved, "gap": gap(moved, flown[engine][at])})
+    worst = max(rows, key=lambda r: r["gap"], default=None)
     kind = ("chaotic" if not regular
             else "fragile" if worst is not None and worst["gap"] > 1.0 else "regular")
-    return {"class": kind, "ladder": ladder, "ladder_gap": ladder_gap,
-            "engines_gap": engines_gap, "edges": edges,
+    return {"class": kind, "ladder": flown, "ladder_gap": ladder_gap,
+            "engines_gap": engines_gap, "edges": rows,
             "worst": None if worst is None else {k: worst[k] for k in
                                                  ("edge", "value", "engine", "gap")}}
 
@@ -245,22 +262,20 @@ def merge(angle_deg: float, apart: float = 8.0) -> list[Flight]:
 def family() -> dict[str, Callable[[], list[Flight]]]:
     """Return the generated family of symmetric encounters by name (flown under both rules).
 
-    Small encounters on short tracks, so that the whole family (both rules, ladder and
-    edges) costs about 20 CPU minutes.
+    Small encounters (2 to 4 aircraft) on short tracks, to keep the cost of the whole
+    family (both rules, ladder and edges) down.
 
     >>> len(family())
     20
     """
     out: dict[str, Callable[[], list[Flight]]] = {}
-    for k, angle in ((2, 30), (2, 60), (2, 90), (2, 120), (2, 150), (3, 60), (3, 120),
-                     (4, 90)):
-        out[f"streams-{k}x2-{angle}"] = partial(streams, k, float(angle))
-    for angle in (20, 70, 135):
+    for angle in (30, 60, 90, 120, 150):
+        out[f"streams-2x2-{angle}"] = partial(streams, 2, float(angle))
+    for angle in (20, 30, 45, 70, 100, 120, 135, 150, 160):
         out[f"pair-{angle}"] = partial(mirrored_pair, float(angle))
     for offset in (0.0, 3.0):
         out[f"head-on-{offset:g}"] = partial(head_on, offset)
-    for n in (4, 5, 6, 8):
-        out[f"circle-{n}"] = partial(circle, n)
+    out["circle-4"] = partial(circle, 4)
     for angle in (10, 20, 40):
         out[f"merge-{angle}"] = partial(merge, float(angle))
     return out
