@@ -214,3 +214,69 @@ def test_preemption_follows_the_threat_order(first, second):
     assert ripna.preempts(own, new, current, P) == (found[0] == new)
     gone = build(own.x, own.y, own.psi, 1.0, 1.0, 2.0 * R_DES, 10.0, 1, ident=1).other
     assert ripna.preempts(own, new, gone, P)  # the current threat left the conflict set
+
+
+# ---------------------------------------------------------------------------------------
+# the tie rules as bands (ripna.tie_band)
+# ---------------------------------------------------------------------------------------
+
+BAND = P.updated({"ripna.tie_band": 1e-9})
+
+
+@settings(max_examples=200)
+@given(st.floats(-math.pi, math.pi), st.floats(2.0, 9.0), st.sampled_from(ripna.RULES))
+def test_a_head_on_threat_on_any_line_gets_a_right_turn_with_a_tie_band(angle, gap, rule):
+    """Head-on on a line at any angle: round-off decides the turn at band 0, never with a band.
+
+    At band 0 the turn follows the sign of the computed LOS rate (right when it is >= 0);
+    with a band the LOS rate of round-off counts as 0: always a right turn.
+    """
+    c, s = math.cos(angle), math.sin(angle)
+    own = Own(0, 0.0, 0.0, 0.0, angle, V, R_MIN)
+    other = Observation(1, gap * c, gap * s, angle + math.pi, V, 0.0)
+    exact, banded = P.updated({"ripna.rule": rule}), BAND.updated({"ripna.rule": rule})
+    found = ripna.threat(own, [other], exact)
+    assert found is not None
+    legacy = ripna.decide(own, DEST, [other], exact)
+    assert (legacy.u < 0.0) == (found[1].los_rate >= 0.0)
+    assert ripna.decide(own, DEST, [other], banded).u < 0.0
+
+
+@settings(max_examples=200)
+@given(conflicts(zem_max=0.9 * R_DES))
+def test_a_tie_band_changes_no_command_away_from_the_ties(enc):
+    """A conflict whose LOS rate and beam offset are far outside the band: the same command."""
+    rx, ry = enc.other.x - enc.own.x, enc.other.y - enc.own.y
+    wx = enc.other.v * math.cos(enc.other.psi) - V * math.cos(enc.own.psi)
+    wy = enc.other.v * math.sin(enc.other.psi) - V * math.sin(enc.own.psi)
+    r, w = math.hypot(rx, ry), math.hypot(wx, wy)
+    assume(abs(_cross(rx, ry, wx, wy)) > 1e-6 * r * w)
+    assume(abs(rx * math.cos(enc.own.psi) + ry * math.sin(enc.own.psi)) > 1e-6 * r)
+    for rule in ripna.RULES:
+        exact, banded = P.updated({"ripna.rule": rule}), BAND.updated({"ripna.rule": rule})
+        assert (ripna.decide(enc.own, DEST, [enc.other], banded)
+                == ripna.decide(enc.own, DEST, [enc.other], exact))
+
+
+def test_times_to_go_within_the_band_go_to_the_rightmost_conflict():
+    """Mirror-image conflicts, t_go equal to rounding: the one on the right, whatever its id.
+
+    At band 0 the lower id is the threat (the SPEC); with a band the choice is by
+    bearing, so that rotated images of an encounter choose rotated images.
+    """
+    right = build(0.0, 0.0, 0.0, 2.0, 1.0, 1.0, 20.0, 1, ident=7).other
+    assert right.y < 0.0  # below the heading (east): on the right
+    own = Own(0, 0.0, 0.0, 0.0, 0.0, V, R_MIN)
+    for scale in (1.0 - 1e-14, 1.0, 1.0 + 1e-14):  # left's t_go a little below, equal, above
+        left = right._replace(ident=3, y=-right.y * scale, psi=-right.psi)
+        exact = ripna.threat(own, [left, right], P)
+        banded = ripna.threat(own, [right, left], BAND)
+        assert exact is not None
+        assert banded is not None
+        times = {o.ident: ripna.threat(own, [o], P)[1].t_go for o in (left, right)}
+        assert exact[0].ident == min(times, key=lambda i: (times[i], i))  # the SPEC's order
+        assert banded[0].ident == 7
+    assert ripna.threat(own, [left, right], BAND) == banded
+    assert ripna.preempts(own, right, left, BAND)  # a newcomer in the band asks again
+    far = build(0.0, 0.0, 0.0, 2.0, 1.0, 1.0, 30.0, -1, ident=1).other
+    assert not ripna.preempts(own, far, left, BAND)  # later by far more than the band
