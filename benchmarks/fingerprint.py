@@ -25,6 +25,11 @@ Usage::
     python benchmarks/fingerprint.py            # 78 cases (41 + 37): 37 s CPU, 78 s wall
     python benchmarks/fingerprint.py --quick    # 42 cases (21 + 21): 5.5 s CPU, 12 s wall
     python benchmarks/fingerprint.py --quick --set NAME=VALUE   # every case with NAME=VALUE
+    python benchmarks/fingerprint.py --quick --compare NAME=VALUE  # which results it changes
+
+``--compare`` runs every case twice, as ``--set`` gives it and with NAME=VALUE on top,
+and prints the cases whose results differ, the parameters aside (a digest always
+differs with them).
 
 (one process; measured with /usr/bin/time on 2 cores shared with other work, load
 average 7 to 10, so the wall times are high). Compare the last line before and after a
@@ -118,13 +123,20 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="fewer cases")
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                     help="a parameter of every case (repeatable; default: none)")
+    ap.add_argument("--compare", action="append", default=[], metavar="NAME=VALUE",
+                    help="print the cases whose results this parameter changes, the "
+                         "parameters aside (repeatable; default: print the digests)")
     ns = ap.parse_args(argv)
     try:
         changes = dict(parse_setting(item) for item in ns.set)
         Params().updated(changes).validate()
+        other = {**changes, **dict(parse_setting(item) for item in ns.compare)}
+        Params().updated(other).validate()
     except ParameterError as exc:
-        print(f"fingerprint: --set: {exc}", file=sys.stderr)
+        print(f"fingerprint: --set/--compare: {exc}", file=sys.stderr)
         return 2
+    if ns.compare:
+        return _compare(ns.quick, changes, other)
     total, every = hashlib.sha256(), hashlib.sha256()
     for first, which in ((True, cases), (False, more_cases)):
         for name, kwargs in which(ns.quick, changes):
@@ -137,6 +149,21 @@ def main(argv: list[str] | None = None) -> int:
         if first:
             print(f"{'all':32s} {total.hexdigest()}", flush=True)
     print(f"{'every':32s} {every.hexdigest()}")
+    return 0
+
+
+def _compare(quick: bool, changes: Mapping[str, Any], other: Mapping[str, Any]) -> int:
+    """Print the cases whose results differ between ``changes`` and ``other``."""
+    differ, total = [], 0
+    for which in (cases, more_cases):
+        for (name, kwargs), (_, moved) in zip(which(quick, changes), which(quick, other),
+                                              strict=True):
+            a, b = run_one(**kwargs), run_one(**moved)
+            total += 1
+            if result_digest(a) != result_digest(replace(b, params=a.params)):
+                differ.append(name)
+                print(f"{name:32s} differs", flush=True)
+    print(f"{len(differ)} of {total} cases differ")
     return 0
 
 
