@@ -23,6 +23,10 @@ and classifies the encounter, with the tolerances of :mod:`analysis.convergence`
     python -m analysis.sensitivity --scenario FILE --set robust_ties=true --json
     python -m analysis.sensitivity --family --workers 2 --out-dir results/sensitivity
 
+``--random-flights`` measures instead whether the ``--set`` parameters change random
+flights (Table I's cells at N = 20 and 60, ``--seeds`` seeds, the paper rule): each
+metric's interval with and without them, and the paired difference.
+
 ``--family`` classifies instead the generated family of symmetric encounters
 (:func:`family`: crossing streams, mirrored pairs, circles, near-parallel merges) under
 both rules, writing one JSON line per case to ``OUT_DIR/cases.jsonl`` as it is known
@@ -44,7 +48,8 @@ from pathlib import Path
 from typing import Any
 
 from ripna_events.app.faults import guarded, write_stdout, writing
-from ripna_events.app.runner import run_one
+from ripna_events.app.report import interval
+from ripna_events.app.runner import run_many, run_one
 from ripna_events.app.store import StoreError
 from ripna_events.model.encounters import PREFIX, builtin
 from ripna_events.model.params import (
@@ -64,6 +69,9 @@ from ripna_events.model.scenario import (
 from ._report import (
     JsonLines,
     add_resume_flags,
+    estimate_of,
+    inside_interval,
+    paired_of,
     refuse_to_replace,
     resumable_lines,
     write_json,
@@ -359,6 +367,43 @@ def render(result: Mapping[str, Any]) -> str:
     return "\n".join(lines)
 
 
+DENSITIES = (20, 60)  # Table I's cells that random_flights measures
+METRICS = ("near_misses", "efficiency", "min_separation")
+
+
+def random_flights(changes: Mapping[str, Any], seeds: int,
+                   workers: int = 1) -> dict[str, Any]:
+    """Table I's cells (paper rule) with and without ``changes``: intervals and paired gaps.
+
+    Per density of DENSITIES and metric of METRICS: the estimate without and with the
+    changes, the paired difference (with minus without) and whether each mean lies in the
+    other's interval.
+    """
+    cells = []
+    for density in DENSITIES:
+        base = Params(density=density)
+        plain = run_many(base, range(seeds), workers=workers)
+        moved = run_many(base.updated(changes), range(seeds), workers=workers)
+        for key in METRICS:
+            a, b = estimate_of(plain, key), estimate_of(moved, key)
+            cells.append({"density": density, "metric": key, "without": a.to_dict(),
+                          "with": b.to_dict(), "paired": paired_of(moved, plain, key).to_dict(),
+                          "inside": inside_interval(b.mean, a.to_dict())
+                          and inside_interval(a.mean, b.to_dict())})
+    return {"changes": dict(changes), "seeds": seeds, "rule": "paper", "cells": cells}
+
+
+def render_random(report: Mapping[str, Any]) -> str:
+    """Return the text report of :func:`random_flights`."""
+    changes = ", ".join(f"{k}={v}" for k, v in report["changes"].items())
+    lines = [f"Table I cells, {report['seeds']} seeds, paper rule: without and with {changes}"]
+    for c in report["cells"]:
+        lines.append(f"  N = {c['density']:3d} {c['metric']:15s} {interval(c['without'])} | "
+                     f"{interval(c['with'])} | paired {interval(c['paired'])} | "
+                     f"{'each mean inside the other interval' if c['inside'] else 'OUTSIDE'}")
+    return "\n".join(lines)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Command line; see the module docstring."""
     return guarded("sensitivity", lambda: _main(argv))
@@ -372,6 +417,10 @@ def _main(argv: Sequence[str] | None) -> int:
                       help="the encounter: a .json, .csv or .scn file, or builtin:NAME")
     what.add_argument("--family", action="store_true",
                       help="classify the generated family of symmetric encounters instead")
+    what.add_argument("--random-flights", action="store_true",
+                      help="compare Table I's cells at N = 20 and 60 with and without --set")
+    ap.add_argument("--seeds", type=int, default=20,
+                    help="seeds per cell for --random-flights (default 20)")
     ap.add_argument("--rule", choices=RULES, default=None,
                     help="RIPNA's rule for --scenario (default: the parameters' rule, paper)")
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
@@ -390,6 +439,16 @@ def _main(argv: Sequence[str] | None) -> int:
             raise InputError("--workers must be >= 1 and --seed >= 0")
         changes = parse_settings(ns.set)
         params = _params(changes, ns.rule)
+        if ns.random_flights:
+            if not changes or ns.seeds < 2:
+                raise InputError("--random-flights compares with --set NAME=VALUE, over "
+                                 "--seeds >= 2")
+            report = random_flights(changes, ns.seeds, ns.workers)
+            if ns.out is not None:
+                write_json(Path(ns.out), report)
+            write_stdout(json.dumps(report, indent=1, sort_keys=True) if ns.json
+                         else render_random(report))
+            return 0
         if ns.family:
             if ns.rule is not None or ns.out is not None:
                 raise InputError("--rule and --out are for --scenario (--family flies both "
