@@ -55,7 +55,7 @@ from ripna_events.model.metrics import estimate, method_of
 from ripna_events.model.params import Params, recorded_params
 from ripna_events.model.scenario import toward
 
-from . import compare_engines, compare_laws, convergence, reproduce_paper
+from . import compare_engines, compare_laws, convergence, reproduce_paper, sensitivity
 from ._report import (
     ROOT,
     StoredCells,
@@ -291,6 +291,46 @@ def convergence_ladder() -> str:
     return f"{markdown_table(doc['header'], doc['rows'])}\n\n{source(folder)}"
 
 
+def sensitivity_table(folder: Path = DATA / "sensitivity") -> str:
+    """Render the symmetric family's classes under the SPEC's ties and with a tie band."""
+    runs = {which: _cases(folder / which) for which in ("before", "after")}
+    bands = {which: rows[0]["settings"].get("ripna.tie_band", 0.0)
+             for which, rows in runs.items()}
+    head = ["`ripna.tie_band`", "rule", "regular", "chaotic", "fragile"]
+    table = []
+    for which, rows in runs.items():
+        for rule in (*sensitivity.RULES, "both"):
+            picked = [r for r in rows if rule in ("both", r["rule"])]
+            c = sensitivity.counts(picked)
+            table.append([f"{bands[which]:g}", rule, c["regular"], c["chaotic"], c["fragile"]])
+    after = {(r["encounter"], r["rule"]): r for r in runs["after"]}
+    moved = []
+    for r in runs["before"]:
+        a = after.get((r["encounter"], r["rule"]))
+        if a is not None and (a["class"] != r["class"] or a["class"] == "fragile"):
+            w = a["worst"] if a["class"] == "fragile" else r["worst"]
+            why = "-" if w is None else (f"{w['edge']} = {w['value']:g} ({w['engine']}), "
+                                         f"{w['gap']:.3g} tolerances")
+            moved.append([r["encounter"], r["rule"], r["class"], a["class"], why])
+    return (markdown_table(head, table) + "\n\n"
+            + markdown_table(["encounter", "rule", f"class at {bands['before']:g}",
+                              f"class at {bands['after']:g}",
+                              "largest edge effect of the fragile one"], moved)
+            + f"\n\n{source(folder / 'before', 'every case in cases.jsonl')}"
+            + f"\n{source(folder / 'after', 'every case in cases.jsonl')}")
+
+
+def sensitivity_random(folder: Path = DATA / "sensitivity" / "random") -> str:
+    """Render Table I's cells without and with the tie band: intervals, paired gaps."""
+    doc = json.loads((folder / "random.json").read_text(encoding="utf-8"))
+    changes = ", ".join(f"`{k}` = {v:g}" for k, v in doc["changes"].items())
+    rows = [[c["density"], c["metric"], interval(c["without"]), interval(c["with"]),
+             interval(c["paired"]), "yes" if c["inside"] else "no"] for c in doc["cells"]]
+    return (markdown_table(["N", "metric", "SPEC ties", changes, "paired difference",
+                            "each mean inside the other's interval"], rows)
+            + f"\n\n{doc['seeds']} seeds, paper rule. {source(folder)}")
+
+
 def headon_ladder() -> str:
     """Render the canonical head-on pair's least separation over tau, both reactions."""
     folder = DATA / "headon"
@@ -386,6 +426,8 @@ BLOCKS: dict[str, Block] = {
     "convergence/known": Block(convergence_known, "the case the default misses"),
     "convergence/heldout": Block(convergence_heldout, "held-out encounters"),
     "convergence/ladder": Block(convergence_ladder, "one encounter over dt and tau"),
+    "sensitivity/table": Block(sensitivity_table, "the symmetric family, before and after"),
+    "sensitivity/random": Block(sensitivity_random, "Table I's cells with the tie band"),
 }
 
 

@@ -428,7 +428,8 @@ def _main(argv: Sequence[str] | None) -> int:
     ap.add_argument("--seed", type=int, default=0, help="the runs' seed (default 0)")
     ap.add_argument("--json", action="store_true", help="print the result as JSON")
     ap.add_argument("--out", default=None, metavar="FILE",
-                    help="also write the --scenario result as JSON to FILE")
+                    help="also write the --scenario or --random-flights result as JSON to "
+                         "FILE (--random-flights: and provenance.json beside it)")
     ap.add_argument("--workers", type=int, default=1, help="processes for --family (default 1)")
     ap.add_argument("--out-dir", default="results/sensitivity",
                     help="output folder of --family (default results/sensitivity)")
@@ -444,14 +445,15 @@ def _main(argv: Sequence[str] | None) -> int:
                 raise InputError("--random-flights compares with --set NAME=VALUE, over "
                                  "--seeds >= 2")
             report = random_flights(changes, ns.seeds, ns.workers)
-            if ns.out is not None:
+            if ns.out is not None:  # its folder gets the provenance too
                 write_json(Path(ns.out), report)
+                write_provenance(Path(ns.out).parent, "analysis.sensitivity", argv)
             write_stdout(json.dumps(report, indent=1, sort_keys=True) if ns.json
                          else render_random(report))
             return 0
         if ns.family:
             if ns.rule is not None or ns.out is not None:
-                raise InputError("--rule and --out are for --scenario (--family flies both "
+                raise InputError("--rule and --out are not for --family (it flies both "
                                  "rules into --out-dir)")
             return _family(ns, changes, argv)
         flights = _flights(ns.scenario, params)
