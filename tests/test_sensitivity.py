@@ -111,9 +111,15 @@ def test_bad_input_is_one_line_and_exit_2(capsys, argv, said):
 
 
 def test_a_mirrored_pair_is_regular():
-    """Two aircraft crossing at 45 deg as mirror images: regular, with SPEC ties and with the band."""
+    """Two aircraft crossing at 45 deg as mirror images: regular, with or without the band."""
     assert _study(("pair-45", "paper"), {}, "before")["class"] == "regular"
     assert _study(("pair-45", "paper"), BAND, "after")["class"] == "regular"
+
+
+def test_a_shallow_mirrored_pair_is_chaotic_with_exact_ties_and_regular_with_the_band():
+    """Crossing at 20 deg: round-off decides a tie at band 0, so the ladder moves; not with it."""
+    assert _study(("pair-20", "gradient"), {}, "before")["class"] == "chaotic"
+    assert _study(("pair-20", "gradient"), BAND, "after")["class"] == "regular"
 
 
 def test_two_streams_at_90_degrees_are_fragile_to_the_zem_margin():
