@@ -20,12 +20,12 @@ from ripna_events.laws.ripna import RipnaOptions
 from ripna_events.laws.sgta import SgtaOptions
 from ripna_events.laws.vo import VoOptions
 from ripna_events.model.params import (
-    LEGACY_VALUES,
     ParameterError,
     Params,
     canonical_name,
     flatten,
     legacy_flat,
+    legacy_values,
     recorded_params,
 )
 
@@ -135,12 +135,12 @@ def test_every_parameter_is_recorded_under_the_old_flat_names_too() -> None:
     """legacy_flat of a record has exactly the keys the flat Params recorded before blocks.
 
     Those keys are the ones of docs/data/paper/meta.json, so result digests compare
-    across the change; the parameters added since (LEGACY_VALUES) come on top, at the
+    across the change; the parameters added since (legacy_values) come on top, at the
     values that behave as before them, which the digest leaves out.
     """
     meta = json.loads((DATA / "paper" / "meta.json").read_text(encoding="utf-8"))
     flat = legacy_flat(Params().to_dict())
-    since = legacy_flat(LEGACY_VALUES)
+    since = legacy_flat(legacy_values())
     assert {name: flat.pop(name) for name in since} == since
     assert set(flat) == set(meta["params"])
     assert flat == meta["params"]  # those were the defaults

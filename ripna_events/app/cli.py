@@ -29,7 +29,6 @@ from ..engines.common import RunResult, SimulationError
 from ..laws import LAWS
 from ..model.encounters import BUILTIN, PREFIX, builtin, describe
 from ..model.params import (
-    LEGACY_VALUES,
     MPH,
     RANGES,
     ParameterError,
@@ -37,6 +36,7 @@ from ..model.params import (
     canonical_name,
     choices_of,
     default_value,
+    legacy_values,
     option_ranges,
     parameter_names,
     unit_of,
@@ -390,16 +390,17 @@ def _law_options(params: Params, law: str) -> str:
     """Return the chosen law's own options as the header shows them: ``(rule paper, lam 0.5)``.
 
     An option added since the digests were first taken is shown only away from the
-    value that behaves as before it (:data:`~ripna_events.model.params.LEGACY_VALUES`).
+    value that behaves as before it (:func:`~ripna_events.model.params.legacy_values`).
     """
     spec = LAWS[law]
     if spec.options is None:
         return ""
     block = getattr(params, law)
+    since = legacy_values()
     shown = []
     for f in fields(block):
         name = f"{law}.{f.name}"
-        if name in LEGACY_VALUES and LEGACY_VALUES[name] == getattr(block, f.name):
+        if name in since and since[name] == getattr(block, f.name):
             continue
         unit = unit_of(f"{law}.{f.name}")
         shown.append(f"{f.name} {_shown(getattr(block, f.name))}"

@@ -16,7 +16,7 @@ from ..engines.common import Progress, RunResult
 from ..engines.event import EventEngine
 from ..laws.base import LawSpec
 from ..model.metrics import Metrics, estimate, method_of
-from ..model.params import LEGACY_VALUES, ParameterError, Params, legacy_flat, recorded_params
+from ..model.params import ParameterError, Params, legacy_flat, legacy_values, recorded_params
 from ..model.scenario import Flight, validate_flights
 
 ENGINES = ("event", "stepped")
@@ -230,14 +230,14 @@ def result_digest(result: RunResult) -> str:
     The parameters enter under their flat names (``sgta_q``, ``rule``: see
     :func:`ripna_events.model.params.legacy_flat`), so that digests from before the laws had
     their own options blocks still compare; a parameter added since, at its value of
-    :data:`~ripna_events.model.params.LEGACY_VALUES` (the behaviour from before it), is
+    :func:`~ripna_events.model.params.legacy_values` (the behaviour from before it), is
     left out for the same reason.
     """
     d = result.to_dict(detail=True)
     d.pop("wall_s")
     d.pop("cpu_s")
     d.pop("params", None)
-    since = legacy_flat(LEGACY_VALUES)
+    since = legacy_flat(legacy_values())
     flat = {k: v for k, v in legacy_flat(result.params).items()
             if k not in since or since[k] != v}
     parts = [_canon(d), _canon(flat)]

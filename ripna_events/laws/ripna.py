@@ -78,6 +78,7 @@ class RipnaOptions(LawOptions):
     FLAT_PREFIX = ""  # the flat names were "rule" and "lam"
     FLAGS: ClassVar[Mapping[str, str]] = {  # --rule and --lam
         "rule": "RIPNA's turn-direction rule", "lam": "RIPNA's lambda of eq. 5"}
+    LEGACY: ClassVar[Mapping[str, float]] = {"tie_band": 0.0}  # added since; 0: the SPEC
 
 
 @cython.ccall  # compiled: called at C level within this module (and plain Python otherwise)

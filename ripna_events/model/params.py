@@ -28,7 +28,6 @@ __all__ = [
     "CHOICES",
     "GLOBAL_FIELDS",
     "IDEAL_TIMES",
-    "LEGACY_VALUES",
     "MPH",
     "RANGES",
     "REACTIONS",
@@ -42,6 +41,7 @@ __all__ = [
     "default_value",
     "flatten",
     "legacy_flat",
+    "legacy_values",
     "option_ranges",
     "parameter_names",
     "parse_setting",
@@ -88,6 +88,9 @@ class LawOptions:
     UNITS: ClassVar[Mapping[str, str]] = {}  # by field name, as messages name them
     FLAT_PREFIX: ClassVar[str | None] = None
     FLAGS: ClassVar[Mapping[str, str]] = {}
+    # options added after the stored records and result digests were first made, each
+    # with the value that behaves as before it existed (:func:`legacy_values`)
+    LEGACY: ClassVar[Mapping[str, Any]] = {}
 
     def validate(self, law: str) -> Self:
         """Return ``self`` or raise :class:`ParameterError` naming the first bad value.
@@ -413,22 +416,21 @@ def default_value(name: str) -> Any:
     return getattr(getattr(Params(), law) if law else Params(), option)
 
 
-LEGACY_VALUES: dict[str, Any] = {"ripna.tie_band": 0.0}
-"""Parameters added after the stored records and the result digests were first made.
+def legacy_values() -> dict[str, Any]:
+    """Return the options added after the stored records and result digests were first made.
 
-By canonical name, each with the value that behaves as before it existed: a stored
-record without one reads with that value (:func:`with_legacy_values`), and a result
-digest and the command line's header leave it out at that value, so that they read as
-before it."""
+    By canonical name (each law's ``LEGACY``), each with the value that behaves as before
+    it existed: a stored record without one reads with that value
+    (:func:`with_legacy_values`), and a result digest and the command line's header leave
+    it out at that value, so that they read as before it.
+    """
+    return {f"{law}.{name}": value for law, kind in sorted(_OPTION_TYPES.items())
+            for name, value in kind.LEGACY.items()}
 
 
 def with_legacy_values(record: Mapping[str, Any]) -> dict[str, Any]:
-    """Return a flattened parameter record with every missing :data:`LEGACY_VALUES` filled in.
-
-    >>> with_legacy_values({"r_des": 6.0})["ripna.tie_band"]
-    0.0
-    """
-    return {**LEGACY_VALUES, **flatten(record)}
+    """Return a flattened parameter record with every missing :func:`legacy_values` filled in."""
+    return {**legacy_values(), **flatten(record)}
 
 
 def parse_setting(item: str) -> tuple[str, Any]:
