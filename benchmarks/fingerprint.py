@@ -24,6 +24,12 @@ Usage::
 
     python benchmarks/fingerprint.py            # 78 cases (41 + 37): 37 s CPU, 78 s wall
     python benchmarks/fingerprint.py --quick    # 42 cases (21 + 21): 5.5 s CPU, 12 s wall
+    python benchmarks/fingerprint.py --quick --set NAME=VALUE   # every case with NAME=VALUE
+    python benchmarks/fingerprint.py --quick --compare NAME=VALUE  # which results it changes
+
+``--compare`` runs every case twice, as ``--set`` gives it and with NAME=VALUE on top,
+and prints the cases whose results differ, the parameters aside (a digest always
+differs with them).
 
 (one process; measured with /usr/bin/time on 2 cores shared with other work, load
 average 7 to 10, so the wall times are high). Compare the last line before and after a
@@ -36,18 +42,19 @@ from __future__ import annotations
 import argparse
 import hashlib
 import sys
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from dataclasses import replace
 from typing import Any
 
 from ripna_events.app.runner import result_digest, run_one
-from ripna_events.model.params import Params
+from ripna_events.model.params import ParameterError, Params, parse_setting
 from ripna_events.model.scenario import ring_encounter
 
 
-def cases(quick: bool) -> Iterator[tuple[str, dict[str, Any]]]:
-    """(name, run_one keyword arguments) of every case."""
-    base = Params(window=600.0 if quick else 1200.0)
+def cases(quick: bool, changes: Mapping[str, Any] | None = None
+          ) -> Iterator[tuple[str, dict[str, Any]]]:
+    """(name, run_one keyword arguments) of every case, each with parameters ``changes``."""
+    base = Params(window=600.0 if quick else 1200.0).updated(changes or {})
     seeds = (0,) if quick else (0, 1)
     for density in (10, 20):
         for seed in seeds:
@@ -69,7 +76,7 @@ def cases(quick: bool) -> Iterator[tuple[str, dict[str, Any]]]:
         n = 3 + k % 4
         flights = ring_encounter(n, seed=k)
         for rule in ("paper", "gradient"):
-            p = Params(capture=0.1, tau=0.05).updated({"ripna.rule": rule})
+            p = Params(capture=0.1, tau=0.05).updated({**(changes or {}), "ripna.rule": rule})
             yield (f"ring{n}-s{k}-{rule}", {"params": p, "seed": k, "flights": flights,
                                             "record": True})
             yield (f"ring{n}-s{k}-{rule}-stepped",
@@ -77,13 +84,15 @@ def cases(quick: bool) -> Iterator[tuple[str, dict[str, Any]]]:
                     "engine": "stepped", "record": True})
 
 
-def more_cases(quick: bool) -> Iterator[tuple[str, dict[str, Any]]]:
+def more_cases(quick: bool, changes: Mapping[str, Any] | None = None
+               ) -> Iterator[tuple[str, dict[str, Any]]]:
     """(name, run_one keyword arguments) of the cases added to :func:`cases`.
 
     The laws MVP and VO, the ``synchronous`` reaction and ``onset`` with the paper rule,
-    noise for every avoiding law and the stepped engine for every law.
+    noise for every avoiding law and the stepped engine for every law; each with
+    parameters ``changes``.
     """
-    base = Params(window=600.0 if quick else 1200.0)
+    base = Params(window=600.0 if quick else 1200.0).updated(changes or {})
     seeds = (0,) if quick else (0, 1)
     for density in (10, 20):
         for seed in seeds:
@@ -112,10 +121,25 @@ def main(argv: list[str] | None = None) -> int:
     """Print the digest of each case, the digest of the first set and that of both sets."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="fewer cases")
+    ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                    help="a parameter of every case (repeatable; default: none)")
+    ap.add_argument("--compare", action="append", default=[], metavar="NAME=VALUE",
+                    help="print the cases whose results this parameter changes, the "
+                         "parameters aside (repeatable; default: print the digests)")
     ns = ap.parse_args(argv)
+    try:
+        changes = dict(parse_setting(item) for item in ns.set)
+        Params().updated(changes).validate()
+        other = {**changes, **dict(parse_setting(item) for item in ns.compare)}
+        Params().updated(other).validate()
+    except ParameterError as exc:
+        print(f"fingerprint: --set/--compare: {exc}", file=sys.stderr)
+        return 2
+    if ns.compare:
+        return _compare(ns.quick, changes, other)
     total, every = hashlib.sha256(), hashlib.sha256()
     for first, which in ((True, cases), (False, more_cases)):
-        for name, kwargs in which(ns.quick):
+        for name, kwargs in which(ns.quick, changes):
             h = result_digest(run_one(**kwargs))
             line = f"{name}:{h}\n".encode()
             if first:
@@ -125,6 +149,21 @@ def main(argv: list[str] | None = None) -> int:
         if first:
             print(f"{'all':32s} {total.hexdigest()}", flush=True)
     print(f"{'every':32s} {every.hexdigest()}")
+    return 0
+
+
+def _compare(quick: bool, changes: Mapping[str, Any], other: Mapping[str, Any]) -> int:
+    """Print the cases whose results differ between ``changes`` and ``other``."""
+    differ, total = [], 0
+    for which in (cases, more_cases):
+        for (name, kwargs), (_, moved) in zip(which(quick, changes), which(quick, other),
+                                              strict=True):
+            a, b = run_one(**kwargs), run_one(**moved)
+            total += 1
+            if result_digest(a) != result_digest(replace(b, params=a.params)):
+                differ.append(name)
+                print(f"{name:32s} differs", flush=True)
+    print(f"{len(differ)} of {total} cases differ")
     return 0
 
 

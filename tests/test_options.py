@@ -20,13 +20,12 @@ from ripna_events.laws.ripna import RipnaOptions
 from ripna_events.laws.sgta import SgtaOptions
 from ripna_events.laws.vo import VoOptions
 from ripna_events.model.params import (
-    LATER_PARAMS,
     ParameterError,
     Params,
     canonical_name,
-    default_value,
     flatten,
     legacy_flat,
+    legacy_values,
     recorded_params,
 )
 
@@ -136,14 +135,15 @@ def test_every_parameter_is_recorded_under_the_old_flat_names_too() -> None:
     """legacy_flat of a record has exactly the keys the flat Params recorded before blocks.
 
     Those keys are the ones of docs/data/paper/meta.json, so result digests compare
-    across the change; the parameters added since (LATER_PARAMS) are the only others.
+    across the change; the parameters added since (legacy_values) come on top, at the
+    values that behave as before them, which the digest leaves out.
     """
     meta = json.loads((DATA / "paper" / "meta.json").read_text(encoding="utf-8"))
     flat = legacy_flat(Params().to_dict())
-    later = {name: flat.pop(name) for name in LATER_PARAMS}
+    since = legacy_flat(legacy_values())
+    assert {name: flat.pop(name) for name in since} == since
     assert set(flat) == set(meta["params"])
     assert flat == meta["params"]  # those were the defaults
-    assert later == {name: default_value(name) for name in LATER_PARAMS}
 
 
 def test_saved_records_under_docs_data_still_load() -> None:

@@ -32,6 +32,7 @@ from ..model.encounters import PREFIX, builtin
 from ..model.params import (
     ParameterError,
     Params,
+    legacy_values,
     unit_of,
 )
 from ..model.scenario import Flight, ScenarioError, load_flights, validate_flights
@@ -93,13 +94,21 @@ _LABELS = {
 
 
 def _law_options(params: Params, law: str) -> str:
-    """Return the chosen law's own options as the header shows them: ``(rule paper, lam 0.5)``."""
+    """Return the chosen law's own options as the header shows them: ``(rule paper, lam 0.5)``.
+
+    An option added since the digests were first taken is shown only away from the
+    value that behaves as before it (:func:`~ripna_events.model.params.legacy_values`).
+    """
     spec = LAWS[law]
     if spec.options is None:
         return ""
     block = getattr(params, law)
+    since = legacy_values()
     parts = []
     for f in fields(block):
+        name = f"{law}.{f.name}"
+        if name in since and since[name] == getattr(block, f.name):
+            continue
         unit = unit_of(f"{law}.{f.name}")
         parts.append(f"{f.name} {shown(getattr(block, f.name))}"
                      f"{'' if unit == '-' else ' ' + unit}")

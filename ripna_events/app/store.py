@@ -26,7 +26,7 @@ from typing import IO, Any
 
 from ..core import code_identity
 from ..model.metrics import Metrics
-from ..model.params import LATER_PARAMS, ParameterError, default_value, flatten
+from ..model.params import ParameterError, legacy_values, with_legacy_values
 
 __all__ = [
     "RUN_FIELDS", "Contents", "Plan", "RunStore", "StoreError", "check_rows",
@@ -327,15 +327,15 @@ class RunStore:
 
 
 def with_later_defaults(stored: Mapping[str, Any]) -> dict[str, Any]:
-    """Return flat parameters ``stored`` with each of LATER_PARAMS it lacks at its default.
+    """Return flat parameters ``stored`` with each parameter added since at its old value.
 
-    A stored run without one of :data:`ripna_events.model.params.LATER_PARAMS` was made at
-    its default, the behaviour from before it existed.
+    A stored run without one of :func:`ripna_events.model.params.legacy_values` was made
+    at that value, the behaviour from before it existed.
 
     >>> with_later_defaults({"density": 20})["spawn_wait"]
     'none'
     """
-    return {**{n: default_value(n) for n in LATER_PARAMS}, **stored}
+    return {**legacy_values(), **stored}
 
 
 def differing_fields(stored: Mapping[str, Any], current: Mapping[str, Any],
@@ -352,8 +352,9 @@ def differing_fields(stored: Mapping[str, Any], current: Mapping[str, Any],
 
 
 def _flat(record: Mapping[str, Any]) -> dict[str, Any]:
+    """Return a parameter record flattened, a parameter added since it was made at its old value."""
     try:
-        return flatten(record)
+        return with_legacy_values(record)
     except ParameterError as exc:  # an option under two names: no version wrote that
         raise StoreError(f"a stored run's parameters do not read: {exc}") from None
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
-from typing import ClassVar, Self
+from typing import Any, ClassVar, Self
 
 from .ranges import Range, check_value
 
@@ -45,6 +45,9 @@ class LawOptions:
     UNITS: ClassVar[Mapping[str, str]] = {}  # by field name, as messages name them
     FLAT_PREFIX: ClassVar[str | None] = None
     FLAGS: ClassVar[Mapping[str, str]] = {}
+    # options added after the stored records and result digests were first made, each
+    # with the value that behaves as before it existed (params.legacy_values)
+    LEGACY: ClassVar[Mapping[str, Any]] = {}
 
     def validate(self, law: str) -> Self:
         """Return ``self`` or raise :class:`ParameterError` naming the first bad value.

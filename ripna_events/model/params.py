@@ -39,7 +39,7 @@ from .ranges import SPAWN_WAITS as SPAWN_WAITS
 from .ranges import UNITS as UNITS
 from .ranges import ParameterError as ParameterError
 from .ranges import Range as Range
-from .ranges import check_value
+from .ranges import check_value, parse_value
 
 __all__ = [
     "GLOBAL_FIELDS",
@@ -50,11 +50,14 @@ __all__ = [
     "default_value",
     "flatten",
     "legacy_flat",
+    "legacy_values",
     "option_ranges",
     "parameter_names",
+    "parse_setting",
     "recorded_params",
     "register_options",
     "unit_of",
+    "with_legacy_values",
 ]
 
 _OPTION_TYPES: dict[str, type[LawOptions]] = {}  # law name -> its options block
@@ -311,10 +314,11 @@ class Params:
 
 
 LATER_PARAMS = ("near_miss_hysteresis", "spawn_wait")
-"""Parameters added after sweep files and result digests were first written. A stored
-run without one of them was made at its default (``app.store.resume_plan`` reads it so),
-and a result digest leaves one at its default out (``app.runner.result_digest``), so that
-the digests of every earlier case are unchanged."""
+"""Shared parameters added after sweep files and result digests were first written, whose
+defaults keep the behaviour from before them. With the laws' ``LEGACY`` options they make
+:func:`legacy_values`: a stored run without one was made at that value
+(``app.store.resume_plan`` reads it so), and a result digest leaves one at that value out
+(``app.runner.result_digest``), so that the digests of every earlier case are unchanged."""
 
 GLOBAL_FIELDS = tuple(f.name for f in fields(Params) if f.name != "law_options")
 """The names of the parameters shared by every law (the plain fields of Params)."""
@@ -382,6 +386,44 @@ def default_value(name: str) -> Any:
     name = canonical_name(name)
     law, _, option = name.rpartition(".")
     return getattr(getattr(Params(), law) if law else Params(), option)
+
+
+def legacy_values() -> dict[str, Any]:
+    """Return the parameters added after the stored records and result digests were first made.
+
+    By canonical name (:data:`LATER_PARAMS` at their defaults, and each law's ``LEGACY``),
+    each with the value that behaves as before it existed: a stored record without one
+    reads with that value (:func:`with_legacy_values`), and a result digest and the
+    command line's header leave it out at that value, so that they read as before it.
+    """
+    shared = {name: default_value(name) for name in LATER_PARAMS}
+    return {**shared, **{f"{law}.{name}": value for law, kind in sorted(_OPTION_TYPES.items())
+                         for name, value in kind.LEGACY.items()}}
+
+
+def with_legacy_values(record: Mapping[str, Any]) -> dict[str, Any]:
+    """Return a flattened parameter record with every missing :func:`legacy_values` filled in."""
+    return {**legacy_values(), **flatten(record)}
+
+
+def parse_setting(item: str) -> tuple[str, Any]:
+    """Return (canonical name, value) of a ``NAME=VALUE`` item, the value of NAME's type.
+
+    A bool is written true/false (or 1/0, yes/no, on/off). ParameterError, saying why,
+    for an item that is not NAME=VALUE with a parameter's name or whose value is not of
+    the parameter's type; values are not range-checked (:meth:`Params.validate`).
+
+    >>> parse_setting("zem_margin=0"), parse_setting("rule=gradient")
+    (('zem_margin', 0.0), ('ripna.rule', 'gradient'))
+    """
+    name, sep, text = item.partition("=")
+    try:
+        name = canonical_name(name.strip()) if sep else ""
+    except ParameterError:
+        name = ""
+    if not name:
+        raise ParameterError(f"expected NAME=VALUE with a parameter name, got {item!r}")
+    return name, parse_value(name, type(default_value(name)), text.strip())
 
 
 def unit_of(name: str) -> str:

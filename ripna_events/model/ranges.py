@@ -18,7 +18,7 @@ from typing import Any
 
 __all__ = [
     "CHOICES", "IDEAL_TIMES", "MPH", "RANGES", "REACTIONS", "SPAWN_WAITS", "UNITS",
-    "ParameterError", "Range", "check_value",
+    "ParameterError", "Range", "check_value", "parse_value",
 ]
 
 MPH = 1.0 / 3600.0  # one mile per hour in miles per second
@@ -126,3 +126,26 @@ def _check_range(name: str, value: float, bounds: Range, unit: str = "") -> None
     unit = f" {unit}" if unit else ""
     raise ParameterError(f"{name} must be in {lo}{low:g}, {high:g}]{unit}, got {value!r}"
                          f"{unit}{_OTHER_UNITS.get(name, '')}")
+
+
+_BOOLS = {"true": True, "1": True, "yes": True, "on": True,
+          "false": False, "0": False, "no": False, "off": False}
+
+
+def parse_value(name: str, kind: type, text: str) -> Any:
+    """Return ``text`` read as a ``kind`` value of parameter ``name``.
+
+    A bool is written true/false (or 1/0, yes/no, on/off). ParameterError, naming
+    ``name``, for text that is not of the type; the range is not checked here.
+
+    >>> parse_value("sgta.social", bool, "off"), parse_value("tau", float, "0.25")
+    (False, 0.25)
+    """
+    if kind is bool:
+        if text.lower() not in _BOOLS:
+            raise ParameterError(f"{name}: expected true or false, got {text!r}")
+        return _BOOLS[text.lower()]
+    try:
+        return kind(text)
+    except ValueError:
+        raise ParameterError(f"{name}: expected a {kind.__name__}, got {text!r}") from None
