@@ -20,7 +20,7 @@ from ripna_events.engines.event import EventEngine
 from ripna_events.engines.recorder import Recorder
 from ripna_events.engines.stepped import SteppedEngine
 from ripna_events.geometry import Segment
-from ripna_events.model.params import LATER_PARAMS, Params
+from ripna_events.model.params import Params, legacy_values
 
 SMALL = Params(outer_radius=30.0, inner_radius=25.0, window=300.0, density=10)
 ENGINES = {"event": EventEngine, "stepped": SteppedEngine}
@@ -39,9 +39,10 @@ def test_a_replay_is_the_one_the_engines_recorded_themselves(engine: str, law: s
     """A recorded run's replay data is byte for byte the one the engine-internal recording made."""
     r = run_one(SMALL, 2, law=law, engine=engine, record=True)
     replay = replay_data(r)
-    # the pins predate the parameters added since (LATER_PARAMS, here at their defaults)
-    for name in LATER_PARAMS:
-        assert replay["params"].pop(name) == getattr(Params(), name)
+    # the pins predate the parameters added since (legacy_values, here at those values)
+    for name, value in legacy_values().items():
+        block, _, option = name.rpartition(".")
+        assert (replay["params"][block] if block else replay["params"]).pop(option) == value
     data = json.dumps(replay, sort_keys=True, separators=(",", ":"))
     assert hashlib.sha256(data.encode()).hexdigest() == PINNED[(engine, law)]
 
