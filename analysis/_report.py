@@ -301,6 +301,25 @@ def refuse_to_replace(path: Path) -> None:
                          "study, --overwrite replaces it")
 
 
+def start_or_resume(path: Path, resume: bool, overwrite: bool, kinds: Mapping[str, str],
+                    same: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """Return the rows a resumed study keeps from ``path``, or [] for a study started afresh.
+
+    With ``resume`` and a file, its rows (:func:`resumable_lines`, with ``kinds`` and
+    ``same``). Otherwise a file that holds lines is refused (:class:`StoreError`) unless
+    ``overwrite`` says to replace it, and a study not resumed starts from an empty file.
+    """
+    if resume and path.is_file():
+        return resumable_lines(path, kinds, same)
+    if not overwrite:
+        refuse_to_replace(path)
+    if not resume:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with writing(path):
+            path.write_text("", encoding="utf-8")
+    return []
+
+
 def read_json_lines(path: Path) -> list[Any]:
     """Return the rows of a JSON-lines file.
 

@@ -46,8 +46,7 @@ from ._report import (
     add_resume_flags,
     markdown_table,
     read_json_lines,
-    refuse_to_replace,
-    resumable_lines,
+    start_or_resume,
     write_json,
     write_provenance,
 )
@@ -333,19 +332,12 @@ def _main(argv: Sequence[str] | None) -> int:
     out_dir.mkdir(parents=True, exist_ok=True)
     store = out_dir / "cases.jsonl"
     try:
-        done: list[dict[str, Any]] = []
-        if ns.resume and store.exists():
-            same = {"radius": ns.radius, "reaction": ns.reaction, "event_tau": ns.event_tau,
-                    "check_dt": ns.check_dt}
-            done = resumable_lines(store, CASE_FIELDS, same)
-        elif not ns.overwrite:
-            refuse_to_replace(store)
+        same = {"radius": ns.radius, "reaction": ns.reaction, "event_tau": ns.event_tau,
+                "check_dt": ns.check_dt}
+        done = start_or_resume(store, ns.resume, ns.overwrite, CASE_FIELDS, same)
     except StoreError as exc:
         print(f"convergence: {exc}", file=sys.stderr)
         return 2
-    if not ns.resume:
-        with writing(store):
-            store.write_text("", encoding="utf-8")
     lent: list[dict[str, Any]] = []
     if ns.stepped_from is not None:
         source = Path(ns.stepped_from)

@@ -58,8 +58,7 @@ from ._report import (
     add_resume_flags,
     ints,
     markdown_table,
-    refuse_to_replace,
-    resumable_lines,
+    start_or_resume,
     write_csv,
     write_json,
     write_provenance,
@@ -386,13 +385,7 @@ def run_study(variants: Sequence[Variant], seeds: Sequence[int], window: float,
               settings: Mapping[str, Any]) -> list[dict[str, Any]]:
     """Fly every missing run into ``out/runs.jsonl`` and return all its rows."""
     path = out / "runs.jsonl"
-    rows: list[dict[str, Any]] = []
-    if resume and path.is_file():
-        rows = resumable_lines(path, ROW_KINDS, {"settings": dict(settings)})
-    elif not overwrite:
-        refuse_to_replace(path)
-    elif path.is_file():
-        path.unlink()
+    rows = start_or_resume(path, resume, overwrite, ROW_KINDS, {"settings": dict(settings)})
     for v in variants:  # validated once, before any run
         for n in v.densities:
             validate_run(v.params(n, window), v.law, v.engine)

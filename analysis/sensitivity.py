@@ -72,8 +72,7 @@ from ._report import (
     estimate_of,
     inside_interval,
     paired_of,
-    refuse_to_replace,
-    resumable_lines,
+    start_or_resume,
     write_json,
     write_provenance,
 )
@@ -478,20 +477,14 @@ def _family(ns: argparse.Namespace, changes: Mapping[str, Any],
         out_dir.mkdir(parents=True, exist_ok=True)
     done: list[dict[str, Any]] = []
     try:
-        if ns.resume and store.exists():
-            done = resumable_lines(store, {"encounter": "str", "rule": "str", "class": "str",
-                                           "settings": "dict", "seed": "int"},
-                                    {"seed": ns.seed})
-            done = [r for r in done if r["settings"] == settings(
-                Params(capture=CAPTURE).updated({**changes, "ripna.rule": r["rule"]}))]
-        elif not ns.overwrite:
-            refuse_to_replace(store)
+        done = start_or_resume(store, ns.resume, ns.overwrite,
+                               {"encounter": "str", "rule": "str", "class": "str",
+                                "settings": "dict", "seed": "int"}, {"seed": ns.seed})
+        done = [r for r in done if r["settings"] == settings(
+            Params(capture=CAPTURE).updated({**changes, "ripna.rule": r["rule"]}))]
     except StoreError as exc:
         print(f"sensitivity: {exc}", file=sys.stderr)
         return 2
-    if not ns.resume:
-        with writing(store):
-            store.write_text("", encoding="utf-8")
     rows = {(r["encounter"], r["rule"]): r for r in done}
     todo = [c for c in family_cases() if c not in rows]
     sink = JsonLines(store)
