@@ -330,7 +330,7 @@ def sensitivity_words(cells: Mapping[str, Sequence[RunResult]]) -> str:
     eff = estimate_of(base, "efficiency", 100.0)
 
     def shift(label: str) -> float:
-        return _mean({(0, label): cells[label]}, 0, label, "efficiency", 100.0) - (eff.mean or 0)
+        return (estimate_of(cells[label], "efficiency", 100.0).mean or 0.0) - (eff.mean or 0.0)
 
     captures = [k for k in cells if k.startswith("capture")]
     inside = all(_inside(estimate_of(cells[k], "efficiency", 100.0).mean, eff) for k in captures)

@@ -119,17 +119,19 @@ def threat(own: Own, observations: Sequence[Observation],
     found: tuple[Observation, Prediction] | None = None
     best_t, best_id = 0.0, 0  # found's t_go and ident
     o: Observation
-    conflicts: list[tuple[Observation, Prediction]] = []
+    conflicts: list[tuple[Observation, Prediction]] | None = None  # only with a tie band
     for o in observations:
         pred = _conflict(own, o, r_des, w_floor, zem_margin)
         if pred is None:
             continue
         if band > 0.0:
+            if conflicts is None:
+                conflicts = []
             conflicts.append((o, pred))
         # the least (t_go, ident), as tuples compare
         if found is None or pred.t_go < best_t or (pred.t_go == best_t and o.ident < best_id):
             best_t, best_id, found = pred.t_go, o.ident, (o, pred)
-    if band > 0.0 and len(conflicts) > 1:
+    if conflicts is not None and len(conflicts) > 1:
         found = _tie_break(own, conflicts, best_t + band * abs(best_t))
     return found
 
