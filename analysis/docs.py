@@ -673,6 +673,8 @@ BLOCKS: dict[str, Block] = {
                          "whole processes against 1550d96, and N = 2,000"),
     "bench/scale": Block(lambda: bench_timings(DATA / "bench" / "scale", list(SCALE_COMMANDS)),
                          "a whole run of 10,000 aircraft"),
+    "bench/huge": Block(lambda: bench_timings(DATA / "bench" / "huge", list(HUGE_COMMANDS)),
+                        "10,000 against 100,000 aircraft, 300 s window"),
     "validation/tier": Block(validation_tier, "one run of pytest -m validation"),
     "sgta/sensitivity": Block(sgta_sensitivity, "SGTA's options at N = 20"),
     "bluesky/table": Block(bluesky_table, "BlueSky against this package, 600 s window"),
@@ -822,6 +824,10 @@ SCALE_COMMANDS: dict[str, list[str]] = {
     "n10000": ["benchmarks/bench_engine.py", "--only", "10000", "--seeds", "1",
                "--ref-seeds", "1"],
 }
+HUGE_COMMANDS: dict[str, list[str]] = {
+    "n100000": ["benchmarks/bench_engine.py", "--only", "10000", "--only", "100000",
+                "--window", "300", "--seeds", "1", "--ref-seeds", "1"],
+}
 
 
 def record_timings(folder: Path, commands: dict[str, list[str]]) -> None:
@@ -854,11 +860,16 @@ def record_scale(folder: Path = DATA / "bench" / "scale") -> None:
     record_timings(folder, SCALE_COMMANDS)
 
 
+def record_huge(folder: Path = DATA / "bench" / "huge") -> None:
+    """Time 10,000 and 100,000 aircraft with a 300 s window (more than an hour)."""
+    record_timings(folder, HUGE_COMMANDS)
+
+
 RECORDS: dict[str, Callable[[], None]] = {"readme": record_readme, "headon": record_headon,
                                           "bench": record_bench, "tier": record_tier,
                                           "sgta": record_sgta, "coverage": record_coverage,
                                           "paired": record_paired, "speed": record_speed,
-                                          "scale": record_scale}
+                                          "scale": record_scale, "huge": record_huge}
 
 
 # ---------------------------------------------------------------------------------------

@@ -41,6 +41,7 @@ import json
 import math
 import os
 import pstats
+import resource
 import subprocess
 import sys
 import tarfile
@@ -171,6 +172,12 @@ class Row(NamedTuple):
     events_per_sim_s: float
     near_misses: float
     repairs: int
+    peak_mb: float  # the process's peak resident memory after these runs
+
+
+def peak_mb() -> float:
+    """Return this process's peak resident memory so far, in MB (Linux reports KB)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
 def measure(n: int, seeds: Sequence[int], window: float, law: str) -> Row:
@@ -186,7 +193,8 @@ def measure(n: int, seeds: Sequence[int], window: float, law: str) -> Row:
     cpu_ramp = sum(s.cpu_total - s.cpu_window for s in samples) / k
     return Row(n, params.outer_radius, k, cpu_total, cpu_ramp, cpu_win / sim,
                ev_all / sum(s.cpu_total for s in samples), ev_win / sim,
-               sum(s.near_misses for s in samples) / k, sum(s.repairs for s in samples))
+               sum(s.near_misses for s in samples) / k, sum(s.repairs for s in samples),
+               peak_mb())
 
 
 def table(rows: Sequence[Row], window: float, law: str) -> str:
@@ -198,7 +206,7 @@ def table(rows: Sequence[Row], window: float, law: str) -> str:
         f"{'N':>6} {'R_out mi':>9} {'runs':>4} {'CPU s/run':>10} {'ramp CPU s':>10} "
         f"{'CPU ms/sim s':>13} "
         f"{'events/CPU s':>13} {'events/sim s':>13} {'cost/cost60':>11} {'N/60':>6} "
-        f"{'near miss':>9} {'repairs':>7}",
+        f"{'near miss':>9} {'repairs':>7} {'peak MB':>8}",
     ]
     for r in rows:
         ratio = f"{r.cpu_per_sim_s / ref.cpu_per_sim_s:11.1f}" if ref else f"{'-':>11}"
@@ -206,9 +214,11 @@ def table(rows: Sequence[Row], window: float, law: str) -> str:
             f"{r.n:6d} {r.radius:9.1f} {r.runs:4d} {r.cpu_total:10.2f} {r.cpu_ramp:10.2f} "
             f"{1e3 * r.cpu_per_sim_s:13.2f} {r.events_per_cpu_s:13.0f} "
             f"{r.events_per_sim_s:13.1f} {ratio} {r.n / REFERENCE_N:6.1f} "
-            f"{r.near_misses:9.2f} {r.repairs:7d}")
+            f"{r.near_misses:9.2f} {r.repairs:7d} {r.peak_mb:8.1f}")
     lines.append("cost = CPU seconds of the window per simulated second; CPU s/run includes "
                  "the ramp-up")
+    lines.append("peak MB = the process's peak resident memory after that N's runs (the "
+                 "sizes run in ascending order, so it is the largest run's so far)")
     if ref is not None:
         full = ref.cpu_ramp + ref.cpu_per_sim_s * FULL_WINDOW
         how = "measured" if window == FULL_WINDOW else (
@@ -220,6 +230,14 @@ def table(rows: Sequence[Row], window: float, law: str) -> str:
             scale = big.cpu_per_sim_s / ref.cpu_per_sim_s
             lines.append(f"goal: cost(2000)/cost(60) <= 60: {scale:.1f} "
                          f"({'met' if scale <= 60.0 else 'NOT met'})")
+    ten = next((r for r in rows if r.n == 10_000), None)
+    hundred = next((r for r in rows if r.n == 100_000), None)
+    if ten is not None and hundred is not None:
+        growth = hundred.cpu_per_sim_s / ten.cpu_per_sim_s
+        lines.append(f"goal: cost(100000)/cost(10000) <= 12: {growth:.1f} "
+                     f"({'met' if growth <= 12.0 else 'NOT met'})")
+        lines.append(f"goal: peak memory at 100000 <= 2048 MB: {hundred.peak_mb:.0f} MB "
+                     f"({'met' if hundred.peak_mb <= 2048.0 else 'NOT met'})")
     return "\n".join(lines)
 
 
