@@ -54,7 +54,7 @@ RANGES: dict[str, Range] = {
     "tau": (1e-3, 60.0, True),  # a floor: below it a run is millions of decisions per s
     "near_miss": (0.0, 1000.0, False),
     "near_miss_hysteresis": (0.0, 1000.0, True),
-    "density": (1, 10_000, True),
+    "density": (1, 100_000, True),
     "outer_radius": (0.0, 1e5, False),
     "inner_radius": (0.0, 1e5, False),
     "spawn_interval": (0.0, 1e4, False),
