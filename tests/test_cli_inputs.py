@@ -55,7 +55,7 @@ def _floats(lo: float, hi: float) -> st.SearchStrategy[str]:
 
 # flag -> (cheap valid values, certainly invalid values)
 FLAGS: dict[str, tuple[st.SearchStrategy[str], st.SearchStrategy[str]]] = {
-    "--density": _flag_values(st.integers(1, 3).map(str), ["0", "-3", "2.5", "10001"]),
+    "--density": _flag_values(st.integers(1, 3).map(str), ["0", "-3", "2.5", "100001"]),
     "--runs": _flag_values(st.integers(1, 2).map(str), ["0", "-1", "1.0", "1000001"]),
     "--seed": _flag_values(st.integers(0, 10**6).map(str),
                            ["-1", "9223372036854775808", "0.5"]),
