@@ -4,10 +4,16 @@ For one encounter (a scenario file or ``builtin:NAME``) and one RIPNA rule this 
 
 * the ladder: the stepped engine at dt and the event engine at tau = 0.02, 0.01, 0.005
   and 0.0025 s (``LADDER``);
-* the edges: each numerical edge of the model (``EDGES``: ``zem_margin``, ``flat_zem``,
-  ``flat_w``, ``w_floor``, ``straight_tol``, ``root_tol``) moved to each of its values in
-  ``EDGES`` (inside the ranges of docs/cli.md), one at a time, on each engine that reads
-  it, at ``EDGE_STEP``;
+* the edges: each numerical edge of the model (``READERS``: ``zem_margin``,
+  ``flat_zem``, ``flat_w``, ``w_floor``, ``straight_tol``, ``root_tol`` and
+  ``ripna.tie_band``), one at a time, on each engine that reads it, at ``EDGE_STEP``.
+  With ``--edges decade`` (the default) each is moved to a tenth and to ten times its
+  value in the encounter's parameters (an edge at 0, an exact test, is not moved);
+  ``--edges wide`` moves them instead to the fixed values of ``WIDE``, the first design;
+* the probes: the model's own parameters ``r_des`` and ``speed`` moved by ``PROBE``
+  (1e-4, relative) either way, on both engines at ``EDGE_STEP``. They do not enter the
+  class; they tell whether the encounter sits so near a switch of the model that a
+  change of its physical parameters of that size moves the answer too;
 
 and classifies the encounter, with the tolerances of :mod:`analysis.convergence`
 (``SEP_TOL`` mi of minimum separation and ``EFF_TOL`` in every flight's efficiency):
@@ -20,7 +26,7 @@ and classifies the encounter, with the tolerances of :mod:`analysis.convergence`
   the same tolerance (the edges of a chaotic encounter are not flown).
 
     python -m analysis.sensitivity --scenario builtin:head-on --rule gradient
-    python -m analysis.sensitivity --scenario FILE --set robust_ties=true --json
+    python -m analysis.sensitivity --scenario FILE --set ripna.tie_band=1e-9 --json
     python -m analysis.sensitivity --family --workers 2 --out-dir results/sensitivity
 
 ``--random-flights`` measures instead whether the ``--set`` parameters change random
@@ -85,9 +91,19 @@ CAPTURE = 0.1  # mi, the capture radius the encounters are flown with
 RULES = ("paper", "gradient")
 ENGINES = ("stepped", "event")
 
-# each numerical edge, the values it is moved to (inside Params' RANGES), and the engines
-# that read it (the stepped engine reads root_tol only to place its sampled minima)
-EDGES: dict[str, tuple[tuple[float, ...], tuple[str, ...]]] = {
+Moves = dict[str, tuple[tuple[float, ...], tuple[str, ...]]]  # edge -> (values, engines)
+
+# the engines that read each numerical edge (the stepped engine reads root_tol only to
+# place its sampled minima)
+READERS: dict[str, tuple[str, ...]] = {
+    "zem_margin": ENGINES, "flat_zem": ("event",), "flat_w": ("event",),
+    "w_floor": ENGINES, "straight_tol": ENGINES, "root_tol": ("event",),
+    "ripna.tie_band": ENGINES,
+}
+DECADE = (0.1, 10.0)  # the "decade" design: each edge at a tenth and ten times its value
+# the "wide" design (the first one): fixed values two to five decades from the defaults,
+# which move some edges as far as a change of the model's own parameters of 1e-4
+WIDE: Moves = {
     "zem_margin": ((0.0, 1e-9, 1e-4), ENGINES),
     "flat_zem": ((0.0, 2e-5), ("event",)),
     "flat_w": ((0.0, 1e-4), ("event",)),
@@ -95,6 +111,34 @@ EDGES: dict[str, tuple[tuple[float, ...], tuple[str, ...]]] = {
     "straight_tol": ((1e-9, 1e-3), ENGINES),
     "root_tol": ((1e-12, 1e-7), ("event",)),
 }
+DESIGNS = ("decade", "wide")
+# the probes: the model's own parameters moved by PROBE (relative) either way, which
+# tell an encounter that sits near a switch of the model from one moved by its edges
+PROBES = ("r_des", "speed")
+PROBE = 1e-4
+
+
+def edges_of(params: Params, design: str = "decade") -> Moves:
+    """Return the edges to move and their values for an encounter flown with ``params``.
+
+    ``decade``: every edge of READERS whose value is not 0 (an exact test has no decade)
+    at DECADE times its value; ``wide``: the fixed values of WIDE.
+
+    >>> edges_of(Params())["zem_margin"], "ripna.tie_band" in edges_of(Params())
+    (((1e-07, 1e-05), ('stepped', 'event')), False)
+    """
+    if design == "wide":
+        return dict(WIDE)
+    values = flatten(params.to_dict())
+    return {name: (tuple(float(f"{values[name] * f:.6g}") for f in DECADE), readers)
+            for name, readers in READERS.items() if values[name] != 0.0}
+
+
+def probes_of(params: Params) -> Moves:
+    """Return the model parameters of PROBES, each moved by PROBE either way, both engines."""
+    values = flatten(params.to_dict())
+    return {name: ((values[name] * (1.0 - PROBE), values[name] * (1.0 + PROBE)), ENGINES)
+            for name in PROBES}
 
 
 class InputError(ValueError):
@@ -132,50 +176,62 @@ def gap(x: Mapping[str, Any], y: Mapping[str, Any]) -> float:
 
 
 def study(flights: Sequence[Flight], params: Params, seed: int = 0,
-          ladder: Sequence[float] = LADDER,
-          edges: Mapping[str, tuple[tuple[float, ...], tuple[str, ...]]] | None = None,
+          ladder: Sequence[float] = LADDER, edges: Moves | None = None,
           edge_step: float = EDGE_STEP,
-          stored: Mapping[str, Any] | None = None) -> dict[str, Any]:
-    """Fly the ladder and (when it converges) the edges of one encounter, and classify it.
+          stored: Mapping[str, Any] | None = None, design: str = "decade") -> dict[str, Any]:
+    """Fly the ladder and (when it converges) the edges and probes of one encounter.
 
     ``ladder`` (s, coarse to fine; its last JUDGED steps are judged), ``edges`` (default
-    EDGES) and ``edge_step`` (one of the ladder's steps) default to the tool's own. The
-    result holds the answers (``ladder``: engine -> one answer per step; ``edges``: one
-    row per moved edge, with its gap to the unmoved answer), the gaps, the class, and
-    ``worst``: the edge row that moved the answer most.
+    :func:`edges_of` ``params`` in ``design``) and ``edge_step`` (one of the ladder's
+    steps) default to the tool's own. The result holds the answers (``ladder``: engine ->
+    one answer per step; ``edges`` and ``probes``: one row per moved value, with its gap
+    to the unmoved answer), the gaps, the class, ``worst``: the edge row that moved the
+    answer most, and ``worst_probe``: the probe row that did. The probes do not enter
+    the class: they say how far the model's own answer moves with its parameters.
 
     ``stored``, an earlier result of the same study, lends its stepped engine's answers
-    (ladder and edges), so that only the event engine is flown: valid while the stepped
-    engine is unchanged (the validation tier does this).
+    (ladder, edges and probes), so that only the event engine is flown: valid while the
+    stepped engine is unchanged (the validation tier does this).
     """
-    moves = EDGES if edges is None else edges
+    moves = edges_of(params, design) if edges is None else edges
     flown = {e: ([dict(a) for a in stored["ladder"]["stepped"]]
                  if stored is not None and e == "stepped"
                  else [fly(flights, params, e, s, seed) for s in ladder]) for e in ENGINES}
-    lent = {(r["edge"], r["value"]): r["answer"] for r in (stored or {}).get("edges", [])
+    lent = {(r["edge"], r["value"]): r["answer"]
+            for r in [*(stored or {}).get("edges", []), *(stored or {}).get("probes", [])]
             if r["engine"] == "stepped"}
     finest = {e: flown[e][-1] for e in ENGINES}
     ladder_gap = max(gap(a, finest[e]) for e in ENGINES for a in flown[e][-JUDGED:-1])
     engines_gap = gap(finest["stepped"], finest["event"])
     regular = ladder_gap <= 1.0 and engines_gap <= 1.0
-    rows: list[dict[str, Any]] = []
-    if regular:
-        at = list(ladder).index(edge_step)
-        for name, (values, readers) in moves.items():
+    at = list(ladder).index(edge_step)
+
+    def moved(changes: Moves) -> list[dict[str, Any]]:
+        rows: list[dict[str, Any]] = []
+        for name, (values, readers) in changes.items():
             for engine in readers:
                 for v in values:
-                    moved = (lent[name, v] if engine == "stepped" and (name, v) in lent
-                             else fly(flights, params.updated({name: v}), engine, edge_step,
-                                      seed))
+                    answer = (lent[name, v] if engine == "stepped" and (name, v) in lent
+                              else fly(flights, params.updated({name: v}), engine,
+                                       edge_step, seed))
                     rows.append({"edge": name, "value": v, "engine": engine,
-                                 "answer": moved, "gap": gap(moved, flown[engine][at])})
-    worst = max(rows, key=lambda r: r["gap"], default=None)
+                                 "answer": answer, "gap": gap(answer, flown[engine][at])})
+        return rows
+
+    rows = moved(moves) if regular else []
+    probes = moved(probes_of(params)) if regular else []
+    worst = _worst(rows)
     kind = ("chaotic" if not regular
             else "fragile" if worst is not None and worst["gap"] > 1.0 else "regular")
-    return {"class": kind, "ladder": flown, "ladder_gap": ladder_gap,
-            "engines_gap": engines_gap, "edges": rows,
-            "worst": None if worst is None else {k: worst[k] for k in
-                                                 ("edge", "value", "engine", "gap")}}
+    return {"class": kind, "design": design, "ladder": flown, "ladder_gap": ladder_gap,
+            "engines_gap": engines_gap, "edges": rows, "probes": probes, "worst": worst,
+            "worst_probe": _worst(probes)}
+
+
+def _worst(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any] | None:
+    """Return the row that moved the answer most, without its answer (None: no rows)."""
+    worst = max(rows, key=lambda r: r["gap"], default=None)
+    return None if worst is None else {k: worst[k] for k in ("edge", "value", "engine", "gap")}
 
 
 def settings(params: Params) -> dict[str, Any]:
@@ -184,11 +240,15 @@ def settings(params: Params) -> dict[str, Any]:
     return {k: v for k, v in flatten(params.to_dict()).items() if base.get(k) != v}
 
 
-def method() -> dict[str, Any]:
+def method(design: str = "decade") -> dict[str, Any]:
     """Return what every output records of how it classified: ladder, edges, tolerances."""
+    edges: dict[str, Any] = (
+        {k: {"values": list(v), "engines": list(e)} for k, (v, e) in WIDE.items()}
+        if design == "wide" else
+        {k: {"factors": list(DECADE), "engines": list(e)} for k, e in READERS.items()})
     return {"ladder": list(LADDER), "judged_rungs": JUDGED, "edge_step": EDGE_STEP,
-            "edges": {k: {"values": list(v), "engines": list(e)}
-                      for k, (v, e) in EDGES.items()},
+            "design": design, "edges": edges,
+            "probes": {"names": list(PROBES), "relative": PROBE},
             "sep_tol": SEP_TOL, "eff_tol": EFF_TOL, "capture": CAPTURE}
 
 
@@ -294,13 +354,13 @@ def family_cases() -> list[tuple[str, str]]:
 
 
 def study_case(case: tuple[str, str], changes: Mapping[str, Any],
-               seed: int = 0) -> dict[str, Any]:
+               seed: int = 0, design: str = "decade") -> dict[str, Any]:
     """Study one case of the family with the parameters ``changes`` (by name)."""
     name, rule = case
     params = Params(capture=CAPTURE).updated({**changes, "ripna.rule": rule})
     flights = family()[name]()
     return {"encounter": name, "rule": rule, "aircraft": len(flights), "seed": seed,
-            "settings": settings(params), **study(flights, params, seed)}
+            "settings": settings(params), **study(flights, params, seed, design=design)}
 
 
 def counts(rows: Sequence[Mapping[str, Any]]) -> dict[str, int]:
@@ -337,12 +397,13 @@ def _flights(scenario: str, params: Params) -> list[Flight]:
     return flights
 
 
-def _params(changes: Mapping[str, Any], rule: str | None) -> Params:
+def _params(changes: Mapping[str, Any], rule: str | None, design: str) -> Params:
     try:
         params = Params(capture=CAPTURE).updated(changes)
         if rule is not None:
             params = params.updated({"ripna.rule": rule})
-        for name, (values, _) in EDGES.items():  # every moved edge must be valid too
+        moves = {**edges_of(params, design), **probes_of(params)}
+        for name, (values, _) in moves.items():  # every moved value must be valid too
             for v in values:
                 params.updated({name: v}).validate()
         return params.validate()
@@ -363,6 +424,10 @@ def render(result: Mapping[str, Any]) -> str:
     if w is not None:
         lines.append(f"  largest edge effect: {w['edge']}={w['value']:g} on the {w['engine']} "
                      f"engine, gap {w['gap']:.3g}")
+    w = result.get("worst_probe")
+    if w is not None:
+        lines.append(f"  largest probe effect: {w['edge']}={w['value']:.9g} on the "
+                     f"{w['engine']} engine, gap {w['gap']:.3g}")
     return "\n".join(lines)
 
 
@@ -429,6 +494,9 @@ def _main(argv: Sequence[str] | None) -> int:
     ap.add_argument("--out", default=None, metavar="FILE",
                     help="also write the --scenario or --random-flights result as JSON to "
                          "FILE (--random-flights: and provenance.json beside it)")
+    ap.add_argument("--edges", choices=DESIGNS, default="decade",
+                    help="how the edges are moved: decade (a tenth and ten times each "
+                         "value) or wide (the first design's fixed values); default decade")
     ap.add_argument("--workers", type=int, default=1, help="processes for --family (default 1)")
     ap.add_argument("--out-dir", default="results/sensitivity",
                     help="output folder of --family (default results/sensitivity)")
@@ -438,7 +506,7 @@ def _main(argv: Sequence[str] | None) -> int:
         if ns.workers < 1 or ns.seed < 0:
             raise InputError("--workers must be >= 1 and --seed >= 0")
         changes = parse_settings(ns.set)
-        params = _params(changes, ns.rule)
+        params = _params(changes, ns.rule, ns.edges)
         if ns.random_flights:
             if not changes or ns.seeds < 2:
                 raise InputError("--random-flights compares with --set NAME=VALUE, over "
@@ -461,8 +529,9 @@ def _main(argv: Sequence[str] | None) -> int:
         return 2
     rule = flatten(params.to_dict())["ripna.rule"]
     result = {"scenario": ns.scenario, "rule": rule, "seed": ns.seed,
-              "aircraft": len(flights), "settings": settings(params), "method": method(),
-              "params": params.to_dict(), **study(flights, params, ns.seed)}
+              "aircraft": len(flights), "settings": settings(params),
+              "method": method(ns.edges), "params": params.to_dict(),
+              **study(flights, params, ns.seed, design=ns.edges)}
     if ns.out is not None:
         write_json(Path(ns.out), result)
     write_stdout(json.dumps(result, indent=1, sort_keys=True) if ns.json else render(result))
@@ -480,8 +549,9 @@ def _family(ns: argparse.Namespace, changes: Mapping[str, Any],
         done = start_or_resume(store, ns.resume, ns.overwrite,
                                {"encounter": "str", "rule": "str", "class": "str",
                                 "settings": "dict", "seed": "int"}, {"seed": ns.seed})
-        done = [r for r in done if r["settings"] == settings(
-            Params(capture=CAPTURE).updated({**changes, "ripna.rule": r["rule"]}))]
+        done = [r for r in done if r.get("design", "wide") == ns.edges
+                and r["settings"] == settings(
+                    Params(capture=CAPTURE).updated({**changes, "ripna.rule": r["rule"]}))]
     except StoreError as exc:
         print(f"sensitivity: {exc}", file=sys.stderr)
         return 2
@@ -491,12 +561,13 @@ def _family(ns: argparse.Namespace, changes: Mapping[str, Any],
     try:
         if ns.workers == 1:
             for c in todo:
-                rows[c] = study_case(c, changes, ns.seed)
+                rows[c] = study_case(c, changes, ns.seed, ns.edges)
                 sink.append(rows[c])
         else:
             with ProcessPoolExecutor(max_workers=ns.workers) as pool:
                 for c, row in zip(todo, pool.map(study_case, todo, [changes] * len(todo),
-                                                          [ns.seed] * len(todo)),
+                                                          [ns.seed] * len(todo),
+                                                          [ns.edges] * len(todo)),
                                   strict=True):
                     rows[c] = row
                     sink.append(row)
@@ -504,9 +575,10 @@ def _family(ns: argparse.Namespace, changes: Mapping[str, Any],
         sink.close()
     ordered = [rows[c] for c in family_cases()]
     summary = {"counts": counts(ordered), "seed": ns.seed, "changes": dict(changes),
-               "method": method(),
+               "method": method(ns.edges),
                "cases": [{"encounter": r["encounter"], "rule": r["rule"], "class": r["class"],
-                          "worst": r["worst"]} for r in ordered]}
+                          "worst": r["worst"], "worst_probe": r.get("worst_probe")}
+                         for r in ordered]}
     write_json(out_dir / "summary.json", summary)
     write_provenance(out_dir, "analysis.sensitivity", argv)
     c = summary["counts"]
