@@ -47,7 +47,7 @@ import re
 import subprocess
 import sys
 import tempfile
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -58,7 +58,7 @@ from ripna_events.app.runner import summarize_rows
 from ripna_events.app.store import StoreError, read_rows
 from ripna_events.engines import simulate
 from ripna_events.model.metrics import estimate, method_of
-from ripna_events.model.params import Params, recorded_params
+from ripna_events.model.params import Params, flatten, recorded_params
 from ripna_events.model.scenario import toward
 
 from . import (
@@ -392,8 +392,29 @@ def convergence_ladder() -> str:
     return f"{markdown_table(doc['header'], doc['rows'])}\n\n{source(folder)}"
 
 
+def _effect(w: Mapping[str, Any] | None, case: Mapping[str, Any] | None = None) -> str:
+    """Describe a study's worst edge or probe row: its name, value, engine and gap.
+
+    Given the ``case`` a probe row belongs to, the value is shown as the probe's
+    relative move (speed times 1 + 0.0001).
+    """
+    if w is None:
+        return "-"
+    value = f"= {w['value']:.6g}"
+    if case is not None:
+        base = flatten(Params().updated(case["settings"]).to_dict())[w["edge"]]
+        sign = "+" if w["value"] > base else "\u2212"  # a minus sign
+        value = f"\u00d7 (1 {sign} {sensitivity.PROBE:g})"
+    return f"{w['edge']} {value} ({w['engine']}), {w['gap']:.3g} tolerances"
+
+
 def sensitivity_table(folder: Path = DATA / "sensitivity") -> str:
-    """Render the symmetric family's classes under the SPEC's ties and with a tie band."""
+    """Render the symmetric family's classes under the SPEC's ties and with a tie band.
+
+    A first table of counts per band and rule; a second of the cases whose class the
+    band changes or that are fragile, with the largest effect of an edge and (where the
+    design flew them) of a probe.
+    """
     runs = {which: _cases(folder / which) for which in ("before", "after")}
     bands = {which: rows[0]["settings"].get("ripna.tie_band", 0.0)
              for which, rows in runs.items()}
@@ -405,18 +426,40 @@ def sensitivity_table(folder: Path = DATA / "sensitivity") -> str:
             c = sensitivity.counts(picked)
             table.append([f"{bands[which]:g}", rule, c["regular"], c["chaotic"], c["fragile"]])
     after = {(r["encounter"], r["rule"]): r for r in runs["after"]}
+    probed = any("probes" in r for r in runs["after"])
     moved = []
     for r in runs["before"]:
         a = after.get((r["encounter"], r["rule"]))
-        if a is not None and (a["class"] != r["class"] or a["class"] == "fragile"):
-            w = a["worst"] if a["class"] == "fragile" else r["worst"]
-            why = "-" if w is None else (f"{w['edge']} = {w['value']:g} ({w['engine']}), "
-                                         f"{w['gap']:.3g} tolerances")
-            moved.append([r["encounter"], r["rule"], r["class"], a["class"], why])
-    return (markdown_table(head, table) + "\n\n"
-            + markdown_table(["encounter", "rule", f"class at {bands['before']:g}",
-                              f"class at {bands['after']:g}",
-                              "largest edge effect of the fragile one"], moved)
+        if a is None:
+            continue
+        fragile = "fragile" in (a["class"], r["class"])
+        if a["class"] != r["class"] or fragile:
+            w = (a if a["class"] == "fragile" else r if r["class"] == "fragile"
+                 else a if a["class"] == "regular" else r)
+            row = [r["encounter"], r["rule"], r["class"], a["class"], _effect(w["worst"])]
+            moved.append([*row, _effect(w.get("worst_probe"), w)] if probed else row)
+    columns = ["encounter", "rule", f"class at {bands['before']:g}",
+               f"class at {bands['after']:g}", "largest edge effect"]
+    if probed:
+        columns.append(f"largest probe effect (± {sensitivity.PROBE:g})")
+    return (markdown_table(head, table) + "\n\n" + markdown_table(columns, moved)
+            + f"\n\n{source(folder / 'before', 'every case in cases.jsonl')}"
+            + f"\n{source(folder / 'after', 'every case in cases.jsonl')}")
+
+
+def sensitivity_probes(folder: Path = DATA / "sensitivity") -> str:
+    """Render the regular cases that a probe of the model's own parameters moves."""
+    rows = []
+    for which in ("before", "after"):
+        for r in _cases(folder / which):
+            w = r.get("worst_probe")
+            if w is not None and w["gap"] > 1.0:
+                band = r["settings"].get("ripna.tie_band", 0.0)
+                rows.append([f"{band:g}", r["encounter"], r["rule"], r["class"], _effect(w, r),
+                             _effect(r["worst"])])
+    return (markdown_table(["`ripna.tie_band`", "encounter", "rule", "class",
+                            f"largest probe effect (± {sensitivity.PROBE:g})",
+                            "largest edge effect"], rows)
             + f"\n\n{source(folder / 'before', 'every case in cases.jsonl')}"
             + f"\n{source(folder / 'after', 'every case in cases.jsonl')}")
 
@@ -708,6 +751,9 @@ BLOCKS: dict[str, Block] = {
     "gap/fig4": Block(_gap_block("fig4"), "Fig. 4's R_des = 5 mi row under a hysteresis"),
     "gap/cost": Block(_gap_block("cost"), "the study's runs and their CPU time"),
     "sensitivity/table": Block(sensitivity_table, "the symmetric family, before and after"),
+    "sensitivity/wide": Block(functools.partial(sensitivity_table, DATA / "sensitivity" / "wide"),
+                              "the family under the first design of the edges"),
+    "sensitivity/probes": Block(sensitivity_probes, "cases a probe of R_des or speed moves"),
     "sensitivity/random": Block(sensitivity_random, "Table I's cells with the tie band"),
 }
 

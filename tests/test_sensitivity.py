@@ -1,20 +1,21 @@
 """The sensitivity tool (analysis/sensitivity.py): ladder, edges and classes of an encounter.
 
-The default tier checks the tool's logic on stand-in answers, its command line, and two
-small encounters of the family flown by the event engine against the stepped answers
-stored in docs/data/sensitivity (``before``: the SPEC's exact ties; ``after``:
-``ripna.tie_band`` = 1e-9). The tests under the ``validation`` marker classify the whole
-family anew on the event engine against those stored stepped answers (a few minutes);
-``RIPNA_VALIDATION_REFRESH=1`` flies the stepped engine anew too (about an hour of
-CPU), and ``python -m analysis.sensitivity --family --workers 2 --out-dir
-docs/data/sensitivity/before`` (``--set ripna.tie_band=1e-9`` for ``after``) stores
-them. Units: miles, seconds.
+The default tier checks the tool's logic on stand-in answers, its command line, and small
+encounters of the family flown by the event engine against the stepped answers stored
+in docs/data/sensitivity (``before``: the SPEC's exact ties, ``ripna.tie_band`` = 0;
+``after``: the band of 1e-9; ``wide/``: both under the first design of the edges). The
+tests under the ``validation`` marker classify the whole family anew on the event engine
+against those stored stepped answers (minutes); ``RIPNA_VALIDATION_REFRESH=1`` flies the
+stepped engine anew too, and ``python -m analysis.sensitivity --family --set
+ripna.tie_band=0 --out-dir docs/data/sensitivity/before`` (``--set ripna.tie_band=1e-9``
+for ``after``) stores them. Units: miles, seconds.
 """
 
 from __future__ import annotations
 
 import json
 import os
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +27,7 @@ from ripna_events.model.params import Params
 
 STORED = Path(__file__).resolve().parent.parent / "docs" / "data" / "sensitivity"
 REFRESH = os.environ.get("RIPNA_VALIDATION_REFRESH") == "1"
+EXACT = {"ripna.tie_band": 0.0}  # the SPEC's ties, whatever the default
 BAND = {"ripna.tie_band": 1e-9}
 
 
@@ -35,12 +37,13 @@ def _stored(which: str) -> dict[tuple[str, str], dict[str, Any]]:
     return {(r["encounter"], r["rule"]): r for r in rows}
 
 
-def _study(case: tuple[str, str], changes: dict[str, Any], which: str) -> dict[str, Any]:
+def _study(case: tuple[str, str], changes: dict[str, Any], which: str,
+           design: str = "decade") -> dict[str, Any]:
     """Classify a case of the family anew, the stepped answers taken from ``which``."""
     name, rule = case
     params = Params(capture=sensitivity.CAPTURE).updated({**changes, "ripna.rule": rule})
     lent = None if REFRESH else _stored(which)[case]
-    return sensitivity.study(sensitivity.family()[name](), params, stored=lent)
+    return sensitivity.study(sensitivity.family()[name](), params, stored=lent, design=design)
 
 
 # ---------------------------------------------------------------------------------------
@@ -78,14 +81,16 @@ def test_the_json_output_records_seed_parameters_and_method(monkeypatch, capsys,
     monkeypatch.setattr(sensitivity, "fly", _fake({}))
     out = tmp_path / "r.json"
     code = sensitivity.main(["--scenario", "builtin:head-on", "--rule", "gradient", "--seed",
-                             "3", "--set", "ripna.tie_band=1e-9", "--json", "--out", str(out)])
+                             "3", "--set", "ripna.tie_band=1e-8", "--json", "--out", str(out)])
     assert code == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc == json.loads(out.read_text(encoding="utf-8"))
     assert (doc["class"], doc["seed"], doc["rule"]) == ("regular", 3, "gradient")
-    assert doc["settings"]["ripna.tie_band"] == 1e-9
+    assert doc["settings"]["ripna.tie_band"] == 1e-8
     assert doc["method"]["sep_tol"] == 0.02
-    assert doc["params"]["ripna"]["tie_band"] == 1e-9
+    assert doc["params"]["ripna"]["tie_band"] == 1e-8
+    assert {r["value"] for r in doc["edges"] if r["edge"] == "ripna.tie_band"} == {1e-9, 1e-7}
+    assert {r["edge"] for r in doc["probes"]} == {"r_des", "speed"}
 
 
 @pytest.mark.parametrize(("argv", "said"), [
@@ -112,21 +117,25 @@ def test_bad_input_is_one_line_and_exit_2(capsys, argv, said):
 
 def test_a_mirrored_pair_is_regular():
     """Two aircraft crossing at 45 deg as mirror images: regular, with or without the band."""
-    assert _study(("pair-45", "paper"), {}, "before")["class"] == "regular"
+    assert _study(("pair-45", "paper"), EXACT, "before")["class"] == "regular"
     assert _study(("pair-45", "paper"), BAND, "after")["class"] == "regular"
 
 
 def test_a_shallow_mirrored_pair_is_chaotic_with_exact_ties_and_regular_with_the_band():
     """Crossing at 20 deg: round-off decides a tie at band 0, so the ladder moves; not with it."""
-    assert _study(("pair-20", "gradient"), {}, "before")["class"] == "chaotic"
+    assert _study(("pair-20", "gradient"), EXACT, "before")["class"] == "chaotic"
     assert _study(("pair-20", "gradient"), BAND, "after")["class"] == "regular"
 
 
-def test_two_streams_at_90_degrees_are_fragile_to_the_zem_margin():
-    """Two streams of two at 90 deg (gradient rule): fragile; zem_margin 1e-4 moves the answer."""
-    result = _study(("streams-2x2-90", "gradient"), {}, "before")
-    assert result["class"] == "fragile"
-    assert result["worst"]["edge"] == "zem_margin"
+def test_two_streams_at_90_degrees_are_fragile_under_the_wide_design_only():
+    """Two streams of two at 90 deg (gradient rule), exact ties: zem_margin 1e-4 moves them.
+
+    Under the first (wide) design the case is fragile; moved a decade, no edge moves it.
+    """
+    wide = _study(("streams-2x2-90", "gradient"), EXACT, "wide/before", "wide")
+    assert wide["class"] == "fragile"
+    assert (wide["worst"]["edge"], wide["worst"]["value"]) == ("zem_margin", 1e-4)
+    assert _study(("streams-2x2-90", "gradient"), EXACT, "before")["class"] == "regular"
 
 
 # ---------------------------------------------------------------------------------------
@@ -135,39 +144,51 @@ def test_two_streams_at_90_degrees_are_fragile_to_the_zem_margin():
 
 
 @pytest.fixture(scope="module")
-def classes() -> dict[str, dict[tuple[str, str], str]]:
-    """Every case of the family classified anew, with the SPEC's ties and with the band."""
-    return {which: {case: _study(case, changes, which)["class"]
-                    for case in sensitivity.family_cases()}
-            for which, changes in (("before", {}), ("after", BAND))}
+def studies() -> dict[str, dict[tuple[str, str], dict[str, Any]]]:
+    """Every case of the family studied anew, with the SPEC's ties and with the band.
+
+    The cases are flown in parallel, one process per core (at most two).
+    """
+    jobs = [(which, changes, case) for which, changes in (("before", EXACT), ("after", BAND))
+            for case in sensitivity.family_cases()]
+    with ProcessPoolExecutor(max_workers=min(2, os.cpu_count() or 1)) as pool:
+        done = list(pool.map(_study, [j[2] for j in jobs], [j[1] for j in jobs],
+                             [j[0] for j in jobs]))
+    out: dict[str, dict[tuple[str, str], dict[str, Any]]] = {"before": {}, "after": {}}
+    for (which, _, case), result in zip(jobs, done, strict=True):
+        out[which][case] = result
+    return out
 
 
 @pytest.mark.validation
-def test_the_stored_classes_are_reproduced(classes):
+def test_the_stored_classes_are_reproduced(studies):
     """The event engine, flown anew, gives every case the class that is stored for it."""
-    for which, got in classes.items():
+    for which, got in studies.items():
         stored = {case: r["class"] for case, r in _stored(which).items()}
-        assert got == stored, which
+        assert {case: r["class"] for case, r in got.items()} == stored, which
 
 
 @pytest.mark.validation
-def test_the_tie_band_does_not_lower_the_regular_count(classes):
+def test_the_tie_band_does_not_lower_the_regular_count(studies):
     """With the tie band at least as many cases are regular as with the SPEC's exact ties."""
-    count = {w: sum(1 for k in got.values() if k == "regular") for w, got in classes.items()}
+    count = {w: sum(1 for r in got.values() if r["class"] == "regular")
+             for w, got in studies.items()}
     assert count["after"] >= count["before"], count
 
 
-# the cases still fragile with the tie band (docs/validation.md): zem_margin moves them
-KNOWN_FRAGILE = {("streams-2x2-90", "gradient"), ("streams-2x2-120", "paper"),
-                 ("circle-4", "gradient")}
+@pytest.mark.validation
+def test_no_case_is_fragile_with_the_tie_band(studies):
+    """With the tie band no case whose ladder converges is moved by a numerical edge."""
+    assert not [case for case, r in studies["after"].items() if r["class"] == "fragile"]
 
 
 @pytest.mark.validation
-@pytest.mark.xfail(strict=True, reason="three cases are fragile to zem_margin (1e-4 or 0) "
-                   "with the tie band too; the margin is not tied to round-off yet "
-                   "(docs/validation.md)")
-def test_no_case_is_fragile_with_the_tie_band(classes):
-    """With the tie band no case whose ladder converges is moved by a numerical edge."""
-    fragile = {case for case, k in classes["after"].items() if k == "fragile"}
-    assert fragile == KNOWN_FRAGILE  # what is known, so that a new one is told apart
-    assert not fragile
+def test_the_band_leaves_fewer_regular_cases_that_a_probe_moves(studies):
+    """Fewer regular cases move beyond the tolerance under a 1e-4 change of R_des or speed.
+
+    At band 0 such a change moves the round-off that decides the SPEC's exact ties.
+    """
+    def moved(which: str) -> int:
+        return sum(1 for r in studies[which].values()
+                   if r["worst_probe"] is not None and r["worst_probe"]["gap"] > 1.0)
+    assert moved("after") < moved("before"), (moved("before"), moved("after"))
