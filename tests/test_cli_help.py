@@ -35,7 +35,7 @@ def test_labels_carry_the_near_miss_threshold(capsys) -> None:
 
 
 @pytest.mark.parametrize(("law", "shown"), [
-    ("ripna", "law ripna (rule paper, lam 0.5), "),
+    ("ripna", "law ripna (rule paper, lam 0.5, tie_band 1e-09), "),
     ("mvp", "law mvp (rpz 5 mi, margin 1.05, lookahead 300 s), "),
     ("none", "law none, "),
 ])

@@ -135,13 +135,15 @@ def test_every_parameter_is_recorded_under_the_old_flat_names_too() -> None:
     """legacy_flat of a record has exactly the keys the flat Params recorded before blocks.
 
     Those keys are the ones of docs/data/paper/meta.json, so result digests compare
-    across the change; the parameters added since (legacy_values) come on top, at the
-    values that behave as before them, which the digest leaves out.
+    across the change; the parameters added since (legacy_values) come on top, at their
+    defaults (``ripna.tie_band`` is no longer at the value that behaves as before it).
     """
     meta = json.loads((DATA / "paper" / "meta.json").read_text(encoding="utf-8"))
     flat = legacy_flat(Params().to_dict())
     since = legacy_flat(legacy_values())
-    assert {name: flat.pop(name) for name in since} == since
+    assert {name for name in since if name in flat} == set(since)
+    for name in since:
+        flat.pop(name)
     assert set(flat) == set(meta["params"])
     assert flat == meta["params"]  # those were the defaults
 
@@ -183,7 +185,7 @@ def test_the_ripna_flags_and_set_agree(capsys) -> None:
     for argv in (["--rule", "gradient"], ["--set", "ripna.rule=gradient"],
                  ["--set", "rule=gradient"], ["--rule", "paper", "--set", "rule=gradient"]):
         assert main([*QUICK, *argv]) == 0
-        assert "law ripna (rule gradient, lam 0.5)," in capsys.readouterr().out
+        assert "law ripna (rule gradient, lam 0.5, tie_band 1e-09)," in capsys.readouterr().out
     assert main([*QUICK, "--lam", "1.5", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["params"]["ripna"]["lam"] == 1.5
 

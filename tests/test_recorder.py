@@ -22,7 +22,9 @@ from ripna_events.engines.stepped import SteppedEngine
 from ripna_events.geometry import Segment
 from ripna_events.model.params import Params, legacy_values
 
-SMALL = Params(outer_radius=30.0, inner_radius=25.0, window=300.0, density=10)
+# at the values of the parameters added since the pins (legacy_values), as they were made
+SMALL = Params(outer_radius=30.0, inner_radius=25.0, window=300.0,
+               density=10).updated(legacy_values())
 ENGINES = {"event": EventEngine, "stepped": SteppedEngine}
 
 # sha256 of the replay page's data (viewer.replay_data, as sorted compact JSON) of seed 2

@@ -22,7 +22,7 @@ from ripna_events.model.params import Params
 
 from .common import OMEGA_MAX, R_MIN, V
 
-P = Params()
+P = Params().updated({"ripna.tie_band": 0.0})  # the SPEC's exact ties (the band: below)
 LAM = 0.5  # RIPNA's default lambda (eq. 5), as docs/validation.md lists the defaults
 R_DES = P.r_des  # mi
 DEST = Point(200.0, 30.0)

@@ -12,11 +12,12 @@ Turn direction, with the LOS rate theta_dot = (r x w) / |r|^2 (eq. 4):
 - rule "gradient": sign(u) = -sign(theta_dot) sign(r . d_i), d_i the own heading; it
   differs from "paper" only when the threat is behind the beam.
 
-The three ties (equal least t_go, theta_dot = 0, r . d_i = 0) are exact comparisons by
-default (``tie_band`` 0, the SPEC). A ``tie_band`` b > 0 widens each to a relative band,
-so that the round-off of a symmetric encounter cannot decide them: two t_go within
-b times the least count as equal (the rightmost first), |r x w| <= b |r| |w| counts as
-theta_dot = 0 and |r . d_i| <= b |r| as r . d_i = 0 (docs/model.md, "Ties").
+The three ties (equal least t_go, theta_dot = 0, r . d_i = 0) are relative bands of
+width ``tie_band`` (by default 1e-9), so that the round-off of a symmetric encounter
+cannot decide them: two t_go within b times the least count as equal (the rightmost
+first), |r x w| <= b |r| |w| counts as theta_dot = 0 and |r . d_i| <= b |r| as
+r . d_i = 0 (docs/model.md, "Ties"). ``tie_band`` 0 makes them the SPEC's exact
+comparisons (ties: lowest id).
 
 Its options are ``params.ripna`` (:class:`RipnaOptions`: ``rule``, ``lam`` and
 ``tie_band``); R_des,
@@ -69,7 +70,7 @@ class RipnaOptions(LawOptions):
     rule: str = "paper"  # turn-direction rule: "paper" or "gradient"
     lam: float = 0.5  # -, lambda of eq. (5)
     # relative width of the tie rules' bands; 0: exact comparisons (the SPEC)
-    tie_band: float = 0.0
+    tie_band: float = 1e-9
 
     RANGES: ClassVar[Mapping[str, Range]] = {
         "lam": (0.0, 10.0, True),  # keeps the avoidance radius below e^10 R_min
