@@ -120,19 +120,25 @@ def threat(own: Own, observations: Sequence[Observation],
     found: tuple[Observation, Prediction] | None = None
     best_t, best_id = 0.0, 0  # found's t_go and ident
     o: Observation
-    conflicts: list[tuple[Observation, Prediction]] | None = None  # only with a tie band
+    # with a tie band, the conflicts, kept from the second one on (one needs no tie break)
+    first: tuple[Observation, Prediction] | None = None
+    conflicts: list[tuple[Observation, Prediction]] | None = None
     for o in observations:
         pred = _conflict(own, o, r_des, w_floor, zem_margin)
         if pred is None:
             continue
+        entry = (o, pred)
         if band > 0.0:
-            if conflicts is None:
-                conflicts = []
-            conflicts.append((o, pred))
+            if first is None:
+                first = entry
+            elif conflicts is None:
+                conflicts = [first, entry]
+            else:
+                conflicts.append(entry)
         # the least (t_go, ident), as tuples compare
         if found is None or pred.t_go < best_t or (pred.t_go == best_t and o.ident < best_id):
-            best_t, best_id, found = pred.t_go, o.ident, (o, pred)
-    if conflicts is not None and len(conflicts) > 1:
+            best_t, best_id, found = pred.t_go, o.ident, entry
+    if conflicts is not None:
         found = _tie_break(own, conflicts, best_t + band * abs(best_t))
     return found
 
@@ -146,9 +152,16 @@ def _tie_break(own: Own, conflicts: list[tuple[Observation, Prediction]],
     (-pi, pi]), ties of bearing by lowest id: a choice by geometry alone, so that
     aircraft that are images of each other under a rotation choose images of each other.
     """
+    found: tuple[Observation, Prediction] | None = None
+    within = 0  # how many are within reach: with one, it is the threat, and no bearing is needed
+    for o, pred in conflicts:
+        if pred.t_go <= reach:
+            within, found = within + 1, (o, pred)
+    if within == 1:
+        return cast(tuple[Observation, Prediction], found)
     c: float = math.cos(own.psi)
     s: float = math.sin(own.psi)
-    found: tuple[Observation, Prediction] | None = None
+    found = None
     best_b, best_id = 0.0, 0
     for o, pred in conflicts:
         if pred.t_go > reach:
@@ -159,8 +172,6 @@ def _tie_break(own: Own, conflicts: list[tuple[Observation, Prediction]],
         if found is None or b < best_b or (b == best_b and o.ident < best_id):
             best_b, best_id, found = b, o.ident, (o, pred)
     return cast(tuple[Observation, Prediction], found)
-
-    return found
 
 
 def preempts(own: Own, new: Observation, current: Observation, params: Params) -> bool:
@@ -193,22 +204,21 @@ def preempts(own: Own, new: Observation, current: Observation, params: Params) -
 
 
 @cython.ccall
-def turn_sense(own: Own, obs: Observation, los_rate: float, rule: str,
+def turn_sense(own: Own, obs: Observation, pred: Prediction, rule: str,
                band: float = 0.0) -> int:
     """+1 (left) or -1 (right): the turn that raises the LOS rate under ``rule``.
 
-    ``band`` is ``ripna.tie_band``: with b > 0, |r x w| <= b |r| |w| counts as a LOS
-    rate of 0 (a right turn) and |r . d_i| <= b |r| as a threat on the beam (no flip).
+    ``pred`` is ``obs``'s prediction. ``band`` is ``ripna.tie_band``: with b > 0,
+    |r x w| <= b |r| |w| counts as a LOS rate of 0 (a right turn) and |r . d_i| <= b |r|
+    as a threat on the beam (no flip).
     """
     rx: float = obs.x - own.x
     ry: float = obs.y - own.y
-    if band > 0.0 and los_rate != 0.0:
-        wx: float = obs.v * math.cos(obs.psi) - own.v * math.cos(own.psi)
-        wy: float = obs.v * math.sin(obs.psi) - own.v * math.sin(own.psi)
-        rr: float = rx * rx + ry * ry
-        # theta_dot |r|^2 = r x w, so |r x w| <= b |r| |w| reads as below
-        if los_rate * los_rate * rr * rr <= band * band * rr * (wx * wx + wy * wy):
-            los_rate = 0.0
+    los_rate: float = pred.los_rate
+    # ZEM = |r x w| / |w|, so |r x w| <= b |r| |w| is ZEM <= b |r|
+    if band > 0.0 and los_rate != 0.0 and pred.zem * pred.zem <= band * band * (rx * rx
+                                                                              + ry * ry):
+        los_rate = 0.0
     sense = 1 if los_rate < 0.0 else -1  # -sign(theta_dot); right turn when it is 0
     if rule == "gradient":
         ahead = rx * math.cos(own.psi) + ry * math.sin(own.psi)
@@ -238,7 +248,7 @@ def decide(own: Own, dest: Point, observations: Sequence[Observation],
     obs, pred = found
     opts = _options(params)
     radius = own.r_min * exp(opts.lam * pred.zem / params.r_des)  # eq. (5)
-    sense = turn_sense(own, obs, pred.los_rate, opts.rule, opts.tie_band)
+    sense = turn_sense(own, obs, pred, opts.rule, opts.tie_band)
     # Command(u, hold, mode, commit, avoiding, threat)
     return Command(sense * own.v / radius, params.tau, "avoid", False, True, obs.ident)
 
