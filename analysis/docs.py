@@ -735,7 +735,9 @@ HEADON_TAUS = (1.0, 0.5, 0.25, 0.1, 0.05)  # s
 def record_readme(folder: Path = DATA / "readme") -> None:
     """Run the README's first command, keeping its run in ``folder/runs.jsonl``."""
     folder.mkdir(parents=True, exist_ok=True)
-    code = cli.main([*README_COMMAND, "--out", str(folder / "runs.jsonl"), "--quiet"])
+    # a record replaces what was stored before it
+    code = cli.main([*README_COMMAND, "--out", str(folder / "runs.jsonl"), "--overwrite",
+                     "--quiet"])
     if code != 0:
         raise DocsError(f"the command line exited {code}")
     write_json(folder / "provenance.json",

@@ -11,6 +11,7 @@ import json
 import pickle
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -131,34 +132,38 @@ def test_a_block_of_the_wrong_law_is_refused() -> None:
         Params().with_options(sgta=MvpOptions()).validate()
 
 
+def _flat_record() -> dict[str, Any]:
+    """Parameters as they were recorded before the law blocks: one of the engine comparison."""
+    doc = json.loads((DATA / "compare" / "compare_engines.json").read_text(encoding="utf-8"))
+    return dict(doc["params"]["event d=20 tau=0.5"])
+
+
 def test_every_parameter_is_recorded_under_the_old_flat_names_too() -> None:
     """legacy_flat of a record has exactly the keys the flat Params recorded before blocks.
 
-    Those keys are the ones of docs/data/paper/meta.json, so result digests compare
-    across the change; the parameters added since (legacy_values) come on top, at their
-    defaults (``ripna.tie_band`` is no longer at the value that behaves as before it).
+    Those keys are the ones of a record made before (the engine comparison's
+    parameters, docs/data/compare), so result digests compare across the change; the
+    parameters added since (legacy_values) come on top, at their defaults
+    (``ripna.tie_band`` is no longer at the value that behaves as before it).
     """
-    meta = json.loads((DATA / "paper" / "meta.json").read_text(encoding="utf-8"))
+    old = _flat_record()
     flat = legacy_flat(Params().to_dict())
     since = legacy_flat(legacy_values())
     assert {name for name in since if name in flat} == set(since)
     for name in since:
         flat.pop(name)
-    assert set(flat) == set(meta["params"])
-    assert flat == meta["params"]  # those were the defaults
+    assert set(flat) == set(old)
 
 
 def test_saved_records_under_docs_data_still_load() -> None:
     """Parameters saved with the flat names load, with the values they recorded.
 
-    The files are meta.json, runs.jsonl lines and the SGTA sensitivity documents.
+    The files are the engine comparison's parameters and the SGTA sensitivity documents.
     """
-    meta = json.loads((DATA / "paper" / "meta.json").read_text(encoding="utf-8"))
-    assert Params.from_dict(meta["params"]) == Params()
-    with (DATA / "paper" / "runs.jsonl").open(encoding="utf-8") as fh:
-        row = json.loads(fh.readline())
-    stored = Params.from_dict(recorded_params(row["params"]))
-    assert stored.ripna.rule == row["params"]["rule"]
+    old = _flat_record()
+    loaded = Params.from_dict(recorded_params(old))
+    assert {k: v for k, v in legacy_flat(loaded.to_dict()).items() if k in old} == old
+    assert loaded.ripna.rule == old["rule"]
     for name, law, option, value in (("sgta_q=0.5", "sgta", "q", 0.5),
                                      ("sgta_options=7", "sgta", "options", 7),
                                      ("sgta_period=2.5", "sgta", "period", 2.5)):
