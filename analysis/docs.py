@@ -402,10 +402,26 @@ def _effect(w: Mapping[str, Any] | None, case: Mapping[str, Any] | None = None) 
         return "-"
     value = f"= {w['value']:.6g}"
     if case is not None:
-        base = flatten(Params().updated(case["settings"]).to_dict())[w["edge"]]
+        base = flatten(_case_params(case).to_dict())[w["edge"]]
         sign = "+" if w["value"] > base else "\u2212"  # a minus sign
         value = f"\u00d7 (1 {sign} {sensitivity.PROBE:g})"
     return f"{w['edge']} {value} ({w['engine']}), {w['gap']:.3g} tolerances"
+
+
+def _case_params(case: Mapping[str, Any]) -> Params:
+    """Return the parameters a stored case of the family was studied with.
+
+    Its whole parameters where it records them; an older case records only those it set
+    apart from the defaults of its day, when ``ripna.tie_band`` was 0 by default.
+    """
+    if "params" in case:
+        return Params.from_dict(case["params"])
+    return Params().updated({"ripna.tie_band": 0.0, **case["settings"]})
+
+
+def _band(case: Mapping[str, Any]) -> float:
+    """Return the tie band a stored case of the family was studied with."""
+    return float(flatten(_case_params(case).to_dict())["ripna.tie_band"])
 
 
 def sensitivity_table(folder: Path = DATA / "sensitivity") -> str:
@@ -416,8 +432,7 @@ def sensitivity_table(folder: Path = DATA / "sensitivity") -> str:
     design flew them) of a probe.
     """
     runs = {which: _cases(folder / which) for which in ("before", "after")}
-    bands = {which: rows[0]["settings"].get("ripna.tie_band", 0.0)
-             for which, rows in runs.items()}
+    bands = {which: _band(rows[0]) for which, rows in runs.items()}
     head = ["`ripna.tie_band`", "rule", "regular", "chaotic", "fragile"]
     table = []
     for which, rows in runs.items():
@@ -454,7 +469,7 @@ def sensitivity_probes(folder: Path = DATA / "sensitivity") -> str:
         for r in _cases(folder / which):
             w = r.get("worst_probe")
             if w is not None and w["gap"] > 1.0:
-                band = r["settings"].get("ripna.tie_band", 0.0)
+                band = _band(r)
                 rows.append([f"{band:g}", r["encounter"], r["rule"], r["class"], _effect(w, r),
                              _effect(r["worst"])])
     return (markdown_table(["`ripna.tie_band`", "encounter", "rule", "class",

@@ -124,8 +124,10 @@ def edges_of(params: Params, design: str = "decade") -> Moves:
     ``decade``: every edge of READERS whose value is not 0 (an exact test has no decade)
     at DECADE times its value; ``wide``: the fixed values of WIDE.
 
-    >>> edges_of(Params())["zem_margin"], "ripna.tie_band" in edges_of(Params())
-    (((1e-07, 1e-05), ('stepped', 'event')), False)
+    >>> edges_of(Params())["zem_margin"], edges_of(Params())["ripna.tie_band"][0]
+    (((1e-07, 1e-05), ('stepped', 'event')), (1e-10, 1e-08))
+    >>> "ripna.tie_band" in edges_of(Params().updated({"ripna.tie_band": 0.0}))
+    False
     """
     if design == "wide":
         return dict(WIDE)
@@ -329,21 +331,28 @@ def merge(angle_deg: float, apart: float = 8.0) -> list[Flight]:
 def family() -> dict[str, Callable[[], list[Flight]]]:
     """Return the generated family of symmetric encounters by name (flown under both rules).
 
-    Small encounters (2 to 4 aircraft) on short tracks, to keep the cost of the whole
-    family (both rules, ladder and edges) down.
+    Small encounters on short tracks, to keep the cost of the whole family (both rules,
+    ladder, edges and probes) down: two streams of 2, 3 or 4 aircraft crossing at 30 to
+    150 degrees, mirrored pairs at 20 to 160 degrees, head-on pairs offset by 0 to 5 mi,
+    circles of 4 to 8 aircraft aimed at their centre, and near-parallel merges at 10 to
+    60 degrees.
 
     >>> len(family())
-    20
+    40
     """
     out: dict[str, Callable[[], list[Flight]]] = {}
-    for angle in (30, 60, 90, 120, 150):
+    for angle in (30, 45, 60, 75, 90, 105, 120, 135, 150):
         out[f"streams-2x2-{angle}"] = partial(streams, 2, float(angle))
-    for angle in (20, 30, 45, 70, 100, 120, 135, 150, 160):
+    for angle in (60, 90, 120):
+        out[f"streams-3x3-{angle}"] = partial(streams, 3, float(angle))
+    out["streams-4x4-90"] = partial(streams, 4, 90.0)
+    for angle in (20, 30, 45, 60, 70, 90, 100, 110, 120, 135, 150, 160):
         out[f"pair-{angle}"] = partial(mirrored_pair, float(angle))
-    for offset in (0.0, 3.0):
+    for offset in (0.0, 1.0, 3.0, 5.0):
         out[f"head-on-{offset:g}"] = partial(head_on, offset)
-    out["circle-4"] = partial(circle, 4)
-    for angle in (10, 20, 40):
+    for n in (4, 5, 6, 7, 8):
+        out[f"circle-{n}"] = partial(circle, n)
+    for angle in (10, 15, 20, 30, 40, 60):
         out[f"merge-{angle}"] = partial(merge, float(angle))
     return out
 
@@ -360,7 +369,19 @@ def study_case(case: tuple[str, str], changes: Mapping[str, Any],
     params = Params(capture=CAPTURE).updated({**changes, "ripna.rule": rule})
     flights = family()[name]()
     return {"encounter": name, "rule": rule, "aircraft": len(flights), "seed": seed,
-            "settings": settings(params), **study(flights, params, seed, design=design)}
+            "settings": settings(params), "params": params.to_dict(),
+            **study(flights, params, seed, design=design)}
+
+
+def _same_params(row: Mapping[str, Any], params: Params) -> bool:
+    """Tell whether a stored case was studied with ``params``.
+
+    By its whole parameters where it records them; an older row, by the parameters it
+    set apart from the defaults of its day, which are today's only if no default moved.
+    """
+    if "params" in row:
+        return bool(row["params"] == params.to_dict())
+    return bool(row["settings"] == settings(params))
 
 
 def counts(rows: Sequence[Mapping[str, Any]]) -> dict[str, int]:
@@ -550,8 +571,8 @@ def _family(ns: argparse.Namespace, changes: Mapping[str, Any],
                                {"encounter": "str", "rule": "str", "class": "str",
                                 "settings": "dict", "seed": "int"}, {"seed": ns.seed})
         done = [r for r in done if r.get("design", "wide") == ns.edges
-                and r["settings"] == settings(
-                    Params(capture=CAPTURE).updated({**changes, "ripna.rule": r["rule"]}))]
+                and _same_params(r, Params(capture=CAPTURE).updated(
+                    {**changes, "ripna.rule": r["rule"]}))]
     except StoreError as exc:
         print(f"sensitivity: {exc}", file=sys.stderr)
         return 2
