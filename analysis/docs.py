@@ -31,7 +31,8 @@ tier prints, with its times; ``sgta`` SGTA's pair grid and canonical pairs
 (:mod:`analysis.sgta_pairs`), ``coverage`` the intervals' coverage, ``paired`` two command
 lines of docs/model.md; ``speed`` and ``scale`` what the event engine's speed benchmarks
 print (whole processes against commit 1550d96 and 2,000 aircraft; a whole run of 10,000
-aircraft), with the load average around each.
+aircraft), with the load average around each; ``huge`` 10,000 against 100,000 aircraft
+with a 300 s window (an hour or more of one core).
 """
 
 from __future__ import annotations
@@ -433,15 +434,21 @@ def sensitivity_table(folder: Path = DATA / "sensitivity") -> str:
     """
     runs = {which: _cases(folder / which) for which in ("before", "after")}
     bands = {which: _band(rows[0]) for which, rows in runs.items()}
+    probed = any("probes" in r for r in runs["after"])
     head = ["`ripna.tie_band`", "rule", "regular", "chaotic", "fragile"]
+    if probed:
+        head.append("of the regular and fragile, moved by a probe")
     table = []
     for which, rows in runs.items():
         for rule in (*sensitivity.RULES, "both"):
             picked = [r for r in rows if rule in ("both", r["rule"])]
             c = sensitivity.counts(picked)
-            table.append([f"{bands[which]:g}", rule, c["regular"], c["chaotic"], c["fragile"]])
+            line: list[Any] = [f"{bands[which]:g}", rule, c["regular"], c["chaotic"],
+                               c["fragile"]]
+            if probed:
+                line.append(sum(1 for r in picked if _probe_moved(r)))
+            table.append(line)
     after = {(r["encounter"], r["rule"]): r for r in runs["after"]}
-    probed = any("probes" in r for r in runs["after"])
     moved = []
     for r in runs["before"]:
         a = after.get((r["encounter"], r["rule"]))
@@ -462,16 +469,20 @@ def sensitivity_table(folder: Path = DATA / "sensitivity") -> str:
             + f"\n{source(folder / 'after', 'every case in cases.jsonl')}")
 
 
+def _probe_moved(case: Mapping[str, Any]) -> bool:
+    """Tell whether a probe moved a stored case's answer beyond the tolerance."""
+    w = case.get("worst_probe")
+    return w is not None and float(w["gap"]) > 1.0
+
+
 def sensitivity_probes(folder: Path = DATA / "sensitivity") -> str:
     """Render the regular cases that a probe of the model's own parameters moves."""
     rows = []
     for which in ("before", "after"):
         for r in _cases(folder / which):
-            w = r.get("worst_probe")
-            if w is not None and w["gap"] > 1.0:
-                band = _band(r)
-                rows.append([f"{band:g}", r["encounter"], r["rule"], r["class"], _effect(w, r),
-                             _effect(r["worst"])])
+            if _probe_moved(r):
+                rows.append([f"{_band(r):g}", r["encounter"], r["rule"], r["class"],
+                             _effect(r["worst_probe"], r), _effect(r["worst"])])
     return (markdown_table(["`ripna.tie_band`", "encounter", "rule", "class",
                             f"largest probe effect (± {sensitivity.PROBE:g})",
                             "largest edge effect"], rows)
@@ -731,8 +742,6 @@ BLOCKS: dict[str, Block] = {
                          "whole processes against 1550d96, and N = 2,000"),
     "bench/scale": Block(lambda: bench_timings(DATA / "bench" / "scale", list(SCALE_COMMANDS)),
                          "a whole run of 10,000 aircraft"),
-    "bench/huge": Block(lambda: bench_timings(DATA / "bench" / "huge", list(HUGE_COMMANDS)),
-                        "10,000 against 100,000 aircraft, 300 s window"),
     "validation/tier": Block(validation_tier, "one run of pytest -m validation"),
     "sgta/sensitivity": Block(sgta_sensitivity, "SGTA's options at N = 20"),
     "bluesky/table": Block(bluesky_table, "BlueSky against this package, 600 s window"),
