@@ -4,8 +4,9 @@ The default tier checks the tool's logic on stand-in answers, its command line, 
 encounters of the family flown by the event engine against the stepped answers stored
 in docs/data/sensitivity (``before``: the SPEC's exact ties, ``ripna.tie_band`` = 0;
 ``after``: the band of 1e-9; ``wide/``: both under the first design of the edges). The
-tests under the ``validation`` marker classify the whole family anew on the event engine
-against those stored stepped answers (minutes, on two processes);
+tests under the ``validation`` marker classify the whole family with the band anew on the
+event engine against those stored stepped answers (minutes, on two processes), and read
+the SPEC's ties from their stored cases (``RIPNA_VALIDATION_BOTH=1`` flies those too);
 ``RIPNA_VALIDATION_REFRESH=1`` flies the stepped engine anew too, and ``python -m
 analysis.sensitivity --family --set ripna.tie_band=0 --out-dir
 docs/data/sensitivity/before`` (without ``--set`` for ``after``) stores them. Units:
@@ -144,18 +145,25 @@ def test_two_streams_at_90_degrees_are_fragile_under_the_wide_design_only():
 # ---------------------------------------------------------------------------------------
 
 
+# the SPEC's ties are flown anew too only on request; by default their stored cases stand in
+BOTH = REFRESH or os.environ.get("RIPNA_VALIDATION_BOTH") == "1"
+
+
 @pytest.fixture(scope="module")
 def studies() -> dict[str, dict[tuple[str, str], dict[str, Any]]]:
-    """Every case of the family studied anew, with the SPEC's ties and with the band.
+    """Every case of the family with the band studied anew; with the SPEC's ties, stored.
 
-    The cases are flown in parallel, one process per core (at most two).
+    The cases are flown in parallel, one process per core (at most two). With
+    RIPNA_VALIDATION_BOTH=1 (or a refresh) the SPEC's ties are flown anew as well.
     """
-    jobs = [(which, changes, case) for which, changes in (("before", EXACT), ("after", BAND))
+    kinds = (("before", EXACT), ("after", BAND)) if BOTH else (("after", BAND),)
+    jobs = [(which, changes, case) for which, changes in kinds
             for case in sensitivity.family_cases()]
     with ProcessPoolExecutor(max_workers=min(2, os.cpu_count() or 1)) as pool:
         done = list(pool.map(_study, [j[2] for j in jobs], [j[1] for j in jobs],
                              [j[0] for j in jobs]))
-    out: dict[str, dict[tuple[str, str], dict[str, Any]]] = {"before": {}, "after": {}}
+    out: dict[str, dict[tuple[str, str], dict[str, Any]]] = {"after": {}}
+    out["before"] = {} if BOTH else _stored("before")
     for (which, _, case), result in zip(jobs, done, strict=True):
         out[which][case] = result
     return out
@@ -165,6 +173,8 @@ def studies() -> dict[str, dict[tuple[str, str], dict[str, Any]]]:
 def test_the_stored_classes_are_reproduced(studies):
     """The event engine, flown anew, gives every case the class that is stored for it."""
     for which, got in studies.items():
+        if which == "before" and not BOTH:
+            continue  # the stored cases themselves
         stored = {case: r["class"] for case, r in _stored(which).items()}
         assert {case: r["class"] for case, r in got.items()} == stored, which
 
@@ -183,7 +193,8 @@ KNOWN_FRAGILE = {("streams-4x4-90", "gradient")}
 
 @pytest.mark.validation
 @pytest.mark.xfail(strict=True, reason="the streams of four at 90 degrees (gradient rule) "
-                   "stay fragile with the band; R_des moved by 1e-4 moves them too, so no "
+                   "stay fragile with the band: straight_tol at ten times moves them 15.4 "
+                   "tolerances, and R_des moved by 1e-4 moves them 4.9 too, so no "
                    "numerical rule makes them robust (docs/validation.md)")
 def test_no_case_is_fragile_with_the_tie_band(studies):
     """With the tie band no case whose ladder converges is moved by a numerical edge."""
