@@ -403,26 +403,18 @@ def _effect(w: Mapping[str, Any] | None, case: Mapping[str, Any] | None = None) 
         return "-"
     value = f"= {w['value']:.6g}"
     if case is not None:
-        base = flatten(_case_params(case).to_dict())[w["edge"]]
+        base = flatten(sensitivity.case_params(case).to_dict())[w["edge"]]
         sign = "+" if w["value"] > base else "\u2212"  # a minus sign
         value = f"\u00d7 (1 {sign} {sensitivity.PROBE:g})"
     return f"{w['edge']} {value} ({w['engine']}), {w['gap']:.3g} tolerances"
 
 
-def _case_params(case: Mapping[str, Any]) -> Params:
-    """Return the parameters a stored case of the family was studied with.
-
-    Its whole parameters where it records them; an older case records only those it set
-    apart from the defaults of its day, when ``ripna.tie_band`` was 0 by default.
-    """
-    if "params" in case:
-        return Params.from_dict(case["params"])
-    return Params().updated({"ripna.tie_band": 0.0, **case["settings"]})
-
-
 def _band(case: Mapping[str, Any]) -> float:
     """Return the tie band a stored case of the family was studied with."""
-    return float(flatten(_case_params(case).to_dict())["ripna.tie_band"])
+    return float(flatten(sensitivity.case_params(case).to_dict())["ripna.tie_band"])
+
+
+RANK = {"fragile": 2, "regular": 1, "chaotic": 0}  # a chaotic case flies no edges
 
 
 def sensitivity_table(folder: Path = DATA / "sensitivity") -> str:
@@ -456,8 +448,7 @@ def sensitivity_table(folder: Path = DATA / "sensitivity") -> str:
             continue
         fragile = "fragile" in (a["class"], r["class"])
         if a["class"] != r["class"] or fragile:
-            w = (a if a["class"] == "fragile" else r if r["class"] == "fragile"
-                 else a if a["class"] == "regular" else r)
+            w = max((a, r), key=lambda x: RANK[x["class"]])  # the one whose edges say most
             row = [r["encounter"], r["rule"], r["class"], a["class"], _effect(w["worst"])]
             moved.append([*row, _effect(w.get("worst_probe"), w)] if probed else row)
     columns = ["encounter", "rule", f"class at {bands['before']:g}",

@@ -62,6 +62,7 @@ from ripna_events.model.params import (
     ParameterError,
     Params,
     flatten,
+    legacy_values,
     parse_setting,
 )
 from ripna_events.model.scenario import (
@@ -373,15 +374,17 @@ def study_case(case: tuple[str, str], changes: Mapping[str, Any],
             **study(flights, params, seed, design=design)}
 
 
-def _same_params(row: Mapping[str, Any], params: Params) -> bool:
-    """Tell whether a stored case was studied with ``params``.
+def case_params(row: Mapping[str, Any]) -> Params:
+    """Return the parameters a stored case was studied with.
 
-    By its whole parameters where it records them; an older row, by the parameters it
-    set apart from the defaults of its day, which are today's only if no default moved.
+    Its whole parameters where it records them. An older case records only the ones it
+    set apart from the defaults of its day, which predate every move of the options
+    added since: those read at their old values
+    (:func:`~ripna_events.model.params.legacy_values`; ``ripna.tie_band`` 0).
     """
     if "params" in row:
-        return bool(row["params"] == params.to_dict())
-    return bool(row["settings"] == settings(params))
+        return Params.from_dict(row["params"])
+    return Params().updated({**legacy_values(), **row["settings"]})
 
 
 def counts(rows: Sequence[Mapping[str, Any]]) -> dict[str, int]:
@@ -571,8 +574,8 @@ def _family(ns: argparse.Namespace, changes: Mapping[str, Any],
                                {"encounter": "str", "rule": "str", "class": "str",
                                 "settings": "dict", "seed": "int"}, {"seed": ns.seed})
         done = [r for r in done if r.get("design", "wide") == ns.edges
-                and _same_params(r, Params(capture=CAPTURE).updated(
-                    {**changes, "ripna.rule": r["rule"]}))]
+                and case_params(r) == Params(capture=CAPTURE).updated(
+                    {**changes, "ripna.rule": r["rule"]})]
     except StoreError as exc:
         print(f"sensitivity: {exc}", file=sys.stderr)
         return 2

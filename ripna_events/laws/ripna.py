@@ -214,16 +214,15 @@ def turn_sense(own: Own, obs: Observation, pred: Prediction, rule: str,
     """
     rx: float = obs.x - own.x
     ry: float = obs.y - own.y
+    rr: float = rx * rx + ry * ry
     los_rate: float = pred.los_rate
     # ZEM = |r x w| / |w|, so |r x w| <= b |r| |w| is ZEM <= b |r|
-    if band > 0.0 and los_rate != 0.0 and pred.zem * pred.zem <= band * band * (rx * rx
-                                                                              + ry * ry):
+    if band > 0.0 and los_rate != 0.0 and pred.zem * pred.zem <= band * band * rr:
         los_rate = 0.0
     sense = 1 if los_rate < 0.0 else -1  # -sign(theta_dot); right turn when it is 0
     if rule == "gradient":
         ahead = rx * math.cos(own.psi) + ry * math.sin(own.psi)
-        if ahead < 0.0 and not (band > 0.0 and ahead * ahead <= band * band
-                                * (rx * rx + ry * ry)):
+        if ahead < 0.0 and not (band > 0.0 and ahead * ahead <= band * band * rr):
             sense = -sense
     return sense
 
