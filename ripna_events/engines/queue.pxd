@@ -1,16 +1,21 @@
 # C declarations of queue.py, for the compiled event engine that cimports EventQueue; see
 # docs/design.md, "The compiled core".
 
+# one entry of the compiled heap: the key (t, kind, a, b, sq) and the owner's version
+cdef struct Entry:
+    double t
+    long kind
+    long a
+    long b
+    long sq
+    long ver
+
+
 cdef class EventQueue:
     cdef list _heap
     cdef long _seq
     cdef Py_ssize_t _n, _cap
-    cdef double* _t
-    cdef long* _kind
-    cdef long* _a
-    cdef long* _b
-    cdef long* _sq
-    cdef long* _ver
+    cdef Entry* _e
 
     cpdef push(self, double t, object kind, long a, long b=*, long version=*)
     cpdef pop(self)
@@ -18,8 +23,7 @@ cdef class EventQueue:
     cpdef peek(self)
     cdef void _grow(self) except *
     cdef void _remove_root(self)
-    cdef bint _less(self, double t, long kind, long a, long b, long sq, Py_ssize_t j)
-    cdef bint _earlier(self, Py_ssize_t i, Py_ssize_t j)
-    cdef void _move(self, Py_ssize_t src, Py_ssize_t dst)
-    cdef void _set(self, Py_ssize_t i, double t, long kind, long a, long b, long sq, long ver)
     cdef object _event(self, Py_ssize_t i)
+
+
+cdef bint _before(Entry* x, Entry* y) noexcept

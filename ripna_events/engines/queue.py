@@ -1,5 +1,5 @@
 # Compiled by Cython (core.COMPILED): annotations are C types here (float: a C double).
-"""The event queue: a binary heap with a total, deterministic order.
+"""The event queue: a heap with a total, deterministic order.
 
 Events compare as tuples ``(t, kind, a, b, seq)``: time first, then the kind (a
 :class:`Kind`, whose number is its priority at equal times), then the aircraft ids, then
@@ -25,6 +25,21 @@ else:
     from ..geometry.segments import record
 
 __all__ = ["KINDS", "KIND_NAMES", "Event", "EventQueue", "Kind"]
+
+
+class _PlainEntry:
+    """The fields of the compiled heap's entry, a C struct that queue.pxd declares."""
+
+    t: float
+    kind: int
+    a: int
+    b: int
+    sq: int
+    ver: int
+
+
+if not cython.compiled:
+    Entry = _PlainEntry  # compiled, Entry is the C struct itself
 
 
 class Kind(IntEnum):
@@ -66,12 +81,14 @@ class Event(NamedTuple):
 
 
 class EventQueue:
-    """A priority queue of :class:`Event` on a binary heap.
+    """A priority queue of :class:`Event` on a heap.
 
     Keys are unique, so the order of pops is the total order of the keys, whatever the
-    order of pushes. Compiled, the heap is held in C arrays, one per field of the key
-    (``queue.pxd``), and compared field by field; as plain Python it is a ``heapq`` list
-    of Events. The order is the same, so are the pops. Times are kept as floats.
+    order of pushes and whatever the heap's shape. Compiled, it is a 4-ary heap in one C
+    array of ``Entry`` structs (``queue.pxd``), whose keys are compared field by
+    field: a sift touches half the levels of a binary heap, and each entry's fields lie
+    together; as plain Python it is a binary ``heapq`` list of Events. The order is the
+    same, so are the pops. Times are kept as floats.
     ``benchmarks/bench_queue.py`` measures both, and a ``sortedcontainers.SortedList``,
     on one recorded event stream (docs/design.md).
 
@@ -81,16 +98,11 @@ class EventQueue:
     (True, 1)
     """
 
-    __slots__ = ("_heap", "_seq", "_n", "_cap", "_t", "_kind", "_a", "_b", "_sq", "_ver")
-    # compiled only (C arrays, queue.pxd): entry i is (_t[i], _kind[i], ..., _ver[i])
+    __slots__ = ("_heap", "_seq", "_n", "_cap", "_e")
+    # compiled only (a C array of Entry structs, queue.pxd): entry i is _e[i]
     _n: cython.Py_ssize_t
     _cap: cython.Py_ssize_t
-    _t: cython.p_double
-    _kind: cython.p_long
-    _a: cython.p_long
-    _b: cython.p_long
-    _sq: cython.p_long
-    _ver: cython.p_long
+    _e: cython.pointer[Entry]
 
     def __init__(self) -> None:
         self._heap: list[Event] = []  # plain Python only
@@ -101,12 +113,7 @@ class EventQueue:
 
     def __dealloc__(self) -> None:  # compiled only: a plain class never calls it
         if cython.compiled:
-            free(self._t)
-            free(self._kind)
-            free(self._a)
-            free(self._b)
-            free(self._sq)
-            free(self._ver)
+            free(self._e)
 
     def push(self, t: float, kind: Kind, a: cython.long, b: cython.long = -1,
              version: cython.long = 0) -> None:
@@ -118,16 +125,18 @@ class EventQueue:
             return
         if self._n == self._cap:
             self._grow()
+        new = cython.declare(Entry)
+        new.t, new.kind, new.a, new.b, new.sq, new.ver = t, kind, a, b, self._seq, version
+        e = self._e
         i: cython.Py_ssize_t = self._n
         self._n += 1
-        k: cython.long = kind
         while i > 0:  # sift the hole up to where the new key belongs
-            up: cython.Py_ssize_t = (i - 1) >> 1
-            if not self._less(t, k, a, b, self._seq, up):
+            up: cython.Py_ssize_t = (i - 1) >> 2
+            if not _before(cython.address(new), e + up):
                 break
-            self._move(up, i)
+            e[i] = e[up]
             i = up
-        self._set(i, t, k, a, b, self._seq, version)
+        e[i] = new
 
     def pop(self) -> Event:
         """Remove and return the earliest event."""
@@ -150,9 +159,9 @@ class EventQueue:
             return e.t, int(e.kind), e.a, e.b, e.seq, e.version
         if self._n == 0:
             raise IndexError("pop from an empty EventQueue")
+        root = self._e[0]
         out: tuple[cython.double, cython.long, cython.long, cython.long, cython.long,
-                   cython.long] = (self._t[0], self._kind[0], self._a[0], self._b[0],
-                                   self._sq[0], self._ver[0])
+                   cython.long] = (root.t, root.kind, root.a, root.b, root.sq, root.ver)
         self._remove_root()
         return out
 
@@ -174,67 +183,49 @@ class EventQueue:
         n: cython.Py_ssize_t = self._n
         if n == 0:
             return
-        tt: cython.double = self._t[n]
-        k: cython.long = self._kind[n]
-        a: cython.long = self._a[n]
-        b: cython.long = self._b[n]
-        sq: cython.long = self._sq[n]
-        ver: cython.long = self._ver[n]
+        e = self._e
+        last = cython.declare(Entry, e[n])
         i: cython.Py_ssize_t = 0
         while True:
-            c: cython.Py_ssize_t = 2 * i + 1
-            if c >= n:
+            first: cython.Py_ssize_t = 4 * i + 1
+            if first >= n:
                 break
-            if c + 1 < n and self._earlier(c + 1, c):
-                c += 1
-            if self._less(tt, k, a, b, sq, c):
+            c: cython.Py_ssize_t = first  # the earliest of the (up to four) children
+            for j in range(first + 1, min(first + 4, n)):
+                if _before(e + j, e + c):
+                    c = j
+            if _before(cython.address(last), e + c):
                 break
-            self._move(c, i)
+            e[i] = e[c]
             i = c
-        self._set(i, tt, k, a, b, sq, ver)
+        e[i] = last
 
     def _grow(self) -> cython.void:
         cap: cython.Py_ssize_t = max(64, 2 * self._cap)
-        # an array that grew stays grown if a later one cannot (a larger block is harmless)
-        self._t = cython.cast(cython.p_double,
-                              _grown(self._t, cap * cython.sizeof(cython.double)))
-        longs: cython.size_t = cap * cython.sizeof(cython.long)
-        self._kind = cython.cast(cython.p_long, _grown(self._kind, longs))
-        self._a = cython.cast(cython.p_long, _grown(self._a, longs))
-        self._b = cython.cast(cython.p_long, _grown(self._b, longs))
-        self._sq = cython.cast(cython.p_long, _grown(self._sq, longs))
-        self._ver = cython.cast(cython.p_long, _grown(self._ver, longs))
+        self._e = cython.cast(cython.pointer[Entry],
+                              _grown(self._e, cap * cython.sizeof(Entry)))
         self._cap = cap
 
-    def _less(self, t: cython.double, kind: cython.long, a: cython.long, b: cython.long,
-              sq: cython.long, j: cython.Py_ssize_t) -> cython.bint:
-        """Whether the key (t, kind, a, b, sq) comes before entry j's."""
-        if t != self._t[j]:
-            return t < self._t[j]
-        if kind != self._kind[j]:
-            return kind < self._kind[j]
-        if a != self._a[j]:
-            return a < self._a[j]
-        if b != self._b[j]:
-            return b < self._b[j]
-        return sq < self._sq[j]
-
-    def _earlier(self, i: cython.Py_ssize_t, j: cython.Py_ssize_t) -> cython.bint:
-        return self._less(self._t[i], self._kind[i], self._a[i], self._b[i], self._sq[i], j)
-
-    def _move(self, src: cython.Py_ssize_t, dst: cython.Py_ssize_t) -> cython.void:
-        self._t[dst], self._kind[dst] = self._t[src], self._kind[src]
-        self._a[dst], self._b[dst] = self._a[src], self._b[src]
-        self._sq[dst], self._ver[dst] = self._sq[src], self._ver[src]
-
-    def _set(self, i: cython.Py_ssize_t, t: cython.double, kind: cython.long, a: cython.long,
-             b: cython.long, sq: cython.long, ver: cython.long) -> cython.void:
-        self._t[i], self._kind[i], self._a[i] = t, kind, a
-        self._b[i], self._sq[i], self._ver[i] = b, sq, ver
-
     def _event(self, i: cython.Py_ssize_t) -> Event:
-        return record(Event, (self._t[i], KINDS[self._kind[i]], self._a[i], self._b[i],
-                              self._sq[i], self._ver[i]))
+        x = self._e[i]
+        return record(Event, (x.t, KINDS[x.kind], x.a, x.b, x.sq, x.ver))
+
+
+@cython.cfunc
+@cython.inline
+@cython.exceptval(check=False)
+def _before(x: cython.pointer[Entry], y: cython.pointer[Entry]) -> cython.bint:
+    """Whether entry x's key (t, kind, a, b, sq) comes before entry y's (compiled only)."""
+    u, v = x[0], y[0]
+    if u.t != v.t:
+        return u.t < v.t
+    if u.kind != v.kind:
+        return u.kind < v.kind
+    if u.a != v.a:
+        return u.a < v.a
+    if u.b != v.b:
+        return u.b < v.b
+    return u.sq < v.sq
 
 
 @cython.cfunc
