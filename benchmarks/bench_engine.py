@@ -20,12 +20,16 @@ Usage::
     python benchmarks/bench_engine.py --only 2000 --window 300 --seeds 2
     python benchmarks/bench_engine.py --profile 2000 --window 200   # where the time goes
     python benchmarks/bench_engine.py --against HEAD~1 --ref-seeds 10  # vs a git revision
+    python benchmarks/bench_engine.py --against HEAD~1 --only 2000 --window 60 --ref-seeds 5
+    python benchmarks/bench_engine.py --against HEAD~1 --queue 1000 --queue 1000000 --ref-seeds 3
     python benchmarks/bench_engine.py --process-against 8fe1459 --repeats 3  # whole CLI
     python benchmarks/bench_engine.py --pairs --only 500 --only 2000 --window 300  # why
 
-``--against REV`` times density-60 runs of this tree and of git revision REV alternately
-in one invocation (each run in a fresh process, the same seeds for both) and prints the
-ratio of their mean CPU seconds; a shared machine's drift then affects both alike.
+``--against REV`` times density-60 runs (or runs of the one N of ``--only``, radii scaled
+as above) of this tree and of git revision REV alternately in one invocation (each run
+in a fresh process, the same seeds for both) and prints the ratio of their mean CPU
+seconds, and of their least; a shared machine's drift then affects both alike. With
+``--queue SIZE`` it times the event queue alone, at a heap of SIZE events.
 ``--process-against REV`` does the same for whole processes of the command line and also
 prints the peak resident memory of each (the kernel's max RSS of that process).
 
@@ -270,7 +274,7 @@ _CHILD = """
 import json, sys, time
 from dataclasses import replace
 from ripna_events import Params, simulate  # the facade: the same before and after a move
-p = replace(Params(), density=60, window=float(sys.argv[2]))
+p = replace(Params(), **json.loads(sys.argv[2]))
 cpu0 = time.process_time()
 r = simulate(p, seed=int(sys.argv[1]), law=sys.argv[3])
 print(json.dumps({"cpu": time.process_time() - cpu0, "near_misses": r.metrics.near_misses}))
@@ -306,10 +310,17 @@ def _build(tree: Path, rev: str) -> None:
           "counted)", file=sys.stderr, flush=True)
 
 
-def _timed_child(tree: Path, seed: int, window: float, law: str) -> float:
-    """CPU seconds of one density-60 run of the package found in ``tree``."""
+def scaled_fields(n: int, window: float) -> dict[str, float]:
+    """Return the fields of :func:`bench_params` that differ from the defaults, by name."""
+    p, base = bench_params(n, window), Params()
+    return {k: getattr(p, k) for k in ("density", "window", "outer_radius", "inner_radius",
+                                       "spawn_interval") if getattr(p, k) != getattr(base, k)}
+
+
+def _timed_child(tree: Path, seed: int, fields: dict[str, float], law: str) -> float:
+    """CPU seconds of one run with Params ``fields`` of the package found in ``tree``."""
     env = {**os.environ, "PYTHONPATH": str(tree)}
-    out = subprocess.run([sys.executable, "-c", _CHILD, str(seed), str(window), law],
+    out = subprocess.run([sys.executable, "-c", _CHILD, str(seed), json.dumps(fields), law],
                          cwd=tree, env=env, capture_output=True, text=True, check=True)
     return float(json.loads(out.stdout)["cpu"])
 
@@ -345,13 +356,62 @@ def _ratio_line(rev: str, mine: Sequence[float], theirs: Sequence[float]) -> str
     return f"{'mean':6s} {a:8.2f} {b:10.2f}   ratio this/{rev} = {a / b:.3f}"
 
 
-def against(rev: str, seeds: Sequence[int], window: float, law: str) -> str:
-    """Density-60 CPU seconds of this tree and of git revision ``rev``, alternated."""
+def against(rev: str, seeds: Sequence[int], window: float, law: str,
+            n: int = REFERENCE_N) -> str:
+    """CPU seconds of runs of N = n of this tree and of git revision ``rev``, alternated.
+
+    Above N = 60 the radii are scaled as :func:`bench_params` scales them.
+    """
+    fields = scaled_fields(n, window)
     mine, theirs, rows = _alternate(
-        rev, seeds, lambda tree, seed: _timed_child(tree, seed, window, law))
-    return "\n".join([f"density 60, law {law}, window {window:g} s: CPU s per run, "
+        rev, seeds, lambda tree, seed: _timed_child(tree, seed, fields, law))
+    return "\n".join([f"density {n}, law {law}, window {window:g} s: CPU s per run, "
                       f"this tree vs {rev}", f"{'seed':>6} {'this':>8} {rev:>10}", *rows,
-                      _ratio_line(rev, mine, theirs)])
+                      _ratio_line(rev, mine, theirs),
+                      _min_line(rev, mine, theirs)])
+
+
+_QUEUE_CHILD = """
+import json, random, sys, time
+from ripna_events.engines.queue import EventQueue, Kind
+size, ops, seed = int(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3])
+r = random.Random(seed)
+q = EventQueue()
+for i in range(size):
+    q.push(r.random() * 100.0, Kind.DECISION, i % 1000)
+delays = [r.random() * 100.0 for _ in range(ops)]
+cpu0 = time.process_time()
+for i in range(ops):  # the hold model: each pop pushes one event later
+    e = q.pop()
+    q.push(e.t + delays[i], Kind.DECISION, i % 1000)
+print(json.dumps({"ns": (time.process_time() - cpu0) / ops * 1e9}))
+"""
+
+
+def queue_against(rev: str, repeats: int, size: int, ops: int = 400_000) -> str:
+    """Time the event queue at a heap of ``size`` events, here and in revision ``rev``.
+
+    Each repeat is a fresh process per tree that fills a queue with ``size`` events and
+    then pops one and pushes one later, ``ops`` times (the hold model); its nanoseconds
+    per pop and push include the calls from Python, the same in both trees.
+    """
+    def measure(tree: Path, seed: int) -> float:
+        env = {**os.environ, "PYTHONPATH": str(tree)}
+        out = subprocess.run([sys.executable, "-c", _QUEUE_CHILD, str(size), str(ops),
+                              str(seed)], cwd=tree, env=env, capture_output=True, text=True,
+                             check=True)
+        return float(json.loads(out.stdout)["ns"])
+
+    mine, theirs, rows = _alternate(rev, range(repeats), measure)
+    return "\n".join([f"event queue, heap of {size} events: ns per pop and push, this tree "
+                      f"vs {rev}", f"{'seed':>6} {'this':>8} {rev:>10}", *rows,
+                      _ratio_line(rev, mine, theirs), _min_line(rev, mine, theirs)])
+
+
+def _min_line(rev: str, mine: Sequence[float], theirs: Sequence[float]) -> str:
+    """Return the least run of each side and their ratio (the least noisy on a busy machine)."""
+    a, b = min(mine), min(theirs)
+    return f"{'least':6s} {a:8.2f} {b:10.2f}   ratio this/{rev} = {a / b:.3f}"
 
 
 def _process_cost(tree: Path, argv: Sequence[str]) -> tuple[float, float]:
@@ -422,7 +482,11 @@ def main(argv: Sequence[str] | None = None) -> int:
                     help="instead of timing, count pairs per aircraft and CPU per event for "
                          "each N of --only (default: the usual sizes)")
     ap.add_argument("--against", default=None, metavar="REV",
-                    help="compare density-60 runs (--ref-seeds of them) with git revision REV")
+                    help="compare runs (--ref-seeds of them) with git revision REV, at "
+                         "N = 60 or at the one N of --only")
+    ap.add_argument("--queue", type=int, action="append", default=None, metavar="SIZE",
+                    help="with --against: time the event queue alone at a heap of SIZE "
+                         "events (repeatable), --ref-seeds repeats")
     ns = ap.parse_args(argv)
     if ns.seeds < 1 or ns.ref_seeds < 1 or not ns.window > 0:
         print("--seeds and --ref-seeds must be >= 1 and --window > 0", file=sys.stderr)
@@ -438,9 +502,27 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"--process-against: {exc}", file=sys.stderr)
             return 2
         return 0
-    if ns.against is not None:
+    if ns.queue and ns.against is None:
+        print("--queue needs --against REV", file=sys.stderr)
+        return 2
+    if ns.queue and min(ns.queue) < 1:
+        print("--queue SIZE must be >= 1", file=sys.stderr)
+        return 2
+    if ns.against is not None and ns.queue:
         try:
-            print(against(ns.against, range(ns.ref_seeds), ns.window, ns.law))
+            print("\n\n".join(queue_against(ns.against, ns.ref_seeds, size)
+                               for size in ns.queue))
+        except (ValueError, subprocess.CalledProcessError) as exc:
+            print(f"--against: {exc}", file=sys.stderr)
+            return 2
+        return 0
+    if ns.against is not None:
+        if ns.only and len(ns.only) > 1:
+            print("--against takes at most one --only N", file=sys.stderr)
+            return 2
+        try:
+            print(against(ns.against, range(ns.ref_seeds), ns.window, ns.law,
+                          ns.only[0] if ns.only else REFERENCE_N))
         except (ValueError, subprocess.CalledProcessError) as exc:
             print(f"--against: {exc}", file=sys.stderr)
             return 2

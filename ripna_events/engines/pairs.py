@@ -219,8 +219,17 @@ class PairWork:
         return obs
 
     def _truth(self, ac: Aircraft, t: float) -> list[Observation]:
-        """Return the true states at t of the neighbours of ``ac``, in id order (noise aside)."""
-        return [self._observe(self.space.air[j], t) for j in sorted(ac.nbrs)]  # by id
+        """Return the true states at t of the neighbours of ``ac``, in id order (noise aside).
+
+        A neighbour is read through the pair it shares with ``ac`` (every sensed
+        neighbour is a tracked pair): ``ac.pairs`` is small, the airspace's table is not.
+        """
+        out: list[Observation] = []
+        pair: Pair
+        for j in sorted(ac.nbrs):  # by id
+            pair = ac.pairs[j]
+            out.append(self._observe(pair.b if pair.a is ac else pair.a, t))
+        return out
 
 
     def _tick_after(self, t: float) -> float:
