@@ -136,13 +136,14 @@ class AircraftWork(PairWork):
         if ac is None or ac.version != version:
             return False
         partners = []
+        other: Aircraft
         for other_id, pair in sorted(ac.pairs.items()):
             self._account(pair, t)
             if pair.incident is not None:
                 self._close(pair, t, censored=False)
             other = self.space.air[other_id]
             del other.pairs[ac.ident]
-            other.nbrs.discard(ac.ident)
+            other.leave(ac.ident)
             partners.append(other)
         if self.watchers:
             for watcher in self.watchers:
@@ -181,7 +182,7 @@ class AircraftWork(PairWork):
             self._decide(ac, t)
         if self.cfg.sensor_trigger:
             for ac in born:
-                for j in sorted(ac.nbrs):
+                for j in ac.nbrs[:]:  # a copy: a decision may repair a sensor state
                     other = self.space.air[j]
                     if self._may_decide(other, t):
                         self._decide(other, t)

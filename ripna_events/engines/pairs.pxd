@@ -13,10 +13,13 @@ cdef class Aircraft(Craft):
     cdef readonly long version, threat
     cdef readonly bint avoiding
     cdef readonly object mode
-    cdef readonly set nbrs
+    cdef readonly list nbrs
     cdef readonly dict pairs
     cdef readonly Motion motion
     cdef readonly Track track
+
+    cdef void join(self, long j) except *
+    cdef void leave(self, long j) except *
 
 
 cdef class Pair:
@@ -84,3 +87,4 @@ cdef class PairWork:
     cdef Pair _pair_of(self, long a_id, long b_id, long version)
     cdef bint _near_in(self, double t, long a, long b, long version) except -1
     cdef bint _near_out(self, double t, long a, long b, long version) except -1
+

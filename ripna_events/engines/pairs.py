@@ -13,6 +13,7 @@ on it. See docs/design.md, "The compiled core".
 from __future__ import annotations
 
 import math
+from bisect import bisect_left
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
@@ -89,11 +90,23 @@ class Aircraft(Craft):
         self.mode = "spawn"
         self.avoiding = False  # Command.avoiding of the command being flown
         self.threat = -1  # Command.threat of the command being flown
-        self.nbrs: set[int] = set()
+        self.nbrs: list[int] = []  # the sensed neighbours' ids, ascending
         self.last_decision = -NEVER
         self.pairs: dict[int, Pair] = {}
         self.motion = motion(self.seg)  # of self.seg, kept with it for Relative
         self.track = track_of(self.seg)  # of self.seg: its pose in C
+
+    def join(self, j: cython.long) -> None:
+        """Count aircraft j among the sensed neighbours (kept ascending), if not yet."""
+        i: cython.Py_ssize_t = bisect_left(self.nbrs, j)
+        if i == len(self.nbrs) or self.nbrs[i] != j:
+            self.nbrs.insert(i, j)
+
+    def leave(self, j: cython.long) -> None:
+        """Take aircraft j out of the sensed neighbours, if there."""
+        i: cython.Py_ssize_t = bisect_left(self.nbrs, j)
+        if i < len(self.nbrs) and self.nbrs[i] == j:
+            del self.nbrs[i]
 
 
 class Pair:
@@ -226,7 +239,7 @@ class PairWork:
         """
         out: list[Observation] = []
         pair: Pair
-        for j in sorted(ac.nbrs):  # by id
+        for j in ac.nbrs:  # by id
             pair = ac.pairs[j]
             out.append(self._observe(pair.b if pair.a is ac else pair.a, t))
         return out
@@ -463,9 +476,9 @@ class PairWork:
     def _set_sensor(self, pair: Pair, inside: bool) -> None:
         pair.sensor = inside
         if inside:
-            pair.a.nbrs.add(pair.b.ident)
-            pair.b.nbrs.add(pair.a.ident)
+            pair.a.join(pair.b.ident)
+            pair.b.join(pair.a.ident)
         else:
             pair.conflict = False
-            pair.a.nbrs.discard(pair.b.ident)
-            pair.b.nbrs.discard(pair.a.ident)
+            pair.a.leave(pair.b.ident)
+            pair.b.leave(pair.a.ident)
