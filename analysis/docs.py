@@ -733,6 +733,8 @@ BLOCKS: dict[str, Block] = {
                          "whole processes against 1550d96, and N = 2,000"),
     "bench/scale": Block(lambda: bench_timings(DATA / "bench" / "scale", list(SCALE_COMMANDS)),
                          "a whole run of 10,000 aircraft"),
+    "bench/huge": Block(lambda: bench_timings(DATA / "bench" / "huge", list(HUGE_COMMANDS)),
+                        "100,000 aircraft against 10,000, 300 s window"),
     "validation/tier": Block(validation_tier, "one run of pytest -m validation"),
     "sgta/sensitivity": Block(sgta_sensitivity, "SGTA's options at N = 20"),
     "bluesky/table": Block(bluesky_table, "BlueSky against this package, 600 s window"),
