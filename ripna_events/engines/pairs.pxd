@@ -87,4 +87,3 @@ cdef class PairWork:
     cdef Pair _pair_of(self, long a_id, long b_id, long version)
     cdef bint _near_in(self, double t, long a, long b, long version) except -1
     cdef bint _near_out(self, double t, long a, long b, long version) except -1
-
